@@ -205,9 +205,20 @@ class SteppingParams:
             first step [s]. 0 (default): the trigger tests the DCM itself. > 0:
             it tests zeta + capture_horizon·(measured DCM rate), the rate being
             the DCM's change over the last update period (so it includes a
-            push the estimator does not know of). It steps earlier under a
-            push, and also on some pushes the hip alone would have held
-            (docs/stepping.md).
+            push the estimator does not know of). Without ``abort_swing`` a
+            swing it starts always lands, so it also steps on pushes the hip
+            alone would have held (docs/stepping.md).
+        abort_swing: with the ``"capture"`` trigger and ``capture_horizon`` >
+            0, separate lift-off from landing: the look-ahead only *lifts* the
+            swing foot (the LIPPFM's swing foot is massless and the robot is in
+            single support anyway, so a swing costs nothing), and from
+            ``swing_time`` after lift-off on, at each tick, the foot lands if
+            the DCM itself is outside the 0-step region, stays up while only
+            the look-ahead DCM is outside, and else the swing is aborted (no
+            step; the stance is unchanged; a later lift-off may follow). True
+            (default) keeps the push map's "ankle" and "hip" regions those of
+            h = 0. False: a swing lands ``swing_time`` after lift-off. No
+            effect with ``capture_horizon`` = 0 or the ``"saturation"`` trigger.
     """
 
     trigger: str = "capture"
@@ -222,6 +233,7 @@ class SteppingParams:
     update_period: float = 0.005
     max_steps: int = 4
     capture_horizon: float = 0.0
+    abort_swing: bool = True
 
 
 @dataclass
@@ -411,6 +423,8 @@ def _validate_stepping(st: SteppingParams, source: str | None) -> None:
     )
     if isinstance(st.max_steps, bool) or not isinstance(st.max_steps, int) or st.max_steps < 0:
         raise ParameterError("stepping.max_steps", st.max_steps, "an integer >= 0", source)
+    if not isinstance(st.abort_swing, bool):
+        raise ParameterError("stepping.abort_swing", st.abort_swing, "true or false", source)
 
 
 def _validate_controller(c: ControllerParams, source: str | None) -> None:

@@ -323,6 +323,8 @@ class PushRecoveryResult:
         saturated_ticks: adjuster ticks at which u* was clipped.
         times, logs: logged samples ([n] and {name: (n, size)}).
         final_state: {plane: state} at ``t_end`` (stance frames).
+        aborted_swings: swings that ended without a touchdown
+            (``stepping.abort_swing``).
     """
 
     verdict: str
@@ -335,6 +337,7 @@ class PushRecoveryResult:
     logs: dict[str, np.ndarray] = field(repr=False)
     final_state: dict[str, np.ndarray] = field(repr=False)
     planes: tuple[str, ...] = ("sagittal",)
+    aborted_swings: int = 0
 
     @property
     def fell(self) -> bool:
@@ -350,6 +353,7 @@ class PushRecoveryResult:
             "planes": list(self.planes),
             "steps": [{"time": s.time, "position": list(s.position)} for s in self.steps],
             "saturated_ticks": self.saturated_ticks,
+            "aborted_swings": self.aborted_swings,
         }
 
 
@@ -460,6 +464,7 @@ def simulate_push_recovery(
         logs=data,
         final_state=finals,
         planes=planes,
+        aborted_swings=int(adj_state.aborted),
     )
 
 

@@ -48,6 +48,8 @@ __all__ = [
     "landing_offset",
     "lateral_params",
     "plane_step_limits",
+    "swing_may_abort",
+    "touchdown_now",
     "trigger_dcm",
 ]
 
@@ -150,10 +152,13 @@ class AdjusterState:
             at the update ticks [s].
         saturated_ticks: ticks at which u* was saturated so far (for
             classifying a recovery as "ankle" or "hip").
-        swing: 1 while a swing is under way, else 0.
-        touchdown_time: when the current swing lands [s].
+        swing: 1 while a swing is under way (the foot is up), else 0.
+        touchdown_time: the earliest touchdown of the current swing, lift-off
+            + ``swing_time`` [s] (it lands then, or later, or is aborted, see
+            :func:`adjuster_update`).
         steps: touchdowns so far.
         last_touchdown: time of the latest touchdown [s] (NaN before any).
+        aborted: swings that ended without a touchdown so far.
         stance: world position of the stance ankle per plane [m], shape (k, ...).
         sign: world axis = sign · stance-frame axis per plane, shape (k, ...).
         previous_dcm: zeta per plane at the previous tick, in the current
@@ -166,11 +171,12 @@ class AdjusterState:
     touchdown_time: object
     steps: object
     last_touchdown: object
+    aborted: object
     stance: object
     sign: object
     previous_dcm: object
 
-    SCALARS = 6
+    SCALARS = 7
 
     def to_vector(self) -> np.ndarray:
         head = [
@@ -180,6 +186,7 @@ class AdjusterState:
             self.touchdown_time,
             self.steps,
             self.last_touchdown,
+            self.aborted,
         ]
         tail = [
             v
@@ -219,13 +226,44 @@ class AdjusterState:
         stance = np.asarray(stance, dtype=float)
         sign = np.asarray(sign, float)
         return cls(
-            0.0, 0.0, 0.0, math.inf, 0.0, math.nan, stance, sign, np.full_like(stance, np.nan)
+            0.0,
+            0.0,
+            0.0,
+            math.inf,
+            0.0,
+            math.nan,
+            0.0,
+            stance,
+            sign,
+            np.full_like(stance, np.nan),
         )
 
 
-def touchdown_now(state: AdjusterState, t):
-    """True where a swing is under way and its touchdown time has come."""
+def swing_may_abort(stepping: SteppingParams) -> bool:
+    """Whether a swing may wait or be aborted (``stepping.abort_swing`` with the
+    ``"capture"`` trigger and ``capture_horizon`` > 0); else a swing lands at
+    lift-off + ``swing_time``, always."""
+    return stepping.trigger == "capture" and stepping.abort_swing and stepping.capture_horizon > 0
+
+
+def _swing_due(state: AdjusterState, t):
     return (np.asarray(state.swing) > 0.5) & (t >= np.asarray(state.touchdown_time) - _TIME_EPS)
+
+
+def touchdown_now(state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None):
+    """True where a swing lands at this tick (floats or arrays of cases).
+
+    A swing is under way and ``swing_time`` has passed since lift-off; where
+    :func:`swing_may_abort` (``stepping`` given), also the DCM itself (no
+    look-ahead) is outside the 0-step capture region (``dcm_outside``, any
+    plane). This is the landing decision of :func:`adjuster_update`.
+    """
+    due = _swing_due(state, t)
+    if stepping is None or not swing_may_abort(stepping):
+        return due
+    if dcm_outside is None:
+        raise ParameterError("dcm_outside", None, "a bool (or array) with stepping.abort_swing")
+    return due & np.asarray(dcm_outside, dtype=bool)
 
 
 def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
@@ -258,21 +296,29 @@ def adjuster_update(
     offsets,
     mirror,
     dcm=None,
+    dcm_outside=None,
 ) -> AdjusterState:
     """One update tick of the adjuster (floats or arrays of cases).
 
     In order: (1) the saturation timer advances by ``update_period`` while
-    ``saturated`` and resets otherwise; (2) if a swing's touchdown time has
-    come, the stance ankle moves by sign · ``offsets`` (the landing law's output
-    at this tick, in each plane's frame), planes with ``mirror`` flip sign, the
-    step is counted and the timer resets; (3) otherwise, with no swing under way
-    and fewer than ``max_steps`` steps, the trigger — ``"saturation"``: the timer
-    reached ``saturation_time``; ``"capture"``: ``outside_capture`` — starts a
-    swing that lands ``swing_time`` later.
+    ``saturated`` and resets otherwise; (2) if a swing lands at this tick
+    (:func:`touchdown_now`), the stance ankle moves by sign · ``offsets`` (the
+    landing law's output at this tick, in each plane's frame), planes with
+    ``mirror`` flip sign, the step is counted and the timer resets; (3) where a
+    swing may abort (:func:`swing_may_abort`) and is due but does not land: it
+    stays up while ``outside_capture`` (the look-ahead DCM) holds, else it is
+    aborted (no step, stance unchanged, ``aborted`` counts it); (4) otherwise,
+    with no swing under way and fewer than ``max_steps`` steps, the trigger —
+    ``"saturation"``: the timer reached ``saturation_time``; ``"capture"``:
+    ``outside_capture`` — lifts the swing foot off; it is due ``swing_time``
+    later (where swings may not abort, it lands then).
 
     Args:
         saturated: u* clipped at this tick (any plane, any component).
-        outside_capture: the DCM is outside the 0-step capture region (any plane).
+        outside_capture: the DCM the trigger tests (:func:`trigger_dcm`) is
+            outside the 0-step capture region (any plane).
+        dcm_outside: the DCM itself is outside it (any plane); needed where
+            :func:`swing_may_abort`, else unused.
         offsets: landing offsets per plane, shape (k, ...).
         mirror: per plane, whether a touchdown mirrors the frame (lateral).
         dcm: zeta per plane at this tick, shape (k, ...), kept as
@@ -283,7 +329,11 @@ def adjuster_update(
     saturated = np.asarray(saturated, dtype=bool)
     sat_time = np.where(saturated, np.asarray(state.saturated_time) + period, 0.0)
     sat_ticks = np.asarray(state.saturated_ticks) + saturated
-    land = touchdown_now(state, t)
+    land = touchdown_now(state, t, stepping, dcm_outside)
+    if swing_may_abort(stepping):
+        abort = _swing_due(state, t) & ~land & ~np.asarray(outside_capture, dtype=bool)
+    else:
+        abort = np.zeros_like(land)
     stance = np.asarray(state.stance, dtype=float)
     sign = np.asarray(state.sign, dtype=float)
     offsets = np.asarray(offsets, dtype=float)
@@ -296,7 +346,8 @@ def adjuster_update(
         z = np.asarray(dcm, dtype=float)
         prev = np.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
     steps = np.asarray(state.steps) + land
-    swing = np.where(land, 0.0, state.swing)
+    swing = np.where(land | abort, 0.0, state.swing)
+    aborted = np.asarray(state.aborted) + abort
     sat_time = np.where(land, 0.0, sat_time)
     last = np.where(land, t, state.last_touchdown)
     if stepping.trigger == "saturation":
@@ -306,7 +357,9 @@ def adjuster_update(
     start = ~land & (swing < 0.5) & trig & (steps < stepping.max_steps)
     swing = np.where(start, 1.0, swing)
     td = np.where(start, t + stepping.swing_time, state.touchdown_time)
-    return AdjusterState(sat_time, sat_ticks, swing, td, steps, last, new_stance, new_sign, prev)
+    return AdjusterState(
+        sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
+    )
 
 
 class SwingFootAdjuster(LeafSystem):
@@ -361,8 +414,14 @@ class SwingFootAdjuster(LeafSystem):
       ``stepping.capture_horizon`` > 0, the DCM looked ahead with its measured
       rate (:func:`trigger_dcm`).
 
-    A triggered swing lands ``swing_time`` later at the law's value at that
-    instant (the DCM is measured through the swing). At most ``max_steps``.
+    A triggered swing (``step_request`` = 1 from lift-off) lands
+    ``swing_time`` later at the law's value at that instant (the DCM is
+    measured through the swing). With ``stepping.abort_swing`` and
+    ``capture_horizon`` > 0 the look-ahead only lifts the foot: from
+    ``swing_time`` after lift-off it lands at the first tick the DCM itself is
+    outside the region, stays up while the look-ahead DCM is, and is aborted
+    (``step_request`` falls, no step) otherwise (:func:`adjuster_update`). At
+    most ``max_steps``.
     """
 
     def __init__(
@@ -496,12 +555,17 @@ class SwingFootAdjuster(LeafSystem):
     def _current_offsets(self, context):
         return self.offsets(*self._inputs(context))
 
+    def _outside(self, zeta) -> bool:
+        """Whether zeta (one per plane) is outside its capture region in any plane."""
+        return bool(np.any((zeta < self._capture[:, 0]) | (zeta > self._capture[:, 1])))
+
+    def _zeta(self, context) -> np.ndarray:
+        return np.asarray(self._dcm.Eval(context)).reshape(self._k, 2)[:, 0]
+
     def _update(self, context, state):
         s = self.get_state(context)
-        dcm = np.asarray(self._dcm.Eval(context)).reshape(self._k, 2)
-        zeta = dcm[:, 0]
-        z = trigger_dcm(self._stepping, s, zeta)
-        outside = np.any((z < self._capture[:, 0]) | (z > self._capture[:, 1]))
+        zeta = self._zeta(context)
+        outside = self._outside(trigger_dcm(self._stepping, s, zeta))
         saturated = is_saturated(self._u.Eval(context), self._u_star.Eval(context))
         new = adjuster_update(
             self._stepping,
@@ -512,6 +576,7 @@ class SwingFootAdjuster(LeafSystem):
             offsets=self._current_offsets(context),
             mirror=self._mirror,
             dcm=zeta,
+            dcm_outside=self._outside(zeta),
         )
         state.get_mutable_discrete_state(self._state_index).SetFromVector(new.to_vector())
 
@@ -535,7 +600,9 @@ class SwingFootAdjuster(LeafSystem):
 
     def _calc_touchdown(self, context, output, i):
         s = self.get_state(context)
-        now = bool(touchdown_now(s, context.get_time()))
+        now = bool(
+            touchdown_now(s, context.get_time(), self._stepping, self._outside(self._zeta(context)))
+        )
         offset = self._current_offsets(context)[i] if now else 0.0
         output.SetFromVector([1.0 if now else 0.0, offset, float(self._mirror[i])])
 

@@ -50,4 +50,6 @@ stepping:               # swing-foot adjuster (DCM step strategy)
   min_step_width: 0.1   # never closer to (or through) the stance leg [m]
   update_period: 0.005  # decision / touchdown tick [s]
   max_steps: 4
-  capture_horizon: 0.0   # capture trigger look-ahead before the first step [s]; 0 = the DCM itself
+  capture_horizon: 0.2   # capture trigger look-ahead before the first step [s]; 0 = the DCM itself
+  abort_swing: true      # the look-ahead only lifts the foot: it lands (>= swing_time after lift-off)
+                         # once the DCM itself is outside, waits while the look-ahead is, else aborts

@@ -85,10 +85,15 @@ def test_adjuster_update_saturation_trigger_timeline(default_params):
 
 
 def test_adjuster_update_capture_trigger_and_mirror(default_params):
-    """Capture trigger: a swing starts at the first tick with the DCM outside;
-    a lateral touchdown moves the stance by sign·offset and flips the sign."""
+    """Capture trigger without look-ahead (capture_horizon = 0): a swing starts
+    at the first tick with the DCM outside and lands swing_time later; a lateral
+    touchdown moves the stance by sign·offset and flips the sign."""
     st = dataclasses.replace(
-        default_params.stepping, trigger="capture", update_period=0.01, swing_time=0.02
+        default_params.stepping,
+        trigger="capture",
+        update_period=0.01,
+        swing_time=0.02,
+        capture_horizon=0.0,
     )
     s = AdjusterState.initial([0.0, 0.0], [1.0, -1.0])
     s = adjuster_update(
@@ -123,6 +128,8 @@ def test_adjuster_update_capture_trigger_and_mirror(default_params):
         ("max_step_width", 0.05),
         ("update_period", math.nan),
         ("max_steps", -1),
+        ("capture_horizon", -0.1),
+        ("abort_swing", "yes"),
     ],
 )
 def test_stepping_validation_names_the_field(default_params, field, value):
@@ -405,11 +412,14 @@ def test_trigger_dcm_look_ahead_by_hand(default_params):
     zeta + h·(zeta - previous)/period (by hand: 0.20 + 0.1·(0.20 - 0.19)/0.005
     = 0.40); nothing to look back on at the first tick; after a touchdown the
     DCM itself again. adjuster_update keeps the DCM, re-expressed about the new
-    ankle (mirrored in the lateral plane) when a foot lands."""
+    ankle (mirrored in the lateral plane) when a foot lands (abort_swing off:
+    the swing lands swing_time after lift-off)."""
     from drake_lippfm.stepping import trigger_dcm
 
-    st0 = default_params.stepping
-    st = dataclasses.replace(st0, capture_horizon=0.1, update_period=0.005, swing_time=0.01)
+    st0 = dataclasses.replace(default_params.stepping, capture_horizon=0.0)
+    st = dataclasses.replace(
+        st0, capture_horizon=0.1, update_period=0.005, swing_time=0.01, abort_swing=False
+    )
     s = AdjusterState.initial([0.0, 0.0], [1.0, 1.0])
     np.testing.assert_allclose(trigger_dcm(st, s, [0.19, 0.0]), [0.19, 0.0])  # first tick
     s = adjuster_update(
@@ -431,18 +441,24 @@ def test_trigger_dcm_look_ahead_by_hand(default_params):
     np.testing.assert_allclose(trigger_dcm(st, s, [0.5, 0.5]), [0.5, 0.5])
 
 
-def test_look_ahead_trigger_steps_earlier_and_recovers_in_one_step(default_params):
-    """A 0.1 s push at 95 % of Koolen's 1-step + hip bound (Drake Simulator):
-    the plain capture trigger needs more than one step (or falls); with
-    capture_horizon = 0.1 s the swing starts earlier and one step recovers it."""
+@pytest.mark.parametrize("duration, fraction", [(0.1, 0.95), (0.2, 0.92)])
+def test_look_ahead_trigger_steps_earlier_and_recovers_in_one_step(
+    default_params, duration, fraction
+):
+    """Pushes of 0.1 s at 95 % and 0.2 s at 92 % of Koolen's 1-step + hip bound
+    (Drake Simulator): the plain capture trigger (capture_horizon = 0, the old
+    default) needs more than one step (or falls); the shipped look-ahead
+    lift-off (capture_horizon = 0.2 s, abort_swing) lifts the foot earlier and
+    one step recovers it."""
     from drake_lippfm.analysis import capture as cp
 
     p = default_params
     st = p.stepping
+    assert st.capture_horizon > 0 and st.abort_swing
     bound = cp.n_step_dcm_bound(p, 1, st.swing_time, st.max_step_length, with_flywheel=True)
-    push = Push(0.95 * float(cp.push_capture_force(p, 0.1, bound)), 0.1)
-    plain = simulate_push_recovery(p, push=push, duration=4.0)
-    ahead = simulate_push_recovery(_with_stepping(p, capture_horizon=0.1), push=push, duration=4.0)
+    push = Push(fraction * float(cp.push_capture_force(p, duration, bound)), duration)
+    plain = simulate_push_recovery(_with_stepping(p, capture_horizon=0.0), push=push, duration=4.0)
+    ahead = simulate_push_recovery(p, push=push, duration=4.0)
     assert plain.fell or len(plain.steps) > 1
     assert ahead.verdict == "recovered" and len(ahead.steps) == 1
 
@@ -464,3 +480,141 @@ def test_fast_sweep_agrees_with_simulator_look_ahead_trigger(default_params):
     drake = drake_push_recovery(p, np.zeros((12, 4)), max_workers=1, **kw)
     assert np.sum(fast == drake) >= 11, (fast, drake)
     assert len(set(fast.tolist())) >= 2
+
+
+# ----- anticipatory lift-off with abort (stepping.abort_swing) -------------------
+
+
+def _abort_stepping(default_params, **changes):
+    kw = dict(
+        trigger="capture",
+        capture_horizon=0.1,
+        abort_swing=True,
+        update_period=0.01,
+        swing_time=0.03,
+        max_steps=4,
+    )
+    kw.update(changes)
+    return dataclasses.replace(default_params.stepping, **kw)
+
+
+def test_adjuster_update_lift_off_wait_land_abort_by_hand(default_params):
+    """adjuster_update with abort_swing, by hand (ticks of 10 ms, swing_time
+    30 ms). Case A: look-ahead out at 0.01 -> lift-off (due 0.04); at 0.04 the
+    DCM itself is inside but the look-ahead out -> the foot stays up; at 0.05
+    both inside -> aborted (no step, stance unchanged); look-ahead out at 0.06 ->
+    lift-off again (due 0.09); the DCM itself out at 0.09 -> lands there by the
+    offset. Case B: lift-off at 0.01, waits at 0.04, the DCM itself out at 0.06
+    -> lands at 0.06. touchdown_now says the same as the step counter, and one
+    array state over both cases gives the two float timelines."""
+    from drake_lippfm.stepping import touchdown_now
+
+    st = _abort_stepping(default_params)
+    #        t:    0.00   0.01   0.02   0.03   0.04   0.05   0.06   0.07   0.08   0.09
+    look = {"A": [0, 1, 0, 0, 1, 0, 1, 1, 0, 0], "B": [0, 1, 1, 1, 1, 1, 1, 0, 0, 0]}
+    now = {"A": [0, 0, 0, 0, 0, 0, 0, 0, 0, 1], "B": [0, 0, 0, 0, 0, 0, 1, 0, 0, 0]}
+    expected_swing = {"A": [0, 1, 1, 1, 1, 0, 1, 1, 1, 0], "B": [0, 1, 1, 1, 1, 1, 0, 0, 0, 0]}
+    expected_land = {"A": 0.09, "B": 0.06}
+    expected_aborts = {"A": 1, "B": 0}
+    states = {c: AdjusterState.initial([0.0], [1.0]) for c in "AB"}
+    arr = AdjusterState(*[np.array([v, v]) for v in list(dataclasses.astuple(states["A"]))[:7]],
+                        stance=np.zeros((1, 2)), sign=np.ones((1, 2)),
+                        previous_dcm=np.full((1, 2), np.nan))  # fmt: skip
+    for k in range(10):
+        t = 0.01 * k
+        for c in "AB":
+            s = states[c]
+            land = touchdown_now(s, t, st, bool(now[c][k]))
+            new = adjuster_update(
+                st, t, s, saturated=True, outside_capture=bool(look[c][k]),
+                offsets=[0.25], mirror=[False], dcm_outside=bool(now[c][k]),
+            )  # fmt: skip
+            assert bool(land) == (new.steps > s.steps)
+            if land:
+                assert t == pytest.approx(expected_land[c])
+            assert float(new.swing) == expected_swing[c][k], (c, t)
+            states[c] = new
+        arr = adjuster_update(
+            st, t, arr, saturated=[True, True],
+            outside_capture=np.array([look["A"][k], look["B"][k]], bool), offsets=[[0.25, 0.25]],
+            mirror=[False], dcm_outside=np.array([now["A"][k], now["B"][k]], bool),
+        )  # fmt: skip
+        np.testing.assert_array_equal(arr.to_vector().reshape(-1, 2)[:, 0], states["A"].to_vector())
+        np.testing.assert_array_equal(arr.to_vector().reshape(-1, 2)[:, 1], states["B"].to_vector())
+    for c in "AB":
+        s = states[c]
+        assert int(s.steps) == 1 and int(s.aborted) == expected_aborts[c]
+        assert float(s.stance[0]) == pytest.approx(0.25)
+        assert float(s.last_touchdown) == pytest.approx(expected_land[c])
+
+
+def test_abort_swing_changes_nothing_without_look_ahead_or_with_saturation(default_params):
+    """With capture_horizon = 0 (capture trigger) or the saturation trigger,
+    abort_swing on and off give bit-for-bit the same adjuster states on a random
+    input sequence (seed 3): a swing lands swing_time after lift-off, always;
+    and touchdown_now needs no DCM flag there."""
+    from drake_lippfm.stepping import touchdown_now
+
+    rng = np.random.default_rng(3)
+    n = 60
+    look, now, sat = (rng.random((3, n)) < 0.3)
+    for base in (
+        _abort_stepping(default_params, capture_horizon=0.0),
+        _abort_stepping(default_params, trigger="saturation", saturation_time=0.02),
+    ):
+        runs = []
+        for abort in (True, False):
+            st = dataclasses.replace(base, abort_swing=abort)
+            s, out = AdjusterState.initial([0.0], [1.0]), []
+            for k in range(n):
+                t = 0.01 * k
+                assert touchdown_now(s, t, st) == touchdown_now(s, t)
+                s = adjuster_update(
+                    st, t, s, saturated=sat[k], outside_capture=look[k], offsets=[0.1],
+                    mirror=[False], dcm_outside=now[k],
+                )  # fmt: skip
+                out.append(s.to_vector())
+            runs.append(np.array(out))
+        np.testing.assert_array_equal(runs[0], runs[1])
+        assert runs[0][-1, 4] >= 2 and np.all(runs[0][:, 6] == 0)  # steps taken, none aborted
+
+
+def test_hip_region_push_with_aborted_swing_is_still_hip(default_params):
+    """A 0.1 s push at 85 % of the 0-step + hip push bound (Drake Simulator):
+    with the shipped look-ahead the foot lifts off and the swing is aborted
+    (>= 1 aborted swing, 0 steps), and the robot's trajectory and class are
+    those of capture_horizon = 0, which never lifts it (the LIPPFM swing costs
+    nothing)."""
+    from drake_lippfm.analysis import capture as cp
+
+    p = default_params
+    force = 0.85 * float(cp.push_capture_force(p, 0.1, p.foot.toe + cp.flywheel_dcm_margin(p)))
+    push = Push(force, 0.1)
+    ahead = simulate_push_recovery(p, push=push, duration=2.0)
+    plain = simulate_push_recovery(_with_stepping(p, capture_horizon=0.0), push=push, duration=2.0)
+    assert ahead.aborted_swings >= 1 and plain.aborted_swings == 0
+    assert len(ahead.steps) == 0 and ahead.map_class == plain.map_class == "hip"
+    assert np.max(ahead.logs["step_request"]) == 1.0 and np.max(plain.logs["step_request"]) == 0.0
+    np.testing.assert_allclose(ahead.final_state["sagittal"], plain.final_state["sagittal"])
+    np.testing.assert_array_equal(ahead.times, plain.times)
+    np.testing.assert_allclose(ahead.logs["state"], plain.logs["state"], atol=1e-12)
+
+
+def test_fast_sweep_agrees_with_simulator_with_aborted_swings(default_params):
+    """Shipped settings (look-ahead lift-off with abort): on 10 pushes from the
+    hip region to past the one-step limit (seed 11), the fast sweep and the Drake
+    Simulator agree on >= 9 classes; the sample has aborted swings (0 steps)
+    and steps."""
+    from drake_lippfm.analysis import capture as cp
+    from drake_lippfm.analysis.push_map import drake_push_recovery, fast_push_recovery
+
+    p = default_params
+    rng = np.random.default_rng(11)
+    d = rng.uniform(0.08, 0.25, 10)
+    hip = cp.push_capture_force(p, d, p.foot.toe + cp.flywheel_dcm_margin(p))
+    kw = dict(push_force=rng.uniform(0.5, 2.2, 10) * hip, push_duration=d)
+    fast = fast_push_recovery(p, np.zeros((10, 4)), max_workers=1, **kw)
+    drake = drake_push_recovery(p, np.zeros((10, 4)), max_workers=1, **kw)
+    assert np.sum(fast.codes == drake) >= 9, (fast.codes, drake)
+    assert np.any((fast.aborted_swings > 0) & (fast.steps == 0))
+    assert np.any(fast.steps > 0)

@@ -156,7 +156,7 @@ SETTLED_STATE = 1e-3
 def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
-    zeta_at_push_end].
+    zeta_at_push_end, aborted_swings].
 
     Fallen and settled cases are removed from the working arrays at each tick
     (the Simulator stops at a fall; a settled case cannot change class).
@@ -179,6 +179,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         np.full(n, np.inf),
         np.zeros(n),
         np.full(n, np.nan),
+        np.zeros(n),
         np.zeros((1, n)),
         np.ones((1, n)),
         np.full((1, n), np.nan),
@@ -187,6 +188,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
     out_fell = np.zeros(n, dtype=bool)
     out_steps = np.zeros(n)
     out_sat = np.zeros(n)
+    out_aborted = np.zeros(n)
     t_fall = np.full(n, np.nan)
     zeta_end = np.full(n, np.nan)
     out_zeta = np.full(n, np.nan)
@@ -215,6 +217,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
             out_fell[j] = fell[done]
             out_steps[j] = state.steps[done]
             out_sat[j] = state.saturated_ticks[done]
+            out_aborted[j] = state.aborted[done]
             out_zeta[j] = zeta_end[done]
             keep = ~done
             idx = idx[keep]
@@ -240,7 +243,8 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         )
         z_trig = trigger_dcm(st, state, zeta[None, :])[0]
         outside = (z_trig < model.capture[0]) | (z_trig > model.capture[1])
-        land = touchdown_now(state, t)
+        outside_now = (zeta < model.capture[0]) | (zeta > model.capture[1])
+        land = touchdown_now(state, t, st, outside_now)
         state = adjuster_update(
             st,
             t,
@@ -250,6 +254,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
             offsets=offsets[None, :],
             mirror=[False],
             dcm=zeta[None, :],
+            dcm_outside=outside_now,
         )
         if np.any(land):
             xs = dynamics.switch_support(model.c, x, offsets)
@@ -271,7 +276,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
                 t_fall[idx[down]] = t0 + dt
                 fell = fell | down
     code = classify_recovery(out_fell, out_steps, out_sat)
-    return np.column_stack([code, out_fell, out_steps, out_sat, t_fall, out_zeta])
+    return np.column_stack([code, out_fell, out_steps, out_sat, t_fall, out_zeta, out_aborted])
 
 
 def _case_array(initial_states, push_force, push_duration, push_start) -> np.ndarray:
@@ -298,7 +303,8 @@ def _case_array(initial_states, push_force, push_duration, push_start) -> np.nda
 class FastSweepResult:
     """Per-case outcome of a sweep: ``codes`` (see the module doc), ``fell``,
     ``steps``, ``saturated_ticks``, ``fall_time`` [s] (NaN if up) and
-    ``zeta_at_push_end`` (the DCM at the first tick after the push ended [m])."""
+    ``zeta_at_push_end`` (the DCM at the first tick after the push ended [m]),
+    ``aborted_swings`` (swings that ended without a touchdown)."""
 
     codes: np.ndarray
     fell: np.ndarray
@@ -306,6 +312,7 @@ class FastSweepResult:
     saturated_ticks: np.ndarray
     fall_time: np.ndarray
     zeta_at_push_end: np.ndarray
+    aborted_swings: np.ndarray
 
     @property
     def classes(self) -> list[str]:
@@ -360,7 +367,7 @@ def fast_push_recovery(
         map_chunks(
             fn, cases, executor=executor, max_workers=max_workers, chunks=chunks, progress=progress
         )
-    ).reshape(len(cases), 6)
+    ).reshape(len(cases), 7)
     return FastSweepResult(
         codes=rows[:, 0].astype(int),
         fell=rows[:, 1].astype(bool),
@@ -368,6 +375,7 @@ def fast_push_recovery(
         saturated_ticks=rows[:, 3].astype(int),
         fall_time=rows[:, 4],
         zeta_at_push_end=rows[:, 5],
+        aborted_swings=rows[:, 6].astype(int),
     )
 
 

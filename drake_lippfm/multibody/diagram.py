@@ -236,11 +236,21 @@ def MakeMultibodyBalanceDiagram(
 
 
 def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
-    """The LIPPFM stepping diagram's SwingFootAdjuster deciding the steps."""
+    """The LIPPFM stepping diagram's SwingFootAdjuster deciding the steps.
+
+    The multibody swing is a real foot motion that reaches the ground by
+    contact ``step_duration`` after lift-off, so it cannot wait in the air or
+    be aborted as the LIPPFM's massless swing can (``stepping.abort_swing``):
+    the adjuster here lifts off on the DCM itself (``capture_horizon`` = 0) and
+    every lift-off is a step. Its ``steps_taken`` still goes to the sequencer,
+    which cancels a swing whose request falls without a touchdown.
+    """
     from drake_lippfm.stepping import SwingFootAdjuster
 
     m = config.step_trigger_margin
-    stepping = dataclasses.replace(params.stepping, update_period=config.sequencer_period)
+    stepping = dataclasses.replace(
+        params.stepping, update_period=config.sequencer_period, capture_horizon=0.0
+    )
     adj = b.AddNamedSystem(
         "swing_foot_adjuster",
         SwingFootAdjuster(
@@ -256,6 +266,7 @@ def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
     )
     b.Connect(adj.GetOutputPort("step_request"), seq.GetInputPort("step_request"))
     b.Connect(adj.GetOutputPort("landing_position"), seq.GetInputPort("landing_position"))
+    b.Connect(adj.GetOutputPort("steps_taken"), seq.GetInputPort("steps_taken"))
     return adj
 
 

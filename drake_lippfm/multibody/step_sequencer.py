@@ -28,8 +28,8 @@ __all__ = ["PHASES", "StepSequencer", "foot_vertical_forces", "swing_trajectory"
 PHASES = ("stand", "step", "retract")
 _STAND, _STEP, _RETRACT = range(3)
 # Discrete state layout.
-_STANCE, _PHASE, _T0, _X0, _Z0, _X1, _Z1, _DUR, _APEX, _COUNT, _LAND, _REQ = range(12)
-_NSTATE = 12
+_STANCE, _PHASE, _T0, _X0, _Z0, _X1, _Z1, _DUR, _APEX, _COUNT, _LAND, _REQ, _DECIDED = range(13)
+_NSTATE = 13
 
 
 def swing_trajectory(s, x0, z0, x1, z1, duration, apex):
@@ -76,6 +76,7 @@ class StepSequencer(LeafSystem):
         - contact_results
         - step_request (optional)
         - landing_position (optional)
+        - steps_taken (optional)
         output_ports:
         - stance_foot
         - swing_foot_target
@@ -105,7 +106,12 @@ class StepSequencer(LeafSystem):
     LIPPFM-level ``SwingFootAdjuster``) the decision is theirs instead: a step
     starts on a rising edge of ``step_request`` and the swing goes to
     ``landing_position`` (re-read while the request lasts); the swing path,
-    touchdown from contact and the support swap stay here.
+    touchdown from contact and the support swap stay here. With the decider's
+    ``steps_taken`` also connected, a request that falls during the swing
+    without the decider counting a touchdown (an aborted swing, see
+    ``stepping.abort_swing``) cancels the step: unless this foot has already
+    touched down, it returns beside the stance foot (``retract_duration``) and
+    no step is counted.
 
     Ports:
         dcm: [zeta, zeta_dot] relative to the stance ankle [m, m/s].
@@ -115,6 +121,8 @@ class StepSequencer(LeafSystem):
             (optional).
         landing_position: world x where that decision wants the foot [m]
             (optional; needed with ``step_request``).
+        steps_taken: [touchdowns, ...] counted by that decision (optional;
+            only its first entry is read, to tell an abort from a landing).
         stance_foot: [0] left, [1] right.
         swing_foot_target: [x, z, x_dot, z_dot] of the swing ankle (world).
         landing_position: world x of the last planned landing point [m]
@@ -137,6 +145,7 @@ class StepSequencer(LeafSystem):
         )
         self._request = self.DeclareVectorInputPort("step_request", 1)
         self._landing = self.DeclareVectorInputPort("landing_position", 1)
+        self._decided = self.DeclareVectorInputPort("steps_taken", 2)
         x0 = np.zeros(_NSTATE)
         x0[_STANCE] = STANCE_FEET.index(cfg.initial_stance)
         x0[_PHASE] = _STAND
@@ -218,7 +227,14 @@ class StepSequencer(LeafSystem):
         external = self._request.HasValue(context)
         request = external and self._request.Eval(context)[0] > 0.5
         rising = request and x[_REQ] < 0.5
+        falling = external and not request and x[_REQ] > 0.5
         x[_REQ] = 1.0 if request else 0.0
+        decided = self._decided.Eval(context)[0] if self._decided.HasValue(context) else None
+        if rising and decided is not None:
+            x[_DECIDED] = decided
+        if x[_PHASE] == _STEP and falling and decided is not None and decided <= x[_DECIDED]:
+            # The decider ended the swing without a touchdown: cancel the step.
+            self._hold_beside(x, t, feet, cfg.retract_duration)
         if x[_PHASE] == _STEP:
             if s >= cfg.min_swing_fraction:
                 fz = foot_vertical_forces(self._contact.Eval(context), self._feet_bodies)
