@@ -12,9 +12,10 @@ Prints, for each robot:
    the largest rectangular push recovered with at most one step against the
    push that Koolen's 1-step bound plus the flywheel margin allows
    (:func:`~drake_lippfm.analysis.capture.push_capture_force`), and, as a
-   diagnostic, against the same bound with the swing starting at the measured
-   trigger time instead of at the push's start (the "delay-adjusted" bound:
-   ``n_step_dcm_bound(params, 1, swing_time + t_trigger, ...)``).
+   diagnostic, against the same bound with the swing lasting from the push's
+   start to the measured touchdown t_td (the "delay-adjusted" bound:
+   ``n_step_dcm_bound(params, 1, t_td, ...)``; t_td = lift-off + swing_time
+   unless the swing waited for the DCM, see ``stepping.abort_swing``).
 
 Run: ``PYTHONPATH=. python benchmarks/controller_fraction.py [--json]``.
 """
@@ -110,11 +111,12 @@ def _push_recovery_module():
         return None
 
 
-def one_step_rows(params, durations, tolerance, triggers=None, horizons=None):
+def one_step_rows(params, durations, tolerance, triggers=None, horizons=None, aborts=None):
     """Largest push (force of each duration) recovered with <= 1 step, by bisection,
     for each step trigger in ``triggers`` (None: the robot's own) and, for the
-    capture trigger, each ``stepping.capture_horizon`` in ``horizons`` (None: the
-    robot's own)."""
+    capture trigger, each ``stepping.capture_horizon`` in ``horizons`` and each
+    ``stepping.abort_swing`` in ``aborts`` (None: the robot's own; with h = 0
+    only the robot's own, abort_swing has no effect there)."""
     mod = _push_recovery_module()
     stepping = getattr(params, "stepping", None)
     if mod is None or stepping is None:
@@ -123,9 +125,31 @@ def one_step_rows(params, durations, tolerance, triggers=None, horizons=None):
     for trigger in triggers or [stepping.trigger]:
         hs = horizons if trigger == "capture" and horizons else [stepping.capture_horizon]
         for h in hs:
-            st = dataclasses.replace(stepping, trigger=trigger, capture_horizon=h)
-            rows += _one_step_rows(mod, params.replace(stepping=st), durations, tolerance)
+            ab = aborts if trigger == "capture" and h > 0 and aborts else [stepping.abort_swing]
+            for a in ab:
+                st = dataclasses.replace(
+                    stepping, trigger=trigger, capture_horizon=h, abort_swing=a
+                )
+                rows += _one_step_rows(mod, params.replace(stepping=st), durations, tolerance)
     return rows
+
+
+def _lift_off(result, t_td):
+    """Time of the lift-off (rising edge of step_request) of the swing that
+    landed at t_td [s] (NaN without a touchdown)."""
+    import numpy as np
+
+    if not np.isfinite(t_td):
+        return float("nan")
+    up = result.logs["step_request"][:, 0] > 0.5
+    t = result.times
+    rising = np.nonzero(up[1:] & ~up[:-1])[0] + 1
+    if up[0]:
+        rising = np.concatenate([[0], rising])
+    # the last sample before the rising edge is the update tick that lifted off
+    ticks = t[np.maximum(rising - 1, 0)]
+    before = ticks[ticks <= t_td + 1e-9]
+    return float(before[-1]) if len(before) else float("nan")
 
 
 def _one_step_rows(mod, params, durations, tolerance):
@@ -153,18 +177,12 @@ def _one_step_rows(mod, params, durations, tolerance):
             good, _ = ok(mid)
             n += 1
             lo, hi = (mid, hi) if good else (lo, mid)
-        # Diagnostic: Koolen's bound with the swing starting at the measured
-        # trigger (touchdown - swing_time of the largest recovered push), not
-        # at the push's start.
+        # Diagnostic: Koolen's bound with the swing lasting from the push's
+        # start to the measured touchdown of the largest recovered push.
         best = run(lo)
-        t_trigger = best.steps[0].time - stepping.swing_time if best.steps else float("nan")
-        delayed = cp.n_step_dcm_bound(
-            params,
-            1,
-            stepping.swing_time + t_trigger,
-            stepping.max_step_length,
-            with_flywheel=True,
-        )
+        t_td = best.steps[0].time if best.steps else float("nan")
+        t_trigger = _lift_off(best, t_td)
+        delayed = cp.n_step_dcm_bound(params, 1, t_td, stepping.max_step_length, with_flywheel=True)
         delayed_force = float(cp.push_capture_force(params, duration, delayed))
         rows.append(
             {
@@ -172,6 +190,8 @@ def _one_step_rows(mod, params, durations, tolerance):
                 "push_duration": duration,
                 "koolen_1_step_plus_hip_force": koolen,
                 "trigger_time": t_trigger,
+                "touchdown_time": t_td,
+                "aborted_swings_at_largest": best.aborted_swings,
                 "delay_adjusted_bound_force": delayed_force,
                 "delay_adjusted_fraction": lo / delayed_force,
                 "zero_step_plus_hip_force": zero,
@@ -184,6 +204,7 @@ def _one_step_rows(mod, params, durations, tolerance):
                 "max_step_length": stepping.max_step_length,
                 "trigger": getattr(stepping, "trigger", "?"),
                 "capture_horizon": stepping.capture_horizon,
+                "abort_swing": stepping.abort_swing,
             }
         )
     return rows
@@ -207,6 +228,13 @@ def main(argv=None):
         default=None,
         help="stepping.capture_horizon values to compare with the capture trigger [s]",
     )
+    ap.add_argument(
+        "--abort-swing",
+        nargs="+",
+        choices=("true", "false"),
+        default=None,
+        help="stepping.abort_swing values to compare (capture trigger, h > 0)",
+    )
     ap.add_argument("--skip-zero-step", action="store_true", help="only the one-step rows")
     ap.add_argument("--json", action="store_true", help="print a JSON summary only")
     args = ap.parse_args(argv)
@@ -217,7 +245,10 @@ def main(argv=None):
             report["zero_step"] += zero_step_rows(p, args.tolerance)
             report["omega_claims"][p.name] = omega_comparison(p)
             report["zero_step_push"] += zero_step_push_rows(p, args.zero_step_durations, 0.005)
-        rows = one_step_rows(p, args.push_durations, 0.005, args.triggers, args.capture_horizons)
+        aborts = None if args.abort_swing is None else [a == "true" for a in args.abort_swing]
+        rows = one_step_rows(
+            p, args.push_durations, 0.005, args.triggers, args.capture_horizons, aborts
+        )
         report["one_step"] = None if rows is None else (report["one_step"] or []) + rows
     if args.json:
         print(json.dumps(report, indent=2))
@@ -248,18 +279,19 @@ def main(argv=None):
         print("  (not measured: drake_lippfm.push_recovery / params.stepping not in this tree)")
     else:
         print(
-            f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'T [s]':>6}{'bound F [N]':>12}"
+            f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'T [s]':>6}{'bound F [N]':>12}"
             f"{'0-step F':>10}"
-            f"{'LQR+step F':>11}{'fraction':>9}{'steps':>6}{'trigger':>8}"
+            f"{'LQR+step F':>11}{'fraction':>9}{'steps':>6}{'lift':>7}{'land':>7}"
             f"{'delayed F':>10}{'fraction':>9}{'s':>6}"
         )
         for r in report["one_step"]:
             print(
                 f"{r['robot']:<20}{r['trigger']:<11}{r['capture_horizon']:>6.2f}"
+                f"{'yes' if r['abort_swing'] else 'no':>6}"
                 f"{r['push_duration']:>6.2f}"
                 f"{r['koolen_1_step_plus_hip_force']:>12.1f}{r['zero_step_plus_hip_force']:>10.1f}"
                 f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.1f}%"
-                f"{r['steps_at_largest']:>6d}{r['trigger_time']:>8.3f}"
+                f"{r['steps_at_largest']:>6d}{r['trigger_time']:>7.3f}{r['touchdown_time']:>7.3f}"
                 f"{r['delay_adjusted_bound_force']:>10.1f}"
                 f"{100 * r['delay_adjusted_fraction']:>8.1f}%"
                 f"{r['seconds']:>6.1f}"

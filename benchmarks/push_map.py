@@ -54,8 +54,9 @@ def main() -> None:
     # --- random initial states ---
     x0 = np.column_stack([rng.uniform(*theta, args.cases), rng.uniform(*rate, args.cases)])
     t0 = time.perf_counter()
-    fast = fast_push_recovery(params, x0, duration=args.duration).codes
+    res = fast_push_recovery(params, x0, duration=args.duration)
     t_fast = time.perf_counter() - t0
+    fast, aborted = res.codes, [int(np.sum(res.aborted_swings > 0))]
     t0 = time.perf_counter()
     drake = drake_push_recovery(params, x0, duration=args.duration)
     t_drake = time.perf_counter() - t0
@@ -66,10 +67,12 @@ def main() -> None:
     dur = rng.uniform(0.05, 0.4, args.cases)
     zeros = np.zeros((args.cases, 4))
     t0 = time.perf_counter()
-    fast_p = fast_push_recovery(
+    res = fast_push_recovery(
         params, zeros, push_force=force, push_duration=dur, duration=args.duration
-    ).codes
+    )
     t_fast_p = time.perf_counter() - t0
+    fast_p = res.codes
+    aborted.append(int(np.sum(res.aborted_swings > 0)))
     t0 = time.perf_counter()
     drake_p = drake_push_recovery(
         params, zeros, push_force=force, push_duration=dur, duration=args.duration
@@ -88,11 +91,12 @@ def main() -> None:
         f"{'per case (grid)':28s}{per_fast_grid * 1e3:13.3f} ms"
         f"{rows[0][4] / args.cases * 1e3:15.2f} ms"
     )
-    for kind, f, d, tf, td in rows:
+    for (kind, f, d, tf, td), n_abort in zip(rows, aborted, strict=True):
         agree = float(np.mean(f == d))
         print(
             f"{kind + f' ({args.cases} random)':28s}{tf:14.2f} s{td:16.2f} s   "
-            f"agreement {100 * agree:.2f} % ({int(np.sum(f != d))} differ)"
+            f"agreement {100 * agree:.2f} % ({int(np.sum(f != d))} differ; "
+            f"{n_abort} cases with an aborted swing)"
         )
     speedup = (rows[0][4] / args.cases) / per_fast_grid
     print()

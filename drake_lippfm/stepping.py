@@ -250,7 +250,9 @@ def _swing_due(state: AdjusterState, t):
     return (np.asarray(state.swing) > 0.5) & (t >= np.asarray(state.touchdown_time) - _TIME_EPS)
 
 
-def touchdown_now(state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None):
+def touchdown_now(
+    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None
+):
     """True where a swing lands at this tick (floats or arrays of cases).
 
     A swing is under way and ``swing_time`` has passed since lift-off; where

@@ -384,3 +384,48 @@ def test_swing_foot_adjuster_decides_the_multibody_step(default_params):
     assert r.verdict == "stepped" and r.steps == 1
     assert 0.1 < r.footsteps[0][2] < 0.6
     assert abs(r.logs["state"][-1, 0]) < 0.01
+
+
+@pytest.mark.parametrize("decided", [0.0, 1.0])
+def test_sequencer_cancels_a_swing_aborted_by_its_decider(biped, default_params, decided):
+    """External decider (step_request, landing_position, steps_taken): a rising
+    request starts a swing; when the request falls while the decider's step count
+    is unchanged (an aborted swing) the sequencer cancels the step — the swing foot
+    goes back beside the stance foot at swing_clearance, stance and step count
+    unchanged; when the count rose (the decider landed) the swing continues."""
+    from pydrake.multibody.plant import ContactResults
+
+    from drake_lippfm.multibody.step_sequencer import PHASES, StepSequencer
+
+    cfg = biped.config
+    seq = StepSequencer(default_params, biped)
+    ctx = seq.CreateDefaultContext()
+    feet = np.array([0.0, biped.ankle_height, 0.05, biped.ankle_height + 0.03])
+    seq.GetInputPort("dcm").FixValue(ctx, [0.0, 0.0])
+    seq.GetInputPort("feet").FixValue(ctx, feet)
+    seq.GetInputPort("contact_results").FixValue(ctx, ContactResults())
+    seq.GetInputPort("landing_position").FixValue(ctx, [0.4])
+    request = seq.GetInputPort("step_request").FixValue(ctx, [1.0])
+    count = seq.GetInputPort("steps_taken").FixValue(ctx, [0.0, math.nan])
+
+    def tick(t):
+        ctx.SetTime(t)
+        ctx.SetDiscreteState(seq.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().value())
+        return ctx.get_discrete_state_vector().value()
+
+    x = tick(0.0)
+    assert PHASES[int(x[1])] == "step"
+    request.GetMutableData().set_value([0.0])
+    count.GetMutableData().set_value([decided, 0.05])
+    x = tick(0.06)
+    stance = cfg.initial_stance
+    if decided:
+        assert PHASES[int(x[1])] == "step"
+        return
+    assert PHASES[int(x[1])] == "retract"
+    ctx.SetTime(0.06 + cfg.retract_duration)
+    target = seq.GetOutputPort("swing_foot_target").Eval(ctx)
+    stance_x = feet[0] if stance == "left" else feet[2]
+    np.testing.assert_allclose(target[:2], [stance_x, biped.ankle_height + cfg.swing_clearance])
+    assert seq.GetOutputPort("step_count").Eval(ctx)[0] == 0.0
+    assert seq.GetOutputPort("stance_foot").Eval(ctx)[0] == ("left", "right").index(stance)

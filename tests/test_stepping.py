@@ -557,7 +557,7 @@ def test_abort_swing_changes_nothing_without_look_ahead_or_with_saturation(defau
 
     rng = np.random.default_rng(3)
     n = 60
-    look, now, sat = (rng.random((3, n)) < 0.3)
+    look, now, sat = rng.random((3, n)) < 0.3
     for base in (
         _abort_stepping(default_params, capture_horizon=0.0),
         _abort_stepping(default_params, trigger="saturation", saturation_time=0.02),
