@@ -153,8 +153,11 @@ def test_shipped_robots_have_a_stepping_group(shipped_params):
         "max_step_length",
         "max_step_width",
         "min_step_width",
+        "capture_horizon",
+        "abort_swing",
     }
     assert shipped_params.stepping.kp == raw["stepping"]["kp"]
+    assert shipped_params.stepping.abort_swing is raw["stepping"]["abort_swing"]
 
 
 # ----- the support switch ------------------------------------------------------
