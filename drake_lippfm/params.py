@@ -202,8 +202,9 @@ class SteppingParams:
         max_steps: steps allowed in one recovery; after that the robot only
             balances.
         capture_horizon: look-ahead of the ``"capture"`` trigger before the
-            first step [s]. 0 (default): the trigger tests the DCM itself. > 0:
-            it tests zeta + capture_horizon·(measured DCM rate), the rate being
+            first step [s]. 0: the trigger tests the DCM itself. > 0 (default
+            0.2, as in both shipped YAMLs; docs/stepping.md explains the
+            choice): it tests zeta + capture_horizon·(measured DCM rate), the rate being
             the DCM's change over the last update period (so it includes a
             push the estimator does not know of). Without ``abort_swing`` a
             swing it starts always lands, so it also steps on pushes the hip
@@ -232,7 +233,7 @@ class SteppingParams:
     min_step_width: float = 0.1
     update_period: float = 0.005
     max_steps: int = 4
-    capture_horizon: float = 0.0
+    capture_horizon: float = 0.2
     abort_swing: bool = True
 
 
