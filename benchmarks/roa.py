@@ -1,5 +1,6 @@
-"""Region-of-attraction certificates on the default robot: areas, Simulator
-soundness (1000 samples per certificate) and tightness; writes
+"""Region-of-attraction certificates on the default robot (the four quadratic
+ones and the reach certificate): areas, Simulator soundness (1000 samples per
+certificate) and tightness; writes
 docs/figures/roa_certificates.png and docs/figures/roa_on_push_map.png.
 
 Run: PYTHONPATH=. python benchmarks/roa.py [--quick]
@@ -10,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+from drake_lippfm.analysis.reach import ReachOptions
 from drake_lippfm.analysis.roa import RoaOptions, roa_report
 from drake_lippfm.params import load_params
 
@@ -27,6 +29,7 @@ def main() -> None:
         seed=0,
         grid=61 if quick else 161,
         drake=not quick,
+        reach=ReachOptions(depth=2, time_step=1e-3) if quick else ReachOptions(),
         figure_path=fig,
         push_map_figure_path=fig.with_name("roa_on_push_map.png"),
     )
@@ -42,6 +45,8 @@ def main() -> None:
             f"{name:>20} {c['certified_area']:9.4f} {100 * c['tightness']:9.1f}% "
             f"{c['unsound']:>4}/{c['samples']:<4} {c['seconds']:8.1f}"
         )
+    if "reach_gain" in report:
+        print(f"reach certificate gain over the saturated ellipse: {report['reach_gain']:.2f}x")
     gain = report["saturation_gain"]
     print(f"saturation-aware gain over the unsaturated-region level set: {gain:.1f}x")
     if "candidate_gain" in report:

@@ -84,6 +84,15 @@ class LqrDesign:
     short_side_row: np.ndarray | None = None
     short_side_sign: float = 0.0
 
+    def without_short_side(self) -> LqrDesign:
+        """The same design with the short-side term removed: the plain law
+        u* = u_ff - K e (what the region-of-attraction certificates model)."""
+        import dataclasses
+
+        return dataclasses.replace(
+            self, short_side_gain=None, short_side_row=None, short_side_sign=0.0
+        )
+
 
 def unsaturated_command(lqr: LqrDesign, error, feedforward=(0.0, 0.0)):
     """u* = [tau_a*, tau_w*] of :class:`BalanceController` before any saturation

@@ -1,4 +1,4 @@
-"""Shared fixtures: the two shipped robots."""
+"""Shared fixtures: the two shipped robots, and a quick saturated-loop certificate."""
 
 import pytest
 
@@ -15,3 +15,15 @@ def default_params():
 @pytest.fixture(scope="session", params=SHIPPED)
 def shipped_params(request):
     return load_params(request.param)
+
+
+@pytest.fixture(scope="session")
+def saturated_certificate():
+    """The saturation-aware SOS certificate of the default robot's plain LQR loop,
+    with few alternation steps (shared by the ROA and reach tests: ~10 s)."""
+    from drake_lippfm.analysis.roa import RoaOptions, certify_saturated_loop
+    from drake_lippfm.control import DesignBalanceController
+
+    params = load_params("default")
+    lqr = DesignBalanceController(params).without_short_side()
+    return certify_saturated_loop(params, lqr, RoaOptions(iterations=3, bisection_steps=6))

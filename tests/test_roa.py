@@ -15,7 +15,6 @@ from drake_lippfm.analysis.polynomial import (
 )
 from drake_lippfm.analysis.roa import (
     RoaOptions,
-    certify_saturated_loop,
     certify_unsaturated_region,
     check_certificate,
     grid_area,
@@ -27,13 +26,9 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.params import load_params
 
 PARAMS = load_params("default")
-LQR = DesignBalanceController(PARAMS)
+# The certificates model the plain law u = sat(-K x) (no short-side term).
+LQR = DesignBalanceController(PARAMS).without_short_side()
 FAST = RoaOptions(iterations=3, bisection_steps=6)
-
-
-@pytest.fixture(scope="module")
-def saturated_certificate():
-    return certify_saturated_loop(PARAMS, LQR, FAST)
 
 
 def _eval(exprs, x_vars, x):

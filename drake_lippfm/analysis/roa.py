@@ -26,6 +26,16 @@ plain statement of what it proves (:attr:`QuadraticCertificate.proven_for`):
     set kept inside the hip range (so the hip stop never acts) and inside the
     fall angle, and its shape improved by the alternation. Sound for the true
     saturated loop with true sin.
+``reach``
+    Not quadratic: boxes of the (theta_a, theta_a_dot) plane from which every
+    trajectory provably enters ``saturated`` (a tube bound around simulated
+    trajectories, :mod:`drake_lippfm.analysis.reach`). Sound for the true
+    saturated loop with true sin, in the plane theta_w = theta_w_dot = 0.
+
+All four speak about the plain law ``u = sat(-K x)`` of the ``four_state``
+LQR: the controller's optional short-side term (``controller.Q_short_side``)
+is removed for the analysis (:meth:`~drake_lippfm.control.LqrDesign.without_short_side`),
+in the certificates and in the Simulator loop that checks them alike.
 
 The alternation (bilinear SOS, Jarvis-Wloszek et al. 2003; Tedrake,
 *Underactuated Robotics* ch. 9) repeats: (a) fix ``P`` and find S-procedure
@@ -76,6 +86,7 @@ from drake_lippfm.analysis.polynomial import (
     symbolic_dynamics,
     taylor_sin,
 )
+from drake_lippfm.analysis.reach import ReachCertificate, ReachOptions, certify_reach
 from drake_lippfm.control import DesignBalanceController, LqrDesign
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.params import RobotParams
@@ -105,7 +116,7 @@ __all__ = [
 #: Indices of (theta_a, theta_a_dot) in the state: the plane where areas are measured.
 PLANE_INDICES = (0, 2)
 
-CERTIFICATE_NAMES = ("drake_default", "drake_improved", "unsaturated_region", "saturated")
+CERTIFICATE_NAMES = ("drake_default", "drake_improved", "unsaturated_region", "saturated", "reach")
 
 
 @dataclass(frozen=True)
@@ -254,6 +265,14 @@ class RoaResult:
         """Area ratio saturated / unsaturated_region."""
         c = self.certificates
         return c["saturated"].plane_area / c["unsaturated_region"].plane_area
+
+    @property
+    def reach_gain(self) -> float | None:
+        """Area ratio reach / saturated (None without a reach certificate)."""
+        c = self.certificates
+        if "reach" not in c:
+            return None
+        return c["reach"].plane_area / c["saturated"].plane_area
 
 
 # --------------------------------------------------------------------------- SOS machinery
@@ -532,23 +551,39 @@ def compute_regions_of_attraction(
     *,
     lqr: LqrDesign | None = None,
     drake: bool = True,
+    reach: ReachOptions | None = None,
+    executor=None,
+    max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> RoaResult:
-    """All four certificates of the module docstring for ``params``' LQR loop.
+    """The certificates of the module docstring for ``params``' LQR loop
+    (its short-side term removed).
 
     ``drake=False`` skips the two Drake ``RegionOfAttraction`` runs on the
-    unsaturated surrogate (the slow part: about a minute each).
-    ``progress(n)`` is called after each alternation step (at most
-    ``2·options.iterations`` in all).
+    unsaturated surrogate (the slow part: about a minute each). ``reach``
+    (None: skipped) adds the reach certificate into ``saturated``, its tubes
+    run on ``executor``. ``progress(n)`` is called after each alternation
+    step (at most ``2·options.iterations`` in all) and each chunk of tubes.
     """
     opts = (RoaOptions() if options is None else options).validate()
     params.validate()
     lqr = DesignBalanceController(params, design="four_state") if lqr is None else lqr
     if lqr.K.shape != (2, 4) or lqr.S.shape != (4, 4):
         raise ParameterError("controller.design", lqr.design, "'four_state'")
+    lqr = lqr.without_short_side()
     out = RoaResult(params, lqr, opts)
     out.certificates["unsaturated_region"] = certify_unsaturated_region(params, lqr, opts)
     out.certificates["saturated"] = certify_saturated_loop(params, lqr, opts, progress=progress)
+    if reach is not None:
+        out.certificates["reach"] = certify_reach(
+            params,
+            lqr,
+            out.certificates["saturated"],
+            reach,
+            executor=executor,
+            max_workers=max_workers,
+            progress=progress,
+        )
     if not drake:
         return out
     out.certificates["drake_default"] = drake_region_of_attraction(params, lqr, opts.taylor_order)
@@ -782,9 +817,24 @@ def check_certificate(
 
 
 def _draw_certificates(ax, certificates, colors=("C0", "C1", "C2", "C3", "C4")):
+    from matplotlib.collections import PolyCollection
+
     t = np.linspace(0, 2 * math.pi, 400)
     circle = np.stack([np.cos(t), np.sin(t)])
     for cert, color in zip(certificates, colors, strict=False):
+        if isinstance(cert, ReachCertificate):
+            b = cert.boxes
+            verts = np.stack([b[:, [0, 2]], b[:, [1, 2]], b[:, [1, 3]], b[:, [0, 3]]], axis=1)
+            ax.add_collection(
+                PolyCollection(
+                    verts,
+                    facecolors=color,
+                    edgecolors="none",
+                    alpha=0.45,
+                    label=f"{cert.name} ({cert.plane_area:.3f})",
+                )
+            )
+            continue
         L = np.linalg.cholesky(cert.plane_matrix / cert.rho)
         pts = np.linalg.solve(L.T, circle)
         ax.plot(pts[0], pts[1], color=color, lw=2, label=f"{cert.name} ({cert.plane_area:.3f})")
@@ -852,6 +902,7 @@ def roa_report(
     seed: int = 0,
     grid: int = 121,
     drake: bool = True,
+    reach: ReachOptions | None = None,
     figure_path=None,
     push_map_figure_path=None,
     executor=None,
@@ -865,9 +916,19 @@ def roa_report(
     plane |theta_a| <= fall_angle, |theta_a_dot| <= 3 rad/s; the surrogate ones
     on the unsaturated loop with true sin over |theta_a| <= pi/2, |theta_a_dot| <= 8.
     ``push_map_figure_path`` also draws the saturated certificates over the
-    stepping controller's initial-state push-recovery map.
+    stepping controller's initial-state push-recovery map. ``reach`` (None:
+    skipped) adds the reach certificate (:func:`certify_reach`), checked like
+    the others (its samples all lie in the plane).
     """
-    result = compute_regions_of_attraction(params, options, drake=drake, progress=progress)
+    result = compute_regions_of_attraction(
+        params,
+        options,
+        drake=drake,
+        reach=reach,
+        executor=executor,
+        max_workers=max_workers,
+        progress=progress,
+    )
     lqr = result.lqr
     ta = np.linspace(-params.fall_angle, params.fall_angle, grid)
     td = np.linspace(-3.0, 3.0, grid)
@@ -925,6 +986,8 @@ def roa_report(
         "recoverable_area": {"saturated": areas[True], "unsaturated": areas.get(False)},
         "saturation_gain": result.saturation_gain,
     }
+    if "reach" in result.certificates:
+        out["reach_gain"] = result.reach_gain
     if drake:
         out["candidate_gain"] = result.candidate_gain
     return out

@@ -36,6 +36,18 @@ def register(sub) -> None:
         action="store_true",
         help="skip Drake's RegionOfAttraction on the unsaturated surrogate (slow)",
     )
+    p.add_argument(
+        "--reach-depth",
+        type=int,
+        default=5,
+        help="box refinements of the reach certificate, 0-10 (default 5; -1 skips it)",
+    )
+    p.add_argument(
+        "--reach-time-step",
+        type=float,
+        default=2e-4,
+        help="RK4 step of the reach certificate's tubes [s] (smaller: tighter, slower)",
+    )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--out", default="out/roa", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -45,6 +57,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
+    from drake_lippfm.analysis.reach import ReachOptions
     from drake_lippfm.analysis.roa import RoaOptions, roa_report
     from drake_lippfm.params import load_params
 
@@ -57,11 +70,15 @@ def run(args) -> int:
         raise ValueError(f"--samples = {args.samples} is invalid: allowed an integer >= 1")
     if args.grid < 3:
         raise ValueError(f"--grid = {args.grid} is invalid: allowed an integer >= 3")
+    reach = None
+    if args.reach_depth != -1:
+        reach = ReachOptions(depth=args.reach_depth, time_step=args.reach_time_step).validate()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fig = out / "roa.png"
-    n_cert = 2 if args.no_drake_roa else 4
-    total = 2 * opts.iterations + n_cert * args.samples
+    n_cert = (2 if args.no_drake_roa else 4) + (reach is not None)
+    # The reach certificate's box count is only known as it refines: no total then.
+    total = None if reach else 2 * opts.iterations + n_cert * args.samples
     with tqdm(total=total, desc="roa", unit="step", disable=args.json) as bar:
         summary = roa_report(
             params,
@@ -70,6 +87,7 @@ def run(args) -> int:
             seed=args.seed,
             grid=args.grid,
             drake=not args.no_drake_roa,
+            reach=reach,
             figure_path=fig,
             push_map_figure_path=out / "roa_on_push_map.png",
             max_workers=args.workers,

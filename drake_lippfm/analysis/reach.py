@@ -1,0 +1,541 @@
+r"""Reach certificates: plane boxes whose every trajectory provably enters a
+sound terminal region.
+
+A quadratic certificate ``E = {xᵀ P x <= rho}`` of the saturated loop
+(:func:`drake_lippfm.analysis.roa.certify_saturated_loop`) is invariant and
+inside the region of attraction, but any ellipse is a poor fit to the
+strip-shaped recoverable set (``benchmarks/roa_ellipse_bound.py``: at most
+~42 %). This module certifies more: a box ``B`` of initial states in the
+(theta_a, theta_a_dot) plane (theta_w = theta_w_dot = 0) is in the region of
+attraction if **every** trajectory from ``B`` reaches ``E`` while it never
+meets the fall angle nor the hip stop. That is proven box by box with a
+*discrepancy* (tube) bound around one numerically integrated trajectory
+(matrix-measure discrepancy functions: Fan & Mitra, ATVA 2015; Duggirala et
+al., C2E2, EMSOFT 2013), and boxes that fail are split (four children) up to
+``ReachOptions.depth``.
+
+The bound
+---------
+Let ``y(t)`` be the piecewise-linear interpolant of RK4 samples ``y_k`` of the
+centre (step ``h``) and ``x(t)`` any true trajectory from the box. With the
+weighted norm ``‖e‖ = sqrt(eᵀ P e / rho)`` of the terminal certificate,
+``e = x - y`` obeys
+
+.. math::
+
+    D^+\|e\| \le \mu(t)\,\|e\| + \|\delta(t)\|,\qquad
+    \delta = f(y) - \dot y,
+
+where ``mu(t)`` bounds the logarithmic norm of every Jacobian of the closed
+loop ``f(x) = F(x, sat(-K x))`` on the segment from ``y(t)`` to ``x(t)``
+(mean-value theorem for the Lipschitz ``f``: ``f(x) - f(y) = M (x - y)``
+with ``M`` in the convex hull of the Jacobians on the segment, and the
+logarithmic norm is convex). The Jacobians are
+
+.. math::
+
+    J(c, s_a, s_w) = A_0 + c\,E_0 - B\,\mathrm{diag}(s_a, s_w)\,K,\qquad
+    c = \cos\theta_a,\ s_i \in \{0, 1\},
+
+(:func:`closed_loop_jacobian`; Eq. 1 has no velocity terms, so ``cos
+theta_a`` and the saturation slopes are all that vary), affine in ``c``, so
+over an interval of ``c`` the largest logarithmic norm is at an end. On each
+step the tube ``{segment y_k y_(k+1)} ⊕ ball(r̂)`` — ``r̂`` an a-priori radius
+from the global constants — bounds theta_a (so ``c``), theta_w and both
+commands ``-K x``: only the saturation slopes possible there enter ``mu_k``.
+The defect on a step is at most ``(‖f(y_k) - v‖ + ‖f(y_(k+1)) - v‖ + L_k
+‖y_(k+1) - y_k‖)/2`` with ``v`` the chord's velocity and ``L_k`` the largest
+induced norm of the same Jacobians. Grönwall then gives
+``r_(k+1) = r_k e^{mu_k h} + d_k (e^{mu_k h} - 1)/mu_k``. A box is
+certified at the first step where ``‖y_k‖ + r_k <= 1`` (the whole tube is
+inside ``E``) if at every earlier step the tube kept ``|theta_a| <
+fall_angle`` and ``|theta_w| < hip.angle_limit`` (hip stop inactive, so the
+plant's dynamics are exactly ``f``).
+
+What is proven, and what is not
+-------------------------------
+Proven (up to floating-point rounding, covered by a 1e-12 inflation of every
+defect and a 1e-9 margin on the final test — about six orders of magnitude
+above the rounding of these sums): every state of every returned box recovers
+under the true nonlinear loop with sin, both saturations and the hip stop,
+*given* that ``E`` is sound (it is, for the true sin, by the Taylor bracket of
+:mod:`drake_lippfm.analysis.roa`). The RK4 centre need not be accurate: its
+error is part of the defect. Not covered: anything outside the model (delays,
+noise, parameter errors: :mod:`drake_lippfm.analysis.robustness`), and states
+off the plane theta_w = theta_w_dot = 0 (the boxes are two-dimensional).
+
+Which boxes are *tried* is a heuristic (a coarse simulated recovery map drops
+boxes with no recovering state near them); it changes how much is certified,
+never whether a returned box is sound.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_lippfm import dynamics
+from drake_lippfm.control import LqrDesign
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import RobotParams
+
+__all__ = [
+    "ReachCertificate",
+    "ReachOptions",
+    "TubeResult",
+    "certify_reach",
+    "closed_loop_jacobian",
+    "tube_bound",
+]
+
+#: Saturation slopes (s_a, s_w) of the two torques: 1 = linear, 0 = saturated.
+SLOPES = ((1, 1), (1, 0), (0, 1), (0, 0))
+#: Absolute inflation of every step's defect bound (floating-point rounding).
+DEFECT_INFLATION = 1e-12
+#: Margin of the final "tube inside the terminal region" test.
+TERMINAL_MARGIN = 1e-9
+#: Points of the cos(theta_a) table of logarithmic and induced norms.
+_COS_POINTS = 401
+
+
+@dataclass(frozen=True)
+class ReachOptions:
+    """Settings of :func:`certify_reach`.
+
+    Attributes:
+        time_step: RK4 step of the centre trajectories, h [s] (the bound is
+            sound for any h; smaller h, tighter tubes).
+        horizon: longest time a tube may take to enter the terminal region [s].
+        grid: (n_theta, n_rate) boxes of the first level.
+        depth: times a failed box may be split into four.
+        theta_range: (lo, hi) theta_a [rad] covered; None: ±fall_angle.
+        rate_range: (lo, hi) theta_a_dot [rad/s] covered.
+        prune_grid: points per axis of the simulated recovery map that decides
+            which failed boxes are split (0: split all).
+        max_radius: a tube wider than this (in terminal-norm units) gives up.
+    """
+
+    time_step: float = 2e-4
+    horizon: float = 3.0
+    grid: tuple[int, int] = (40, 40)
+    depth: int = 5
+    theta_range: tuple[float, float] | None = None
+    rate_range: tuple[float, float] = (-3.0, 3.0)
+    prune_grid: int = 161
+    max_radius: float = 50.0
+
+    def validate(self) -> ReachOptions:
+        if not (0.0 < self.time_step <= 0.01):
+            raise ParameterError("time_step", self.time_step, "0 < value <= 0.01 [s]")
+        if not (0.0 < self.horizon < math.inf):
+            raise ParameterError("horizon", self.horizon, "a finite value > 0 [s]")
+        g = tuple(self.grid)
+        if len(g) != 2 or not all(isinstance(n, int | np.integer) and n >= 1 for n in g):
+            raise ParameterError("grid", self.grid, "two integers >= 1")
+        if not (isinstance(self.depth, int | np.integer) and 0 <= self.depth <= 10):
+            raise ParameterError("depth", self.depth, "an integer in [0, 10]")
+        for name, r in (("theta_range", self.theta_range), ("rate_range", self.rate_range)):
+            if r is not None and not (
+                len(r) == 2 and math.isfinite(r[0]) and r[0] < r[1] < math.inf
+            ):
+                raise ParameterError(name, r, "(lo, hi) with lo < hi, finite")
+        if not (
+            isinstance(self.prune_grid, int | np.integer)
+            and (self.prune_grid == 0 or self.prune_grid >= 3)
+        ):
+            raise ParameterError("prune_grid", self.prune_grid, "0 or an integer >= 3")
+        if not (0.0 < self.max_radius < math.inf):
+            raise ParameterError("max_radius", self.max_radius, "a finite value > 0")
+        return self
+
+
+def closed_loop_jacobian(params: RobotParams, K, cos_theta_a, slopes) -> np.ndarray:
+    """Jacobian (4×4) of ẋ = f(x, sat(-K x)) (Eq. 1, hip stop inactive) where
+    cos(theta_a) = ``cos_theta_a`` and the torques' saturation slopes are
+    ``slopes`` = (s_a, s_w), each 1 (linear) or 0 (saturated).
+
+    J = A_0 + cos(theta_a) E_0 - B diag(s_a, s_w) K with (A_0 + E_0, B) the
+    linearisation about upright (:func:`drake_lippfm.dynamics.linearized_matrices`)
+    and E_0 its gravity column.
+    """
+    c = dynamics.constants_from_params(params)
+    a1, b = dynamics.linearized_matrices(c)
+    e0 = np.zeros((4, 4))
+    e0[2:, 0] = a1[2:, 0]
+    return a1 - e0 + cos_theta_a * e0 - b @ np.diag(np.asarray(slopes, float)) @ np.asarray(K)
+
+
+class _Norms:
+    """Tables of logarithmic and induced norms (terminal norm) per slope pair
+    over a grid of cos(theta_a), and the constants of the tube update."""
+
+    def __init__(self, params: RobotParams, K, P):
+        self.P = np.asarray(P, float)
+        R = np.linalg.cholesky(self.P).T  # P = Rᵀ R, ‖e‖ = |R e|
+        Ri = np.linalg.inv(R)
+        self.cos = np.linspace(-1.0, 1.0, _COS_POINTS)
+        self.mu = np.empty((len(SLOPES), _COS_POINTS))
+        self.lip = np.empty_like(self.mu)
+        for i, s in enumerate(SLOPES):
+            for j, cj in enumerate(self.cos):
+                M = R @ closed_loop_jacobian(params, K, cj, s) @ Ri
+                self.mu[i, j] = np.linalg.eigvalsh(0.5 * (M + M.T))[-1]
+                self.lip[i, j] = np.linalg.norm(M, 2)
+        # Global constants (any theta_a, any slopes): the a-priori radius.
+        self.mu_all = float(self.mu.max())
+        self.lip_all = float(self.lip.max())
+        Pinv = np.linalg.inv(self.P)
+        self.dual = lambda row: float(np.sqrt(row @ Pinv @ row))
+
+    def bounds(self, cos_lo, cos_hi, admissible):
+        """(mu, L) upper bounds over cos in [cos_lo, cos_hi] and the admissible
+        slope pairs (a (4, N) boolean array)."""
+        dc = self.cos[1] - self.cos[0]
+        i_lo = np.clip(np.floor((cos_lo + 1.0) / dc).astype(int), 0, _COS_POINTS - 1)
+        i_hi = np.clip(np.ceil((cos_hi + 1.0) / dc).astype(int), 0, _COS_POINTS - 1)
+        mu = np.full(np.shape(cos_lo), -np.inf)
+        lip = np.zeros(np.shape(cos_lo))
+        for i in range(len(SLOPES)):
+            m = np.maximum(self.mu[i, i_lo], self.mu[i, i_hi])
+            ell = np.maximum(self.lip[i, i_lo], self.lip[i, i_hi])
+            mu = np.where(admissible[i], np.maximum(mu, m), mu)
+            lip = np.where(admissible[i], np.maximum(lip, ell), lip)
+        return mu, lip
+
+
+@dataclass(frozen=True)
+class TubeResult:
+    """Per-box outcome of :func:`tube_bound`.
+
+    Attributes:
+        certified: (N,) every state of the box provably enters the terminal region.
+        entry_time: (N,) when the tube entered it [s] (NaN if not certified).
+        reason: (N,) "certified", "limits" (the tube met the fall angle or the
+            hip stop), "radius" (tube wider than max_radius) or "horizon".
+        times, centres, radii: the first box's tube, sampled each step (for
+            checks): (n,), (n, 4), (n,).
+    """
+
+    certified: np.ndarray
+    entry_time: np.ndarray
+    reason: np.ndarray
+    times: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+
+
+def _closed_loop(params, K):
+    c = dynamics.constants_from_params(params)
+    lo, hi = params.actuation_limits
+
+    def f(x):
+        u = np.clip(-K @ x, lo[:, None], hi[:, None])
+        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=False))
+
+    return f
+
+
+def tube_bound(
+    params: RobotParams,
+    lqr: LqrDesign,
+    terminal,
+    centres,
+    half_widths,
+    options: ReachOptions | None = None,
+) -> TubeResult:
+    """Prove, for boxes centred at ``centres`` ((N, 2) theta_a [rad],
+    theta_a_dot [rad/s]) with ``half_widths`` (2,), that every trajectory
+    enters ``terminal`` (a QuadraticCertificate of the saturated loop), by the
+    tube bound of the module docstring. Vectorised over the boxes."""
+    opts = (ReachOptions() if options is None else options).validate()
+    K = np.asarray(lqr.K, float)
+    lo, hi = params.actuation_limits
+    norms = _Norms(params, K, terminal.P / terminal.rho)
+    f = _closed_loop(params, K)
+    centres = np.asarray(centres, float).reshape(-1, 2)
+    hw = np.asarray(half_widths, float).reshape(2)
+    if np.any(hw < 0) or not np.all(np.isfinite(hw)):
+        raise ParameterError("half_widths", half_widths, "two finite values >= 0")
+    n = len(centres)
+    y = np.zeros((4, n))
+    y[0], y[2] = centres[:, 0], centres[:, 1]
+    corners = np.array([[hw[0], 0, hw[1], 0], [hw[0], 0, -hw[1], 0]]).T
+    r = np.full(n, float(np.max(_pnorm(norms.P, corners))))
+    rows = {
+        "ankle": (-K[0], norms.dual(-K[0])),
+        "hip": (-K[1], norms.dual(-K[1])),
+        "theta_a": (np.eye(4)[0], norms.dual(np.eye(4)[0])),
+        "theta_w": (np.eye(4)[1], norms.dual(np.eye(4)[1])),
+    }
+    certified = np.zeros(n, bool)
+    entry = np.full(n, np.nan)
+    reason = np.full(n, "horizon", dtype=object)
+    idx = np.arange(n)
+    h = opts.time_step
+    fk = f(y)
+    track = [(0.0, y[:, 0].copy(), r[0])] if n else []
+    steps = int(math.ceil(opts.horizon / h))
+    grow_all = math.exp(norms.mu_all * h)
+    for k in range(steps):
+        if len(idx) == 0:
+            break
+        k1 = fk
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        y1 = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        f1 = f(y1)
+        v = (y1 - y) / h
+        a, b, dy = _pnorm(norms.P, fk - v), _pnorm(norms.P, f1 - v), _pnorm(norms.P, y1 - y)
+        d_all = 0.5 * (a + b + norms.lip_all * dy) + DEFECT_INFLATION
+        r_hat = (r + h * d_all) * grow_all
+
+        def span(name, y=y, y1=y1, r_hat=r_hat):
+            row, dual = rows[name]
+            v0, v1 = row @ y, row @ y1
+            return np.minimum(v0, v1) - dual * r_hat, np.maximum(v0, v1) + dual * r_hat
+
+        ua_lo, ua_hi = span("ankle")
+        uw_lo, uw_hi = span("hip")
+        t_lo, t_hi = span("theta_a")
+        w_lo, w_hi = span("theta_w")
+        abs_max = np.maximum(-t_lo, t_hi)
+        limits = (abs_max >= params.fall_angle) | (
+            np.maximum(-w_lo, w_hi) >= params.hip.angle_limit
+        )
+        lin_a = (ua_hi > lo[0]) & (ua_lo < hi[0])
+        sat_a = (ua_lo < lo[0]) | (ua_hi > hi[0])
+        lin_w = (uw_hi > lo[1]) & (uw_lo < hi[1])
+        sat_w = (uw_lo < lo[1]) | (uw_hi > hi[1])
+        admissible = np.array(
+            [(lin_a if sa else sat_a) & (lin_w if sw else sat_w) for sa, sw in SLOPES]
+        )
+        abs_min = np.where(t_lo > 0.0, t_lo, np.where(t_hi < 0.0, -t_hi, 0.0))
+        cos_lo = np.cos(np.minimum(abs_max, math.pi))
+        cos_hi = np.cos(np.minimum(abs_min, math.pi))
+        mu, lip = norms.bounds(cos_lo, cos_hi, admissible)
+        d = 0.5 * (a + b + lip * dy) + DEFECT_INFLATION
+        grow = np.exp(mu * h)
+        phi = np.where(np.abs(mu) > 1e-12, np.expm1(mu * h) / np.where(mu == 0.0, 1.0, mu), h)
+        r = r * grow + d * phi
+        y, fk = y1, f1
+        t = (k + 1) * h
+        if track and idx[0] == 0:
+            track.append((t, y[:, 0].copy(), r[0]))
+        inside = (_pnorm(norms.P, y) + r <= 1.0 - TERMINAL_MARGIN) & ~limits
+        wide = ~limits & ~inside & (r > opts.max_radius)
+        fin = inside | limits | wide
+        if np.any(fin):
+            certified[idx[inside]] = True
+            entry[idx[inside]] = t
+            reason[idx[inside]] = "certified"
+            reason[idx[limits]] = "limits"
+            reason[idx[wide]] = "radius"
+            keep = ~fin
+            idx, y, fk, r = idx[keep], y[:, keep], fk[:, keep], r[keep]
+    times = np.array([tr[0] for tr in track])
+    cs = np.array([tr[1] for tr in track]).reshape(-1, 4)
+    rs = np.array([tr[2] for tr in track])
+    return TubeResult(certified, entry, reason.astype(str), times, cs, rs)
+
+
+def _pnorm(P, v):
+    """sqrt(vᵀ P v) column-wise for v (4, N)."""
+    return np.sqrt(np.maximum(np.einsum("in,ij,jn->n", v, P, v), 0.0))
+
+
+@dataclass(frozen=True)
+class ReachCertificate:
+    """A union of disjoint boxes of the plane theta_w = theta_w_dot = 0, each
+    proven to reach ``terminal`` (:func:`certify_reach`).
+
+    Attributes:
+        name: "reach".
+        terminal: the sound quadratic certificate the tubes enter.
+        boxes: (n, 4) [theta_lo, theta_hi, rate_lo, rate_hi] [rad, rad/s].
+        levels: per refinement level, (boxes tried, boxes certified, certified
+            area so far [rad²/s]).
+        options: the settings used.
+        proven_for, seconds: as for QuadraticCertificate.
+    """
+
+    name: str
+    terminal: object
+    boxes: np.ndarray
+    levels: tuple[tuple[int, int, float], ...]
+    options: ReachOptions
+    proven_for: str
+    seconds: float = 0.0
+    saturated: bool = True
+
+    @property
+    def plane_area(self) -> float:
+        """Area of the boxes [rad²/s] (disjoint; the terminal ellipse's slice
+        parts outside them are not counted)."""
+        b = self.boxes
+        return float(np.sum((b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])))
+
+    def contains(self, x) -> np.ndarray:
+        """True for states (…, 4) with theta_w = theta_w_dot = 0 inside a box."""
+        x = np.asarray(x, dtype=float)
+        flat = x.reshape(-1, 4)
+        on_plane = (flat[:, 1] == 0.0) & (flat[:, 3] == 0.0)
+        b = self.boxes
+        inside = np.zeros(len(flat), bool)
+        for start in range(0, len(b), 4096):
+            bb = b[start : start + 4096]
+            inside |= np.any(
+                (flat[:, None, 0] >= bb[None, :, 0])
+                & (flat[:, None, 0] <= bb[None, :, 1])
+                & (flat[:, None, 2] >= bb[None, :, 2])
+                & (flat[:, None, 2] <= bb[None, :, 3]),
+                axis=1,
+            )
+        return (inside & on_plane).reshape(x.shape[:-1])
+
+    def sample(self, rng: np.random.Generator, n: int, *, plane: bool = True) -> np.ndarray:
+        """``n`` states (n, 4) uniform over the boxes (always in the plane: the
+        certificate is two-dimensional; ``plane`` is accepted for symmetry
+        with QuadraticCertificate)."""
+        del plane
+        b = self.boxes
+        w = (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
+        pick = rng.choice(len(b), size=n, p=w / w.sum())
+        u = rng.uniform(0.0, 1.0, (n, 2))
+        x = np.zeros((n, 4))
+        x[:, 0] = b[pick, 0] + u[:, 0] * (b[pick, 1] - b[pick, 0])
+        x[:, 2] = b[pick, 2] + u[:, 1] * (b[pick, 3] - b[pick, 2])
+        return x
+
+    def summary(self) -> dict:
+        return {
+            "name": self.name,
+            "saturated_loop": True,
+            "proven_for": self.proven_for,
+            "plane_area": self.plane_area,
+            "terminal": self.terminal.name,
+            "boxes": int(len(self.boxes)),
+            "levels": [{"tried": t, "certified": c, "area": a} for t, c, a in self.levels],
+            "time_step": self.options.time_step,
+            "depth": self.options.depth,
+            "seconds": self.seconds,
+        }
+
+
+def _tube_chunk(centres, params, lqr, terminal, half_widths, options):
+    return list(tube_bound(params, lqr, terminal, centres, half_widths, options).certified)
+
+
+def certify_reach(
+    params: RobotParams,
+    lqr: LqrDesign,
+    terminal,
+    options: ReachOptions | None = None,
+    *,
+    executor=None,
+    max_workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> ReachCertificate:
+    """Boxes of the (theta_a, theta_a_dot) plane proven to reach ``terminal``.
+
+    Level 0 tiles ``theta_range`` × ``rate_range`` with ``options.grid``
+    boxes; each failed box is split into four for the next level (if a state
+    of a coarse simulated recovery map lies in or next to it), ``depth``
+    times. Tubes run on ``executor`` (see
+    :mod:`drake_lippfm.analysis.executors`). ``progress(n)`` after each chunk.
+    ``lqr`` must be the plain ``sat(-K x)`` loop (no short-side term).
+    """
+    from drake_lippfm.analysis.executors import map_chunks
+    from drake_lippfm.analysis.roa import recoverable_grid
+
+    opts = (ReachOptions() if options is None else options).validate()
+    if getattr(lqr, "short_side_gain", None) is not None:
+        raise ParameterError(
+            "lqr.short_side_gain", "set", "None (the tube bound models u = sat(-K x) only)"
+        )
+    if not getattr(terminal, "saturated", False):
+        raise ParameterError("terminal", terminal.name, "a certificate of the saturated loop")
+    t0 = time.perf_counter()
+    t_lo, t_hi = opts.theta_range or (-params.fall_angle, params.fall_angle)
+    r_lo, r_hi = opts.rate_range
+    nt, nr = opts.grid
+    half = np.array([(t_hi - t_lo) / (2 * nt), (r_hi - r_lo) / (2 * nr)])
+    ct = t_lo + half[0] * (2 * np.arange(nt) + 1)
+    cr = r_lo + half[1] * (2 * np.arange(nr) + 1)
+    centres = np.array([(a, b) for a in ct for b in cr])
+    rec = None
+    if opts.prune_grid:
+        ga = np.linspace(t_lo, t_hi, opts.prune_grid)
+        gd = np.linspace(r_lo, r_hi, opts.prune_grid)
+        rec = (ga, gd, recoverable_grid(params, ga, gd, lqr=lqr))
+    boxes, levels, area = [], [], 0.0
+    for _ in range(opts.depth + 1):
+        if len(centres) == 0:
+            break
+        fn = functools.partial(
+            _tube_chunk, params=params, lqr=lqr, terminal=terminal, half_widths=half, options=opts
+        )
+        ok = np.array(
+            map_chunks(
+                fn, list(centres), executor=executor, max_workers=max_workers, progress=progress
+            ),
+            dtype=bool,
+        )
+        good = centres[ok]
+        boxes.append(
+            np.column_stack(
+                [
+                    good[:, 0] - half[0],
+                    good[:, 0] + half[0],
+                    good[:, 1] - half[1],
+                    good[:, 1] + half[1],
+                ]
+            )
+        )
+        area += len(good) * 4.0 * half[0] * half[1]
+        levels.append((int(len(centres)), int(ok.sum()), float(area)))
+        failed = centres[~ok]
+        if rec is not None and len(failed):
+            failed = failed[_near_recoverable(failed, half, *rec)]
+        half = 0.5 * half
+        centres = (
+            np.concatenate(
+                [
+                    failed + np.array([sa * half[0], sr * half[1]])
+                    for sa in (-1, 1)
+                    for sr in (-1, 1)
+                ]
+            )
+            if len(failed)
+            else failed
+        )
+    return ReachCertificate(
+        "reach",
+        terminal,
+        np.concatenate(boxes) if boxes else np.zeros((0, 4)),
+        tuple(levels),
+        opts,
+        proven_for="saturated loop u = sat(-Kx) with true sin, hip stop and fall angle "
+        f"(tube bound, step {opts.time_step:g} s, into the '{terminal.name}' certificate, "
+        "itself sound for true sin): every state of every box, in the plane "
+        "theta_w = theta_w_dot = 0",
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _near_recoverable(centres, half, ga, gd, rec):
+    """True for boxes with a recovering map point within one map cell of them."""
+    da, dd = ga[1] - ga[0], gd[1] - gd[0]
+    ia = np.searchsorted(ga, centres[:, 0] - half[0] - da, side="left")
+    ib = np.searchsorted(ga, centres[:, 0] + half[0] + da, side="right")
+    ja = np.searchsorted(gd, centres[:, 1] - half[1] - dd, side="left")
+    jb = np.searchsorted(gd, centres[:, 1] + half[1] + dd, side="right")
+    csum = np.zeros((rec.shape[0] + 1, rec.shape[1] + 1))
+    csum[1:, 1:] = np.cumsum(np.cumsum(rec, axis=0), axis=1)
+    count = csum[ib, jb] - csum[ia, jb] - csum[ib, ja] + csum[ia, ja]
+    return count > 0

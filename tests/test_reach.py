@@ -1,0 +1,166 @@
+"""Reach certificates: Jacobian vertices, the tube bound, soundness in the Simulator."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_lippfm import dynamics
+from drake_lippfm.analysis.executors import SerialExecutor
+from drake_lippfm.analysis.reach import (
+    SLOPES,
+    ReachOptions,
+    certify_reach,
+    closed_loop_jacobian,
+    tube_bound,
+)
+from drake_lippfm.analysis.roa import recoverable_grid, simulate_recovery
+from drake_lippfm.control import DesignBalanceController
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import load_params
+
+PARAMS = load_params("default")
+LQR = DesignBalanceController(PARAMS).without_short_side()
+SMALL = ReachOptions(
+    time_step=2e-3,
+    grid=(16, 16),
+    depth=2,
+    horizon=2.0,
+    theta_range=(-0.25, 0.25),
+    rate_range=(-1.5, 1.5),
+    prune_grid=61,
+)
+
+
+@pytest.fixture(scope="module")
+def terminal(saturated_certificate):
+    """The sound terminal region the tubes enter (conftest: quick SOS certificate)."""
+    return saturated_certificate
+
+
+@pytest.fixture(scope="module")
+def reach(terminal):
+    return certify_reach(PARAMS, LQR, terminal, SMALL, executor=SerialExecutor())
+
+
+def _closed_loop(x):
+    c = dynamics.constants_from_params(PARAMS)
+    lo, hi = PARAMS.actuation_limits
+    u = np.clip(-LQR.K @ x, lo[:, None], hi[:, None])
+    return np.array(dynamics.time_derivatives(c, x, u, hip_stop=False))
+
+
+def test_jacobian_vertices_match_finite_differences():
+    """closed_loop_jacobian(cos theta_a, slopes) equals the central finite
+    difference of the numpy closed loop (dynamics.py + clip) at states whose
+    saturation pattern is the given slopes."""
+    rng = np.random.default_rng(3)
+    lo, hi = PARAMS.actuation_limits
+    found = set()
+    for _ in range(4000):
+        x = rng.uniform([-0.4, -0.3, -2.0, -3.0], [0.4, 0.3, 2.0, 3.0])
+        u = -LQR.K @ x
+        slopes = tuple(int(lo[i] + 1.0 < u[i] < hi[i] - 1.0) for i in range(2))
+        far = all(abs(u[i] - lo[i]) > 1.0 and abs(u[i] - hi[i]) > 1.0 for i in range(2))
+        if slopes in found or not far:
+            continue
+        found.add(slopes)
+        eps = 1e-6
+        fd = np.column_stack(
+            [
+                (_closed_loop((x + eps * e)[:, None]) - _closed_loop((x - eps * e)[:, None]))[:, 0]
+                / (2 * eps)
+                for e in np.eye(4)
+            ]
+        )
+        J = closed_loop_jacobian(PARAMS, LQR.K, math.cos(x[0]), slopes)
+        np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-4)
+    assert found == set(SLOPES)
+
+
+def test_tube_contains_true_trajectories(terminal, reach):
+    """Trajectories from the corners and random states of a certified box far
+    out on the strip (fine RK4, step 2e-5) stay within the tube radius r(t) of
+    the centre at every tube step, and the bound is not vacuous (some
+    deviation exceeds 1 % of r)."""
+    b = reach.boxes[np.argmax(reach.boxes[:, 0] + reach.boxes[:, 2] / 3.0)]
+    centre = np.array([[0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])]])
+    half = np.array([0.5 * (b[1] - b[0]), 0.5 * (b[3] - b[2])])
+    res = tube_bound(PARAMS, LQR, terminal, centre, half, SMALL)
+    assert res.certified[0]
+    rng = np.random.default_rng(0)
+    pts = [[sa, sd] for sa in (-1, 1) for sd in (-1, 1)] + list(rng.uniform(-1, 1, (8, 2)))
+    x = np.zeros((4, len(pts)))
+    x[0] = centre[0, 0] + half[0] * np.array(pts)[:, 0]
+    x[2] = centre[0, 1] + half[1] * np.array(pts)[:, 1]
+    P = terminal.P / terminal.rho
+    sub = 100  # fine steps per tube step
+    fine = SMALL.time_step / sub
+    ratio = []
+    for k in range(1, len(res.times)):
+        for _ in range(sub):
+            k1 = _closed_loop(x)
+            k2 = _closed_loop(x + 0.5 * fine * k1)
+            k3 = _closed_loop(x + 0.5 * fine * k2)
+            k4 = _closed_loop(x + fine * k3)
+            x = x + fine / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        e = x - res.centres[k][:, None]
+        dist = np.sqrt(np.einsum("in,ij,jn->n", e, P, e))
+        ratio.append(dist.max() / res.radii[k])
+    assert max(ratio) <= 1.0
+    assert max(ratio) > 0.01
+
+
+def test_reach_certificate_is_sound_in_simulator(reach):
+    """Box corners and uniform samples of the reach certificate all recover in
+    the Drake Simulator (true sin, Drake Saturation, hip stop), and the
+    certificate is larger than its terminal ellipse's slice."""
+    assert reach.plane_area > reach.terminal.plane_area
+    rng = np.random.default_rng(1)
+    b = reach.boxes[rng.choice(len(reach.boxes), 15, replace=False)]
+    corners = np.array([[r[i], 0.0, r[j], 0.0] for r in b for i in (0, 1) for j in (2, 3)])
+    x = np.vstack([corners, reach.sample(rng, 40)])
+    assert np.all(reach.contains(x))
+    ok = simulate_recovery(PARAMS, x, lqr=LQR, executor=SerialExecutor())
+    assert ok.all()
+
+
+def test_reach_boxes_lie_in_the_recoverable_map(reach):
+    """No grid point of the vectorised recovery map that falls (or does not
+    settle) lies inside a certified box."""
+    ta = np.linspace(-0.5, 0.5, 81)
+    td = np.linspace(-3.0, 3.0, 81)
+    rec = recoverable_grid(PARAMS, ta, td, lqr=LQR, dt=2e-3)
+    TA, TD = np.meshgrid(ta, td, indexing="ij")
+    x = np.zeros((TA.size, 4))
+    x[:, 0], x[:, 2] = TA.ravel(), TD.ravel()
+    inside = reach.contains(x).reshape(TA.shape)
+    assert inside.any()
+    assert not np.any(inside & ~rec)
+
+
+def test_serial_and_process_runs_agree(terminal):
+    """The same boxes are certified on one process and on a pool of two."""
+    opts = ReachOptions(time_step=2e-3, grid=(6, 6), depth=1, prune_grid=0)
+    a = certify_reach(PARAMS, LQR, terminal, opts, executor=SerialExecutor())
+    b = certify_reach(PARAMS, LQR, terminal, opts, max_workers=2)
+    np.testing.assert_array_equal(a.boxes, b.boxes)
+    assert a.levels == b.levels
+
+
+def test_bad_reach_input_names_the_field(terminal):
+    """Invalid settings, a short-side LQR or an unsaturated terminal region are
+    refused with the field named."""
+    for field, kwargs in (
+        ("time_step", {"time_step": 0.0}),
+        ("depth", {"depth": -1}),
+        ("grid", {"grid": (0, 4)}),
+        ("rate_range", {"rate_range": (1.0, -1.0)}),
+        ("prune_grid", {"prune_grid": 2}),
+    ):
+        with pytest.raises(ParameterError, match=field):
+            ReachOptions(**kwargs).validate()
+    with pytest.raises(ParameterError, match="short_side"):
+        certify_reach(PARAMS, DesignBalanceController(PARAMS), terminal, SMALL)
+    with pytest.raises(ParameterError, match="half_widths"):
+        tube_bound(PARAMS, LQR, terminal, [[0.0, 0.0]], [-1.0, 0.1], SMALL)
