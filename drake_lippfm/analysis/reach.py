@@ -71,6 +71,7 @@ never whether a returned box is sound.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -360,7 +361,7 @@ class ReachCertificate:
         boxes: (n, 4) [theta_lo, theta_hi, rate_lo, rate_hi] [rad, rad/s].
         levels: per refinement level, (boxes tried, boxes certified, certified
             area so far [rad²/s]).
-        options: the settings used.
+        options: the settings used (``theta_range`` resolved).
         proven_for, seconds: as for QuadraticCertificate.
     """
 
@@ -397,6 +398,26 @@ class ReachCertificate:
                 axis=1,
             )
         return (inside & on_plane).reshape(x.shape[:-1])
+
+    def raster(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(theta_a cell centres, theta_a_dot cell centres, mask) on the grid of
+        the finest boxes: mask[i, j] is True where that cell is certified."""
+        b = self.boxes
+        nt, nr = self.options.grid
+        t_lo, t_hi = self.options.theta_range
+        r_lo, r_hi = self.options.rate_range
+        scale = 2 ** len(self.levels[1:])
+        dt_, dr = (t_hi - t_lo) / (nt * scale), (r_hi - r_lo) / (nr * scale)
+        mask = np.zeros((nt * scale, nr * scale), bool)
+        i0 = np.rint((b[:, 0] - t_lo) / dt_).astype(int)
+        i1 = np.rint((b[:, 1] - t_lo) / dt_).astype(int)
+        j0 = np.rint((b[:, 2] - r_lo) / dr).astype(int)
+        j1 = np.rint((b[:, 3] - r_lo) / dr).astype(int)
+        for a0, a1, c0, c1 in zip(i0, i1, j0, j1, strict=True):
+            mask[a0:a1, c0:c1] = True
+        ta = t_lo + dt_ * (np.arange(nt * scale) + 0.5)
+        tr = r_lo + dr * (np.arange(nr * scale) + 0.5)
+        return ta, tr, mask
 
     def sample(self, rng: np.random.Generator, n: int, *, plane: bool = True) -> np.ndarray:
         """``n`` states (n, 4) uniform over the boxes (always in the plane: the
@@ -462,6 +483,7 @@ def certify_reach(
         raise ParameterError("terminal", terminal.name, "a certificate of the saturated loop")
     t0 = time.perf_counter()
     t_lo, t_hi = opts.theta_range or (-params.fall_angle, params.fall_angle)
+    opts = dataclasses.replace(opts, theta_range=(t_lo, t_hi))
     r_lo, r_hi = opts.rate_range
     nt, nr = opts.grid
     half = np.array([(t_hi - t_lo) / (2 * nt), (r_hi - r_lo) / (2 * nr)])

@@ -817,20 +817,22 @@ def check_certificate(
 
 
 def _draw_certificates(ax, certificates, colors=("C0", "C1", "C2", "C3", "C4")):
-    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Rectangle
 
     t = np.linspace(0, 2 * math.pi, 400)
     circle = np.stack([np.cos(t), np.sin(t)])
     for cert, color in zip(certificates, colors, strict=False):
         if isinstance(cert, ReachCertificate):
-            b = cert.boxes
-            verts = np.stack([b[:, [0, 2]], b[:, [1, 2]], b[:, [1, 3]], b[:, [0, 3]]], axis=1)
-            ax.add_collection(
-                PolyCollection(
-                    verts,
-                    facecolors=color,
-                    edgecolors="none",
-                    alpha=0.45,
+            ta, tr, mask = cert.raster()
+            ax.contourf(ta, tr, mask.T.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.3)
+            ax.contour(ta, tr, mask.T.astype(float), levels=[0.5], colors=[color], linewidths=1.5)
+            ax.add_patch(
+                Rectangle(
+                    (np.nan, np.nan),
+                    0,
+                    0,
+                    facecolor=color,
+                    alpha=0.5,
                     label=f"{cert.name} ({cert.plane_area:.3f})",
                 )
             )
@@ -850,7 +852,7 @@ def plot_certificates_on_push_map(certificates, push_map, path=None, title: str 
         raise ParameterError("push_map.kind", push_map.kind, "'initial-state'")
     fig = plot_push_map(push_map, None, title)
     ax = fig.axes[0]
-    _draw_certificates(ax, certificates, colors=("C3", "k", "C1", "C0"))
+    _draw_certificates(ax, certificates, colors=("C4", "k", "C1", "C0"))
     ax.legend(loc="lower left", fontsize=7, title="certificate (area)", title_fontsize=7)
     if path is not None:
         fig.savefig(path, dpi=110, bbox_inches="tight")
@@ -883,7 +885,7 @@ def plot_certificates(
         vmin=0,
         vmax=1,
     )
-    _draw_certificates(ax, certificates)
+    _draw_certificates(ax, certificates, colors=("C0", "C1", "C4", "C3"))
     ax.set_xlabel(r"$\theta_a$ [rad]")
     ax.set_ylabel(r"$\dot\theta_a$ [rad/s]")
     ax.set_title(title or "certified regions over recovered (green) / fell (red)")
