@@ -10,6 +10,7 @@ from drake_lippfm.analysis.executors import SerialExecutor
 from drake_lippfm.analysis.reach import (
     SLOPES,
     ReachOptions,
+    _box_min_quadratic,
     certify_reach,
     closed_loop_jacobian,
     tube_bound,
@@ -114,7 +115,8 @@ def test_tube_contains_true_trajectories(terminal, reach):
 def test_reach_certificate_is_sound_in_simulator(reach):
     """Box corners and uniform samples of the reach certificate all recover in
     the Drake Simulator (true sin, Drake Saturation, hip stop), and the
-    certificate is larger than its terminal ellipse's slice."""
+    certificate reaches beyond its terminal ellipse's slice."""
+    assert reach.outside_terminal.any()
     assert reach.plane_area > reach.terminal.plane_area
     rng = np.random.default_rng(1)
     b = reach.boxes[rng.choice(len(reach.boxes), 15, replace=False)]
@@ -164,3 +166,31 @@ def test_bad_reach_input_names_the_field(terminal):
         certify_reach(PARAMS, DesignBalanceController(PARAMS), terminal, SMALL)
     with pytest.raises(ParameterError, match="half_widths"):
         tube_bound(PARAMS, LQR, terminal, [[0.0, 0.0]], [-1.0, 0.1], SMALL)
+
+
+def test_box_minimum_of_the_ellipse_quadratic():
+    """The exact minimum of xᵀMx over a box is at most the minimum over a dense
+    grid of the box and within the grid's resolution of it (0 when the box
+    holds the origin) — the test that decides which boxes lie outside the
+    terminal slice."""
+    rng = np.random.default_rng(4)
+    M = np.array([[40.0, 9.0], [9.0, 3.0]])
+    lo = rng.uniform(-1.0, 1.0, (200, 2))
+    size = rng.uniform(0.01, 0.5, (200, 2))
+    boxes = np.column_stack([lo[:, 0], lo[:, 0] + size[:, 0], lo[:, 1], lo[:, 1] + size[:, 1]])
+    exact = _box_min_quadratic(boxes, M)
+    s = np.linspace(0.0, 1.0, 201)
+    for b, e in zip(boxes, exact, strict=True):
+        A, B = np.meshgrid(b[0] + s * (b[1] - b[0]), b[2] + s * (b[3] - b[2]))
+        grid = (M[0, 0] * A * A + 2 * M[0, 1] * A * B + M[1, 1] * B * B).min()
+        assert e <= grid + 1e-12
+        assert e >= grid - 0.05 * max(grid, 1e-3)
+    assert _box_min_quadratic(np.array([[-0.1, 0.1, -0.2, 0.3]]), M)[0] == 0.0
+
+
+def test_cli_roa_rejects_bad_reach_depth(capsys):
+    """`drake-lippfm roa --reach-depth 11` exits with 2 and names the field."""
+    from drake_lippfm.cli import main
+
+    assert main(["roa", "--reach-depth", "11", "--out", "/tmp/unused"]) == 2
+    assert "depth" in capsys.readouterr().err

@@ -359,8 +359,8 @@ class ReachCertificate:
         name: "reach".
         terminal: the sound quadratic certificate the tubes enter.
         boxes: (n, 4) [theta_lo, theta_hi, rate_lo, rate_hi] [rad, rad/s].
-        levels: per refinement level, (boxes tried, boxes certified, certified
-            area so far [rad²/s]).
+        levels: per refinement level, (boxes tried, boxes certified, area of
+            the boxes certified so far [rad²/s]).
         options: the settings used (``theta_range`` resolved).
         proven_for, seconds: as for QuadraticCertificate.
     """
@@ -375,19 +375,32 @@ class ReachCertificate:
     saturated: bool = True
 
     @property
-    def plane_area(self) -> float:
-        """Area of the boxes [rad²/s] (disjoint; the terminal ellipse's slice
-        parts outside them are not counted)."""
+    def box_areas(self) -> np.ndarray:
+        """(n,) area of each box [rad²/s]."""
         b = self.boxes
-        return float(np.sum((b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])))
+        return (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
+
+    @property
+    def outside_terminal(self) -> np.ndarray:
+        """(n,) True for the boxes that do not meet the terminal ellipse's slice
+        (exact: the slice quadratic's minimum over the box exceeds the level)."""
+        return _box_min_quadratic(self.boxes, self.terminal.plane_matrix) > self.terminal.rho
+
+    @property
+    def plane_area(self) -> float:
+        """Area [rad²/s] of the certified set in the plane: the terminal
+        ellipse's slice plus the boxes wholly outside it (a lower bound of the
+        union's area; boxes that overlap the slice are left out of the sum)."""
+        return float(self.terminal.plane_area + self.box_areas[self.outside_terminal].sum())
 
     def contains(self, x) -> np.ndarray:
-        """True for states (…, 4) with theta_w = theta_w_dot = 0 inside a box."""
+        """True for states (…, 4) with theta_w = theta_w_dot = 0 in the terminal
+        slice or in a box."""
         x = np.asarray(x, dtype=float)
         flat = x.reshape(-1, 4)
         on_plane = (flat[:, 1] == 0.0) & (flat[:, 3] == 0.0)
         b = self.boxes
-        inside = np.zeros(len(flat), bool)
+        inside = np.asarray(self.terminal.contains(flat), dtype=bool)
         for start in range(0, len(b), 4096):
             bb = b[start : start + 4096]
             inside |= np.any(
@@ -417,20 +430,28 @@ class ReachCertificate:
             mask[a0:a1, c0:c1] = True
         ta = t_lo + dt_ * (np.arange(nt * scale) + 0.5)
         tr = r_lo + dr * (np.arange(nr * scale) + 0.5)
+        TA, TR = np.meshgrid(ta, tr, indexing="ij")
+        M = self.terminal.plane_matrix
+        mask |= M[0, 0] * TA**2 + 2 * M[0, 1] * TA * TR + M[1, 1] * TR**2 <= self.terminal.rho
         return ta, tr, mask
 
     def sample(self, rng: np.random.Generator, n: int, *, plane: bool = True) -> np.ndarray:
-        """``n`` states (n, 4) uniform over the boxes (always in the plane: the
-        certificate is two-dimensional; ``plane`` is accepted for symmetry
-        with QuadraticCertificate)."""
+        """``n`` states (n, 4) uniform over the set :attr:`plane_area` measures
+        (the terminal slice and the boxes wholly outside it; always in the
+        plane, the certificate being two-dimensional: ``plane`` is accepted
+        for symmetry with QuadraticCertificate)."""
         del plane
-        b = self.boxes
-        w = (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
-        pick = rng.choice(len(b), size=n, p=w / w.sum())
-        u = rng.uniform(0.0, 1.0, (n, 2))
+        b = self.boxes[self.outside_terminal]
+        w = self.box_areas[self.outside_terminal]
+        in_terminal = rng.uniform(0.0, 1.0, n) < self.terminal.plane_area / self.plane_area
         x = np.zeros((n, 4))
-        x[:, 0] = b[pick, 0] + u[:, 0] * (b[pick, 1] - b[pick, 0])
-        x[:, 2] = b[pick, 2] + u[:, 1] * (b[pick, 3] - b[pick, 2])
+        x[in_terminal] = self.terminal.sample(rng, int(in_terminal.sum()), plane=True)
+        m = int(n - in_terminal.sum())
+        if m:
+            pick = rng.choice(len(b), size=m, p=w / w.sum())
+            u = rng.uniform(0.0, 1.0, (m, 2))
+            x[~in_terminal, 0] = b[pick, 0] + u[:, 0] * (b[pick, 1] - b[pick, 0])
+            x[~in_terminal, 2] = b[pick, 2] + u[:, 1] * (b[pick, 3] - b[pick, 2])
         return x
 
     def summary(self) -> dict:
@@ -439,7 +460,9 @@ class ReachCertificate:
             "saturated_loop": True,
             "proven_for": self.proven_for,
             "plane_area": self.plane_area,
+            "box_area": float(self.box_areas.sum()),
             "terminal": self.terminal.name,
+            "terminal_area": self.terminal.plane_area,
             "boxes": int(len(self.boxes)),
             "levels": [{"tried": t, "certified": c, "area": a} for t, c, a in self.levels],
             "time_step": self.options.time_step,
@@ -548,6 +571,21 @@ def certify_reach(
         "theta_w = theta_w_dot = 0",
         seconds=time.perf_counter() - t0,
     )
+
+
+def _box_min_quadratic(boxes, M):
+    """min of [a, b] M [a, b]ᵀ over each box [a0, a1] × [b0, b1] (rows of
+    ``boxes``), M 2×2 positive definite: 0 if the box holds the origin, else
+    the least of the four edges' minima (1-D quadratics, clipped)."""
+    a0, a1, b0, b1 = (boxes[:, i] for i in range(4))
+
+    def q(a, b):
+        return M[0, 0] * a * a + 2.0 * M[0, 1] * a * b + M[1, 1] * b * b
+
+    edges = [q(a, np.clip(-M[0, 1] * a / M[1, 1], b0, b1)) for a in (a0, a1)]
+    edges += [q(np.clip(-M[0, 1] * b / M[0, 0], a0, a1), b) for b in (b0, b1)]
+    holds_origin = (a0 <= 0.0) & (a1 >= 0.0) & (b0 <= 0.0) & (b1 >= 0.0)
+    return np.where(holds_origin, 0.0, np.min(edges, axis=0))
 
 
 def _near_recoverable(centres, half, ga, gd, rec):
