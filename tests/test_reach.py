@@ -116,7 +116,7 @@ def test_reach_certificate_is_sound_in_simulator(reach):
     """Box corners and uniform samples of the reach certificate all recover in
     the Drake Simulator (true sin, Drake Saturation, hip stop), and the
     certificate reaches beyond its terminal ellipse's slice."""
-    assert reach.outside_terminal.any()
+    assert len(reach.outside_parts) > 0
     assert reach.plane_area > reach.terminal.plane_area
     rng = np.random.default_rng(1)
     b = reach.boxes[rng.choice(len(reach.boxes), 15, replace=False)]
@@ -194,3 +194,18 @@ def test_cli_roa_rejects_bad_reach_depth(capsys):
 
     assert main(["roa", "--reach-depth", "11", "--out", "/tmp/unused"]) == 2
     assert "depth" in capsys.readouterr().err
+
+
+def test_plane_area_is_the_union_of_slice_and_boxes(reach):
+    """plane_area (terminal slice + the box pieces wholly outside it) is a lower
+    bound of the union's area within 1 % of a dense-grid count of the union,
+    and every sample it is measured on lies in the certificate."""
+    ta = np.linspace(-0.25, 0.25, 401)
+    td = np.linspace(-1.5, 1.5, 401)
+    TA, TD = np.meshgrid(ta, td, indexing="ij")
+    x = np.zeros((TA.size, 4))
+    x[:, 0], x[:, 2] = TA.ravel(), TD.ravel()
+    grid_area = reach.contains(x).sum() * (ta[1] - ta[0]) * (td[1] - td[0])
+    assert reach.plane_area <= grid_area * 1.02
+    assert reach.plane_area >= grid_area * 0.99 - 1e-4
+    assert reach.contains(reach.sample(np.random.default_rng(2), 500)).all()

@@ -100,6 +100,8 @@ SLOPES = ((1, 1), (1, 0), (0, 1), (0, 0))
 DEFECT_INFLATION = 1e-12
 #: Margin of the final "tube inside the terminal region" test.
 TERMINAL_MARGIN = 1e-9
+#: Splits of the boxes straddling the terminal slice's edge when measuring the union.
+_EDGE_SPLITS = 6
 #: Points of the cos(theta_a) table of logarithmic and induced norms.
 _COS_POINTS = 401
 
@@ -380,18 +382,33 @@ class ReachCertificate:
         b = self.boxes
         return (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
 
-    @property
-    def outside_terminal(self) -> np.ndarray:
-        """(n,) True for the boxes that do not meet the terminal ellipse's slice
-        (exact: the slice quadratic's minimum over the box exceeds the level)."""
-        return _box_min_quadratic(self.boxes, self.terminal.plane_matrix) > self.terminal.rho
+    @functools.cached_property
+    def outside_parts(self) -> np.ndarray:
+        """(m, 4) disjoint boxes, each a box or a piece of one, wholly outside the
+        terminal ellipse's slice, that together with the slice make up the
+        certified set (up to pieces straddling the ellipse's edge after
+        :data:`_EDGE_SPLITS` splits, which are left out)."""
+        M, rho = self.terminal.plane_matrix, self.terminal.rho
+        b = self.boxes
+        out = [b[_box_min_quadratic(b, M) > rho]]
+        edge = b[_box_min_quadratic(b, M) <= rho]
+        for _ in range(_EDGE_SPLITS):
+            edge = edge[_box_max_quadratic(edge, M) > rho]  # drop pieces inside the slice
+            if len(edge) == 0:
+                break
+            edge = _split(edge)
+            outside = _box_min_quadratic(edge, M) > rho
+            out.append(edge[outside])
+            edge = edge[~outside]
+        return np.concatenate(out)
 
     @property
     def plane_area(self) -> float:
         """Area [rad²/s] of the certified set in the plane: the terminal
-        ellipse's slice plus the boxes wholly outside it (a lower bound of the
-        union's area; boxes that overlap the slice are left out of the sum)."""
-        return float(self.terminal.plane_area + self.box_areas[self.outside_terminal].sum())
+        ellipse's slice plus :attr:`outside_parts` (a lower bound of the union's
+        area, short by the left-out edge pieces)."""
+        p = self.outside_parts
+        return float(self.terminal.plane_area + np.sum((p[:, 1] - p[:, 0]) * (p[:, 3] - p[:, 2])))
 
     def contains(self, x) -> np.ndarray:
         """True for states (…, 4) with theta_w = theta_w_dot = 0 in the terminal
@@ -441,8 +458,8 @@ class ReachCertificate:
         plane, the certificate being two-dimensional: ``plane`` is accepted
         for symmetry with QuadraticCertificate)."""
         del plane
-        b = self.boxes[self.outside_terminal]
-        w = self.box_areas[self.outside_terminal]
+        b = self.outside_parts
+        w = (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
         in_terminal = rng.uniform(0.0, 1.0, n) < self.terminal.plane_area / self.plane_area
         x = np.zeros((n, 4))
         x[in_terminal] = self.terminal.sample(rng, int(in_terminal.sum()), plane=True)
@@ -461,6 +478,7 @@ class ReachCertificate:
             "proven_for": self.proven_for,
             "plane_area": self.plane_area,
             "box_area": float(self.box_areas.sum()),
+            "outside_parts": int(len(self.outside_parts)),
             "terminal": self.terminal.name,
             "terminal_area": self.terminal.plane_area,
             "boxes": int(len(self.boxes)),
@@ -571,6 +589,23 @@ def certify_reach(
         "theta_w = theta_w_dot = 0",
         seconds=time.perf_counter() - t0,
     )
+
+
+def _box_max_quadratic(boxes, M):
+    """max of [a, b] M [a, b]ᵀ over each box (at a corner: the quadratic is convex)."""
+    corners = [(boxes[:, i], boxes[:, j]) for i in (0, 1) for j in (2, 3)]
+    return np.max(
+        [M[0, 0] * a * a + 2.0 * M[0, 1] * a * b + M[1, 1] * b * b for a, b in corners], axis=0
+    )
+
+
+def _split(boxes):
+    """Each box (rows [a0, a1, b0, b1]) split into its four quarters."""
+    am = 0.5 * (boxes[:, 0] + boxes[:, 1])
+    bm = 0.5 * (boxes[:, 2] + boxes[:, 3])
+    a = [(boxes[:, 0], am), (am, boxes[:, 1])]
+    b = [(boxes[:, 2], bm), (bm, boxes[:, 3])]
+    return np.concatenate([np.column_stack([a0, a1, b0, b1]) for a0, a1 in a for b0, b1 in b])
 
 
 def _box_min_quadratic(boxes, M):
