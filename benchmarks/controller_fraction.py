@@ -111,12 +111,15 @@ def _push_recovery_module():
         return None
 
 
-def one_step_rows(params, durations, tolerance, triggers=None, horizons=None, aborts=None):
+def one_step_rows(
+    params, durations, tolerance, triggers=None, horizons=None, aborts=None, edges=None
+):
     """Largest push (force of each duration) recovered with <= 1 step, by bisection,
     for each step trigger in ``triggers`` (None: the robot's own) and, for the
     capture trigger, each ``stepping.capture_horizon`` in ``horizons`` and each
     ``stepping.abort_swing`` in ``aborts`` (None: the robot's own; with h = 0
-    only the robot's own, abort_swing has no effect there)."""
+    only the robot's own, abort_swing has no effect there), and each
+    ``stepping.dcm_edge_ankle`` in ``edges`` (None: the robot's own)."""
     mod = _push_recovery_module()
     stepping = getattr(params, "stepping", None)
     if mod is None or stepping is None:
@@ -127,10 +130,15 @@ def one_step_rows(params, durations, tolerance, triggers=None, horizons=None, ab
         for h in hs:
             ab = aborts if trigger == "capture" and h > 0 and aborts else [stepping.abort_swing]
             for a in ab:
-                st = dataclasses.replace(
-                    stepping, trigger=trigger, capture_horizon=h, abort_swing=a
-                )
-                rows += _one_step_rows(mod, params.replace(stepping=st), durations, tolerance)
+                for e in edges or [stepping.dcm_edge_ankle]:
+                    st = dataclasses.replace(
+                        stepping,
+                        trigger=trigger,
+                        capture_horizon=h,
+                        abort_swing=a,
+                        dcm_edge_ankle=e,
+                    )
+                    rows += _one_step_rows(mod, params.replace(stepping=st), durations, tolerance)
     return rows
 
 
@@ -205,6 +213,7 @@ def _one_step_rows(mod, params, durations, tolerance):
                 "trigger": getattr(stepping, "trigger", "?"),
                 "capture_horizon": stepping.capture_horizon,
                 "abort_swing": stepping.abort_swing,
+                "dcm_edge_ankle": stepping.dcm_edge_ankle,
             }
         )
     return rows
@@ -235,6 +244,13 @@ def main(argv=None):
         default=None,
         help="stepping.abort_swing values to compare (capture trigger, h > 0)",
     )
+    ap.add_argument(
+        "--dcm-edge-ankle",
+        nargs="+",
+        choices=("true", "false"),
+        default=None,
+        help="stepping.dcm_edge_ankle values to compare (default: YAML's)",
+    )
     ap.add_argument("--skip-zero-step", action="store_true", help="only the one-step rows")
     ap.add_argument("--json", action="store_true", help="print a JSON summary only")
     args = ap.parse_args(argv)
@@ -246,8 +262,9 @@ def main(argv=None):
             report["omega_claims"][p.name] = omega_comparison(p)
             report["zero_step_push"] += zero_step_push_rows(p, args.zero_step_durations, 0.005)
         aborts = None if args.abort_swing is None else [a == "true" for a in args.abort_swing]
+        edges = None if args.dcm_edge_ankle is None else [e == "true" for e in args.dcm_edge_ankle]
         rows = one_step_rows(
-            p, args.push_durations, 0.005, args.triggers, args.capture_horizons, aborts
+            p, args.push_durations, 0.005, args.triggers, args.capture_horizons, aborts, edges
         )
         report["one_step"] = None if rows is None else (report["one_step"] or []) + rows
     if args.json:
@@ -279,7 +296,8 @@ def main(argv=None):
         print("  (not measured: drake_lippfm.push_recovery / params.stepping not in this tree)")
     else:
         print(
-            f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'T [s]':>6}{'bound F [N]':>12}"
+            f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'edge':>5}{'T [s]':>6}"
+            f"{'bound F [N]':>12}"
             f"{'0-step F':>10}"
             f"{'LQR+step F':>11}{'fraction':>9}{'steps':>6}{'lift':>7}{'land':>7}"
             f"{'delayed F':>10}{'fraction':>9}{'s':>6}"
@@ -288,6 +306,7 @@ def main(argv=None):
             print(
                 f"{r['robot']:<20}{r['trigger']:<11}{r['capture_horizon']:>6.2f}"
                 f"{'yes' if r['abort_swing'] else 'no':>6}"
+                f"{'yes' if r['dcm_edge_ankle'] else 'no':>5}"
                 f"{r['push_duration']:>6.2f}"
                 f"{r['koolen_1_step_plus_hip_force']:>12.1f}{r['zero_step_plus_hip_force']:>10.1f}"
                 f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.1f}%"

@@ -17,6 +17,8 @@ __all__ = [
     "OMEGA_MODELS",
     "DcmEstimator",
     "DcmEstimator_",
+    "dcm_lever",
+    "dcm_position",
     "estimate_dcm",
 ]
 
@@ -30,6 +32,33 @@ OMEGA_MODELS = ("lipm", "pendulum", "rigid")
 #: total angular momentum about the ankle over gamma + Iw (so the DCM includes
 #: the flywheel's momentum; it is the DCM of :func:`~drake_lippfm.analysis.capture.capture_dcm`).
 DCM_ANGLES = ("leg", "momentum")
+
+
+def dcm_lever(c: LippfmConstants, lever: str = "com"):
+    """The COM lever L [m] of a DCM: ``"com"`` the two-mass COM height
+    mu/(m + M), ``"flywheel"`` the paper's H."""
+    if lever not in DCM_LEVERS:
+        raise ParameterError("lever", lever, f"one of {list(DCM_LEVERS)}")
+    return c.com_height if lever == "com" else c.H
+
+
+def _lever_angle(c: LippfmConstants, x, angle: str):
+    """(angle, rate) the DCM's lever turns with (see :data:`DCM_ANGLES`)."""
+    if angle not in DCM_ANGLES:
+        raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
+    if angle == "leg":
+        return x[0], x[2]
+    cw = c.Iw / (c.gamma + c.Iw)
+    return x[0] + cw * x[1], x[2] + cw * x[3]
+
+
+def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, angle="leg"):
+    """zeta [m] of :func:`estimate_dcm` (it depends on the state only, not on
+    the actuation), for any scalar type or numpy arrays. ``lever`` [m] and
+    ``omega`` [rad/s] are values (e.g. :func:`dcm_lever`,
+    :func:`~drake_lippfm.dynamics.natural_frequency`)."""
+    th, thd = _lever_angle(c, x, angle)
+    return dynamics.dcm(lever, omega, th, thd, linear=linear)
 
 
 def estimate_dcm(
@@ -52,10 +81,8 @@ def estimate_dcm(
     first row of Eq. 1 over gamma + Iw: (tau_a + mu (g + Z̈c) sin theta_a)/(gamma
     + Iw) (sin -> theta_a when ``linear``), with no hip term.
     """
-    if angle not in DCM_ANGLES:
-        raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
+    th, thd = _lever_angle(c, x, angle)
     if angle == "leg":
-        th, thd = x[0], x[2]
         if linear:
             thdd = dynamics.linearized_theta_a_ddot(c, x[0], u[0], u[1], zdd)
         else:
@@ -64,7 +91,6 @@ def estimate_dcm(
             )
     else:
         cw = c.Iw / (c.gamma + c.Iw)
-        th, thd = x[0] + cw * x[1], x[2] + cw * x[3]
         if linear:
             thdd = (u[0] + c.mu * (c.g + zdd) * x[0]) / (c.gamma + c.Iw)
         else:
@@ -72,7 +98,7 @@ def estimate_dcm(
                 c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
             )
             thdd = tadd + cw * twdd
-    zeta = dynamics.dcm(lever, omega, th, thd, linear=linear)
+    zeta = dcm_position(c, x, lever=lever, omega=omega, linear=linear, angle=angle)
     zeta_dot = dynamics.dcm_rate(lever, omega, th, thd, thdd, linear=linear)
     return zeta, zeta_dot
 
@@ -184,8 +210,8 @@ def DcmEstimator_(T):
             )
 
         def lever(self, c: LippfmConstants):
-            """The COM lever L [m] for constants ``c``."""
-            return c.com_height if self._lever == "com" else c.H
+            """The COM lever L [m] for constants ``c`` (:func:`dcm_lever`)."""
+            return dcm_lever(c, self._lever)
 
         def omega(self, c: LippfmConstants, zdd=0.0):
             """omega [rad/s] for constants ``c``."""

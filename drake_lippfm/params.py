@@ -220,6 +220,17 @@ class SteppingParams:
             (default) keeps the push map's "ankle" and "hip" regions those of
             h = 0. False: a swing lands ``swing_time`` after lift-off. No
             effect with ``capture_horizon`` = 0 or the ``"saturation"`` trigger.
+        dcm_edge_ankle: the DCM-edge ankle rule in the stepping diagram
+            (:class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`): while the
+            estimated DCM is past the toe (heel), the ankle torque is set to
+            its toe (heel) limit, i.e. the CoP goes to the edge nearest the
+            DCM, overriding the LQR's saturated ankle torque (capture-point
+            control). True (default, both shipped YAMLs; measured in
+            docs/stepping.md: one-step pushes at T = 0.2 s from 93.5 % to
+            95.5 % of Koolen's bound, no push-map "ankle" or "hip" cell
+            changed). Only the stepping diagram and its fast sweep use it;
+            the balance-only diagram, the balance controller and every
+            0-step result are unaffected.
     """
 
     trigger: str = "capture"
@@ -235,6 +246,7 @@ class SteppingParams:
     max_steps: int = 4
     capture_horizon: float = 0.2
     abort_swing: bool = True
+    dcm_edge_ankle: bool = True
 
 
 @dataclass
@@ -426,6 +438,8 @@ def _validate_stepping(st: SteppingParams, source: str | None) -> None:
         raise ParameterError("stepping.max_steps", st.max_steps, "an integer >= 0", source)
     if not isinstance(st.abort_swing, bool):
         raise ParameterError("stepping.abort_swing", st.abort_swing, "true or false", source)
+    if not isinstance(st.dcm_edge_ankle, bool):
+        raise ParameterError("stepping.dcm_edge_ankle", st.dcm_edge_ankle, "true or false", source)
 
 
 def _validate_controller(c: ControllerParams, source: str | None) -> None:

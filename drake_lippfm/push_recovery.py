@@ -26,6 +26,7 @@ from pydrake.systems.primitives import (
 
 from drake_lippfm.control import AddBalanceController, BalanceController
 from drake_lippfm.dcm import DcmEstimator
+from drake_lippfm.dcm_edge import DcmEdgeAnkle
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.imperfections import AddActuatorModel, AddMeasurementNoise, delay_steps
 from drake_lippfm.params import RobotParams
@@ -97,6 +98,8 @@ class SteppingDiagram:
     plane_params: dict[str, RobotParams]
     #: the true robot per plane (``plane_params`` unless ``plant_params`` was given).
     plant_plane_params: dict[str, RobotParams] | None = None
+    #: the DCM-edge ankle rule per plane (empty unless ``stepping.dcm_edge_ankle``).
+    dcm_edge_ankles: dict[str, DcmEdgeAnkle] = field(default_factory=dict)
 
     def set_initial_state(self, root_context, plane: str, x0) -> None:
         """Set one plane's plant state [theta_a, theta_w, theta_a_dot, theta_w_dot]
@@ -209,7 +212,7 @@ def MakeSteppingDiagram(
     force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
     b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
     b.Connect(force_frame.GetOutputPort("stance_force"), force_demux.get_input_port())
-    plants, ctrls, ests, falls = {}, {}, {}, {}
+    plants, ctrls, ests, falls, edges = {}, {}, {}, {}, {}
     for i, plane in enumerate(planes):
         pp = plane_params[plane]
         plant = b.AddNamedSystem(
@@ -229,8 +232,23 @@ def MakeSteppingDiagram(
                 delay_step=delay_step,
                 prefix=f"{plane}_",
             )
+        applied = command if command is not None else plant.GetInputPort("actuation")
+        edge = None
+        if params.stepping.dcm_edge_ankle:
+            edge = b.AddNamedSystem(
+                f"{plane}_dcm_edge_ankle",
+                DcmEdgeAnkle(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
+            )
+            b.Connect(measured, edge.GetInputPort("state"))
+            b.Connect(edge.GetOutputPort("actuation"), applied)
         ctrl = AddBalanceController(
-            b, plant, pp, design=design, state=measured, actuation=command, prefix=f"{plane}_"
+            b,
+            plant,
+            pp,
+            design=design,
+            state=measured,
+            actuation=applied if edge is None else edge.GetInputPort("actuation"),
+            prefix=f"{plane}_",
         )
         ctrl.set_name(f"{plane}_balance_controller")
         est = b.AddNamedSystem(
@@ -238,7 +256,10 @@ def MakeSteppingDiagram(
             DcmEstimator(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
         )
         b.Connect(measured, est.GetInputPort("state"))
-        b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
+        torques = (
+            ctrl.GetOutputPort("actuation") if edge is None else edge.GetOutputPort("actuation")
+        )
+        b.Connect(torques, est.GetInputPort("actuation"))
         fall = b.AddNamedSystem(f"{plane}_fall_detector", FallDetector(pp))
         b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
         b.Connect(adjuster.GetOutputPort(f"{plane}_touchdown"), plant.GetInputPort("touchdown"))
@@ -252,6 +273,8 @@ def MakeSteppingDiagram(
         ):
             b.Connect(port, mux[name].get_input_port(i))
         plants[plane], ctrls[plane], ests[plane], falls[plane] = plant, ctrl, est, fall
+        if edge is not None:
+            edges[plane] = edge
     for name in ("dcm", "com", "actuation", "unsaturated_actuation"):
         b.Connect(mux[name].get_output_port(), adjuster.GetInputPort(name))
     if push is not None:
@@ -297,6 +320,7 @@ def MakeSteppingDiagram(
         params,
         plane_params,
         plant_plane_params,
+        edges,
     )
 
 

@@ -53,3 +53,5 @@ stepping:               # swing-foot adjuster (DCM step strategy)
   capture_horizon: 0.2   # capture trigger look-ahead before the first step [s]; 0 = the DCM itself
   abort_swing: true      # the look-ahead only lifts the foot: it lands (>= swing_time after lift-off)
                          # once the DCM itself is outside, waits while the look-ahead is, else aborts
+  dcm_edge_ankle: true   # while the DCM is past the toe (heel), CoP on the toe (heel): ankle torque at
+                         # that limit (stepping diagram only; balance-only results unchanged)

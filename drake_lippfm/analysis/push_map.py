@@ -35,7 +35,8 @@ import numpy as np
 from drake_lippfm import dynamics
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.control import DesignBalanceController, LqrDesign, unsaturated_command
-from drake_lippfm.dcm import DcmEstimator, estimate_dcm
+from drake_lippfm.dcm import DcmEstimator, dcm_position, estimate_dcm
+from drake_lippfm.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.params import RobotParams
 from drake_lippfm.push_recovery import class_name, classify_recovery
@@ -84,6 +85,7 @@ class _FastModel:
     reach: float
     capture: tuple[float, float]
     lqr: LqrDesign
+    dcm_edge_ankle: bool = False
 
     @classmethod
     def build(
@@ -119,6 +121,7 @@ class _FastModel:
             params.com_height * math.sin(params.fall_angle),
             (float(capture[0]), float(capture[1])),
             lqr,
+            bool(st.dcm_edge_ankle),
         )
 
     def actuation(self, x):
@@ -130,13 +133,29 @@ class _FastModel:
             (ua, uw),
         )
 
+    def applied(self, x):
+        """The torques the plant gets: the BalanceController's saturated u, then
+        (``stepping.dcm_edge_ankle``) the DCM-edge ankle rule of
+        :class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`: the same
+        :func:`~drake_lippfm.dcm_edge.dcm_edge_ankle_torque` on the same
+        state-only DCM (:func:`~drake_lippfm.dcm.dcm_position`)."""
+        u, _ = self.actuation(x)
+        if not self.dcm_edge_ankle:
+            return u
+        zeta = dcm_position(self.c, x, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
+        p = self.params
+        ta = dcm_edge_ankle_torque(
+            u[0], zeta, toe=p.foot.toe, heel=p.foot.heel, tau_a_limits=p.tau_a_limits
+        )
+        return ta, u[1]
+
     def xdot(self, x, force):
-        (ta, tw), _ = self.actuation(x)
-        return dynamics.time_derivatives(self.c, x, (ta, tw), 0.0, force)
+        return dynamics.time_derivatives(self.c, x, self.applied(x), 0.0, force)
 
     def dcm(self, x):
-        """[zeta, zeta_dot] as the DcmEstimator computes them (no push known)."""
-        u, _ = self.actuation(x)
+        """[zeta, zeta_dot] as the DcmEstimator computes them (no push known;
+        it reads the applied torques)."""
+        u = self.applied(x)
         return estimate_dcm(self.c, x, u, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
 
 

@@ -1,0 +1,131 @@
+"""The DCM-edge ankle rule: once the DCM is past a foot edge, put the CoP on that edge.
+
+Capture-point control (Pratt et al. 2006; Englsberger et al. 2011): the DCM
+zeta moves away from the centre of pressure p, zeta_dot = omega (zeta - p).
+Once zeta is outside the support polygon, the most the ankle can do against
+that divergence is to put p on the edge nearest the DCM, i.e. its torque
+limit on that side. The LQR balance law does not always do that: after a long
+step the new stance leans back with the DCM ahead of the new ankle, and the
+LQR puts the CoP at the heel (it is brought upright first), so the DCM creeps
+out of the capture region and a second step follows (docs/stepping.md).
+
+:func:`dcm_edge_ankle_torque` is the rule, a pure function on floats or numpy
+arrays; :class:`DcmEdgeAnkle` is the Drake system the stepping diagram
+(:func:`~drake_lippfm.push_recovery.MakeSteppingDiagram`) inserts between the
+:class:`~drake_lippfm.control.BalanceController` and the plant, and the fast
+sweep (:mod:`drake_lippfm.analysis.push_map`) calls the same function. It is
+switched by ``stepping.dcm_edge_ankle`` (:class:`~drake_lippfm.params.SteppingParams`).
+The balance controller itself (and so every balance-only result and the
+region-of-attraction certificates of the plain law sat(-K x)) is unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_lippfm import dynamics
+from drake_lippfm.dcm import dcm_lever, dcm_position
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import RobotParams
+
+__all__ = [
+    "DcmEdgeAnkle",
+    "dcm_edge_ankle_torque",
+]
+
+
+def dcm_edge_ankle_torque(tau_a, zeta, *, toe, heel, tau_a_limits):
+    """The ankle torque with the CoP moved to the foot edge the DCM is past [N·m].
+
+    Floats or numpy arrays (broadcast). ``tau_a`` is the controller's
+    (saturated) ankle torque, ``zeta`` the DCM from the stance ankle [m],
+    ``toe`` and ``heel`` the foot edges' distances from the ankle [m] (the
+    edges are at +toe and -heel), ``tau_a_limits`` = (lower, upper) =
+    (-Fz·toe, Fz·heel) the ankle torques that put the CoP p = -tau_a/Fz on the
+    toe and on the heel:
+
+    * zeta > toe: ``lower`` (CoP on the toe);
+    * zeta < -heel: ``upper`` (CoP on the heel);
+    * else ``tau_a`` unchanged (at zeta = an edge too).
+
+    A float in gives a float out.
+    """
+    lo, hi = tau_a_limits
+    out = np.where(zeta > toe, lo, np.where(zeta < -heel, hi, tau_a))
+    return float(out) if np.ndim(out) == 0 else out
+
+
+class DcmEdgeAnkle(LeafSystem):
+    """Puts the CoP on the foot edge the DCM is past (:func:`dcm_edge_ankle_torque`).
+
+    .. pydrake_system::
+
+        name: DcmEdgeAnkle
+        input_ports:
+        - state
+        - actuation
+        output_ports:
+        - actuation
+
+    Input ``state`` is the LIPPFM state the controller reads [theta_a,
+    theta_w, theta_a_dot, theta_w_dot] (stance frame), ``actuation`` the
+    BalanceController's saturated [tau_a, tau_w] [N·m]. Output ``actuation``
+    is [dcm_edge_ankle_torque(tau_a, zeta), tau_w]: the hip torque passes
+    through. zeta is the DCM of a :class:`~drake_lippfm.dcm.DcmEstimator`
+    with the same ``lever``, ``omega_model`` and ``angle``
+    (:func:`~drake_lippfm.dcm.dcm_position`, no vertical COM acceleration):
+    it depends on the state only, so the rule adds no algebraic loop and the
+    DcmEstimator may read its output. The robot's constants are a numeric
+    parameter of the context (as in the plant and the estimator); the foot
+    edges and the torque limits are those of ``params``.
+    """
+
+    def __init__(
+        self,
+        params: RobotParams,
+        *,
+        lever: str = "com",
+        omega_model: str = "rigid",
+        angle: str = "momentum",
+    ):
+        LeafSystem.__init__(self)
+        params.validate()
+        from drake_lippfm.dcm import DCM_ANGLES, OMEGA_MODELS
+
+        if omega_model not in OMEGA_MODELS:
+            raise ParameterError("omega_model", omega_model, f"one of {list(OMEGA_MODELS)}")
+        if angle not in DCM_ANGLES:
+            raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
+        c = dynamics.constants_from_params(params)
+        dcm_lever(c, lever)  # validates the name
+        self._lever, self._omega_model, self._angle = lever, omega_model, angle
+        self._toe, self._heel = params.foot.toe, params.foot.heel
+        self._limits = tuple(float(v) for v in params.tau_a_limits)
+        self._parameter_index = self.DeclareNumericParameter(BasicVector(c.to_vector()))
+        self._state = self.DeclareVectorInputPort("state", 4)
+        self._actuation = self.DeclareVectorInputPort("actuation", 2)
+        self.DeclareVectorOutputPort("actuation", 2, self._calc)
+
+    def GetConstants(self, context) -> dynamics.LippfmConstants:
+        v = context.get_numeric_parameter(self._parameter_index).CopyToVector()
+        return dynamics.LippfmConstants.from_vector(v)
+
+    def dcm(self, c: dynamics.LippfmConstants, x):
+        """zeta [m] for constants ``c`` and state ``x`` (floats or arrays)."""
+        lever = dcm_lever(c, self._lever)
+        omega = dynamics.natural_frequency(c, lever, 0.0, self._omega_model)
+        return dcm_position(c, x, lever=lever, omega=omega, angle=self._angle)
+
+    def command(self, c: dynamics.LippfmConstants, x, u):
+        """[tau_a, tau_w] out for state ``x`` and controller actuation ``u``
+        (floats or arrays of cases): the rule on tau_a, tau_w unchanged."""
+        tau_a = dcm_edge_ankle_torque(
+            u[0], self.dcm(c, x), toe=self._toe, heel=self._heel, tau_a_limits=self._limits
+        )
+        return tau_a, u[1]
+
+    def _calc(self, context, output):
+        x = self._state.Eval(context)
+        u = self._actuation.Eval(context)
+        output.SetFromVector(np.array(self.command(self.GetConstants(context), x, u), dtype=float))
