@@ -8,6 +8,7 @@ from drake_lippfm.control import (
     SolveLqr,
 )
 from drake_lippfm.dcm import DcmEstimator, DcmEstimator_
+from drake_lippfm.dcm_edge import DcmEdgeAnkle
 from drake_lippfm.diagrams import (
     BalanceDiagram,
     BalanceResult,
@@ -50,6 +51,7 @@ __all__ = [
     "BalanceController",
     "BalanceDiagram",
     "BalanceResult",
+    "DcmEdgeAnkle",
     "DcmEstimator",
     "DcmEstimator_",
     "DesignBalanceController",
