@@ -673,12 +673,14 @@ def simulate_recovery(
     A state recovers if the FallDetector never fires and every state entry is
     within ``tolerance`` [rad, rad/s] of upright rest after ``duration`` [s].
     Runs in chunks on ``executor`` (see :mod:`drake_lippfm.analysis.executors`).
+    ``lqr`` defaults to the robot's LQR without its short-side term (the loop
+    the certificates model).
     """
     import functools
 
     from drake_lippfm.analysis.executors import map_chunks
 
-    lqr = DesignBalanceController(params) if lqr is None else lqr
+    lqr = DesignBalanceController(params).without_short_side() if lqr is None else lqr
     states = np.asarray(states, dtype=float).reshape(-1, 4)
     fn = functools.partial(
         _simulate_chunk,
@@ -716,7 +718,7 @@ def recoverable_grid(
     """
     from drake_lippfm import dynamics
 
-    lqr = DesignBalanceController(params) if lqr is None else lqr
+    lqr = DesignBalanceController(params).without_short_side() if lqr is None else lqr
     c = dynamics.constants_from_params(params)
     lo, hi = params.actuation_limits
     if not saturated:
