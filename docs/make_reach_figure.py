@@ -18,8 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm import dynamics, load_params  # noqa: E402
-from drake_lippfm.analysis.reach import ReachOptions, tube_bound  # noqa: E402
+from drake_lippfm import load_params  # noqa: E402
+from drake_lippfm.analysis.reach import ReachOptions, closed_loop_rhs, tube_bound  # noqa: E402
 from drake_lippfm.analysis.roa import RoaOptions, certify_saturated_loop  # noqa: E402
 from drake_lippfm.control import DesignBalanceController  # noqa: E402
 
@@ -31,12 +31,7 @@ def main(out=None):
     opts = ReachOptions(time_step=2e-4)
     centre, half = np.array([[0.25, -0.75]]), np.array([0.00125, 0.00375])
     res = tube_bound(p, lqr, ellipse, centre, half, opts)
-    c = dynamics.constants_from_params(p)
-    lo, hi = p.actuation_limits
-
-    def f(x):
-        u = np.clip(-lqr.K @ x, lo[:, None], hi[:, None])
-        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=True))
+    f = closed_loop_rhs(p, lqr.K, hip_stop=True)
 
     rng = np.random.default_rng(0)
     pts = np.vstack([[[sa, sd] for sa in (-1, 1) for sd in (-1, 1)], rng.uniform(-1, 1, (16, 2))])

@@ -98,7 +98,7 @@ def estimate_dcm(
                 c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
             )
             thdd = tadd + cw * twdd
-    zeta = dcm_position(c, x, lever=lever, omega=omega, linear=linear, angle=angle)
+    zeta = dynamics.dcm(lever, omega, th, thd, linear=linear)
     zeta_dot = dynamics.dcm_rate(lever, omega, th, thd, thdd, linear=linear)
     return zeta, zeta_dot
 

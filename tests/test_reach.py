@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from drake_lippfm import dynamics
 from drake_lippfm.analysis.executors import SerialExecutor
 from drake_lippfm.analysis.reach import (
     SLOPES,
@@ -13,6 +12,7 @@ from drake_lippfm.analysis.reach import (
     _box_min_quadratic,
     certify_reach,
     closed_loop_jacobian,
+    closed_loop_rhs,
     tube_bound,
 )
 from drake_lippfm.analysis.roa import recoverable_grid, simulate_recovery
@@ -44,11 +44,7 @@ def reach(terminal):
     return certify_reach(PARAMS, LQR, terminal, SMALL, executor=SerialExecutor())
 
 
-def _closed_loop(x):
-    c = dynamics.constants_from_params(PARAMS)
-    lo, hi = PARAMS.actuation_limits
-    u = np.clip(-LQR.K @ x, lo[:, None], hi[:, None])
-    return np.array(dynamics.time_derivatives(c, x, u, hip_stop=False))
+_closed_loop = closed_loop_rhs(PARAMS, LQR.K)
 
 
 def test_jacobian_vertices_match_finite_differences():

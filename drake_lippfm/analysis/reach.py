@@ -91,6 +91,7 @@ __all__ = [
     "TubeResult",
     "certify_reach",
     "closed_loop_jacobian",
+    "closed_loop_rhs",
     "tube_bound",
 ]
 
@@ -232,13 +233,17 @@ class TubeResult:
     radii: np.ndarray
 
 
-def _closed_loop(params, K):
+def closed_loop_rhs(params: RobotParams, K, *, limits=None, hip_stop: bool = False):
+    """f(x) = ẋ of the loop u = clip(-K x, limits) on numpy arrays x (4, N)
+    (:func:`drake_lippfm.dynamics.time_derivatives`); ``limits`` (lo, hi)
+    defaults to ``params.actuation_limits``."""
     c = dynamics.constants_from_params(params)
-    lo, hi = params.actuation_limits
+    lo, hi = params.actuation_limits if limits is None else limits
+    lo, hi = np.asarray(lo, float)[:, None], np.asarray(hi, float)[:, None]
+    K = np.asarray(K, float)
 
     def f(x):
-        u = np.clip(-K @ x, lo[:, None], hi[:, None])
-        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=False))
+        return np.array(dynamics.time_derivatives(c, x, np.clip(-K @ x, lo, hi), hip_stop=hip_stop))
 
     return f
 
@@ -259,7 +264,7 @@ def tube_bound(
     K = np.asarray(lqr.K, float)
     lo, hi = params.actuation_limits
     norms = _Norms(params, K, terminal.P / terminal.rho)
-    f = _closed_loop(params, K)
+    f = closed_loop_rhs(params, K)
     centres = np.asarray(centres, float).reshape(-1, 2)
     hw = np.asarray(half_widths, float).reshape(2)
     if np.any(hw < 0) or not np.all(np.isfinite(hw)):
@@ -390,8 +395,8 @@ class ReachCertificate:
         :data:`_EDGE_SPLITS` splits, which are left out)."""
         M, rho = self.terminal.plane_matrix, self.terminal.rho
         b = self.boxes
-        out = [b[_box_min_quadratic(b, M) > rho]]
-        edge = b[_box_min_quadratic(b, M) <= rho]
+        outside = _box_min_quadratic(b, M) > rho
+        out, edge = [b[outside]], b[~outside]
         for _ in range(_EDGE_SPLITS):
             edge = edge[_box_max_quadratic(edge, M) > rho]  # drop pieces inside the slice
             if len(edge) == 0:

@@ -86,7 +86,12 @@ from drake_lippfm.analysis.polynomial import (
     symbolic_dynamics,
     taylor_sin,
 )
-from drake_lippfm.analysis.reach import ReachCertificate, ReachOptions, certify_reach
+from drake_lippfm.analysis.reach import (
+    ReachCertificate,
+    ReachOptions,
+    certify_reach,
+    closed_loop_rhs,
+)
 from drake_lippfm.control import DesignBalanceController, LqrDesign
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.params import RobotParams
@@ -716,23 +721,13 @@ def recoverable_grid(
     ends within ``tolerance``. Used for the recoverable *area*; soundness
     samples use :func:`simulate_recovery` (Drake Simulator).
     """
-    from drake_lippfm import dynamics
-
     lqr = DesignBalanceController(params).without_short_side() if lqr is None else lqr
-    c = dynamics.constants_from_params(params)
-    lo, hi = params.actuation_limits
-    if not saturated:
-        lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
+    limits = None if saturated else (np.full(2, -np.inf), np.full(2, np.inf))
     fall = params.fall_angle if saturated else 0.5 * math.pi * 0.999
     TA, TD = np.meshgrid(np.asarray(theta_a, float), np.asarray(theta_a_dot, float), indexing="ij")
     x = np.zeros((4, TA.size))
     x[0], x[2] = TA.ravel(), TD.ravel()
-    K = lqr.K
-
-    def f(x):
-        u = np.clip(-K @ x, lo[:, None], hi[:, None])
-        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=saturated))
-
+    f = closed_loop_rhs(params, lqr.K, limits=limits, hip_stop=saturated)
     alive = np.abs(x[0]) < fall
     for _ in range(int(round(duration / dt))):
         k1 = f(x)
