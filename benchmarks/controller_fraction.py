@@ -29,11 +29,12 @@ import json
 import time
 
 from drake_lippfm import load_params
-from drake_lippfm.analysis import capture as cp
+from drake_lippfm.analysis import capture_lp
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
-from drake_lippfm.diagrams import simulate_balance
-from drake_lippfm.dynamics import constants_from_params, natural_frequency
-from drake_lippfm.push import Push
+from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.model import capture
+from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
+from drake_lippfm.systems.push import Push
 
 ROBOTS = ("default", "point_mass_flywheel")
 
@@ -43,9 +44,11 @@ def zero_step_rows(params, tolerance):
     for direction in ("forward", "backward"):
         for strategy, design in (("ankle", "hip_locked"), ("hip", None)):
             t0 = time.perf_counter()
-            lo, hi = cp.ankle_capture_theta_dot(params, 0.0, strategy)
+            lo, hi = capture.ankle_capture_theta_dot(params, 0.0, strategy)
             analytic = hi if direction == "forward" else lo
-            lp = cp.numerical_capture_limit(params, strategy, direction=direction).theta_a_dot
+            lp = capture_lp.numerical_capture_limit(
+                params, strategy, direction=direction
+            ).theta_a_dot
             rec = largest_recovered_theta_a_dot(
                 params, design=design, direction=direction, tolerance=tolerance
             )
@@ -71,7 +74,7 @@ def zero_step_push_rows(params, durations, tolerance):
     """Largest push recovered by the hip-locked LQR vs the ankle push bound."""
     rows = []
     for duration in durations:
-        bound = float(cp.push_capture_force(params, duration, params.foot.toe))
+        bound = float(capture.push_capture_force(params, duration, params.foot.toe))
         lo, hi, n = 0.0, 1.5 * bound, 0
         while hi - lo > tolerance * bound:
             mid = 0.5 * (lo + hi)
@@ -165,12 +168,12 @@ def _one_step_rows(mod, params, durations, tolerance):
     rows = []
     for duration in durations:
         t0 = time.perf_counter()
-        bound = cp.n_step_dcm_bound(
+        bound = capture.n_step_dcm_bound(
             params, 1, stepping.swing_time, stepping.max_step_length, with_flywheel=True
         )
-        koolen = float(cp.push_capture_force(params, duration, bound))
-        hip_bound = params.foot.toe + cp.flywheel_dcm_margin(params)
-        zero = float(cp.push_capture_force(params, duration, hip_bound))
+        koolen = float(capture.push_capture_force(params, duration, bound))
+        hip_bound = params.foot.toe + capture.flywheel_dcm_margin(params)
+        zero = float(capture.push_capture_force(params, duration, hip_bound))
 
         def run(force, duration=duration):
             return mod.simulate_push_recovery(params, push=Push(force, duration), duration=4.0)
@@ -190,8 +193,10 @@ def _one_step_rows(mod, params, durations, tolerance):
         best = run(lo)
         t_td = best.steps[0].time if best.steps else float("nan")
         t_trigger = _lift_off(best, t_td)
-        delayed = cp.n_step_dcm_bound(params, 1, t_td, stepping.max_step_length, with_flywheel=True)
-        delayed_force = float(cp.push_capture_force(params, duration, delayed))
+        delayed = capture.n_step_dcm_bound(
+            params, 1, t_td, stepping.max_step_length, with_flywheel=True
+        )
+        delayed_force = float(capture.push_capture_force(params, duration, delayed))
         rows.append(
             {
                 "robot": params.name,

@@ -20,9 +20,9 @@ import time
 from pydrake.systems.analysis import Simulator
 
 from drake_lippfm import load_params
-from drake_lippfm.diagrams import MakeBalanceDiagram
+from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.multibody import simulate_multibody_balance
-from drake_lippfm.push import Push
+from drake_lippfm.systems.push import Push
 
 TARGETS = {"multibody": 5.0, "lippfm": 200.0}
 

@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
+from drake_lippfm.analysis.drake_reference import drake_push_recovery
 from drake_lippfm.analysis.executors import default_workers
-from drake_lippfm.analysis.push_map import drake_push_recovery, fast_push_recovery
-from drake_lippfm.params import load_params
+from drake_lippfm.analysis.fast_sweep import fast_push_recovery
+from drake_lippfm.model.params import load_params
 
 
 def main() -> None:

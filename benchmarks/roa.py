@@ -12,8 +12,9 @@ import time
 from pathlib import Path
 
 from drake_lippfm.analysis.reach import ReachOptions
-from drake_lippfm.analysis.roa import RoaOptions, roa_report
-from drake_lippfm.params import load_params
+from drake_lippfm.analysis.roa_types import RoaOptions
+from drake_lippfm.commands.roa_report import roa_report
+from drake_lippfm.model.params import load_params
 
 
 def main() -> None:

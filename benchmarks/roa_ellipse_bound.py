@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
-from drake_lippfm.analysis.roa import grid_area, recoverable_grid
-from drake_lippfm.control import DesignBalanceController
-from drake_lippfm.params import load_params
+from drake_lippfm.analysis.recoverable import grid_area, recoverable_grid
+from drake_lippfm.model.params import load_params
+from drake_lippfm.systems.controller import design_balance_controller
 
 
 def largest_centred_ellipse(points: np.ndarray, angles: int = 360, aspects: int = 240):
@@ -49,7 +49,7 @@ def main() -> None:
     ap.add_argument("--grid", type=int, default=161)
     args = ap.parse_args()
     params = load_params("default")
-    lqr = DesignBalanceController(params)
+    lqr = design_balance_controller(params)
     t0 = time.perf_counter()
     ta = np.linspace(-params.fall_angle, params.fall_angle, args.grid)
     td = np.linspace(-3.0, 3.0, args.grid)

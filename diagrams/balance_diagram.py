@@ -8,7 +8,7 @@ Composed through the public API, as a user would::
 from pathlib import Path
 
 from drake_lippfm import MakeBalanceDiagram, load_params
-from drake_lippfm.export import export_diagram
+from drake_lippfm.builders.export import export_diagram
 
 
 def build():

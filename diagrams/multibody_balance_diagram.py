@@ -10,7 +10,7 @@ Composed through the public API, as a user would::
 from pathlib import Path
 
 from drake_lippfm import load_params
-from drake_lippfm.export import export_diagram
+from drake_lippfm.builders.export import export_diagram
 from drake_lippfm.multibody import MakeMultibodyBalanceDiagram
 
 

@@ -9,8 +9,12 @@ Composed through the public API, as a user would::
 
 from pathlib import Path
 
-from drake_lippfm import MakeSteppingDiagram, Push, load_params
-from drake_lippfm.export import export_diagram
+from drake_lippfm import (
+    MakeSteppingDiagram,
+    Push,
+    load_params,
+)
+from drake_lippfm.builders.export import export_diagram
 
 
 def build():

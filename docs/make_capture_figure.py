@@ -14,9 +14,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm import load_params  # noqa: E402
-from drake_lippfm.analysis import capture as cp  # noqa: E402
-from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot  # noqa: E402
+from drake_lippfm import load_params
+from drake_lippfm.analysis import capture_lp
+from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
+from drake_lippfm.model import capture
 
 
 def main(robot="default", out=None):
@@ -26,7 +27,7 @@ def main(robot="default", out=None):
     ell = getattr(stepping, "max_step_length", 0.6)
     th = np.linspace(-0.15, 0.15, 61)
     fig, ax = plt.subplots(figsize=(9.0, 4.6), dpi=110)
-    lo_inf, hi_inf = cp.n_step_capture_theta_dot(p, th, np.inf, ts, ell, True)
+    lo_inf, hi_inf = capture.n_step_capture_theta_dot(p, th, np.inf, ts, ell, True)
     ax.fill_between(th, hi_inf, 3.0, color="0.85", label="not capturable (any number of steps)")
     ax.fill_between(th, -3.0, lo_inf, color="0.85")
     styles = [
@@ -34,15 +35,15 @@ def main(robot="default", out=None):
         ("hip", "C1", "0 steps, ankle + flywheel (Pratt margin)"),
     ]
     for strategy, color, label in styles:
-        lo, hi = cp.ankle_capture_theta_dot(p, th, strategy)
+        lo, hi = capture.ankle_capture_theta_dot(p, th, strategy)
         ax.plot(th, hi, color=color, label=label)
         ax.plot(th, lo, color=color)
         pts = np.linspace(-0.12, 0.12, 7)
-        nlo, nhi = cp.numerical_capture_boundary(p, pts, strategy)
+        nlo, nhi = capture_lp.numerical_capture_boundary(p, pts, strategy)
         ax.plot(pts, nhi, "o", color=color, mfc="none", ms=6)
         ax.plot(pts, nlo, "o", color=color, mfc="none", ms=6)
     for n, ls in ((1, "--"), (2, "-."), (np.inf, ":")):
-        lo, hi = cp.n_step_capture_theta_dot(p, th, n, ts, ell, True)
+        lo, hi = capture.n_step_capture_theta_dot(p, th, n, ts, ell, True)
         label = f"{'∞' if n == np.inf else n} step{'s' if n != 1 else ''} + flywheel (Koolen)"
         ax.plot(th, hi, "k" + ls, lw=1, label=label)
         ax.plot(th, lo, "k" + ls, lw=1)

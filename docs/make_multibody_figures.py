@@ -13,11 +13,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from drake_lippfm import load_params
-from drake_lippfm.diagrams import simulate_balance
+from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.multibody import simulate_multibody_balance
-from drake_lippfm.multibody.plotting import plot_step_recovery, plot_template_comparison
 from drake_lippfm.multibody.replay import record_replay
-from drake_lippfm.push import Push
+from drake_lippfm.plotting.multibody import plot_step_recovery, plot_template_comparison
+from drake_lippfm.systems.push import Push
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -18,15 +18,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm import load_params  # noqa: E402
-from drake_lippfm.analysis.reach import ReachOptions, closed_loop_rhs, tube_bound  # noqa: E402
-from drake_lippfm.analysis.roa import RoaOptions, certify_saturated_loop  # noqa: E402
-from drake_lippfm.control import DesignBalanceController  # noqa: E402
+from drake_lippfm import load_params
+from drake_lippfm.analysis.reach import ReachOptions, tube_bound
+from drake_lippfm.analysis.roa_types import RoaOptions
+from drake_lippfm.analysis.sos import certify_saturated_loop
+from drake_lippfm.model.closed_loop import closed_loop_rhs
+from drake_lippfm.systems.controller import design_balance_controller
 
 
 def main(out=None):
     p = load_params("default")
-    lqr = DesignBalanceController(p).without_short_side()
+    lqr = design_balance_controller(p).without_short_side()
     ellipse = certify_saturated_loop(p, lqr, RoaOptions())
     opts = ReachOptions(time_step=2e-4)
     centre, half = np.array([[0.25, -0.75]]), np.array([0.00125, 0.00375])

@@ -19,11 +19,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm import load_params  # noqa: E402
-from drake_lippfm.analysis import map_bounds  # noqa: E402
-from drake_lippfm.analysis.push_map import initial_state_map, plot_push_map, push_map  # noqa: E402
-from drake_lippfm.push import Push  # noqa: E402
-from drake_lippfm.push_recovery import simulate_push_recovery  # noqa: E402
+from drake_lippfm import load_params
+from drake_lippfm.analysis import map_bounds
+from drake_lippfm.analysis.push_map import initial_state_map, push_map
+from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.plotting.push_map import plot_push_map
+from drake_lippfm.systems.push import Push
 
 
 def maps(p, out: Path) -> None:

@@ -1,19 +1,17 @@
 """drake_lippfm: Drake systems for biped balance and push recovery."""
 
-from drake_lippfm.control import (
-    AddBalanceController,
-    BalanceController,
-    DesignBalanceController,
-    LqrDesign,
-    SolveLqr,
-)
-from drake_lippfm.dcm import DcmEstimator, DcmEstimator_
-from drake_lippfm.dcm_edge import DcmEdgeAnkle
-from drake_lippfm.diagrams import (
+from drake_lippfm.builders.balance import (
     BalanceDiagram,
     BalanceResult,
     MakeBalanceDiagram,
     simulate_balance,
+)
+from drake_lippfm.builders.stepping import (
+    MakeSteppingDiagram,
+    PushRecoveryResult,
+    Step,
+    SteppingDiagram,
+    simulate_push_recovery,
 )
 from drake_lippfm.exceptions import (
     ControllerDesignError,
@@ -21,7 +19,9 @@ from drake_lippfm.exceptions import (
     ModelFileError,
     ParameterError,
 )
-from drake_lippfm.params import (
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.dynamics import STATE_NAMES
+from drake_lippfm.model.params import (
     ControllerParams,
     FootParams,
     HipParams,
@@ -31,18 +31,20 @@ from drake_lippfm.params import (
     model_path,
     models_dir,
 )
-from drake_lippfm.plant import STATE_NAMES, LippfmPlant, LippfmPlant_
-from drake_lippfm.push import AddPushSource, Push
-from drake_lippfm.push_recovery import (
-    MakeSteppingDiagram,
-    PushRecoveryResult,
-    Step,
-    SteppingDiagram,
-    simulate_push_recovery,
+from drake_lippfm.systems.controller import (
+    AddBalanceController,
+    BalanceController,
+    design_balance_controller,
+    solve_lqr,
 )
-from drake_lippfm.reference import SwayReference
-from drake_lippfm.stepping import StanceFrameForce, SwingFootAdjuster
-from drake_lippfm.verdict import FallDetector
+from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
+from drake_lippfm.systems.dcm_estimator import DcmEstimator, DcmEstimator_
+from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.plant import LippfmPlant, LippfmPlant_
+from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.reference import SwayReference
+from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
     "STATE_NAMES",
@@ -54,12 +56,12 @@ __all__ = [
     "DcmEdgeAnkle",
     "DcmEstimator",
     "DcmEstimator_",
-    "DesignBalanceController",
+    "design_balance_controller",
     "FallDetector",
     "LqrDesign",
     "MakeBalanceDiagram",
     "Push",
-    "SolveLqr",
+    "solve_lqr",
     "SwayReference",
     "simulate_balance",
     "MakeSteppingDiagram",

@@ -15,7 +15,6 @@ __all__ = [
     "ParameterError",
 ]
 
-
 class DrakeLippfmError(Exception):
     """Base class of every exception raised by drake_lippfm."""
 

@@ -21,9 +21,10 @@ def shipped_params(request):
 def saturated_certificate():
     """The saturation-aware SOS certificate of the default robot's plain LQR loop,
     with few alternation steps (shared by the ROA and reach tests: ~10 s)."""
-    from drake_lippfm.analysis.roa import RoaOptions, certify_saturated_loop
-    from drake_lippfm.control import DesignBalanceController
+    from drake_lippfm.analysis.roa_types import RoaOptions
+    from drake_lippfm.analysis.sos import certify_saturated_loop
+    from drake_lippfm.systems.controller import design_balance_controller
 
     params = load_params("default")
-    lqr = DesignBalanceController(params).without_short_side()
+    lqr = design_balance_controller(params).without_short_side()
     return certify_saturated_loop(params, lqr, RoaOptions(iterations=3, bisection_steps=6))

@@ -6,10 +6,17 @@ import math
 import numpy as np
 import pytest
 
-from drake_lippfm import FootParams, HipParams, ParameterError, RobotParams, load_params
-from drake_lippfm.analysis import capture as cp
-from drake_lippfm.dcm import DcmEstimator
-from drake_lippfm.dynamics import constants_from_params, linearized_matrices
+from drake_lippfm import (
+    FootParams,
+    HipParams,
+    ParameterError,
+    RobotParams,
+    load_params,
+)
+from drake_lippfm.analysis import capture_lp
+from drake_lippfm.model import capture
+from drake_lippfm.model.dynamics import constants_from_params, linearized_matrices
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
 
 def other_robot():
@@ -41,13 +48,15 @@ def test_ankle_bound_by_hand_for_default_robot():
     p = load_params("default")
     omega = math.sqrt(56.5 * 9.81 / 58.125)  # 3.0880 rad/s
     lever = 56.5 / 70.0
-    assert cp.capture_omega(p) == pytest.approx(omega, rel=1e-12)
-    assert cp.ankle_dcm_bounds(p) == (-0.10, 0.20)
-    lo, hi = cp.ankle_capture_theta_dot(p, 0.0)
+    assert capture.capture_omega(p) == pytest.approx(omega, rel=1e-12)
+    assert capture.ankle_dcm_bounds(p) == (-0.10, 0.20)
+    lo, hi = capture.ankle_capture_theta_dot(p, 0.0)
     assert hi == pytest.approx(omega * 0.20 / lever, rel=1e-12)  # 0.7652 rad/s
     assert lo == pytest.approx(-omega * 0.10 / lever, rel=1e-12)
     # from a 0.05 rad lean the forward rate shrinks by omega_a·0.05
-    assert cp.ankle_capture_theta_dot(p, 0.05)[1] == pytest.approx(omega * (0.2 / lever - 0.05))
+    assert capture.ankle_capture_theta_dot(p, 0.05)[1] == pytest.approx(
+        omega * (0.2 / lever - 0.05)
+    )
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -58,10 +67,12 @@ def test_ankle_analytic_and_numerical_limits_agree(name, theta_a0):
     directions, for the shipped robots and another robot."""
     p = robot(name)
     dt = 0.02
-    lo, hi = cp.ankle_capture_theta_dot(p, theta_a0)
-    tol = cp.capture_omega(p) * dt
+    lo, hi = capture.ankle_capture_theta_dot(p, theta_a0)
+    tol = capture.capture_omega(p) * dt
     for direction, exact in (("forward", hi), ("backward", lo)):
-        r = cp.numerical_capture_limit(p, "ankle", theta_a0=theta_a0, direction=direction, dt=dt)
+        r = capture_lp.numerical_capture_limit(
+            p, "ankle", theta_a0=theta_a0, direction=direction, dt=dt
+        )
         assert abs(r.theta_a_dot) <= abs(exact) + 1e-6
         assert abs(r.theta_a_dot) >= abs(exact) * (1.0 - tol)
         # the optimal CoP is on the foot edge at the start, and the hip never moved
@@ -76,7 +87,7 @@ def test_numerical_limit_trajectory_obeys_the_plant_and_its_bounds():
     its own inputs, independently of the ZOH matrices), ends at rest, and keeps
     every bound."""
     p = load_params("default")
-    r = cp.numerical_capture_limit(p, "hip", dt=0.01)
+    r = capture_lp.numerical_capture_limit(p, "hip", dt=0.01)
     a, b = linearized_matrices(constants_from_params(p))
     x, u, dt = r.states, r.inputs, r.dt
     # fine Euler integration of the first 0.3 s with the held inputs
@@ -102,15 +113,15 @@ def test_capture_dcm_rate_identity(name):
     p = robot(name)
     a, b = linearized_matrices(constants_from_params(p))
     rng = np.random.default_rng(3)
-    w, kappa, fz = cp.capture_omega(p), cp.hip_coupling(p), p.vertical_force
+    w, kappa, fz = capture.capture_omega(p), capture.hip_coupling(p), p.vertical_force
     for _ in range(20):
         x = rng.normal(scale=[0.1, 0.2, 0.5, 1.0])
         u = rng.normal(scale=[50.0, 50.0])
         xdot = a @ x + b @ u
         eps = 1e-6
-        zeta = cp.capture_dcm(p, x[0], x[2], x[1], x[3])
+        zeta = capture.capture_dcm(p, x[0], x[2], x[1], x[3])
         y = x + eps * xdot
-        zeta_next = cp.capture_dcm(p, y[0], y[2], y[1], y[3])
+        zeta_next = capture.capture_dcm(p, y[0], y[2], y[1], y[3])
         cop = -u[0] / fz
         assert (zeta_next - zeta) / eps == pytest.approx(
             w * (zeta - cop - kappa * x[1]), rel=1e-6, abs=1e-9
@@ -126,7 +137,7 @@ def test_rigid_omega_estimator_outputs_the_capture_dcm():
     est.GetInputPort("state").FixValue(ctx, [0.03, 0.0, 0.4, 0.0])
     est.GetInputPort("actuation").FixValue(ctx, [0.0, 0.0])
     zeta = est.GetOutputPort("dcm").Eval(ctx)[0]
-    assert zeta == pytest.approx(cp.capture_dcm(p, 0.03, 0.4), rel=1e-12)
+    assert zeta == pytest.approx(capture.capture_dcm(p, 0.03, 0.4), rel=1e-12)
 
 
 def test_flywheel_margin_by_hand_for_default_robot():
@@ -139,11 +150,11 @@ def test_flywheel_margin_by_hand_for_default_robot():
     alpha = 100.0 * 58.125 / (50.125 * 8.0)
     t1 = math.sqrt(0.5 / alpha)
     fz = 70.0 * 9.81
-    assert cp.flywheel_dcm_margin(p) == pytest.approx(
+    assert capture.flywheel_dcm_margin(p) == pytest.approx(
         8.0 * alpha / fz * (1.0 - math.exp(-omega * t1)) ** 2, rel=1e-12
     )
-    assert cp.flywheel_dcm_margin(p) == pytest.approx(0.0322, abs=5e-5)
-    assert cp.flywheel_dcm_margin_upper(p) == pytest.approx(8.0 * omega**2 * 0.5 / fz)
+    assert capture.flywheel_dcm_margin(p) == pytest.approx(0.0322, abs=5e-5)
+    assert capture.flywheel_dcm_margin_upper(p) == pytest.approx(8.0 * omega**2 * 0.5 / fz)
 
 
 def test_flywheel_margin_matches_bang_bang_integration():
@@ -153,7 +164,7 @@ def test_flywheel_margin_matches_bang_bang_integration():
     (RK4) from the final equilibrium toe + kappa·theta_max — starts at
     toe + Delta_fw."""
     p = load_params("default")
-    w, kappa = cp.capture_omega(p), cp.hip_coupling(p)
+    w, kappa = capture.capture_omega(p), capture.hip_coupling(p)
     alpha = p.hip.torque_limit * (p.gamma + p.Iw) / (p.gamma * p.Iw)
     t1 = math.sqrt(p.hip.angle_limit / alpha)
     toe = p.foot.toe
@@ -177,7 +188,7 @@ def test_flywheel_margin_matches_bang_bang_integration():
         k4 = f(t + h, z + h * k3)
         z, t = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + h
     assert theta_w(2 * t1) == pytest.approx(p.hip.angle_limit)
-    assert z - toe == pytest.approx(cp.flywheel_dcm_margin(p), rel=1e-9)
+    assert z - toe == pytest.approx(capture.flywheel_dcm_margin(p), rel=1e-9)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -186,9 +197,9 @@ def test_hip_numerical_limit_between_pratt_margin_and_angle_bound(name):
     Pratt margin (the margin neglects a coupling torque) and by no more than the
     unlimited-torque bound kappa·theta_max, in both directions."""
     p = robot(name)
-    delta, upper = cp.flywheel_dcm_margin(p), cp.flywheel_dcm_margin_upper(p)
+    delta, upper = capture.flywheel_dcm_margin(p), capture.flywheel_dcm_margin_upper(p)
     for direction, edge in (("forward", p.foot.toe), ("backward", p.foot.heel)):
-        r = cp.numerical_capture_limit(p, "hip", direction=direction, dt=0.01)
+        r = capture_lp.numerical_capture_limit(p, "hip", direction=direction, dt=0.01)
         margin = abs(r.dcm) - edge
         assert 0.95 * delta <= margin <= upper + 1e-6, (direction, margin, delta, upper)
 
@@ -210,17 +221,17 @@ def test_koolen_n_step_bounds_follow_the_recursion(name):
     b = math.exp(-math.sqrt(p.mu * p.g / (p.gamma + p.Iw)) * ts)
     for n in range(7):
         d = _koolen_by_hand(p.foot.toe, ell, b, n)
-        assert cp.n_step_dcm_bound(p, n, ts, ell) == pytest.approx(d, rel=1e-12)
-        assert cp.n_step_dcm_bound(p, n, ts, ell, with_flywheel=True) == pytest.approx(
-            d + cp.flywheel_dcm_margin(p), rel=1e-12
+        assert capture.n_step_dcm_bound(p, n, ts, ell) == pytest.approx(d, rel=1e-12)
+        assert capture.n_step_dcm_bound(p, n, ts, ell, with_flywheel=True) == pytest.approx(
+            d + capture.flywheel_dcm_margin(p), rel=1e-12
         )
-        assert cp.n_step_dcm_bound(p, n, ts, ell, direction="backward") == pytest.approx(
+        assert capture.n_step_dcm_bound(p, n, ts, ell, direction="backward") == pytest.approx(
             _koolen_by_hand(p.foot.heel, ell, b, n), rel=1e-12
         )
-    assert cp.n_step_dcm_bound(p, math.inf, ts, ell) == pytest.approx(
+    assert capture.n_step_dcm_bound(p, math.inf, ts, ell) == pytest.approx(
         _koolen_by_hand(p.foot.toe, ell, b, 400), rel=1e-12
     )
-    assert cp.n_step_dcm_bound(p, 0, ts, ell) == p.foot.toe
+    assert capture.n_step_dcm_bound(p, 0, ts, ell) == p.foot.toe
 
 
 def test_one_step_bound_lands_on_the_zero_step_bound():
@@ -228,8 +239,8 @@ def test_one_step_bound_lands_on_the_zero_step_bound():
     swing time) followed by a step of max length lands exactly on the 0-step bound."""
     p = load_params("default")
     ts, ell = 0.35, 0.45
-    w, toe = cp.capture_omega(p), p.foot.toe
-    zeta0 = cp.n_step_dcm_bound(p, 1, ts, ell)
+    w, toe = capture.capture_omega(p), p.foot.toe
+    zeta0 = capture.n_step_dcm_bound(p, 1, ts, ell)
     x, xd = 0.0, w * zeta0  # upright, zeta = xd/w
     n = 3500
     h = ts / n
@@ -253,12 +264,12 @@ def test_theta_plane_maps_are_consistent():
     returned rate equals the DCM bound, for the 0-step, hip and 2-step regions."""
     p = load_params("point_mass_flywheel")
     th = np.linspace(-0.1, 0.1, 5)
-    lo, hi = cp.ankle_capture_theta_dot(p, th, "hip")
-    d = cp.flywheel_dcm_margin(p)
-    assert np.allclose(cp.capture_dcm(p, th, hi), p.foot.toe + d)
-    assert np.allclose(cp.capture_dcm(p, th, lo), -p.foot.heel - d)
-    lo2, hi2 = cp.n_step_capture_theta_dot(p, th, 2, 0.3, 0.4)
-    assert np.allclose(cp.capture_dcm(p, th, hi2), cp.n_step_dcm_bound(p, 2, 0.3, 0.4))
+    lo, hi = capture.ankle_capture_theta_dot(p, th, "hip")
+    d = capture.flywheel_dcm_margin(p)
+    assert np.allclose(capture.capture_dcm(p, th, hi), p.foot.toe + d)
+    assert np.allclose(capture.capture_dcm(p, th, lo), -p.foot.heel - d)
+    lo2, hi2 = capture.n_step_capture_theta_dot(p, th, 2, 0.3, 0.4)
+    assert np.allclose(capture.capture_dcm(p, th, hi2), capture.n_step_dcm_bound(p, 2, 0.3, 0.4))
     assert np.all(hi2 > hi) and np.all(lo2 < lo)
 
 
@@ -267,27 +278,27 @@ def test_push_equivalent_dcm():
     capture DCM; as T -> 0 with F·T = J fixed it tends to the impulse's
     J·d·omega_a/Fz, and push_capture_force inverts it."""
     p = load_params("default")
-    d, fz, w = p.effective_push_height, p.vertical_force, cp.capture_omega(p)
-    assert cp.push_dcm(p, 200.0, 0.1) == pytest.approx(200 * d / fz * (1 - math.exp(-w * 0.1)))
+    d, fz, w = p.effective_push_height, p.vertical_force, capture.capture_omega(p)
+    assert capture.push_dcm(p, 200.0, 0.1) == pytest.approx(200 * d / fz * (1 - math.exp(-w * 0.1)))
     j = 30.0
-    assert cp.push_dcm(p, j / 1e-6, 1e-6) == pytest.approx(j * d * w / fz, rel=1e-5)
-    f = cp.push_capture_force(p, 0.2, p.foot.toe)
-    assert cp.push_dcm(p, f, 0.2) == pytest.approx(p.foot.toe)
+    assert capture.push_dcm(p, j / 1e-6, 1e-6) == pytest.approx(j * d * w / fz, rel=1e-5)
+    f = capture.push_capture_force(p, 0.2, p.foot.toe)
+    assert capture.push_dcm(p, f, 0.2) == pytest.approx(p.foot.toe)
 
 
 @pytest.mark.parametrize(
     "call, field",
     [
-        (lambda p: cp.numerical_capture_limit(p, "knee"), "strategy"),
-        (lambda p: cp.numerical_capture_limit(p, direction="up"), "direction"),
-        (lambda p: cp.numerical_capture_limit(p, dt=0.0), "dt"),
-        (lambda p: cp.numerical_capture_limit(p, horizon=0.001), "horizon"),
-        (lambda p: cp.numerical_capture_limit(p, theta_a0=0.6), "theta_a0"),
-        (lambda p: cp.n_step_dcm_bound(p, -1, 0.3, 0.4), "n"),
-        (lambda p: cp.n_step_dcm_bound(p, 1.5, 0.3, 0.4), "n"),
-        (lambda p: cp.n_step_dcm_bound(p, 1, 0.0, 0.4), "swing_time"),
-        (lambda p: cp.n_step_dcm_bound(p, 1, 0.3, -0.1), "max_step"),
-        (lambda p: cp.ankle_capture_theta_dot(p, 0.0, "knee"), "strategy"),
+        (lambda p: capture_lp.numerical_capture_limit(p, "knee"), "strategy"),
+        (lambda p: capture_lp.numerical_capture_limit(p, direction="up"), "direction"),
+        (lambda p: capture_lp.numerical_capture_limit(p, dt=0.0), "dt"),
+        (lambda p: capture_lp.numerical_capture_limit(p, horizon=0.001), "horizon"),
+        (lambda p: capture_lp.numerical_capture_limit(p, theta_a0=0.6), "theta_a0"),
+        (lambda p: capture.n_step_dcm_bound(p, -1, 0.3, 0.4), "n"),
+        (lambda p: capture.n_step_dcm_bound(p, 1.5, 0.3, 0.4), "n"),
+        (lambda p: capture.n_step_dcm_bound(p, 1, 0.0, 0.4), "swing_time"),
+        (lambda p: capture.n_step_dcm_bound(p, 1, 0.3, -0.1), "max_step"),
+        (lambda p: capture.ankle_capture_theta_dot(p, 0.0, "knee"), "strategy"),
     ],
 )
 def test_bad_arguments_name_the_field(call, field):

@@ -7,7 +7,11 @@ import sys
 import pytest
 
 from drake_lippfm import load_params, simulate_balance
-from drake_lippfm.cli import COMMANDS, build_parser, main
+from drake_lippfm.cli import (
+    COMMANDS,
+    build_parser,
+    main,
+)
 
 
 def test_help_lists_every_subcommand(capsys):

@@ -8,12 +8,12 @@ from reference_models import linear_lippfm
 from drake_lippfm import (
     BalanceController,
     ControllerDesignError,
-    DesignBalanceController,
-    SolveLqr,
+    design_balance_controller,
     load_params,
     simulate_balance,
+    solve_lqr,
 )
-from drake_lippfm.control import THREE_STATE_INDICES
+from drake_lippfm.model.dynamics import THREE_STATE_INDICES
 
 
 def care_by_hamiltonian(A, B, Q, R):
@@ -34,7 +34,7 @@ def test_gain_is_riccati_solution(shipped_params, design):
     """K = R⁻¹BᵀS with S the stabilising CARE solution of the linearised model,
     computed here from the YAML values and a Hamiltonian eigen-decomposition."""
     p = shipped_params
-    des = DesignBalanceController(p, design=design)
+    des = design_balance_controller(p, design=design)
     A, B = linear_lippfm(p)
     Q, R = p.controller.Q_matrix, p.controller.R_matrix
     if design == "three_state":
@@ -103,29 +103,29 @@ def test_solve_lqr_errors():
     A = np.array([[0.0, 1.0], [2.0, 0.0]])
     B = np.array([[0.0], [1.0]])
     Q, R = np.eye(2), np.eye(1)
-    K, S = SolveLqr(A, B, Q, R)
+    K, S = solve_lqr(A, B, Q, R)
     assert np.all(np.linalg.eigvals(A - B @ K).real < 0)
     with pytest.raises(ControllerDesignError, match="symmetric"):
-        SolveLqr(A, B, np.array([[1.0, 1.0], [0.0, 1.0]]), R)
+        solve_lqr(A, B, np.array([[1.0, 1.0], [0.0, 1.0]]), R)
     with pytest.raises(ControllerDesignError, match="semi-definite"):
-        SolveLqr(A, B, np.diag([1.0, -1.0]), R)
+        solve_lqr(A, B, np.diag([1.0, -1.0]), R)
     with pytest.raises(ControllerDesignError, match="positive definite"):
-        SolveLqr(A, B, Q, np.zeros((1, 1)))
+        solve_lqr(A, B, Q, np.zeros((1, 1)))
     # an unstable mode the input cannot reach
     A2 = np.diag([1.0, -1.0])
     with pytest.raises(ControllerDesignError, match="stabilisable"):
-        SolveLqr(A2, np.array([[0.0], [1.0]]), Q, R)
+        solve_lqr(A2, np.array([[0.0], [1.0]]), Q, R)
     # an unstable mode without cost
     with pytest.raises(ControllerDesignError, match="detectable"):
-        SolveLqr(A, B, np.zeros((2, 2)), R)
+        solve_lqr(A, B, np.zeros((2, 2)), R)
     with pytest.raises(ControllerDesignError, match="disagree"):
-        SolveLqr(A, B, np.eye(3), R)
+        solve_lqr(A, B, np.eye(3), R)
 
 
 def test_unknown_design_is_rejected(default_params):
     """An unknown design name lists the allowed ones."""
     with pytest.raises(ControllerDesignError, match="four_state"):
-        DesignBalanceController(default_params, design="optimal")
+        design_balance_controller(default_params, design="optimal")
 
 
 def test_controller_is_a_named_port_diagram(default_params):
@@ -150,15 +150,15 @@ def test_short_side_term_is_the_projection_of_the_second_lqr(default_params):
     residual K_s - (K + G c) is orthogonal to c, and c is capture_dcm's row."""
     import dataclasses
 
-    from drake_lippfm.analysis.capture import capture_dcm
+    from drake_lippfm.model.capture import capture_dcm
 
     p = default_params
-    d = DesignBalanceController(p)
+    d = design_balance_controller(p)
     assert d.short_side_sign == -1.0  # heel < toe: the term acts behind the ankle
     other = p.replace(
         controller=dataclasses.replace(p.controller, Q=p.controller.Q_short_side, Q_short_side=[])
     )
-    k_s = DesignBalanceController(other).K
+    k_s = design_balance_controller(other).K
     c = d.short_side_row
     resid = k_s - (d.K + np.outer(d.short_side_gain, c))
     np.testing.assert_allclose(resid @ c, 0.0, atol=1e-8 * np.abs(k_s).max())
@@ -169,9 +169,9 @@ def test_short_side_term_is_the_projection_of_the_second_lqr(default_params):
 def test_short_side_law_pieces_and_continuity(default_params):
     """unsaturated_command is -K e where the DCM c·e >= 0, -(K + G c) e where it
     is < 0, and the two pieces agree on c·e = 0 (the law is continuous)."""
-    from drake_lippfm.control import unsaturated_command
+    from drake_lippfm.model.control_law import unsaturated_command
 
-    d = DesignBalanceController(default_params)
+    d = design_balance_controller(default_params)
     c, g = d.short_side_row, d.short_side_gain
     for e in _short_side_cases():
         u = np.array(unsaturated_command(d, e))
@@ -185,7 +185,8 @@ def test_balance_controller_diagram_matches_unsaturated_command(default_params):
     """The BalanceController diagram (Drake MatrixGain/Saturation/Adder) and the
     numpy unsaturated_command (used by the fast sweeps) give the same u* on
     both sides of the DCM, and the same u* with a desired state and feedforward."""
-    from drake_lippfm.control import BalanceController, unsaturated_command
+    from drake_lippfm.model.control_law import unsaturated_command
+    from drake_lippfm.systems.controller import BalanceController
 
     ctrl = BalanceController(default_params)
     ctx = ctrl.CreateDefaultContext()
@@ -207,5 +208,5 @@ def test_balance_controller_diagram_matches_unsaturated_command(default_params):
 def test_short_side_term_is_off_for_a_symmetric_foot(default_params):
     """With toe = heel there is no short side: the design is the plain LQR."""
     foot = type(default_params.foot)(0.15, 0.15, 0.05, 0.08)
-    d = DesignBalanceController(default_params.replace(foot=foot))
+    d = design_balance_controller(default_params.replace(foot=foot))
     assert d.short_side_gain is None

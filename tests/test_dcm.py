@@ -8,7 +8,12 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Linearize, Sine
 
-from drake_lippfm import DcmEstimator, LippfmPlant, ParameterError, load_params
+from drake_lippfm import (
+    DcmEstimator,
+    LippfmPlant,
+    ParameterError,
+    load_params,
+)
 
 
 def _estimate(est, x, u, zdd=None):

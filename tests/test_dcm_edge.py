@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from drake_lippfm import ParameterError, load_params
-from drake_lippfm.dcm import DcmEstimator
-from drake_lippfm.dcm_edge import DcmEdgeAnkle, dcm_edge_ankle_torque
-from drake_lippfm.push import Push
-from drake_lippfm.push_recovery import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.push import Push
 
 
 def _edge(params, on):
@@ -76,7 +77,7 @@ def test_stepping_diagram_and_fast_sweep_apply_the_same_torques(default_params):
     the Drake diagram) equal the fast sweep's applied torques to 1e-9 N·m; with
     the rule off they are the BalanceController's saturated command, and the
     two settings differ exactly where the DCM is past an edge."""
-    from drake_lippfm.analysis.push_map import _FastModel
+    from drake_lippfm.analysis.fast_sweep import _FastModel
 
     rng = np.random.default_rng(5)
     xs = rng.uniform([-0.3, -0.4, -1.5, -2.0], [0.3, 0.4, 1.5, 2.0], (40, 4))
@@ -109,7 +110,7 @@ def test_one_step_recovery_at_95_percent_needs_the_rule(default_params):
     shipped settings): with the DCM-edge rule one step recovers the robot;
     without it (the CoP goes to the heel after the touchdown) a second step
     follows or it falls."""
-    from drake_lippfm.analysis import capture as cp
+    from drake_lippfm.model import capture as cp
 
     p = default_params
     st = p.stepping
@@ -126,14 +127,14 @@ def test_balance_only_results_do_not_see_the_rule(default_params):
     """The rule is stepping-only: simulate_balance gives bit-identical logs with
     stepping.dcm_edge_ankle on and off for a saturating push, and the balance
     LQR (gain, short-side term) the ROA certificates use is the same."""
-    from drake_lippfm.control import DesignBalanceController
-    from drake_lippfm.diagrams import simulate_balance
+    from drake_lippfm.builders.balance import simulate_balance
+    from drake_lippfm.systems.controller import design_balance_controller
 
     runs = []
     for on in (True, False):
         p = _edge(default_params, on)
         runs.append(simulate_balance(p, [0.0, 0.0], 2.0, push=Push(500.0, 0.15)))
-        lqr = DesignBalanceController(p)
+        lqr = design_balance_controller(p)
         runs[-1].gain = (lqr.K, lqr.short_side_gain)
     a, b = runs
     assert a.saturated_time["any"] > 0.0  # the push saturates (the rule could act)

@@ -6,9 +6,13 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from drake_lippfm.analysis.executors import SerialExecutor, as_executor, map_chunks
-from drake_lippfm.analysis.roa import simulate_recovery
-from drake_lippfm.params import load_params
+from drake_lippfm.analysis.executors import (
+    SerialExecutor,
+    as_executor,
+    map_chunks,
+)
+from drake_lippfm.analysis.recoverable import simulate_recovery
+from drake_lippfm.model.params import load_params
 
 
 def _square(chunk, offset=0):

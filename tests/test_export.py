@@ -4,7 +4,11 @@ from pathlib import Path
 
 import pytest
 
-from drake_lippfm.export import canonical_graphviz, discover_diagram_scripts, load_diagram_script
+from drake_lippfm.builders.export import (
+    canonical_graphviz,
+    discover_diagram_scripts,
+    load_diagram_script,
+)
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
 SCRIPTS = discover_diagram_scripts(DIAGRAMS)

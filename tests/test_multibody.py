@@ -8,9 +8,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm import ModelFileError, ParameterError
-from drake_lippfm.control import BalanceController
-from drake_lippfm.dcm import DcmEstimator
-from drake_lippfm.diagrams import simulate_balance
+from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.multibody import (
     AddBipedPlant,
     BipedConfig,
@@ -23,7 +21,9 @@ from drake_lippfm.multibody import (
     simulate_multibody_balance,
     swing_trajectory,
 )
-from drake_lippfm.push import Push
+from drake_lippfm.systems.controller import BalanceController
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.push import Push
 
 PENDULUM_LINKS = ("left_thigh", "left_shank", "right_thigh", "right_shank")
 
@@ -374,7 +374,7 @@ def test_swing_foot_adjuster_decides_the_multibody_step(default_params):
     """With step_decider='adjuster' the LIPPFM stepping diagram's own
     SwingFootAdjuster class decides the step (the sequencer only executes it):
     a 650 N push is still recovered with one forward step."""
-    from drake_lippfm.stepping import SwingFootAdjuster
+    from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
     h = MakeMultibodyBalanceDiagram(
         default_params, push=Push(650.0, 0.1, 0.3), step_decider="adjuster"

@@ -36,7 +36,7 @@ def test_installed_wheel_resolves_models(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = (
-        "import drake_lippfm, drake_lippfm.params as p;"
+        "import drake_lippfm, drake_lippfm.model.params as p;"
         "print(drake_lippfm.__file__); print(p.models_dir()); print(p.load_params('default').M)"
     )
     env = dict(os.environ, PYTHONPATH=str(site))

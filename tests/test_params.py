@@ -5,7 +5,12 @@ import textwrap
 
 import pytest
 
-from drake_lippfm import ModelFileError, ParameterError, load_params, models_dir
+from drake_lippfm import (
+    ModelFileError,
+    ParameterError,
+    load_params,
+    models_dir,
+)
 
 GOOD = textwrap.dedent(
     """

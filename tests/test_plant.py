@@ -9,9 +9,13 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_lippfm import HipParams, LippfmPlant, load_params
-from drake_lippfm.control import linearize_plant
-from drake_lippfm.dynamics import constants_from_params, energy
+from drake_lippfm import (
+    HipParams,
+    LippfmPlant,
+    load_params,
+)
+from drake_lippfm.model.dynamics import constants_from_params, energy
+from drake_lippfm.systems.controller import linearize_plant
 
 
 def test_ports_by_name_and_size(default_params):

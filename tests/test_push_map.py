@@ -8,13 +8,12 @@ import numpy as np
 import pytest
 
 from drake_lippfm import ParameterError, load_params
+from drake_lippfm.analysis.drake_reference import drake_push_recovery
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.push_map import (
-    drake_push_recovery,
-    fast_push_recovery,
-    initial_state_map,
-    plot_push_map,
-)
+from drake_lippfm.analysis.fast_sweep import fast_push_recovery
+from drake_lippfm.analysis.push_map import initial_state_map
+from drake_lippfm.model import capture as cap
+from drake_lippfm.plotting.push_map import plot_push_map
 
 
 @pytest.mark.parametrize("robot", ["default", "point_mass_flywheel"])
@@ -101,7 +100,6 @@ def test_map_classes_respect_capture_bounds(robot):
     """No cell outside the 0-step + flywheel bound is recovered without a step,
     and no cell outside Koolen's 1-step + flywheel bound is recovered in one step
     (the bounds are necessary conditions for capture), within one grid cell."""
-    cap = pytest.importorskip("drake_lippfm.analysis.capture")
     p = _other_robot() if robot == "other" else load_params(robot)
     m = initial_state_map(
         p, 41, theta_range=(-0.1, 0.1), rate_range=(-2.0, 2.0), with_bounds=False, max_workers=1

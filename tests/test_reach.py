@@ -12,16 +12,16 @@ from drake_lippfm.analysis.reach import (
     _box_min_quadratic,
     certify_reach,
     closed_loop_jacobian,
-    closed_loop_rhs,
     tube_bound,
 )
-from drake_lippfm.analysis.roa import recoverable_grid, simulate_recovery
-from drake_lippfm.control import DesignBalanceController
+from drake_lippfm.analysis.recoverable import recoverable_grid, simulate_recovery
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import load_params
+from drake_lippfm.model.closed_loop import closed_loop_rhs
+from drake_lippfm.model.params import load_params
+from drake_lippfm.systems.controller import design_balance_controller
 
 PARAMS = load_params("default")
-LQR = DesignBalanceController(PARAMS).without_short_side()
+LQR = design_balance_controller(PARAMS).without_short_side()
 SMALL = ReachOptions(
     time_step=2e-3,
     grid=(16, 16),
@@ -159,7 +159,7 @@ def test_bad_reach_input_names_the_field(terminal):
         with pytest.raises(ParameterError, match=field):
             ReachOptions(**kwargs).validate()
     with pytest.raises(ParameterError, match="short_side"):
-        certify_reach(PARAMS, DesignBalanceController(PARAMS), terminal, SMALL)
+        certify_reach(PARAMS, design_balance_controller(PARAMS), terminal, SMALL)
     with pytest.raises(ParameterError, match="half_widths"):
         tube_bound(PARAMS, LQR, terminal, [[0.0, 0.0]], [-1.0, 0.1], SMALL)
 

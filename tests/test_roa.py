@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from drake_lippfm import dynamics
+from drake_lippfm.analysis.certificate_check import check_certificate
 from drake_lippfm.analysis.executors import SerialExecutor
 from drake_lippfm.analysis.polynomial import (
     closed_loop_field,
@@ -13,21 +13,21 @@ from drake_lippfm.analysis.polynomial import (
     symbolic_dynamics,
     taylor_sin,
 )
-from drake_lippfm.analysis.roa import (
-    RoaOptions,
-    certify_unsaturated_region,
-    check_certificate,
+from drake_lippfm.analysis.recoverable import (
     grid_area,
     recoverable_grid,
     simulate_recovery,
 )
-from drake_lippfm.control import DesignBalanceController
+from drake_lippfm.analysis.roa_types import RoaOptions
+from drake_lippfm.analysis.sos import certify_unsaturated_region
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import load_params
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.params import load_params
+from drake_lippfm.systems.controller import design_balance_controller
 
 PARAMS = load_params("default")
 # The certificates model the plain law u = sat(-K x) (no short-side term).
-LQR = DesignBalanceController(PARAMS).without_short_side()
+LQR = design_balance_controller(PARAMS).without_short_side()
 FAST = RoaOptions(iterations=3, bisection_steps=6)
 
 

@@ -12,7 +12,7 @@ from drake_lippfm.analysis.robustness import (
     run_robustness,
 )
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import load_params
+from drake_lippfm.model.params import load_params
 
 PARAMS = load_params("default")
 
@@ -143,7 +143,7 @@ def test_stepping_without_errors_is_the_nominal_stepping_robot():
 def test_stepping_diagram_insertion_points():
     """MakeSteppingDiagram is unchanged by default and inserts the noise, the delay
     and the true actuator limits only when asked; bad values raise ParameterError."""
-    from drake_lippfm.push_recovery import MakeSteppingDiagram
+    from drake_lippfm.builders.stepping import MakeSteppingDiagram
 
     def names(h):
         return {s.get_name() for s in h.diagram.GetSystems()}

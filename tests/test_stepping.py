@@ -9,22 +9,26 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_lippfm import LippfmPlant, ParameterError, load_params
-from drake_lippfm.dynamics import com_state, constants_from_params, switch_support
-from drake_lippfm.push import Push
-from drake_lippfm.push_recovery import (
-    MakeSteppingDiagram,
-    class_name,
-    classify_recovery,
-    simulate_push_recovery,
+from drake_lippfm import (
+    LippfmPlant,
+    ParameterError,
+    load_params,
 )
-from drake_lippfm.stepping import (
+from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.model.dynamics import (
+    com_state,
+    constants_from_params,
+    switch_support,
+)
+from drake_lippfm.model.recovery_class import class_name, classify_recovery
+from drake_lippfm.model.step_law import (
     AdjusterState,
-    SwingFootAdjuster,
     adjuster_update,
     landing_offset,
 )
-from drake_lippfm.verdict import FELL_MESSAGE_PREFIX
+from drake_lippfm.systems.fall_detector import FELL_MESSAGE_PREFIX
+from drake_lippfm.systems.push import Push
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 
 def _with_stepping(params, **changes):
@@ -142,7 +146,7 @@ def test_shipped_robots_have_a_stepping_group(shipped_params):
     """Both shipped YAML files set the stepping group (no silent defaults)."""
     from pydrake.common.yaml import yaml_load
 
-    from drake_lippfm.params import model_path
+    from drake_lippfm.model.params import model_path
 
     raw = yaml_load(filename=str(model_path(shipped_params.name)))
     assert set(raw["stepping"]) >= {
@@ -266,7 +270,7 @@ def _capture_params():
 def test_capture_regions_per_plane(default_params):
     """The capture trigger's regions are each plane's foot, (-heel, toe) and
     (-outer, inner), widened by the flywheel margin for "flywheel"."""
-    from drake_lippfm.analysis import capture as cp
+    from drake_lippfm.model import capture as cp
 
     p = _with_stepping(default_params, trigger="capture", capture_region="flywheel")
     margin = cp.flywheel_dcm_margin(p)
@@ -366,8 +370,9 @@ def test_adjuster_ports_landing_and_reference(default_params):
 def test_momentum_dcm_rate_is_its_time_derivative(default_params, theta_w):
     """DcmEstimator(angle="momentum"): zeta_dot equals the central difference of
     zeta along the nonlinear Eq. 1 (hip stop included) for a fixed input."""
-    from drake_lippfm.dcm import DcmEstimator, estimate_dcm
-    from drake_lippfm.dynamics import time_derivatives
+    from drake_lippfm.model.dcm import estimate_dcm
+    from drake_lippfm.model.dynamics import time_derivatives
+    from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
     c = constants_from_params(default_params)
     est = DcmEstimator(default_params, omega_model="rigid", angle="momentum")
@@ -417,7 +422,7 @@ def test_trigger_dcm_look_ahead_by_hand(default_params):
     DCM itself again. adjuster_update keeps the DCM, re-expressed about the new
     ankle (mirrored in the lateral plane) when a foot lands (abort_swing off:
     the swing lands swing_time after lift-off)."""
-    from drake_lippfm.stepping import trigger_dcm
+    from drake_lippfm.model.step_law import trigger_dcm
 
     st0 = dataclasses.replace(default_params.stepping, capture_horizon=0.0)
     st = dataclasses.replace(
@@ -453,7 +458,7 @@ def test_look_ahead_trigger_steps_earlier_and_recovers_in_one_step(
     default) needs more than one step (or falls); the shipped look-ahead
     lift-off (capture_horizon = 0.2 s, abort_swing) lifts the foot earlier and
     one step recovers it."""
-    from drake_lippfm.analysis import capture as cp
+    from drake_lippfm.model import capture as cp
 
     p = default_params
     st = p.stepping
@@ -474,7 +479,8 @@ def test_look_ahead_trigger_steps_earlier_and_recovers_in_one_step(
 def test_fast_sweep_agrees_with_simulator_look_ahead_trigger(default_params):
     """With capture_horizon = 0.1 s, on 12 random pushes (seed 6) the fast sweep
     and the Drake Simulator agree on >= 11 classes."""
-    from drake_lippfm.analysis.push_map import drake_push_recovery, fast_push_recovery
+    from drake_lippfm.analysis.drake_reference import drake_push_recovery
+    from drake_lippfm.analysis.fast_sweep import fast_push_recovery
 
     p = _with_stepping(default_params, capture_horizon=0.1)
     rng = np.random.default_rng(6)
@@ -510,7 +516,7 @@ def test_adjuster_update_lift_off_wait_land_abort_by_hand(default_params):
     offset. Case B: lift-off at 0.01, waits at 0.04, the DCM itself out at 0.06
     -> lands at 0.06. touchdown_now says the same as the step counter, and one
     array state over both cases gives the two float timelines."""
-    from drake_lippfm.stepping import touchdown_now
+    from drake_lippfm.model.step_law import touchdown_now
 
     st = _abort_stepping(default_params)
     #        t:    0.00   0.01   0.02   0.03   0.04   0.05   0.06   0.07   0.08   0.09
@@ -556,7 +562,7 @@ def test_abort_swing_changes_nothing_without_look_ahead_or_with_saturation(defau
     abort_swing on and off give bit-for-bit the same adjuster states on a random
     input sequence (seed 3): a swing lands swing_time after lift-off, always;
     and touchdown_now needs no DCM flag there."""
-    from drake_lippfm.stepping import touchdown_now
+    from drake_lippfm.model.step_law import touchdown_now
 
     rng = np.random.default_rng(3)
     n = 60
@@ -588,7 +594,7 @@ def test_hip_region_push_with_aborted_swing_is_still_hip(default_params):
     (>= 1 aborted swing, 0 steps), and the robot's trajectory and class are
     those of capture_horizon = 0, which never lifts it (the LIPPFM swing costs
     nothing)."""
-    from drake_lippfm.analysis import capture as cp
+    from drake_lippfm.model import capture as cp
 
     p = default_params
     force = 0.85 * float(cp.push_capture_force(p, 0.1, p.foot.toe + cp.flywheel_dcm_margin(p)))
@@ -608,8 +614,9 @@ def test_fast_sweep_agrees_with_simulator_with_aborted_swings(default_params):
     hip region to past the one-step limit (seed 11), the fast sweep and the Drake
     Simulator agree on >= 9 classes; the sample has aborted swings (0 steps)
     and steps."""
-    from drake_lippfm.analysis import capture as cp
-    from drake_lippfm.analysis.push_map import drake_push_recovery, fast_push_recovery
+    from drake_lippfm.analysis.drake_reference import drake_push_recovery
+    from drake_lippfm.analysis.fast_sweep import fast_push_recovery
+    from drake_lippfm.model import capture as cp
 
     p = default_params
     rng = np.random.default_rng(11)

@@ -1,9 +1,9 @@
 """Capture bounds drawn over the push-recovery maps.
 
-A thin adapter over :mod:`drake_lippfm.analysis.capture` (the one definition of
-the 0-step, flywheel, Koolen N-step bounds and of the numerical limit): it only
-maps those bounds into each map's axes and never restates a formula. When the
-capture module is not installed the maps are drawn without bounds.
+A thin adapter over :mod:`drake_lippfm.model.capture` (the one definition of
+the 0-step, flywheel and Koolen N-step bounds) and
+:mod:`drake_lippfm.analysis.capture_lp` (the numerical limit): it only maps
+those bounds into each map's axes and never restates a formula.
 """
 
 from __future__ import annotations
@@ -12,18 +12,11 @@ import math
 
 import numpy as np
 
-from drake_lippfm.params import RobotParams
+from drake_lippfm.analysis import capture_lp
+from drake_lippfm.model import capture as cap
+from drake_lippfm.model.params import RobotParams
 
-__all__ = ["capture_module", "initial_state_bounds", "push_bounds"]
-
-
-def capture_module():
-    """:mod:`drake_lippfm.analysis.capture`, or None if it is not available."""
-    try:
-        from drake_lippfm.analysis import capture
-    except ImportError:
-        return None
-    return capture
+__all__ = ["initial_state_bounds", "push_bounds"]
 
 
 def _curve(x, y, color, style="line"):
@@ -44,16 +37,13 @@ def initial_state_bounds(
     numerical_points: int = 9,
 ) -> dict:
     """Curves theta_a_dot(theta_a0) [rad/s] of the capture bounds for the
-    initial-state map (hip at rest); {} without the capture module.
+    initial-state map (hip at rest).
 
     Drawn: the 0-step ankle bound, ankle + flywheel margin, Koolen's N-step
     bounds (``steps``, with the flywheel) for ``params.stepping``'s swing time
     and step length, and (``numerical``) the LP limit at ``numerical_points``
     leans for both strategies.
     """
-    cap = capture_module()
-    if cap is None:
-        return {}
     th = np.asarray(theta_a0s, dtype=float)
     st = params.stepping
     out = {}
@@ -73,7 +63,7 @@ def initial_state_bounds(
     if numerical:
         pts = np.linspace(th.min(), th.max(), numerical_points)
         for strategy, color in (("ankle", "k"), ("hip", "tab:blue")):
-            lo, hi = cap.numerical_capture_boundary(params, pts, strategy)
+            lo, hi = capture_lp.numerical_capture_boundary(params, pts, strategy)
             out[f"numerical limit ({strategy}, LP)"] = _curve(
                 np.r_[pts, pts], np.r_[hi, lo], color, "points"
             )
@@ -89,13 +79,10 @@ def push_bounds(
 ) -> dict:
     """Curves force(duration) [N] of the capture bounds for the push map: the
     largest push of each duration whose capture DCM stays within each bound
-    (``capture.push_capture_force``); {} without the capture module.
+    (``capture.push_capture_force``).
 
     The map's x axis is force and y duration, so curves are (force, duration).
     """
-    cap = capture_module()
-    if cap is None:
-        return {}
     ds = np.asarray(push_map.y, dtype=float)
     st = params.stepping
     bounds = {
@@ -112,7 +99,7 @@ def push_bounds(
         )
     if numerical:
         for strategy, color in (("ankle", "k"), ("hip", "tab:blue")):
-            lim = cap.numerical_capture_limit(params, strategy)
+            lim = capture_lp.numerical_capture_limit(params, strategy)
             bounds[f"numerical limit ({strategy}, LP)"] = (lim.dcm, color)
     out = {}
     every = max(1, len(ds) // 12)

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.symbolic import Expression, ExpressionKind, Variable
 
-from drake_lippfm import dynamics
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.params import RobotParams
 
 __all__ = [
     "SymbolicDynamics",

@@ -80,10 +80,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm import dynamics
-from drake_lippfm.control import LqrDesign
+from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.analysis.recoverable import recoverable_grid
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.closed_loop import closed_loop_rhs
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.params import RobotParams
 
 __all__ = [
     "ReachCertificate",
@@ -91,18 +94,25 @@ __all__ = [
     "TubeResult",
     "certify_reach",
     "closed_loop_jacobian",
-    "closed_loop_rhs",
     "tube_bound",
 ]
 
 #: Saturation slopes (s_a, s_w) of the two torques: 1 = linear, 0 = saturated.
 SLOPES = ((1, 1), (1, 0), (0, 1), (0, 0))
+
+
 #: Absolute inflation of every step's defect bound (floating-point rounding).
 DEFECT_INFLATION = 1e-12
+
+
 #: Margin of the final "tube inside the terminal region" test.
 TERMINAL_MARGIN = 1e-9
+
+
 #: Splits of the boxes straddling the terminal slice's edge when measuring the union.
 _EDGE_SPLITS = 6
+
+
 #: Points of the cos(theta_a) table of logarithmic and induced norms.
 _COS_POINTS = 401
 
@@ -231,21 +241,6 @@ class TubeResult:
     times: np.ndarray
     centres: np.ndarray
     radii: np.ndarray
-
-
-def closed_loop_rhs(params: RobotParams, K, *, limits=None, hip_stop: bool = False):
-    """f(x) = ẋ of the loop u = clip(-K x, limits) on numpy arrays x (4, N)
-    (:func:`drake_lippfm.dynamics.time_derivatives`); ``limits`` (lo, hi)
-    defaults to ``params.actuation_limits``."""
-    c = dynamics.constants_from_params(params)
-    lo, hi = params.actuation_limits if limits is None else limits
-    lo, hi = np.asarray(lo, float)[:, None], np.asarray(hi, float)[:, None]
-    K = np.asarray(K, float)
-
-    def f(x):
-        return np.array(dynamics.time_derivatives(c, x, np.clip(-K @ x, lo, hi), hip_stop=hip_stop))
-
-    return f
 
 
 def tube_bound(
@@ -517,8 +512,6 @@ def certify_reach(
     :mod:`drake_lippfm.analysis.executors`). ``progress(n)`` after each chunk.
     ``lqr`` must be the plain ``sat(-K x)`` loop (no short-side term).
     """
-    from drake_lippfm.analysis.executors import map_chunks
-    from drake_lippfm.analysis.roa import recoverable_grid
 
     opts = (ReachOptions() if options is None else options).validate()
     if getattr(lqr, "short_side_gain", None) is not None:

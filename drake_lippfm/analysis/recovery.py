@@ -14,14 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.analysis.capture import (
+from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.capture import (
     DIRECTIONS,
     flywheel_dcm_margin_upper,
     theta_dot_from_dcm,
 )
-from drake_lippfm.diagrams import simulate_balance
-from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model.params import RobotParams
 
 __all__ = ["RecoveryLimit", "largest_recovered_theta_a_dot", "recovers"]
 

@@ -58,15 +58,15 @@ from pydrake.systems.analysis import RandomSimulation, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.analysis.executors import map_chunks
-from drake_lippfm.control import AddBalanceController, DesignBalanceController
-from drake_lippfm.diagrams import simulate_balance
+from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.imperfections import AddActuatorModel, AddMeasurementNoise
-from drake_lippfm.params import RobotParams
-from drake_lippfm.plant import LippfmPlant
-from drake_lippfm.push import AddPushSource, Push
-from drake_lippfm.push_recovery import MakeSteppingDiagram, simulate_push_recovery
-from drake_lippfm.verdict import FallDetector
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
+from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.imperfections import AddActuatorModel, AddMeasurementNoise
+from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.push import AddPushSource, Push
 
 __all__ = [
     "CONTROLLERS",
@@ -76,12 +76,12 @@ __all__ = [
     "RobustnessSample",
     "draw_sample",
     "nominal_push_capacity",
-    "plot_robustness",
     "run_robustness",
 ]
 
 #: Robot fields scaled by the parameter errors (masses, inertias, heights).
 PERTURBED_FIELDS = ("m", "M", "Ip", "Iw", "h", "H")
+
 
 #: Controllers of :func:`run_robustness`.
 CONTROLLERS = ("balance", "stepping")
@@ -392,7 +392,7 @@ def run_robustness(
     if controller not in CONTROLLERS:
         raise ParameterError("controller", controller, f"one of {CONTROLLERS}")
     params.validate()
-    lqr = DesignBalanceController(params)
+    lqr = design_balance_controller(params)
     seeds = [
         int(ss.generate_state(1, dtype=np.uint32)[0])
         for ss in np.random.SeedSequence(seed).spawn(samples)
@@ -402,50 +402,3 @@ def run_robustness(
     return RobustnessResult(
         seed, dataclasses.replace(opts), out, nominal_push_capacity(params, opts), controller
     )
-
-
-def plot_robustness(result: RobustnessResult, path=None, region: str = "zero_step"):
-    """Push force vs outcome, split by the nominal ``region`` (``"zero_step"`` or
-    ``"one_step"``, the latter for ``controller="stepping"``); returns the Figure."""
-    if region not in ("zero_step", "one_step"):
-        raise ParameterError("region", region, "'zero_step' or 'one_step'")
-    label_k = "0-step" if region == "zero_step" else "1-step"
-
-    def inside_region(s):
-        return s.in_nominal_zero_step if region == "zero_step" else s.in_nominal_one_step
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.2))
-    rng = np.random.default_rng(0)  # vertical jitter for legibility only
-    for inside, y in ((True, 1.0), (False, 0.0)):
-        for survived, color, label in ((True, "C2", "survived"), (False, "C3", "fell")):
-            sel = [
-                s.push_force
-                for s in result.samples
-                if inside_region(s) == inside and s.survived == survived
-            ]
-            ax.scatter(
-                sel,
-                y + 0.15 * rng.standard_normal(len(sel)),
-                s=10,
-                color=color,
-                label=label if inside else None,
-            )
-    ax.set_yticks(
-        [0, 1], [f"outside nominal\n{label_k} region", f"inside nominal\n{label_k} region"]
-    )
-    ax.set_xlabel("push force [N] (0.1 s at the flywheel)")
-    frac = result.zero_step_survival if region == "zero_step" else result.one_step_survival
-    ax.set_title(
-        f"seed {result.seed}, {result.controller} controller: "
-        f"{100 * frac:.1f}% of {label_k} pushes survived"
-    )
-    ax.legend(loc="center right", fontsize=8)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-    return fig

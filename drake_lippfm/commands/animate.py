@@ -43,9 +43,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from drake_lippfm.model.params import load_params
     from drake_lippfm.multibody.config import load_biped_config
     from drake_lippfm.multibody.replay import record_replay
-    from drake_lippfm.params import load_params
 
     params = load_params(args.params)
     config = load_biped_config(args.config) if args.config else None

@@ -21,7 +21,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_lippfm.export import export_diagrams
+    from drake_lippfm.builders.export import export_diagrams
 
     written = export_diagrams(args.dir, svg=not args.no_svg)
     if args.json:

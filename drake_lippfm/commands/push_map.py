@@ -68,8 +68,9 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from drake_lippfm.analysis import map_bounds
-    from drake_lippfm.analysis.push_map import initial_state_map, plot_push_map, push_map
-    from drake_lippfm.params import load_params
+    from drake_lippfm.analysis.push_map import initial_state_map, push_map
+    from drake_lippfm.model.params import load_params
+    from drake_lippfm.plotting.push_map import plot_push_map
 
     params = load_params(args.params)
     if args.trigger is not None:

@@ -9,8 +9,8 @@ __all__ = ["JOBS", "register", "run"]
 
 
 def _balance(params, out: Path) -> dict:
-    from drake_lippfm.diagrams import simulate_balance
-    from drake_lippfm.plotting import plot_balance_result
+    from drake_lippfm.builders.balance import simulate_balance
+    from drake_lippfm.plotting.balance import plot_balance_result
 
     files = {}
     for label, x0 in (("recover", [0.12, 0.0]), ("fall", [0.0, 1.4])):
@@ -24,7 +24,8 @@ def _balance(params, out: Path) -> dict:
 def _push_maps(params, out: Path) -> dict:
     """The paper's Fig. 2 for this robot: over initial states and over pushes."""
     from drake_lippfm.analysis import map_bounds
-    from drake_lippfm.analysis.push_map import initial_state_map, plot_push_map, push_map
+    from drake_lippfm.analysis.push_map import initial_state_map, push_map
+    from drake_lippfm.plotting.push_map import plot_push_map
 
     files = {}
     for kind in ("initial-state", "push"):
@@ -61,7 +62,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from drake_lippfm.params import load_params
+    from drake_lippfm.model.params import load_params
 
     params = load_params(args.params)
     out = Path(args.out)

@@ -58,8 +58,9 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from drake_lippfm.analysis.reach import ReachOptions
-    from drake_lippfm.analysis.roa import RoaOptions, roa_report
-    from drake_lippfm.params import load_params
+    from drake_lippfm.analysis.roa_types import RoaOptions
+    from drake_lippfm.commands.roa_report import roa_report
+    from drake_lippfm.model.params import load_params
 
     params = load_params(args.params)
     degree = args.taylor_order - 1 if args.multiplier_degree is None else args.multiplier_degree

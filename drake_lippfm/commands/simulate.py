@@ -39,9 +39,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_lippfm.diagrams import simulate_balance
-    from drake_lippfm.params import load_params
-    from drake_lippfm.plotting import plot_balance_result
+    from drake_lippfm.builders.balance import simulate_balance
+    from drake_lippfm.model.params import load_params
+    from drake_lippfm.plotting.balance import plot_balance_result
 
     params = load_params(args.params)
     x0 = parse_floats(

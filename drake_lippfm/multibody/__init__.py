@@ -6,7 +6,11 @@ MultibodyPlant biped (``models/biped.urdf``) and keeps the same
 """
 
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter, leg_inverse_kinematics
-from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant, LegHandles
+from drake_lippfm.multibody.biped import (
+    AddBipedPlant,
+    BipedPlant,
+    LegHandles,
+)
 from drake_lippfm.multibody.config import BipedConfig, load_biped_config
 from drake_lippfm.multibody.diagram import (
     MULTIBODY_VERDICTS,

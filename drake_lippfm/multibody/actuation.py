@@ -7,11 +7,11 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm import dynamics
-from drake_lippfm.dynamics import LippfmConstants
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dynamics import LippfmConstants
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody._cache import vector_value_producer
 from drake_lippfm.multibody.biped import BipedPlant
-from drake_lippfm.params import RobotParams
 
 __all__ = ["LippfmActuationAdapter", "leg_inverse_kinematics"]
 

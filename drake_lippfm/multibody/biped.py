@@ -26,8 +26,8 @@ from pydrake.multibody.tree import Body, JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.exceptions import ModelFileError
+from drake_lippfm.model.params import models_dir
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
-from drake_lippfm.params import models_dir
 
 __all__ = ["LEG_JOINTS", "AddBipedPlant", "BipedPlant", "LegHandles"]
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
-from drake_lippfm.params import check_field
+from drake_lippfm.model.params import check_field
 
 __all__ = [
     "CONTACT_APPROXIMATIONS",

@@ -19,9 +19,8 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_lippfm.control import AddBalanceController, BalanceController
-from drake_lippfm.dcm import DcmEstimator
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
@@ -29,8 +28,11 @@ from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
-from drake_lippfm.params import RobotParams
-from drake_lippfm.push import Push
+from drake_lippfm.multibody.visualizer import AddBipedVisualizer
+from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.push import Push
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
     "MULTIBODY_VERDICTS",
@@ -207,7 +209,6 @@ def MakeMultibodyBalanceDiagram(
         loggers[name] = sink
     visualizer = None
     if meshcat is not None:
-        from drake_lippfm.multibody.replay import AddBipedVisualizer
 
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)
     diagram = None
@@ -245,7 +246,6 @@ def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
     every lift-off is a step. Its ``steps_taken`` still goes to the sequencer,
     which cancels a swing whose request falls without a touchdown.
     """
-    from drake_lippfm.stepping import SwingFootAdjuster
 
     m = config.step_trigger_margin
     stepping = dataclasses.replace(

@@ -7,8 +7,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.biped import BipedPlant
-from drake_lippfm.params import RobotParams
 
 __all__ = ["MultibodyFallDetector"]
 

@@ -12,37 +12,29 @@ from pydrake.geometry import (
     Box,
     Cylinder,
     Meshcat,
-    MeshcatVisualizer,
-    MeshcatVisualizerParams,
     Rgba,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_lippfm.multibody.biped import BipedPlant
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.multibody.diagram import (
     MakeMultibodyBalanceDiagram,
     MultibodyBalanceResult,
     run_multibody_balance,
 )
-from drake_lippfm.params import RobotParams
-from drake_lippfm.push import Push
+from drake_lippfm.systems.push import Push
 
-__all__ = ["AddBipedVisualizer", "Replay", "record_replay"]
+__all__ = [
+    "Replay",
+    "record_replay",
+]
 
 #: Meshcat folder of the replay's markers (push arrow, footsteps).
 MARKERS = "/markers"
+
+
 _FOOT_COLORS = {"left": Rgba(0.85, 0.45, 0.2, 0.9), "right": Rgba(0.2, 0.65, 0.35, 0.9)}
-
-
-def AddBipedVisualizer(builder, biped: BipedPlant, meshcat: Meshcat, fps: float = 30.0):
-    """Add a MeshcatVisualizer of the biped's illustration geometry; returns it."""
-    return MeshcatVisualizer.AddToBuilder(
-        builder,
-        biped.scene_graph,
-        meshcat,
-        MeshcatVisualizerParams(publish_period=1.0 / fps),
-    )
 
 
 @dataclass

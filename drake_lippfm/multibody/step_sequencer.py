@@ -15,10 +15,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm import dynamics
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
-from drake_lippfm.params import RobotParams
 
 __all__ = ["PHASES", "StepSequencer", "foot_vertical_forces", "swing_trajectory"]
 

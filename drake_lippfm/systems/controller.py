@@ -7,7 +7,7 @@ foot's centre-of-pressure range (tau_a) and the hip torque limit (tau_w).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
 
 import numpy as np
 from pydrake.systems.controllers import LinearQuadraticRegulator
@@ -22,97 +22,28 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.exceptions import ControllerDesignError
-from drake_lippfm.params import CONTROLLER_DESIGNS, RobotParams, _validate_controller
-from drake_lippfm.plant import LippfmPlant
+from drake_lippfm.model.capture import capture_dcm
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.dynamics import (
+    HIP_INDICES,
+    PENDULUM_INDICES,
+    THREE_STATE_INDICES,
+    hip_locked_model,
+)
+from drake_lippfm.model.params import (
+    CONTROLLER_DESIGNS,
+    RobotParams,
+    validate_controller,
+)
+from drake_lippfm.systems.plant import LippfmPlant
 
 __all__ = [
-    "THREE_STATE_INDICES",
     "AddBalanceController",
     "BalanceController",
-    "HIP_INDICES",
-    "PENDULUM_INDICES",
-    "DesignBalanceController",
-    "LqrDesign",
-    "SolveLqr",
-    "hip_locked_model",
+    "design_balance_controller",
+    "solve_lqr",
     "linearize_plant",
-    "unsaturated_command",
 ]
-
-#: Indices of the paper's reduced state [theta_a, theta_a_dot, theta_w_dot] in
-#: the full state [theta_a, theta_w, theta_a_dot, theta_w_dot].
-THREE_STATE_INDICES = (0, 2, 3)
-#: Indices of the pendulum [theta_a, theta_a_dot] and hip [theta_w, theta_w_dot] states.
-PENDULUM_INDICES = (0, 2)
-HIP_INDICES = (1, 3)
-
-
-@dataclass(frozen=True)
-class LqrDesign:
-    """A balance LQR design.
-
-    Attributes:
-        design: ``"four_state"`` or ``"three_state"``.
-        K: 2×4 gain on the full state; the law is u* = u_ff - K (x - x_d).
-        S: Riccati solution of the design's state (4×4 or 3×3).
-        A, B: the design's linear model (4×4/4×2 or the 3-state subset).
-        Q, R: the weights used (Q of the design's state).
-        closed_loop_eigenvalues: eigenvalues of A - B K_design.
-        saturation_coupling: None, or a 2×2 matrix C with which the controller
-            commands u* + C (sat(u*) - u*) before the final saturation (the
-            ``"hip_locked"`` design re-computes the hip's locking torque from
-            the ankle torque the foot actually gives).
-        short_side_gain, short_side_row, short_side_sign: None, or the
-            direction-aware term (``controller.Q_short_side``): G (2,), the
-            capture-DCM row c (4,) [m per unit of state] and the side s = ±1 of
-            the shorter foot edge. The law becomes
-            u* = u_ff - K e - G·(s·max(s·c·e, 0)), e = x - x_d: unchanged while
-            the DCM c·e is on the long side, u_ff - (K + G c) e on the short one
-            (continuous, piecewise linear). See :func:`unsaturated_command`.
-    """
-
-    design: str
-    K: np.ndarray
-    S: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    Q: np.ndarray
-    R: np.ndarray
-    closed_loop_eigenvalues: np.ndarray
-    saturation_coupling: np.ndarray | None = None
-    short_side_gain: np.ndarray | None = None
-    short_side_row: np.ndarray | None = None
-    short_side_sign: float = 0.0
-
-    def without_short_side(self) -> LqrDesign:
-        """The same design with the short-side term removed: the plain law
-        u* = u_ff - K e (what the region-of-attraction certificates model)."""
-        import dataclasses
-
-        return dataclasses.replace(
-            self, short_side_gain=None, short_side_row=None, short_side_sign=0.0
-        )
-
-
-def unsaturated_command(lqr: LqrDesign, error, feedforward=(0.0, 0.0)):
-    """u* = [tau_a*, tau_w*] of :class:`BalanceController` before any saturation
-    coupling [N·m], for floats or numpy arrays.
-
-    u* = u_ff - K e (- G·s·max(s·c·e, 0) with the short-side term), where
-    ``error`` e = x - x_d is a sequence of the four state entries (each a float
-    or an array of cases). Returns a list of the two entries. The fast sweeps
-    evaluate the controller with this function.
-    """
-    e = list(error)
-    k = lqr.K
-    u = [feedforward[i] - sum(k[i, j] * e[j] for j in range(4)) for i in range(2)]
-    if lqr.short_side_gain is not None:
-        s = lqr.short_side_sign
-        c = lqr.short_side_row
-        d = s * np.maximum(s * sum(c[j] * e[j] for j in range(4)), 0.0)
-        u = [u[i] - lqr.short_side_gain[i] * d for i in range(2)]
-    return u
-
 
 def _check_stabilizable_detectable(A, B, Q):
     n = A.shape[0]
@@ -136,7 +67,7 @@ def _check_stabilizable_detectable(A, B, Q):
             )
 
 
-def SolveLqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
+def solve_lqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     """(K, S) of the continuous LQR, with clear errors for bad inputs.
 
     Raises:
@@ -167,26 +98,6 @@ def SolveLqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(K), np.asarray(S)
 
 
-def hip_locked_model(A, B):
-    """The linear plant with the hip held rigid (theta_w'' = 0).
-
-    Row 4 of x_dot = A x + B u fixes the hip torque that keeps the hip locked,
-    tau_w = g_z·z + g_a·tau_a on z = [theta_a, theta_a_dot]; substituting it gives
-    the rigid pendulum z_dot = A_r z + B_r tau_a (inertia gamma + Iw). For the
-    LIPPFM g_a = Iw/(gamma + Iw).
-
-    Returns:
-        (A_r 2×2, B_r 2×1, g_z (2,), g_a float).
-    """
-    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
-    idx = list(PENDULUM_INDICES)
-    g_z = -A[3, idx] / B[3, 1]
-    g_a = float(-B[3, 0] / B[3, 1])
-    a_r = A[np.ix_(idx, idx)] + np.outer(B[idx, 1], g_z)
-    b_r = (B[idx, 0] + B[idx, 1] * g_a).reshape(2, 1)
-    return a_r, b_r, g_z, g_a
-
-
 def linearize_plant(plant: LippfmPlant, context=None):
     """(A, B) of ``plant`` about upright rest with Drake's ``Linearize``."""
     ctx = plant.CreateDefaultContext() if context is None else context.Clone()
@@ -201,7 +112,7 @@ def linearize_plant(plant: LippfmPlant, context=None):
     return np.asarray(lin.A()), np.asarray(lin.B())
 
 
-def DesignBalanceController(
+def design_balance_controller(
     params: RobotParams, *, design: str | None = None, plant: LippfmPlant | None = None
 ) -> LqrDesign:
     """Design the balance LQR for ``params`` (weights from ``params.controller``).
@@ -220,7 +131,7 @@ def DesignBalanceController(
     pendulum), so its eigenvalues are those of the two designs. ``S``, ``A``,
     ``B``, ``Q`` are the rigid pendulum's.
     """
-    _validate_controller(params.controller, None)
+    validate_controller(params.controller, None)
     design = params.controller.design if design is None else design
     if design not in CONTROLLER_DESIGNS:
         raise ControllerDesignError(
@@ -233,10 +144,10 @@ def DesignBalanceController(
         idx, hidx = list(PENDULUM_INDICES), list(HIP_INDICES)
         A_d, B_d, g_z, g_a = hip_locked_model(A, B)
         Q_d = Q[np.ix_(idx, idx)]
-        K_a, S = SolveLqr(A_d, B_d, Q_d, R[:1, :1])
+        K_a, S = solve_lqr(A_d, B_d, Q_d, R[:1, :1])
         a_h = np.array([[0.0, 1.0], [0.0, 0.0]])
         b_h = np.array([[0.0], [B[3, 1]]])
-        K_w, _ = SolveLqr(a_h, b_h, Q[np.ix_(hidx, hidx)], R[1:, 1:])
+        K_w, _ = solve_lqr(a_h, b_h, Q[np.ix_(hidx, hidx)], R[1:, 1:])
         K_full = np.zeros((2, 4))
         K_full[0, idx] = K_a[0]
         K_full[1, idx] = -(g_z - g_a * K_a[0])
@@ -245,7 +156,7 @@ def DesignBalanceController(
         coupling = np.array([[0.0, 0.0], [g_a, 0.0]])
         return LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig, coupling)
     if design == "four_state":
-        K, S = SolveLqr(A, B, Q, R)
+        K, S = solve_lqr(A, B, Q, R)
         ctx = plant.CreateDefaultContext()
         plant.GetInputPort("actuation").FixValue(ctx, np.zeros(2))
         lqr = LinearQuadraticRegulator(
@@ -258,7 +169,7 @@ def DesignBalanceController(
     else:
         idx = list(THREE_STATE_INDICES)
         A_d, B_d, Q_d = A[np.ix_(idx, idx)], B[idx, :], Q[np.ix_(idx, idx)]
-        K3, S = SolveLqr(A_d, B_d, Q_d, R)
+        K3, S = solve_lqr(A_d, B_d, Q_d, R)
         K_full = np.zeros((2, 4))
         K_full[:, idx] = K3
         K = K3
@@ -276,16 +187,14 @@ def _with_short_side(params, lqr, design, plant):
     the gain is K + G c, the closest gain to K_s that differs from K only
     through the DCM (and so stays continuous where the DCM changes sign).
     """
-    import dataclasses
 
-    from drake_lippfm.analysis.capture import capture_dcm
 
     ctl = params.controller
     toe, heel = params.foot.toe, params.foot.heel
     if len(ctl.Q_short_side) == 0 or toe == heel:
         return lqr
     other = params.replace(controller=dataclasses.replace(ctl, Q=ctl.Q_short_side, Q_short_side=[]))
-    k_s = DesignBalanceController(other, design=design, plant=plant).K
+    k_s = design_balance_controller(other, design=design, plant=plant).K
     row = np.array([float(capture_dcm(params, *e)) for e in np.eye(4)])
     gain = (k_s - lqr.K) @ row / (row @ row)
     sign = -1.0 if heel < toe else 1.0
@@ -331,7 +240,7 @@ class BalanceController(Diagram):
         Diagram.__init__(self)
         self.params = params
         self.lqr_design = (
-            DesignBalanceController(params, design=design) if lqr_design is None else lqr_design
+            design_balance_controller(params, design=design) if lqr_design is None else lqr_design
         )
         lo, hi = params.actuation_limits if actuation_limits is None else actuation_limits
         self.actuation_lower, self.actuation_upper = np.asarray(lo), np.asarray(hi)

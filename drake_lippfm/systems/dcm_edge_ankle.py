@@ -24,37 +24,15 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm import dynamics
-from drake_lippfm.dcm import dcm_lever, dcm_position
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dcm import DCM_ANGLES, OMEGA_MODELS, dcm_lever, dcm_position
+from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.params import RobotParams
 
 __all__ = [
     "DcmEdgeAnkle",
-    "dcm_edge_ankle_torque",
 ]
-
-
-def dcm_edge_ankle_torque(tau_a, zeta, *, toe, heel, tau_a_limits):
-    """The ankle torque with the CoP moved to the foot edge the DCM is past [N·m].
-
-    Floats or numpy arrays (broadcast). ``tau_a`` is the controller's
-    (saturated) ankle torque, ``zeta`` the DCM from the stance ankle [m],
-    ``toe`` and ``heel`` the foot edges' distances from the ankle [m] (the
-    edges are at +toe and -heel), ``tau_a_limits`` = (lower, upper) =
-    (-Fz·toe, Fz·heel) the ankle torques that put the CoP p = -tau_a/Fz on the
-    toe and on the heel:
-
-    * zeta > toe: ``lower`` (CoP on the toe);
-    * zeta < -heel: ``upper`` (CoP on the heel);
-    * else ``tau_a`` unchanged (at zeta = an edge too).
-
-    A float in gives a float out.
-    """
-    lo, hi = tau_a_limits
-    out = np.where(zeta > toe, lo, np.where(zeta < -heel, hi, tau_a))
-    return float(out) if np.ndim(out) == 0 else out
-
 
 class DcmEdgeAnkle(LeafSystem):
     """Puts the CoP on the foot edge the DCM is past (:func:`dcm_edge_ankle_torque`).
@@ -91,7 +69,6 @@ class DcmEdgeAnkle(LeafSystem):
     ):
         LeafSystem.__init__(self)
         params.validate()
-        from drake_lippfm.dcm import DCM_ANGLES, OMEGA_MODELS
 
         if omega_model not in OMEGA_MODELS:
             raise ParameterError("omega_model", omega_model, f"one of {list(OMEGA_MODELS)}")

@@ -9,9 +9,12 @@ from pydrake.systems.framework import (
     WitnessFunctionDirection,
 )
 
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model.params import RobotParams
 
-__all__ = ["FELL_MESSAGE_PREFIX", "FallDetector"]
+__all__ = [
+    "FELL_MESSAGE_PREFIX",
+    "FallDetector",
+]
 
 #: Every fall's termination message starts with this.
 FELL_MESSAGE_PREFIX = "fell"

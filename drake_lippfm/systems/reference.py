@@ -7,12 +7,13 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm import dynamics
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.params import RobotParams
 
-__all__ = ["SwayReference"]
-
+__all__ = [
+    "SwayReference",
+]
 
 class SwayReference(LeafSystem):
     """A sinusoidal COM sway: theta_a_d(t) = A·sin(2π f t), hip held (theta_w_d = 0).

@@ -6,15 +6,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_lippfm import dynamics
-from drake_lippfm.dynamics import PARAMETER_NAMES, LippfmConstants
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
+from drake_lippfm.model.params import RobotParams
 
-__all__ = ["LippfmPlant", "LippfmPlant_", "STATE_NAMES"]
-
-#: Names of the plant's state entries, in order.
-STATE_NAMES = ("theta_a", "theta_w", "theta_a_dot", "theta_w_dot")
-
+__all__ = [
+    "LippfmPlant",
+    "LippfmPlant_",
+]
 
 def _optional_scalar(port, context, zero):
     """The value of an optional 1-vector input, or ``zero`` when unconnected."""

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_step_recovery", "plot_template_comparison"]
+__all__ = [
+    "plot_step_recovery",
+    "plot_template_comparison",
+]
+
 
 
 def plot_template_comparison(runs, path: str | Path | None = None):

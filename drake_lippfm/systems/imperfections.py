@@ -27,8 +27,11 @@ from pydrake.systems.primitives import Adder, DiscreteTimeDelay, Gain, RandomSou
 
 from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["AddActuatorModel", "AddMeasurementNoise", "delay_steps"]
-
+__all__ = [
+    "AddActuatorModel",
+    "AddMeasurementNoise",
+    "delay_steps",
+]
 
 def delay_steps(delay: float, delay_step: float) -> int:
     """Number of ``delay_step`` periods in ``delay`` [s]; ParameterError unless

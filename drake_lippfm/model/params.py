@@ -34,12 +34,17 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 
 __all__ = [
+    "CAPTURE_REGIONS",
+    "CONTROLLER_DESIGNS",
+    "check_choice",
     "check_field",
     "ControllerParams",
     "FootParams",
     "HipParams",
     "RobotParams",
     "STEP_TRIGGERS",
+    "validate_controller",
+    "validate_stepping",
     "SteppingParams",
     "load_params",
     "model_path",
@@ -63,6 +68,12 @@ def check_field(
         raise ParameterError(name, value, allowed, source)
 
 
+def check_choice(name: str, value, allowed, source: str | None = None) -> None:
+    """Raise :class:`ParameterError` unless ``value`` is one of ``allowed``."""
+    if isinstance(value, bool) or value not in allowed:
+        raise ParameterError(name, value, f"one of {list(allowed)}", source)
+
+
 def models_dir() -> Path:
     """The folder holding the shipped robot descriptions.
 
@@ -70,7 +81,7 @@ def models_dir() -> Path:
     top-level ``models/`` there); in a source checkout it is ``models/`` next to
     the package.
     """
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the drake_lippfm package
     for candidate in (here / "models", here.parent / "models"):
         if (candidate / "package.xml").is_file():
             return candidate
@@ -143,7 +154,7 @@ class ControllerParams:
             (the paper's reduced x = [theta_a, theta_a_dot, theta_w_dot]; the
             theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
             ankle strategy: the hip held rigid, see
-            :func:`drake_lippfm.control.DesignBalanceController`).
+            :func:`drake_lippfm.control.design_balance_controller`).
         Q: 4×4 symmetric positive semi-definite state weight [1/unit²].
         R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²].
         Q_short_side: empty (default: one linear gain both ways), or a 4×4
@@ -151,7 +162,7 @@ class ControllerParams:
             both shipped robots). The ``four_state`` and ``three_state`` designs
             then add a piecewise-linear term that acts only while the DCM is on
             that side, the rank-one part of the LQR gain of these weights along
-            the DCM (see :func:`drake_lippfm.control.DesignBalanceController`).
+            the DCM (see :func:`drake_lippfm.control.design_balance_controller`).
             Ignored by ``hip_locked`` and when toe = heel.
     """
 
@@ -171,6 +182,8 @@ class ControllerParams:
 
 #: Step triggers of the :class:`~drake_lippfm.stepping.SwingFootAdjuster`.
 STEP_TRIGGERS = ("saturation", "capture")
+
+
 #: 0-step capture regions the ``"capture"`` trigger may use.
 CAPTURE_REGIONS = ("ankle", "flywheel")
 
@@ -391,12 +404,12 @@ class RobotParams:
             lambda v: 0.0 < v < math.pi / 2,
             "0 < value < pi/2",
         )
-        _validate_controller(self.controller, source)
-        _validate_stepping(self.stepping, source)
+        validate_controller(self.controller, source)
+        validate_stepping(self.stepping, source)
         return self
 
 
-def _validate_stepping(st: SteppingParams, source: str | None) -> None:
+def validate_stepping(st: SteppingParams, source: str | None) -> None:
     def check(name, value, ok, allowed):
         check_field(f"stepping.{name}", value, ok, allowed, source)
 
@@ -442,7 +455,7 @@ def _validate_stepping(st: SteppingParams, source: str | None) -> None:
         raise ParameterError("stepping.dcm_edge_ankle", st.dcm_edge_ankle, "true or false", source)
 
 
-def _validate_controller(c: ControllerParams, source: str | None) -> None:
+def validate_controller(c: ControllerParams, source: str | None) -> None:
     if c.design not in CONTROLLER_DESIGNS:
         raise ParameterError(
             "controller.design", c.design, f"one of {list(CONTROLLER_DESIGNS)}", source

@@ -17,13 +17,13 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_lippfm.control import AddBalanceController, BalanceController
-from drake_lippfm.dcm import DcmEstimator
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
-from drake_lippfm.plant import LippfmPlant
-from drake_lippfm.push import AddPushSource, Push
-from drake_lippfm.verdict import FallDetector
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.push import AddPushSource, Push
 
 __all__ = [
     "BalanceDiagram",

@@ -11,8 +11,10 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["AddPushSource", "Push"]
-
+__all__ = [
+    "AddPushSource",
+    "Push",
+]
 
 @dataclass(frozen=True)
 class Push:

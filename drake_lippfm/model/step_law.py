@@ -32,16 +32,18 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import CAPTURE_REGIONS, RobotParams, SteppingParams
+from drake_lippfm.model import capture
+from drake_lippfm.model.params import (
+    CAPTURE_REGIONS,
+    RobotParams,
+    SteppingParams,
+)
 
 __all__ = [
     "STEPPING_PLANES",
     "AdjusterState",
-    "StanceFrameForce",
-    "SwingFootAdjuster",
     "adjuster_update",
     "capture_region",
     "is_saturated",
@@ -56,8 +58,11 @@ __all__ = [
 #: The planes a stepping diagram may have, in port order.
 STEPPING_PLANES = ("sagittal", "lateral")
 
+
 #: Relative tolerance on |u - u*| for "saturated" (as in diagrams._saturated_time).
 _SATURATION_TOL = 1e-9
+
+
 #: Time slack when comparing a tick time with a scheduled touchdown [s].
 _TIME_EPS = 1e-9
 
@@ -93,7 +98,6 @@ def capture_region(params: RobotParams, region: str | None = None) -> tuple[floa
     definition of each bound). The bounds are on the rigid-hip DCM, which the
     stepping diagram's DcmEstimator outputs (``omega_model="rigid"``).
     """
-    from drake_lippfm.analysis import capture
 
     region = params.stepping.capture_region if region is None else region
     if region not in CAPTURE_REGIONS:
@@ -362,278 +366,3 @@ def adjuster_update(
     return AdjusterState(
         sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
     )
-
-
-class SwingFootAdjuster(LeafSystem):
-    """Decides when to step and where the swing foot lands (the paper's DCM
-    PD controller), for one plane (sagittal) or two (sagittal + lateral).
-
-    .. pydrake_system::
-
-        name: SwingFootAdjuster
-        input_ports:
-        - dcm
-        - dcm_reference (optional)
-        - com
-        - actuation
-        - unsaturated_actuation
-        output_ports:
-        - landing_position
-        - step_request
-        - stance_position
-        - stance_sign
-        - steps_taken
-        - sagittal_touchdown
-        - lateral_touchdown (two planes)
-
-    With k planes (in :data:`STEPPING_PLANES` order), every vector input stacks
-    the planes: ``dcm`` and ``dcm_reference`` are [zeta, zeta_dot] per plane
-    [m, m/s] about the stance ankle in the plane's frame (``dcm_reference`` is
-    zero when unconnected); ``com`` is the plant's ``com`` output per plane
-    ([x_c, z_c, x_c_dot, z_c_dot], 4 each); ``actuation`` and
-    ``unsaturated_actuation`` are the BalanceController's u and u* per plane
-    (2 each) — their difference is the saturation status.
-
-    Outputs: ``landing_position`` (k) where the swing foot would land now, in
-    the world [m]: stance + sign · :func:`landing_offset` with the gains and
-    limits of ``params.stepping`` and the leg-reach window L·sin(fall_angle)
-    around the COM; ``step_request`` 1.0 while a swing is under way;
-    ``stance_position`` (k) world stance ankle [m]; ``stance_sign`` (k) world
-    axis = sign · plant axis; ``steps_taken`` [count, time of last touchdown];
-    ``<plane>_touchdown`` [switch, landing_offset, mirror] for the plane's
-    :class:`~drake_lippfm.plant.LippfmPlant` ``touchdown`` input.
-
-    Decisions happen in a periodic unrestricted update every
-    ``stepping.update_period`` (:func:`adjuster_update`); the plants get the
-    same period, so at a touchdown tick the plant's support switch and the
-    adjuster's bookkeeping read the same pre-event context. Triggers:
-
-    * ``"saturation"`` (the paper's): u* clipped at consecutive ticks for at
-      least ``saturation_time``;
-    * ``"capture"``: the DCM left the 0-step capture region of the stance foot
-      (``capture_regions``, default :func:`capture_region` per plane, with
-      ``stepping.capture_region``); before the first step, with
-      ``stepping.capture_horizon`` > 0, the DCM looked ahead with its measured
-      rate (:func:`trigger_dcm`).
-
-    A triggered swing (``step_request`` = 1 from lift-off) lands
-    ``swing_time`` later at the law's value at that instant (the DCM is
-    measured through the swing). With ``stepping.abort_swing`` and
-    ``capture_horizon`` > 0 the look-ahead only lifts the foot: from
-    ``swing_time`` after lift-off it lands at the first tick the DCM itself is
-    outside the region, stays up while the look-ahead DCM is, and is aborted
-    (``step_request`` falls, no step) otherwise (:func:`adjuster_update`). At
-    most ``max_steps``.
-    """
-
-    def __init__(
-        self,
-        params: RobotParams,
-        *,
-        planes: tuple[str, ...] = ("sagittal",),
-        capture_regions: list[tuple[float, float]] | None = None,
-        nominal=None,
-        initial_stance=None,
-        initial_sign=None,
-    ):
-        LeafSystem.__init__(self)
-        params.validate()
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
-        self._params = params
-        self._planes = planes
-        k = len(planes)
-        self._k = k
-        st = params.stepping
-        self._stepping = st
-        limits = np.array([plane_step_limits(st, p) for p in planes])
-        self._lower, self._upper = limits[:, 0], limits[:, 1]
-        self._mirror = np.array([p == "lateral" for p in planes])
-        self._nominal = np.zeros(k) if nominal is None else np.asarray(nominal, float).ravel()
-        if self._nominal.shape != (k,):
-            raise ParameterError("nominal", nominal, f"{k} values [m]")
-        self._reach = params.com_height * math.sin(params.fall_angle)
-        if capture_regions is None and st.trigger == "capture":
-            plane_params = [params if p == "sagittal" else lateral_params(params) for p in planes]
-            capture_regions = [capture_region(pp) for pp in plane_params]
-        if capture_regions is None:
-            capture_regions = [(-math.inf, math.inf)] * k
-        self._capture = np.asarray(capture_regions, dtype=float).reshape(k, 2)
-        stance0 = np.zeros(k) if initial_stance is None else np.asarray(initial_stance, float)
-        sign0 = np.ones(k) if initial_sign is None else np.asarray(initial_sign, float)
-        if stance0.shape != (k,) or sign0.shape != (k,) or not np.all(np.abs(sign0) == 1):
-            raise ParameterError(
-                "initial_stance/initial_sign",
-                (initial_stance, initial_sign),
-                f"{k} positions [m] and {k} signs ±1",
-            )
-        self._state_index = self.DeclareDiscreteState(
-            BasicVector(AdjusterState.initial(stance0, sign0).to_vector())
-        )
-        self._dcm = self.DeclareVectorInputPort("dcm", 2 * k)
-        self._dcm_ref = self.DeclareVectorInputPort("dcm_reference", 2 * k)
-        self._com = self.DeclareVectorInputPort("com", 4 * k)
-        self._u = self.DeclareVectorInputPort("actuation", 2 * k)
-        self._u_star = self.DeclareVectorInputPort("unsaturated_actuation", 2 * k)
-        state_only = {self.discrete_state_ticket(self._state_index)}
-        self.DeclareVectorOutputPort("landing_position", k, self._calc_landing)
-        self.DeclareVectorOutputPort(
-            "step_request", 1, self._calc_request, prerequisites_of_calc=state_only
-        )
-        self.DeclareVectorOutputPort(
-            "stance_position", k, self._calc_stance, prerequisites_of_calc=state_only
-        )
-        self.DeclareVectorOutputPort(
-            "stance_sign", k, self._calc_sign, prerequisites_of_calc=state_only
-        )
-        self.DeclareVectorOutputPort(
-            "steps_taken", 2, self._calc_steps, prerequisites_of_calc=state_only
-        )
-        for i, plane in enumerate(planes):
-            self.DeclareVectorOutputPort(
-                f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
-            )
-        self.DeclarePeriodicUnrestrictedUpdateEvent(st.update_period, 0.0, self._update)
-
-    # ----- accessors -----
-    @property
-    def planes(self) -> tuple[str, ...]:
-        return self._planes
-
-    @property
-    def stepping(self) -> SteppingParams:
-        return self._stepping
-
-    @property
-    def capture_regions(self) -> np.ndarray:
-        """(k, 2) DCM interval per plane that the ``"capture"`` trigger keeps [m]."""
-        return self._capture.copy()
-
-    @property
-    def reach(self) -> float:
-        """Leg reach around the COM, L·sin(fall_angle) [m]."""
-        return self._reach
-
-    def get_state(self, context) -> AdjusterState:
-        return AdjusterState.from_vector(
-            context.get_discrete_state(self._state_index).CopyToVector()
-        )
-
-    def set_initial_stance(self, context, stance, sign) -> None:
-        """Reset the discrete state to no steps with the given stance and signs."""
-        context.SetDiscreteState(self._state_index, AdjusterState.initial(stance, sign).to_vector())
-
-    # ----- the law -----
-    def offsets(self, dcm, dcm_ref, com) -> np.ndarray:
-        """Landing offset per plane in the plane's frame [m] (the law)."""
-        dcm = np.asarray(dcm, float).reshape(self._k, 2)
-        ref = np.asarray(dcm_ref, float).reshape(self._k, 2)
-        xc = np.asarray(com, float).reshape(self._k, 4)[:, 0]
-        st = self._stepping
-        return landing_offset(
-            dcm[:, 0],
-            dcm[:, 1],
-            ref[:, 0],
-            ref[:, 1],
-            kp=st.kp,
-            kd=st.kd,
-            nominal=self._nominal,
-            lower=self._lower,
-            upper=self._upper,
-            com=xc,
-            reach=self._reach,
-        )
-
-    def _inputs(self, context):
-        dcm = self._dcm.Eval(context)
-        ref = (
-            self._dcm_ref.Eval(context)
-            if self._dcm_ref.HasValue(context)
-            else np.zeros(2 * self._k)
-        )
-        return dcm, ref, self._com.Eval(context)
-
-    def _current_offsets(self, context):
-        return self.offsets(*self._inputs(context))
-
-    def _outside(self, zeta) -> bool:
-        """Whether zeta (one per plane) is outside its capture region in any plane."""
-        return bool(np.any((zeta < self._capture[:, 0]) | (zeta > self._capture[:, 1])))
-
-    def _zeta(self, context) -> np.ndarray:
-        return np.asarray(self._dcm.Eval(context)).reshape(self._k, 2)[:, 0]
-
-    def _update(self, context, state):
-        s = self.get_state(context)
-        zeta = self._zeta(context)
-        outside = self._outside(trigger_dcm(self._stepping, s, zeta))
-        saturated = is_saturated(self._u.Eval(context), self._u_star.Eval(context))
-        new = adjuster_update(
-            self._stepping,
-            context.get_time(),
-            s,
-            saturated=saturated,
-            outside_capture=outside,
-            offsets=self._current_offsets(context),
-            mirror=self._mirror,
-            dcm=zeta,
-            dcm_outside=self._outside(zeta),
-        )
-        state.get_mutable_discrete_state(self._state_index).SetFromVector(new.to_vector())
-
-    # ----- outputs -----
-    def _calc_landing(self, context, output):
-        s = self.get_state(context)
-        output.SetFromVector(s.stance + s.sign * self._current_offsets(context))
-
-    def _calc_request(self, context, output):
-        output.SetFromVector([float(self.get_state(context).swing)])
-
-    def _calc_stance(self, context, output):
-        output.SetFromVector(self.get_state(context).stance)
-
-    def _calc_sign(self, context, output):
-        output.SetFromVector(self.get_state(context).sign)
-
-    def _calc_steps(self, context, output):
-        s = self.get_state(context)
-        output.SetFromVector([float(s.steps), float(s.last_touchdown)])
-
-    def _calc_touchdown(self, context, output, i):
-        s = self.get_state(context)
-        now = bool(
-            touchdown_now(s, context.get_time(), self._stepping, self._outside(self._zeta(context)))
-        )
-        offset = self._current_offsets(context)[i] if now else 0.0
-        output.SetFromVector([1.0 if now else 0.0, offset, float(self._mirror[i])])
-
-
-class StanceFrameForce(LeafSystem):
-    """World horizontal force -> each plane's stance frame.
-
-    .. pydrake_system::
-
-        name: StanceFrameForce
-        input_ports:
-        - world_force (optional)
-        - stance_sign
-        output_ports:
-        - stance_force
-
-    ``stance_force`` = ``stance_sign`` · ``world_force`` element-wise [N]
-    (the lateral plane's plant axis flips with the stance foot);
-    ``world_force`` is zero when unconnected.
-    """
-
-    def __init__(self, size: int):
-        LeafSystem.__init__(self)
-        self._f = self.DeclareVectorInputPort("world_force", size)
-        self._s = self.DeclareVectorInputPort("stance_sign", size)
-        self.DeclareVectorOutputPort("stance_force", size, self._calc)
-
-    def _calc(self, context, output):
-        if not self._f.HasValue(context):
-            output.SetFromVector(np.zeros(self._f.size()))
-            return
-        output.SetFromVector(self._f.Eval(context) * self._s.Eval(context))

@@ -24,57 +24,31 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from drake_lippfm.control import AddBalanceController, BalanceController
-from drake_lippfm.dcm import DcmEstimator
-from drake_lippfm.dcm_edge import DcmEdgeAnkle
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.imperfections import AddActuatorModel, AddMeasurementNoise, delay_steps
-from drake_lippfm.params import RobotParams
-from drake_lippfm.plant import LippfmPlant
-from drake_lippfm.push import AddPushSource, Push
-from drake_lippfm.stepping import (
-    StanceFrameForce,
-    SwingFootAdjuster,
-    lateral_params,
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.recovery_class import class_name, classify_recovery
+from drake_lippfm.model.step_law import lateral_params
+from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.imperfections import (
+    AddActuatorModel,
+    AddMeasurementNoise,
+    delay_steps,
 )
-from drake_lippfm.verdict import FallDetector
+from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
-    "MAP_CLASSES",
     "PushRecoveryResult",
     "Step",
     "SteppingDiagram",
     "MakeSteppingDiagram",
-    "class_name",
-    "classify_recovery",
     "simulate_push_recovery",
 ]
-
-#: Classes of a push-recovery map cell, in plotting order: "ankle" (never
-#: saturated), "hip" (saturated, no step), "step_k" (k >= 1 steps), "fell".
-MAP_CLASSES = ("ankle", "hip", "step", "fell")
-
-
-def classify_recovery(fell, steps, saturated_ticks):
-    """Map class codes (floats or arrays): 0 ankle, 1 hip, 1 + k for k steps,
-    -1 fell. ``saturated_ticks`` counts adjuster ticks with u* clipped."""
-    fell = np.asarray(fell, dtype=bool)
-    steps = np.asarray(steps, dtype=float)
-    code = np.where(steps > 0, 1.0 + steps, np.where(np.asarray(saturated_ticks) > 0, 1.0, 0.0))
-    return np.where(fell, -1.0, code).astype(int)
-
-
-def class_name(code: int) -> str:
-    """ "ankle", "hip", "step_<k>" or "fell" for a code of :func:`classify_recovery`."""
-    code = int(code)
-    if code < 0:
-        return "fell"
-    if code == 0:
-        return "ankle"
-    if code == 1:
-        return "hip"
-    return f"step_{code - 1}"
-
 
 @dataclass
 class SteppingDiagram:

@@ -78,6 +78,11 @@ __all__ = [
     "relu",
     "switch_support",
     "time_derivatives",
+    "STATE_NAMES",
+    "THREE_STATE_INDICES",
+    "HIP_INDICES",
+    "PENDULUM_INDICES",
+    "hip_locked_model",
 ]
 
 #: Order of the numeric parameter vector stored in a plant's context.
@@ -111,8 +116,14 @@ def _dispatch(numpy_fn, drake_fn):
 
 
 _sin = _dispatch(np.sin, drake_math.sin)
+
+
 _cos = _dispatch(np.cos, drake_math.cos)
+
+
 _abs = _dispatch(np.abs, drake_math.abs)
+
+
 _sqrt = _dispatch(np.sqrt, drake_math.sqrt)
 
 
@@ -372,3 +383,39 @@ def switch_support(c: LippfmConstants, x, landing_offset, mirror=False):
     cos_new = np.maximum(np.cos(theta_a), 1e-9)
     theta_a_dot = sign * xc_dot / (lever * cos_new)
     return [theta_a, sign * x[1], theta_a_dot, sign * x[3]]
+
+
+#: Names of the plant's state entries, in order.
+STATE_NAMES = ("theta_a", "theta_w", "theta_a_dot", "theta_w_dot")
+
+
+#: Indices of the paper's reduced state [theta_a, theta_a_dot, theta_w_dot] in
+#: the full state [theta_a, theta_w, theta_a_dot, theta_w_dot].
+THREE_STATE_INDICES = (0, 2, 3)
+
+
+#: Indices of the pendulum [theta_a, theta_a_dot] and hip [theta_w, theta_w_dot] states.
+PENDULUM_INDICES = (0, 2)
+
+
+HIP_INDICES = (1, 3)
+
+
+def hip_locked_model(A, B):
+    """The linear plant with the hip held rigid (theta_w'' = 0).
+
+    Row 4 of x_dot = A x + B u fixes the hip torque that keeps the hip locked,
+    tau_w = g_z·z + g_a·tau_a on z = [theta_a, theta_a_dot]; substituting it gives
+    the rigid pendulum z_dot = A_r z + B_r tau_a (inertia gamma + Iw). For the
+    LIPPFM g_a = Iw/(gamma + Iw).
+
+    Returns:
+        (A_r 2×2, B_r 2×1, g_z (2,), g_a float).
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    idx = list(PENDULUM_INDICES)
+    g_z = -A[3, idx] / B[3, 1]
+    g_a = float(-B[3, 0] / B[3, 1])
+    a_r = A[np.ix_(idx, idx)] + np.outer(B[idx, 1], g_z)
+    b_r = (B[idx, 0] + B[idx, 1] * g_a).reshape(2, 1)
+    return a_r, b_r, g_z, g_a

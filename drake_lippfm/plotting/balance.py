@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+__all__ = [
+    "plot_balance_result",
+]
 
-__all__ = ["plot_balance_result"]
 
 
 def plot_balance_result(result, path: str | Path | None = None, title: str | None = None):

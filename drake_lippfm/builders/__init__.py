@@ -1,0 +1,1 @@
+"""builders layer of drake_lippfm."""

@@ -1,0 +1,100 @@
+"""The DCM of the LIPPFM (paper Eq. 3–4) as pure functions of the state and actuation."""
+
+from __future__ import annotations
+
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dynamics import LippfmConstants
+
+__all__ = [
+    "DCM_ANGLES",
+    "DCM_LEVERS",
+    "OMEGA_MODELS",
+    "dcm_lever",
+    "dcm_position",
+    "estimate_dcm",
+]
+
+#: Which COM lever x_c = L·sin(theta_a) uses: the two-mass COM (mu/(m+M)) or the
+#: paper's flywheel height H.
+DCM_LEVERS = ("com", "flywheel")
+
+
+#: How omega is computed (see :func:`drake_lippfm.dynamics.natural_frequency`).
+OMEGA_MODELS = ("lipm", "pendulum", "rigid")
+
+
+#: Which angle the COM lever turns with: the leg's theta_a (the paper's) or the
+#: inertia-weighted Theta = theta_a + Iw/(gamma + Iw)·theta_w, whose rate is the
+#: total angular momentum about the ankle over gamma + Iw (so the DCM includes
+#: the flywheel's momentum; it is the DCM of :func:`~drake_lippfm.analysis.capture.capture_dcm`).
+DCM_ANGLES = ("leg", "momentum")
+
+
+def dcm_lever(c: LippfmConstants, lever: str = "com"):
+    """The COM lever L [m] of a DCM: ``"com"`` the two-mass COM height
+    mu/(m + M), ``"flywheel"`` the paper's H."""
+    if lever not in DCM_LEVERS:
+        raise ParameterError("lever", lever, f"one of {list(DCM_LEVERS)}")
+    return c.com_height if lever == "com" else c.H
+
+
+def _lever_angle(c: LippfmConstants, x, angle: str):
+    """(angle, rate) the DCM's lever turns with (see :data:`DCM_ANGLES`)."""
+    if angle not in DCM_ANGLES:
+        raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
+    if angle == "leg":
+        return x[0], x[2]
+    cw = c.Iw / (c.gamma + c.Iw)
+    return x[0] + cw * x[1], x[2] + cw * x[3]
+
+
+def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, angle="leg"):
+    """zeta [m] of :func:`estimate_dcm` (it depends on the state only, not on
+    the actuation), for any scalar type or numpy arrays. ``lever`` [m] and
+    ``omega`` [rad/s] are values (e.g. :func:`dcm_lever`,
+    :func:`~drake_lippfm.dynamics.natural_frequency`)."""
+    th, thd = _lever_angle(c, x, angle)
+    return dynamics.dcm(lever, omega, th, thd, linear=linear)
+
+
+def estimate_dcm(
+    c: LippfmConstants,
+    x,
+    u,
+    zdd=0.0,
+    *,
+    lever,
+    omega,
+    linear: bool = False,
+    angle: str = "leg",
+    hip_stop: bool = True,
+):
+    """(zeta, zeta_dot) [m, m/s] as :class:`DcmEstimator` computes them, for any
+    scalar type or numpy arrays (the fast sweeps call it on arrays).
+
+    ``angle="leg"`` uses theta_a; ``"momentum"`` uses Theta = theta_a + c_w
+    theta_w (c_w = Iw/(gamma + Iw)), whose second derivative is exactly the
+    first row of Eq. 1 over gamma + Iw: (tau_a + mu (g + Z̈c) sin theta_a)/(gamma
+    + Iw) (sin -> theta_a when ``linear``), with no hip term.
+    """
+    th, thd = _lever_angle(c, x, angle)
+    if angle == "leg":
+        if linear:
+            thdd = dynamics.linearized_theta_a_ddot(c, x[0], u[0], u[1], zdd)
+        else:
+            thdd, _ = dynamics.accelerations(
+                c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
+            )
+    else:
+        cw = c.Iw / (c.gamma + c.Iw)
+        if linear:
+            thdd = (u[0] + c.mu * (c.g + zdd) * x[0]) / (c.gamma + c.Iw)
+        else:
+            tadd, twdd = dynamics.accelerations(
+                c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
+            )
+            thdd = tadd + cw * twdd
+    zeta = dynamics.dcm(lever, omega, th, thd, linear=linear)
+    zeta_dot = dynamics.dcm_rate(lever, omega, th, thd, thdd, linear=linear)
+    return zeta, zeta_dot

@@ -1,0 +1,1 @@
+"""systems layer of drake_lippfm."""
