@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import LippfmConstants
 
 __all__ = [
+    "DcmOptions",
     "DCM_ANGLES",
     "DCM_LEVERS",
     "OMEGA_MODELS",
@@ -27,8 +30,56 @@ OMEGA_MODELS = ("lipm", "pendulum", "rigid")
 #: Which angle the COM lever turns with: the leg's theta_a (the paper's) or the
 #: inertia-weighted Theta = theta_a + Iw/(gamma + Iw)·theta_w, whose rate is the
 #: total angular momentum about the ankle over gamma + Iw (so the DCM includes
-#: the flywheel's momentum; it is the DCM of :func:`~drake_lippfm.analysis.capture.capture_dcm`).
+#: the flywheel's momentum; it is the DCM of :func:`~drake_lippfm.model.capture.capture_dcm`).
 DCM_ANGLES = ("leg", "momentum")
+
+
+@dataclass(frozen=True)
+class DcmOptions:
+    """How a DCM is formed: one value that every estimator, diagram and sweep takes.
+
+    The defaults are the DCM on which the capture bounds of
+    :mod:`drake_lippfm.model.capture` are exact: the two-mass COM lever, the
+    rigid-hip omega and the momentum angle (so the DCM counts the flywheel's
+    momentum). :meth:`paper` gives the paper's Eq. 3 choices.
+
+    Attributes:
+        lever: ``"com"`` (L = mu/(m + M)) or ``"flywheel"`` (the paper's H); see
+            :data:`DCM_LEVERS`.
+        omega_model: ``"rigid"``, ``"pendulum"`` or ``"lipm"`` (the paper's
+            omega² = g/z_c); see :func:`drake_lippfm.model.dynamics.natural_frequency`.
+        angle: ``"momentum"`` or ``"leg"`` (the paper's theta_a); see :data:`DCM_ANGLES`.
+        linear: the paper's small-angle form x_c = L·theta_a (Eq. 3–5).
+    """
+
+    lever: str = "com"
+    omega_model: str = "rigid"
+    angle: str = "momentum"
+    linear: bool = False
+
+    def __post_init__(self):
+        for name, value, allowed in (
+            ("dcm.lever", self.lever, DCM_LEVERS),
+            ("dcm.omega_model", self.omega_model, OMEGA_MODELS),
+            ("dcm.angle", self.angle, DCM_ANGLES),
+        ):
+            if value not in allowed:
+                raise ParameterError(name, value, f"one of {list(allowed)}")
+        if not isinstance(self.linear, bool):
+            raise ParameterError("dcm.linear", self.linear, "true or false")
+
+    @classmethod
+    def paper(cls) -> DcmOptions:
+        """The paper's Eq. 3–5: lever H, omega² = g/H, the leg angle, small angles."""
+        return cls(lever="flywheel", omega_model="lipm", angle="leg", linear=True)
+
+    def lever_value(self, c: LippfmConstants):
+        """The lever L [m] for constants ``c``."""
+        return dcm_lever(c, self.lever)
+
+    def omega(self, c: LippfmConstants, zdd=0.0):
+        """omega [rad/s] for constants ``c``."""
+        return dynamics.natural_frequency(c, self.lever_value(c), zdd, self.omega_model)
 
 
 def dcm_lever(c: LippfmConstants, lever: str = "com"):
