@@ -1,5 +1,5 @@
 """The Drake Simulator reference of the fast sweep: the same cases run through
-simulate_push_recovery."""
+the stepping diagram (MakeSteppingDiagram + simulate_push_recovery)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,9 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.analysis.fast_sweep import case_array
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.recovery_class import classify_recovery
 from drake_lippfm.systems.push import Push
@@ -18,20 +20,22 @@ __all__ = [
     "drake_push_recovery",
 ]
 
-def _drake_cases(params, duration, design, capture, omega_model, angle, cases) -> list:
 
+def _drake_cases(params, duration, design, capture, dcm, cases) -> list:
     out = []
     for row in np.asarray(cases, dtype=float):
         push = Push(row[4], row[6], row[5]) if row[4] != 0.0 and row[6] > 0.0 else None
-        r = simulate_push_recovery(
+        handles = MakeSteppingDiagram(
             params,
-            initial_state=row[:4],
             push=push,
-            duration=duration,
             design=design,
             capture_regions=None if capture is None else [capture],
-            dcm_omega_model=omega_model,
-            dcm_angle=angle,
+            dcm_lever=dcm.lever,
+            dcm_omega_model=dcm.omega_model,
+            dcm_angle=dcm.angle,
+        )
+        r = simulate_push_recovery(
+            params, initial_state=row[:4], duration=duration, handles=handles
         )
         fell = r.fell
         code = classify_recovery(fell, len(r.steps), r.saturated_ticks)
@@ -49,18 +53,22 @@ def drake_push_recovery(
     duration: float = 3.0,
     design: str | None = None,
     capture=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    dcm: DcmOptions | None = None,
     executor=None,
     max_workers: int | None = None,
     progress=None,
 ) -> np.ndarray:
-    """The same cases as :func:`fast_push_recovery`, each simulated with Drake's
-    Simulator (:func:`~drake_lippfm.push_recovery.simulate_push_recovery`);
+    """The same cases as :func:`~drake_lippfm.analysis.fast_sweep.fast_push_recovery`,
+    each simulated with Drake's Simulator on the stepping diagram
+    (:func:`~drake_lippfm.builders.stepping.MakeSteppingDiagram` with the same
+    design, capture region and DCM options ``dcm``, default ``DcmOptions()``);
     returns the class codes."""
+    dcm = DcmOptions() if dcm is None else dcm
+    if dcm.linear:
+        raise ParameterError(
+            "dcm.linear", dcm.linear, "False (the stepping diagram forms the nonlinear DCM)"
+        )
     cases = case_array(initial_states, push_force, push_duration, push_start)
-    fn = functools.partial(
-        _drake_cases, params, float(duration), design, capture, dcm_omega_model, dcm_angle
-    )
+    fn = functools.partial(_drake_cases, params, float(duration), design, capture, dcm)
     rows = map_chunks(fn, cases, executor=executor, max_workers=max_workers, progress=progress)
     return np.asarray(rows, dtype=float).reshape(len(cases), 4)[:, 0].astype(int)

@@ -12,24 +12,14 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model import dynamics
-from drake_lippfm.model.control_law import LqrDesign, unsaturated_command
-from drake_lippfm.model.dcm import dcm_position, estimate_dcm
-from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.closed_loop import ClosedLoop
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.recovery_class import class_name, classify_recovery
-from drake_lippfm.model.step_law import (
-    AdjusterState,
-    adjuster_update,
-    capture_region,
-    is_saturated,
-    landing_offset,
-    plane_step_limits,
-    touchdown_now,
-    trigger_dcm,
-)
+from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.systems.controller import design_balance_controller
-from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
 __all__ = [
     "FastSweepResult",
@@ -48,19 +38,12 @@ class _FastModel:
     """Everything the fast path needs, computed once per robot."""
 
     params: RobotParams
-    c: dynamics.LippfmConstants
-    K: np.ndarray
-    u_lo: np.ndarray
-    u_hi: np.ndarray
+    loop: ClosedLoop
+    step_law: StepLaw
+    dcm_options: DcmOptions
     lever: float
     omega: float
-    dcm_angle: str
-    step_lo: float
-    step_hi: float
-    reach: float
-    capture: tuple[float, float]
     lqr: LqrDesign
-    dcm_edge_ankle: bool = False
 
     @classmethod
     def build(
@@ -68,70 +51,48 @@ class _FastModel:
         params: RobotParams,
         design: str | None = None,
         capture=None,
-        omega_model="rigid",
-        dcm_angle="momentum",
+        dcm: DcmOptions | None = None,
     ):
         params.validate()
-        c = dynamics.constants_from_params(params)
+        dcm = DcmOptions() if dcm is None else dcm
         lqr = design_balance_controller(params, design=design)
-        lo, hi = params.actuation_limits
-        est = DcmEstimator(params, omega_model=omega_model, angle=dcm_angle)
-        lever = float(est.lever(c))
-        omega = float(est.omega(c))
-        st = params.stepping
-        step_lo, step_hi = plane_step_limits(st, "sagittal")
-        if capture is None:
-            capture = capture_region(params) if st.trigger == "capture" else (-math.inf, math.inf)
+        loop = ClosedLoop.build(
+            params, lqr, edge_dcm=dcm if params.stepping.dcm_edge_ankle else None
+        )
+        law = StepLaw.build(
+            params, ("sagittal",), capture_regions=None if capture is None else [capture]
+        )
         return cls(
             params,
-            c,
-            np.asarray(lqr.K, float),
-            np.asarray(lo, float),
-            np.asarray(hi, float),
-            lever,
-            omega,
-            est.angle,
-            step_lo,
-            step_hi,
-            params.com_height * math.sin(params.fall_angle),
-            (float(capture[0]), float(capture[1])),
+            loop,
+            law,
+            dcm,
+            float(dcm.lever_value(loop.c)),
+            float(dcm.omega(loop.c)),
             lqr,
-            bool(st.dcm_edge_ankle),
-        )
-
-    def actuation(self, x):
-        """(u, u*) of the BalanceController: u* = :func:`~drake_lippfm.control.unsaturated_command`
-        (-K x, plus the short-side term if any), u = clip(u*, limits)."""
-        ua, uw = unsaturated_command(self.lqr, x)
-        return (
-            (np.clip(ua, self.u_lo[0], self.u_hi[0]), np.clip(uw, self.u_lo[1], self.u_hi[1])),
-            (ua, uw),
         )
 
     def applied(self, x):
-        """The torques the plant gets: the BalanceController's saturated u, then
-        (``stepping.dcm_edge_ankle``) the DCM-edge ankle rule of
-        :class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`: the same
-        :func:`~drake_lippfm.dcm_edge.dcm_edge_ankle_torque` on the same
-        state-only DCM (:func:`~drake_lippfm.dcm.dcm_position`)."""
-        u, _ = self.actuation(x)
-        if not self.dcm_edge_ankle:
-            return u
-        zeta = dcm_position(self.c, x, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
-        p = self.params
-        ta = dcm_edge_ankle_torque(
-            u[0], zeta, toe=p.foot.toe, heel=p.foot.heel, tau_a_limits=p.tau_a_limits
+        """The torques the plant gets (2, N) at states x (4, N): the
+        BalanceController's saturated u, then (``stepping.dcm_edge_ankle``) the
+        DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
+        return self.loop.actuation(np.asarray(x, dtype=float))[0]
+
+    def dcm(self, x, applied=None):
+        """[zeta, zeta_dot] as the DcmEstimator computes them at states x (4, N)
+        (no push known; it reads the applied torques)."""
+        x = np.asarray(x, dtype=float)
+        applied = self.applied(x) if applied is None else applied
+        o = self.dcm_options
+        return estimate_dcm(
+            self.loop.c,
+            x,
+            applied,
+            lever=self.lever,
+            omega=self.omega,
+            linear=o.linear,
+            angle=o.angle,
         )
-        return ta, u[1]
-
-    def xdot(self, x, force):
-        return dynamics.time_derivatives(self.c, x, self.applied(x), 0.0, force)
-
-    def dcm(self, x):
-        """[zeta, zeta_dot] as the DcmEstimator computes them (no push known;
-        it reads the applied torques)."""
-        u = self.applied(x)
-        return estimate_dcm(self.c, x, u, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
 
 
 def _push_force(force, start, end, t0, t1):
@@ -147,23 +108,31 @@ def _push_force(force, start, end, t0, t1):
 SETTLED_STATE = 1e-3
 
 
+#: Finished lanes are compacted out of the working arrays once they are at
+#: least this many and this fraction of the lanes (copying every array for a
+#: few lanes costs more than carrying them).
+_COMPACT_MIN, _COMPACT_FRACTION = 32, 0.125
+
+
 def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
     zeta_at_push_end, aborted_swings].
 
-    Fallen and settled cases are removed from the working arrays at each tick
-    (the Simulator stops at a fall; a settled case cannot change class).
+    A case's outcome is final at its first tick after a fall (the Simulator
+    stops there; a non-finite state is a fall) or once settled; finished lanes
+    are carried (frozen at rest) until enough of them are worth compacting.
     """
     cases = np.asarray(cases, dtype=float)
     n = len(cases)
     idx = np.arange(n)
-    x = [cases[:, i].copy() for i in range(4)]
+    x = np.ascontiguousarray(cases[:, :4].T)
     force, start = cases[:, 4].copy(), cases[:, 5].copy()
     end = start + cases[:, 6]
     any_push = bool(np.any(force != 0.0))
-    st = model.params.stepping
-    period = st.update_period
+    p = model.params
+    law, loop = model.step_law, model.loop
+    period = p.stepping.update_period
     dt = period / substeps
     n_ticks = int(math.floor(duration / period + 1e-9))
     state = AdjusterState(
@@ -178,99 +147,79 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         np.ones((1, n)),
         np.full((1, n), np.nan),
     )
+    out = np.zeros((n, 7))
+    out[:, 4:6] = np.nan
     fell = np.zeros(n, dtype=bool)
-    out_fell = np.zeros(n, dtype=bool)
-    out_steps = np.zeros(n)
-    out_sat = np.zeros(n)
-    out_aborted = np.zeros(n)
+    live = np.ones(n, dtype=bool)  # lanes whose outcome is not final yet
     t_fall = np.full(n, np.nan)
     zeta_end = np.full(n, np.nan)
-    out_zeta = np.full(n, np.nan)
-    fall_angle = model.params.fall_angle
-    u_small = 0.01 * np.minimum(np.abs(model.u_lo), np.abs(model.u_hi))
+    fall_angle = p.fall_angle
+    lever = loop.c.com_height
+    u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
     for k in range(n_ticks + 1):
         t = k * period
-        zeta, zeta_dot = model.dcm(x)
-        (ua, uw), (sa, sw) = model.actuation(x)
-        pushed = np.isnan(zeta_end) & (t >= end - 1e-12)
-        zeta_end = np.where(pushed, zeta, zeta_end)
-        # ----- drop fallen and settled cases (their classes are final) -----
+        applied, u, u_star = loop.actuation(x)
+        zeta, zeta_dot = model.dcm(x, applied)
+        after = t >= end - 1e-12
+        zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
+        # ----- finished lanes: fallen, or settled (their classes are final) -----
         settled = (
-            (t >= end - 1e-12)
-            & (np.asarray(state.swing) < 0.5)
-            & (np.abs(sa) <= u_small[0])
-            & (np.abs(sw) <= u_small[1])
+            after
+            & (state.swing < 0.5)
+            & np.all(np.abs(u_star) <= u_small, axis=0)
+            & np.all(np.abs(x) <= SETTLED_STATE, axis=0)
         )
-        for xi in x:
-            settled &= np.abs(xi) <= SETTLED_STATE
-        done = fell | settled
-        if k == n_ticks:
-            done = np.ones_like(done)
+        if k < n_ticks:
+            done = live & (fell | settled)
+        else:  # the end: every lane is final (a non-finite state is a fall)
+            done = live
+            fell = fell | ~np.all(np.isfinite(x), axis=0)
         if np.any(done):
             j = idx[done]
-            out_fell[j] = fell[done]
-            out_steps[j] = state.steps[done]
-            out_sat[j] = state.saturated_ticks[done]
-            out_aborted[j] = state.aborted[done]
-            out_zeta[j] = zeta_end[done]
-            keep = ~done
-            idx = idx[keep]
-            if len(idx) == 0:
+            out[j, 1] = fell[done]
+            out[j, 2] = state.steps[done]
+            out[j, 3] = state.saturated_ticks[done]
+            out[j, 4] = t_fall[done]
+            out[j, 5] = zeta_end[done]
+            out[j, 6] = state.aborted[done]
+            live = live & ~done
+            n_live = int(np.count_nonzero(live))
+            if n_live == 0:
                 break
-            x = [xi[keep] for xi in x]
-            force, start, end = force[keep], start[keep], end[keep]
-            zeta, zeta_dot, zeta_end = zeta[keep], zeta_dot[keep], zeta_end[keep]
-            ua, uw, sa, sw = ua[keep], uw[keep], sa[keep], sw[keep]
-            fell = fell[keep]
-            state = state.compress(keep)
+            gone = len(idx) - n_live
+            if gone >= _COMPACT_MIN and gone >= _COMPACT_FRACTION * len(idx):
+                idx, x, u, u_star = idx[live], x[:, live], u[:, live], u_star[:, live]
+                force, start, end, fell = force[live], start[live], end[live], fell[live]
+                zeta, zeta_dot = zeta[live], zeta_dot[live]
+                zeta_end, t_fall = zeta_end[live], t_fall[live]
+                state = state.compress(live)
+                live = np.ones(len(idx), dtype=bool)
+            else:
+                x[:, done] = 0.0  # carried at rest (keeps the arithmetic finite)
+                force = np.where(done, 0.0, force)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
-        saturated = is_saturated(np.stack([ua, uw]), np.stack([sa, sw]), axis=0)
-        offsets = landing_offset(
-            zeta,
-            zeta_dot,
-            kp=st.kp,
-            kd=st.kd,
-            lower=model.step_lo,
-            upper=model.step_hi,
-            com=dynamics.com_state(model.c, x[0], x[2])[0],
-            reach=model.reach,
-        )
-        z_trig = trigger_dcm(st, state, zeta[None, :])[0]
-        outside = (z_trig < model.capture[0]) | (z_trig > model.capture[1])
-        outside_now = (zeta < model.capture[0]) | (zeta > model.capture[1])
-        land = touchdown_now(state, t, st, outside_now)
-        state = adjuster_update(
-            st,
+        tick = law.tick(
             t,
             state,
-            saturated=saturated,
-            outside_capture=outside,
-            offsets=offsets[None, :],
-            mirror=[False],
-            dcm=zeta[None, :],
-            dcm_outside=outside_now,
+            zeta=zeta[None, :],
+            zeta_dot=zeta_dot[None, :],
+            com_x=(lever * np.sin(x[0]))[None, :],
+            actuation=u,
+            unsaturated_actuation=u_star,
         )
-        if np.any(land):
-            xs = dynamics.switch_support(model.c, x, offsets)
-            x = [np.where(land, a, b) for a, b in zip(xs, x, strict=True)]
+        state = tick.state
+        x = law.switch_support(loop.c, x, tick)
         # ----- integrate to the next tick (RK4) -----
         for j in range(substeps):
             t0 = t + j * dt
             f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
-            k1 = model.xdot(x, f)
-            k2 = model.xdot([a + 0.5 * dt * b for a, b in zip(x, k1, strict=True)], f)
-            k3 = model.xdot([a + 0.5 * dt * b for a, b in zip(x, k2, strict=True)], f)
-            k4 = model.xdot([a + dt * b for a, b in zip(x, k3, strict=True)], f)
-            x = [
-                a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
-            ]
-            down = ~fell & (np.abs(x[0]) >= fall_angle)
+            x = rk4_step(lambda y, f=f: loop(y, f), x, dt)
+            down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall
             if np.any(down):
-                t_fall[idx[down]] = t0 + dt
+                t_fall = np.where(down, t0 + dt, t_fall)
                 fell = fell | down
-    code = classify_recovery(out_fell, out_steps, out_sat)
-    return np.column_stack([code, out_fell, out_steps, out_sat, t_fall, out_zeta, out_aborted])
+    out[:, 0] = classify_recovery(out[:, 1], out[:, 2], out[:, 3])
+    return out
 
 
 def case_array(initial_states, push_force, push_duration, push_start) -> np.ndarray:
@@ -324,8 +273,7 @@ def fast_push_recovery(
     substeps: int | None = None,
     design: str | None = None,
     capture=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    dcm: DcmOptions | None = None,
     executor=None,
     max_workers: int | None = None,
     chunks: int | None = None,
@@ -340,8 +288,8 @@ def fast_push_recovery(
         duration: simulated time per case [s].
         capture: (lo, hi) DCM region of the ``"capture"`` trigger (default
             :func:`~drake_lippfm.stepping.capture_region`).
-        dcm_omega_model, dcm_angle: the DcmEstimator's omega and angle (as in
-            the stepping diagram).
+        dcm: how the DcmEstimator and the DCM-edge rule form the DCM (as in
+            the stepping diagram); default ``DcmOptions()``.
         substeps: RK4 steps per adjuster update period (default: the fewest
             that keep the step <= :data:`MAX_FAST_STEP`).
         executor, max_workers, chunks, progress: see
@@ -355,7 +303,7 @@ def fast_push_recovery(
     if int(substeps) < 1:
         raise ParameterError("substeps", substeps, "an integer >= 1")
     cases = case_array(initial_states, push_force, push_duration, push_start)
-    model = _FastModel.build(params, design, capture, dcm_omega_model, dcm_angle)
+    model = _FastModel.build(params, design, capture, dcm)
     fn = functools.partial(_run_cases, model, float(duration), int(substeps))
     rows = np.asarray(
         map_chunks(

@@ -30,6 +30,7 @@ import numpy as np
 from pydrake.symbolic import Expression, ExpressionKind, Variable
 
 from drake_lippfm.model import dynamics
+from drake_lippfm.model.control_law import ControlLaw
 from drake_lippfm.model.params import RobotParams
 
 __all__ = [
@@ -155,12 +156,13 @@ def closed_loop_field(
     K = np.asarray(K, dtype=float)
     mode = ("linear",) * K.shape[0] if mode is None else mode
     lo, hi = (None, None) if limits is None else (np.asarray(limits[0]), np.asarray(limits[1]))
-    with np.errstate(invalid="ignore"):  # spurious on object arrays
-        kx = K @ dyn.x
+    inf = np.full(K.shape[0], np.inf)
+    law = ControlLaw(K, -inf if lo is None else lo, inf if hi is None else hi)
+    command = law.feedback(dyn.x)  # the control law's LQR error term, -K x
     subs: dict = {dyn.s: _as_expression(sin_value)}
     region = []
     for i, m in enumerate(mode):
-        v = -kx[i]
+        v = command[i]
         if m == "linear":
             subs[dyn.u[i]] = v
             if lo is not None:

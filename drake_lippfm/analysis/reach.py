@@ -86,6 +86,7 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.closed_loop import closed_loop_rhs
 from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import RobotParams
 
 __all__ = [
@@ -259,7 +260,12 @@ def tube_bound(
     K = np.asarray(lqr.K, float)
     lo, hi = params.actuation_limits
     norms = _Norms(params, K, terminal.P / terminal.rho)
-    f = closed_loop_rhs(params, K)
+    if lqr.saturation_coupling is not None or lqr.short_side_gain is not None:
+        raise ParameterError(
+            "lqr", lqr.design, "a design whose law is u = sat(-K x) (no short-side term, "
+            "no saturation coupling): the tube bound's Jacobians model that law only"
+        )
+    f = closed_loop_rhs(params, lqr)
     centres = np.asarray(centres, float).reshape(-1, 2)
     hw = np.asarray(half_widths, float).reshape(2)
     if np.any(hw < 0) or not np.all(np.isfinite(hw)):
@@ -287,11 +293,7 @@ def tube_bound(
     for k in range(steps):
         if len(idx) == 0:
             break
-        k1 = fk
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        y1 = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        y1 = rk4_step(f, y, h, k1=fk)
         f1 = f(y1)
         v = (y1 - y) / h
         a, b, dy = _pnorm(norms.P, fk - v), _pnorm(norms.P, f1 - v), _pnorm(norms.P, y1 - y)

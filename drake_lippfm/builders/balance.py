@@ -19,6 +19,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_law import saturated_components
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
@@ -190,9 +191,9 @@ class BalanceResult:
         }
 
 
-def _saturated_time(times, u, u_star, tol=1e-9):
+def _saturated_time(times, u, u_star):
     dt = np.diff(times, prepend=times[0]) if len(times) else times
-    clipped = np.abs(u - u_star) > tol * (1.0 + np.abs(u_star))
+    clipped = saturated_components(u, u_star)
     return {
         "tau_a": float(np.sum(dt * clipped[:, 0])),
         "tau_w": float(np.sum(dt * clipped[:, 1])),

@@ -74,6 +74,7 @@ import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
+from drake_lippfm.model.dcm import dcm_position
 from drake_lippfm.model.params import RobotParams, check_choice
 
 __all__ = [
@@ -104,8 +105,10 @@ DIRECTIONS = ("forward", "backward")
 
 def capture_omega(params: RobotParams) -> float:
     """omega_a = sqrt(mu g/(gamma + Iw)) [rad/s]: the LIPPFM's unstable
-    eigenvalue with the hip held rigid, the omega that makes the bounds exact."""
-    return math.sqrt(params.mu * params.g / (params.gamma + params.Iw))
+    eigenvalue with the hip held rigid, the omega that makes the bounds exact
+    (:func:`~drake_lippfm.model.dynamics.natural_frequency` ``"rigid"``)."""
+    c = dynamics.constants_from_params(params)
+    return float(dynamics.natural_frequency(c, c.com_height, model="rigid"))
 
 
 def hip_coupling(params: RobotParams) -> float:
@@ -115,16 +118,16 @@ def hip_coupling(params: RobotParams) -> float:
 
 
 def capture_dcm(params: RobotParams, theta_a, theta_a_dot, theta_w=0.0, theta_w_dot=0.0):
-    """zeta = L (Theta + Theta_dot/omega_a) [m], Theta = theta_a + Iw/(gamma+Iw)·theta_w.
+    """zeta = L (Theta + Theta_dot/omega_a) [m], Theta = theta_a + c_w·theta_w.
 
-    For the hip at rest this is the linear DCM of :func:`drake_lippfm.dynamics.dcm`
-    with lever L = mu/(m+M) and omega = :func:`capture_omega`. Works on arrays.
+    The DCM of :func:`~drake_lippfm.model.dcm.dcm_position` with the defaults of
+    :class:`~drake_lippfm.model.dcm.DcmOptions` (lever L = mu/(m+M), omega =
+    :func:`capture_omega`, the momentum angle) in its linear form. Works on arrays.
     """
-    cw = params.Iw / (params.gamma + params.Iw)
-    big_theta = np.asarray(theta_a) + cw * np.asarray(theta_w)
-    big_theta_dot = np.asarray(theta_a_dot) + cw * np.asarray(theta_w_dot)
-    return dynamics.dcm(
-        params.com_height, capture_omega(params), big_theta, big_theta_dot, linear=True
+    c = dynamics.constants_from_params(params)
+    x = [np.asarray(v, dtype=float) for v in (theta_a, theta_w, theta_a_dot, theta_w_dot)]
+    return dcm_position(
+        c, x, lever=c.com_height, omega=capture_omega(params), linear=True, angle="momentum"
     )
 
 

@@ -1,4 +1,17 @@
-"""The balance control law as pure functions: the LQR design record and u* for floats or arrays."""
+"""The balance control law, written once: the LQR design record and the law
+u = sat(u* + C (sat(u*) - u*)) on floats, numpy arrays of cases or symbolic
+Expressions.
+
+:class:`ControlLaw` is the one definition. ``BalanceController`` builds its
+Drake primitives (``MatrixGain``, ``Saturation``, ``Adder``) from a
+:class:`ControlLaw`'s matrices and limits, and the fast sweep, the reach
+tubes (:func:`drake_lippfm.model.closed_loop.closed_loop_rhs`) and the
+polynomial closed loop (:func:`drake_lippfm.analysis.polynomial.closed_loop_field`)
+call its methods.
+
+Array convention: a state error is stacked along the first axis, ``e`` of
+shape (4,) or (4, N); commands come back as (2,) or (2, N).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "ControlLaw",
     "LqrDesign",
     "unsaturated_command",
 ]
@@ -58,21 +72,106 @@ class LqrDesign:
         )
 
 
-def unsaturated_command(lqr: LqrDesign, error, feedforward=(0.0, 0.0)):
-    """u* = [tau_a*, tau_w*] of :class:`BalanceController` before any saturation
-    coupling [N·m], for floats or numpy arrays.
+@dataclass(frozen=True)
+class ControlLaw:
+    """The balance controller's law, from an :class:`LqrDesign` and the
+    saturation limits [N·m].
 
-    u* = u_ff - K e (- G·s·max(s·c·e, 0) with the short-side term), where
-    ``error`` e = x - x_d is a sequence of the four state entries (each a float
-    or an array of cases). Returns a list of the two entries. The fast sweeps
-    evaluate the controller with this function.
+    In order (e = x - x_d, u_ff the feedforward):
+
+    1. LQR error: v = u_ff - K e;
+    2. short-side term (if the design has one): v -= G·s·max(s·c·e, 0);
+    3. saturation coupling (if the design has one, ``hip_locked``):
+       u* = v + C (sat(v) - v); else u* = v;
+    4. saturation: u = sat(u*) = clip(u*, lower, upper).
+
+    u* is ``BalanceController``'s ``unsaturated_actuation`` and u its
+    ``actuation``; ``u != u*`` is what the adjuster calls saturated
+    (:func:`drake_lippfm.model.step_law.is_saturated`).
+
+    Attributes:
+        K: 2×4 gain [N·m per unit of state].
+        lower, upper: (2,) saturation limits of [tau_a, tau_w] [N·m].
+        coupling: None or the 2×2 matrix C.
+        short_side_gain, short_side_row, short_side_sign: None/None/0, or G
+            (2,), c (4,), s = ±1 (see :class:`LqrDesign`).
     """
-    e = list(error)
-    k = lqr.K
-    u = [feedforward[i] - sum(k[i, j] * e[j] for j in range(4)) for i in range(2)]
-    if lqr.short_side_gain is not None:
-        s = lqr.short_side_sign
-        c = lqr.short_side_row
-        d = s * np.maximum(s * sum(c[j] * e[j] for j in range(4)), 0.0)
-        u = [u[i] - lqr.short_side_gain[i] * d for i in range(2)]
-    return u
+
+    K: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    coupling: np.ndarray | None = None
+    short_side_gain: np.ndarray | None = None
+    short_side_row: np.ndarray | None = None
+    short_side_sign: float = 0.0
+
+    @classmethod
+    def from_design(cls, lqr: LqrDesign, limits=None) -> ControlLaw:
+        """The law of ``lqr`` with saturation ``limits`` = (lower, upper) (2,) each;
+        None: no saturation (infinite limits)."""
+        if limits is None:
+            lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
+        else:
+            lo, hi = (np.asarray(v, dtype=float).reshape(2) for v in limits)
+        coupling = None if lqr.saturation_coupling is None else np.asarray(lqr.saturation_coupling)
+        return cls(
+            np.asarray(lqr.K, dtype=float),
+            lo,
+            hi,
+            coupling,
+            None if lqr.short_side_gain is None else np.asarray(lqr.short_side_gain, float),
+            None if lqr.short_side_row is None else np.asarray(lqr.short_side_row, float),
+            float(lqr.short_side_sign),
+        )
+
+    @property
+    def piecewise_linear(self) -> bool:
+        """True if the law is u = sat(-K e) alone (no short-side term, no coupling)."""
+        return self.coupling is None and self.short_side_gain is None
+
+    def feedback(self, error, feedforward=None):
+        """Steps 1–2: v = u_ff - K e (- G·s·max(s·c·e, 0)) [N·m], (2, ...).
+
+        Works on Expressions too when the law has no short-side term (the
+        term's max is not polynomial)."""
+        e = np.asarray(error)
+        if e.dtype == object:
+            with np.errstate(invalid="ignore"):  # spurious on object arrays
+                v = -(self.K @ e)
+        else:
+            v = -(self.K @ e)
+        if self.short_side_gain is not None:
+            s = self.short_side_sign
+            d = s * np.maximum(s * (self.short_side_row @ e), 0.0)
+            v = v - np.multiply.outer(self.short_side_gain, d)
+        if feedforward is not None:
+            ff = np.asarray(feedforward, dtype=float)
+            v = v + ff.reshape((2,) + (1,) * (np.ndim(v) - 1))
+        return v
+
+    def saturate(self, v):
+        """Step 4: clip(v, lower, upper) [N·m], (2, ...)."""
+        shape = (2,) + (1,) * (np.ndim(v) - 1)
+        return np.clip(v, self.lower.reshape(shape), self.upper.reshape(shape))
+
+    def couple(self, v):
+        """Step 3: v + C (sat(v) - v) (v itself without a coupling), (2, ...)."""
+        if self.coupling is None:
+            return v
+        return v + self.coupling @ (self.saturate(v) - v)
+
+    def __call__(self, error, feedforward=None):
+        """(u, u*) [N·m]: the saturated command and the command before the final
+        saturation, each (2,) or (2, N) for ``error`` (4,) or (4, N)."""
+        u_star = self.couple(self.feedback(error, feedforward))
+        return self.saturate(u_star), u_star
+
+
+def unsaturated_command(lqr: LqrDesign, error, feedforward=(0.0, 0.0)):
+    """u* = [tau_a*, tau_w*] before any saturation coupling [N·m]: steps 1–2 of
+    :class:`ControlLaw` (:meth:`ControlLaw.feedback`), for a state error of
+    four floats or four equally shaped arrays. Returns a list of the two
+    entries."""
+    e = np.asarray([np.asarray(v, dtype=float) for v in error])
+    v = ControlLaw.from_design(lqr).feedback(e, feedforward)
+    return [v[0], v[1]]

@@ -96,7 +96,7 @@ def _lever_angle(c: LippfmConstants, x, angle: str):
         raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
     if angle == "leg":
         return x[0], x[2]
-    cw = c.Iw / (c.gamma + c.Iw)
+    cw = c.flywheel_weight
     return x[0] + cw * x[1], x[2] + cw * x[3]
 
 
@@ -138,7 +138,7 @@ def estimate_dcm(
                 c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
             )
     else:
-        cw = c.Iw / (c.gamma + c.Iw)
+        cw = c.flywheel_weight
         if linear:
             thdd = (u[0] + c.mu * (c.g + zdd) * x[0]) / (c.gamma + c.Iw)
         else:

@@ -64,6 +64,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "LippfmConstants",
     "accelerations",
+    "accelerations_from_trig",
     "center_of_pressure",
     "com_state",
     "constants_from_params",
@@ -154,6 +155,13 @@ class LippfmConstants(NamedTuple):
         return self.m * self.h + self.M * self.H
 
     @property
+    def flywheel_weight(self):
+        """c_w = Iw/(gamma + Iw): the weight of the hip angle in the
+        inertia-weighted angle Theta = theta_a + c_w·theta_w, whose rate is the
+        total angular momentum about the ankle over gamma + Iw."""
+        return self.Iw / (self.gamma + self.Iw)
+
+    @property
     def total_mass(self):
         """m + M [kg]."""
         return self.m + self.M
@@ -203,12 +211,27 @@ def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     )
 
 
-def _generalized_forces(c, theta_a, theta_w, theta_w_dot, tau_a, tau_w, zdd, force, hip_stop):
-    qa = tau_a + c.mu * (c.g + zdd) * _sin(theta_a) + force * c.push_height * _cos(theta_a)
+def accelerations_from_trig(
+    c: LippfmConstants,
+    sin_a,
+    cos_a,
+    theta_w,
+    theta_w_dot,
+    tau_a,
+    tau_w,
+    zdd=0.0,
+    force=0.0,
+    hip_stop: bool = True,
+):
+    """(theta_a_ddot, theta_w_ddot) [rad/s²] of Eq. 1 from sin(theta_a) and
+    cos(theta_a) already computed (the body of :func:`accelerations`, for
+    callers that share the trigonometry between several uses)."""
+    qa = tau_a + c.mu * (c.g + zdd) * sin_a + force * c.push_height * cos_a
     qw = tau_w
     if hip_stop:
         qw = qw + hip_stop_torque(c, theta_w, theta_w_dot)
-    return qa, qw
+    gamma = c.gamma
+    return (qa - qw) / gamma, -qa / gamma + (gamma + c.Iw) * qw / (gamma * c.Iw)
 
 
 def accelerations(
@@ -232,11 +255,9 @@ def accelerations(
             analyses, where the state stays inside the hip range).
     """
     del theta_a_dot  # Eq. 1 has no velocity-dependent terms.
-    qa, qw = _generalized_forces(
-        c, theta_a, theta_w, theta_w_dot, tau_a, tau_w, zdd, force, hip_stop
+    return accelerations_from_trig(
+        c, _sin(theta_a), _cos(theta_a), theta_w, theta_w_dot, tau_a, tau_w, zdd, force, hip_stop
     )
-    gamma = c.gamma
-    return (qa - qw) / gamma, -qa / gamma + (gamma + c.Iw) * qw / (gamma * c.Iw)
 
 
 def time_derivatives(c: LippfmConstants, x, u, zdd=0.0, force=0.0, hip_stop: bool = True):

@@ -32,6 +32,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.dynamics import LippfmConstants
 
 __all__ = [
     "CAPTURE_REGIONS",
@@ -299,26 +300,12 @@ class RobotParams:
     controller: ControllerParams = field(default_factory=ControllerParams)
     stepping: SteppingParams = field(default_factory=SteppingParams)
 
-    # ----- derived quantities (paper, Eq. 1) -----
-    @property
-    def gamma(self) -> float:
-        """gamma = M·H² + Ip [kg·m²]."""
-        return self.M * self.H**2 + self.Ip
-
-    @property
-    def mu(self) -> float:
-        """mu = m·h + M·H [kg·m]."""
-        return self.m * self.h + self.M * self.H
-
-    @property
-    def total_mass(self) -> float:
-        """m + M [kg]."""
-        return self.m + self.M
-
-    @property
-    def com_height(self) -> float:
-        """Height of the two-mass centre of mass when upright, mu/(m + M) [m]."""
-        return self.mu / self.total_mass
+    # ----- derived quantities (paper, Eq. 1): the dynamics' own definitions -----
+    gamma = LippfmConstants.gamma  # M·H² + Ip [kg·m²]
+    mu = LippfmConstants.mu  # m·h + M·H [kg·m]
+    total_mass = LippfmConstants.total_mass  # m + M [kg]
+    com_height = LippfmConstants.com_height  # mu/(m + M), upright [m]
+    flywheel_weight = LippfmConstants.flywheel_weight  # c_w = Iw/(gamma + Iw)
 
     @property
     def effective_push_height(self) -> float:

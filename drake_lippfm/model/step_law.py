@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model import capture
+from drake_lippfm.model import capture, dynamics
 from drake_lippfm.model.params import (
     CAPTURE_REGIONS,
     RobotParams,
@@ -44,9 +44,12 @@ from drake_lippfm.model.params import (
 __all__ = [
     "STEPPING_PLANES",
     "AdjusterState",
+    "AdjusterTick",
+    "StepLaw",
     "adjuster_update",
     "capture_region",
     "is_saturated",
+    "saturated_components",
     "landing_offset",
     "lateral_params",
     "plane_step_limits",
@@ -59,7 +62,7 @@ __all__ = [
 STEPPING_PLANES = ("sagittal", "lateral")
 
 
-#: Relative tolerance on |u - u*| for "saturated" (as in diagrams._saturated_time).
+#: Relative tolerance on |u - u*| for "saturated" (:func:`saturated_components`).
 _SATURATION_TOL = 1e-9
 
 
@@ -138,13 +141,17 @@ def landing_offset(
     return np.clip(raw, lo, hi)
 
 
+def saturated_components(u, u_star):
+    """True where the saturation clipped u* [N·m], element-wise:
+    |u - u*| > 1e-9 (1 + |u*|). The one saturation check (the adjuster, the
+    sweeps and the balance runner's saturated time all use it)."""
+    u_star = np.asarray(u_star)
+    return np.abs(np.asarray(u) - u_star) > _SATURATION_TOL * (1.0 + np.abs(u_star))
+
+
 def is_saturated(u, u_star, axis=None):
-    """True where the saturation clipped u* (|u - u*| > 1e-9 (1 + |u*|)) in any
-    component along ``axis``."""
-    clipped = np.abs(np.asarray(u) - np.asarray(u_star)) > _SATURATION_TOL * (
-        1.0 + np.abs(np.asarray(u_star))
-    )
-    return np.any(clipped, axis=axis)
+    """True where :func:`saturated_components` holds for any component along ``axis``."""
+    return np.any(saturated_components(u, u_star), axis=axis)
 
 
 @dataclasses.dataclass
@@ -366,3 +373,166 @@ def adjuster_update(
     return AdjusterState(
         sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class AdjusterTick:
+    """What one tick of :meth:`StepLaw.tick` decides.
+
+    Attributes:
+        state: the adjuster's state after the tick.
+        land: True where a swing lands at this tick (the plants switch support).
+        offsets: the landing law's offsets per plane at this tick [m], (k, ...).
+    """
+
+    state: AdjusterState
+    land: object
+    offsets: np.ndarray
+
+
+def _per_plane(v, like):
+    """(k,) settings shaped to broadcast against per-plane values ``like`` (k, ...)."""
+    return np.asarray(v).reshape((-1,) + (1,) * (np.ndim(like) - 1))
+
+
+@dataclasses.dataclass(frozen=True)
+class StepLaw:
+    """The swing-foot adjuster's law for k planes (the settings fixed per robot).
+
+    :meth:`tick` is the one definition of an update tick; the Drake
+    ``SwingFootAdjuster`` and the fast sweep both call it. Per-plane values are
+    stacked along the first axis: (k,) for one case, (k, N) for N cases.
+
+    Attributes:
+        stepping: the robot's stepping settings.
+        lower, upper: (k,) landing window per plane [m] (:func:`plane_step_limits`).
+        nominal: (k,) nominal landing offset per plane [m].
+        mirror: (k,) whether a touchdown mirrors the plane's frame (lateral).
+        capture: (k, 2) DCM interval the ``"capture"`` trigger keeps [m].
+        reach: leg reach around the COM, L·sin(fall_angle) [m].
+    """
+
+    stepping: SteppingParams
+    lower: np.ndarray
+    upper: np.ndarray
+    nominal: np.ndarray
+    mirror: np.ndarray
+    capture: np.ndarray
+    reach: float
+
+    @classmethod
+    def build(
+        cls,
+        params: RobotParams,
+        planes=("sagittal",),
+        *,
+        capture_regions=None,
+        nominal=None,
+    ) -> StepLaw:
+        """The law of ``params`` for ``planes``; ``capture_regions`` (k, 2)
+        default to :func:`capture_region` per plane with the ``"capture"``
+        trigger (unbounded otherwise)."""
+        planes = tuple(planes)
+        k = len(planes)
+        st = params.stepping
+        limits = np.array([plane_step_limits(st, p) for p in planes], dtype=float)
+        nominal = np.zeros(k) if nominal is None else np.asarray(nominal, float).ravel()
+        if nominal.shape != (k,):
+            raise ParameterError("nominal", nominal, f"{k} values [m]")
+        if capture_regions is None and st.trigger == "capture":
+            capture_regions = [
+                capture_region(params if p == "sagittal" else lateral_params(params))
+                for p in planes
+            ]
+        if capture_regions is None:
+            capture_regions = [(-math.inf, math.inf)] * k
+        return cls(
+            st,
+            limits[:, 0],
+            limits[:, 1],
+            nominal,
+            np.array([p == "lateral" for p in planes]),
+            np.asarray(capture_regions, dtype=float).reshape(k, 2),
+            params.com_height * math.sin(params.fall_angle),
+        )
+
+    def offsets(self, zeta, zeta_dot, zeta_ref=0.0, zeta_ref_dot=0.0, *, com_x):
+        """The landing law per plane (:func:`landing_offset`) [m], (k, ...)."""
+        st = self.stepping
+        return landing_offset(
+            zeta,
+            zeta_dot,
+            zeta_ref,
+            zeta_ref_dot,
+            kp=st.kp,
+            kd=st.kd,
+            nominal=_per_plane(self.nominal, zeta),
+            lower=_per_plane(self.lower, zeta),
+            upper=_per_plane(self.upper, zeta),
+            com=com_x,
+            reach=self.reach,
+        )
+
+    def outside(self, zeta):
+        """Whether the DCM ``zeta`` (k, ...) is outside its capture region in any plane."""
+        lo = _per_plane(self.capture[:, 0], zeta)
+        hi = _per_plane(self.capture[:, 1], zeta)
+        return np.any((zeta < lo) | (zeta > hi), axis=0)
+
+    def touchdown(self, state: AdjusterState, t, zeta):
+        """True where a swing lands at this tick (:func:`touchdown_now`)."""
+        return touchdown_now(state, t, self.stepping, self.outside(zeta))
+
+    def tick(
+        self,
+        t,
+        state: AdjusterState,
+        *,
+        zeta,
+        zeta_dot,
+        com_x,
+        actuation,
+        unsaturated_actuation,
+        zeta_ref=0.0,
+        zeta_ref_dot=0.0,
+    ) -> AdjusterTick:
+        """One update tick at time ``t`` [s] from the pre-event values.
+
+        In order: the trigger's DCM (:func:`trigger_dcm`), the capture test on
+        it and on the DCM itself (:meth:`outside`), the saturation check
+        (:func:`is_saturated` on u and u* stacked as (2k, ...)), the landing
+        law (:meth:`offsets`), the touchdown decision (:func:`touchdown_now`)
+        and the state update (:func:`adjuster_update`). The support switch
+        follows from ``land`` and ``offsets`` (:meth:`switch_support`; in a
+        Drake diagram the plant applies it at the same tick).
+        """
+        st = self.stepping
+        zeta = np.asarray(zeta, dtype=float)
+        outside = self.outside(trigger_dcm(st, state, zeta))
+        outside_now = self.outside(zeta)
+        saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
+        offsets = self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
+        land = touchdown_now(state, t, st, outside_now)
+        new = adjuster_update(
+            st,
+            t,
+            state,
+            saturated=saturated,
+            outside_capture=outside,
+            offsets=offsets,
+            mirror=self.mirror,
+            dcm=zeta,
+            dcm_outside=outside_now,
+        )
+        return AdjusterTick(new, land, offsets)
+
+    def switch_support(self, c, x, tick: AdjusterTick, plane: int = 0):
+        """The state of ``plane`` after the tick (x stacked (4, ...)):
+        :func:`~drake_lippfm.model.dynamics.switch_support` where ``tick.land``,
+        else ``x`` unchanged."""
+        if not np.any(tick.land):
+            return x
+        new = np.asarray(
+            dynamics.switch_support(c, x, tick.offsets[plane], mirror=self.mirror[plane])
+        )
+        return np.where(tick.land, new, x)

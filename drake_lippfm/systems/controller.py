@@ -23,7 +23,7 @@ from pydrake.systems.primitives import (
 
 from drake_lippfm.exceptions import ControllerDesignError
 from drake_lippfm.model.capture import capture_dcm
-from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.control_law import ControlLaw, LqrDesign
 from drake_lippfm.model.dynamics import (
     HIP_INDICES,
     PENDULUM_INDICES,
@@ -215,9 +215,12 @@ class BalanceController(Diagram):
         - actuation
         - unsaturated_actuation
 
+    The law is :class:`~drake_lippfm.model.control_law.ControlLaw` (attribute
+    ``control_law``), built from Drake primitives with its matrices and limits.
     ``unsaturated_actuation`` is the paper's u* = u_ff - K (x - x_d) [N·m]
-    (for a design with a ``saturation_coupling`` C, u* + C (sat(u*) - u*));
-    ``actuation`` is u* clipped element-wise by Drake's ``Saturation`` to
+    (with the short-side term if any; for a design with a
+    ``saturation_coupling`` C, u* + C (sat(u*) - u*)); ``actuation`` is u*
+    clipped element-wise by Drake's ``Saturation`` to
     tau_a ∈ [-Fz·toe, Fz·heel] and |tau_w| <= hip.torque_limit, with
     Fz = (m + M)·g. Inputs are required (Drake diagrams do not default
     unconnected inputs); :func:`AddBalanceController` connects zero sources for
@@ -243,11 +246,13 @@ class BalanceController(Diagram):
             design_balance_controller(params, design=design) if lqr_design is None else lqr_design
         )
         lo, hi = params.actuation_limits if actuation_limits is None else actuation_limits
-        self.actuation_lower, self.actuation_upper = np.asarray(lo), np.asarray(hi)
+        #: The one definition of the law; every primitive below is built from it.
+        self.control_law = law = ControlLaw.from_design(self.lqr_design, (lo, hi))
+        self.actuation_lower, self.actuation_upper = law.lower, law.upper
         b = DiagramBuilder()
         negate = b.AddNamedSystem("negate_desired_state", Gain(-1.0, 4))
         error = b.AddNamedSystem("state_error", Adder(2, 4))
-        law = b.AddNamedSystem("lqr_gain", MatrixGain(-self.lqr_design.K))
+        gain = b.AddNamedSystem("lqr_gain", MatrixGain(-law.K))
         ff = b.AddNamedSystem("add_feedforward", Adder(2, 2))
         sat = b.AddNamedSystem(
             "actuation_saturation",
@@ -256,13 +261,13 @@ class BalanceController(Diagram):
         b.ExportInput(error.get_input_port(0), "state")
         b.Connect(negate.get_output_port(), error.get_input_port(1))
         b.ExportInput(negate.get_input_port(), "desired_state")
-        b.Connect(error.get_output_port(), law.get_input_port())
-        b.Connect(law.get_output_port(), ff.get_input_port(0))
+        b.Connect(error.get_output_port(), gain.get_input_port())
+        b.Connect(gain.get_output_port(), ff.get_input_port(0))
         b.ExportInput(ff.get_input_port(1), "feedforward_actuation")
         command = ff.get_output_port()
-        if self.lqr_design.short_side_gain is not None:
+        if law.short_side_gain is not None:
             command = self._add_short_side(b, error.get_output_port(), command)
-        if self.lqr_design.saturation_coupling is not None:
+        if law.coupling is not None:
             command = self._add_saturation_coupling(b, command)
         b.Connect(command, sat.get_input_port())
         b.ExportOutput(sat.get_output_port(), "actuation")
@@ -272,7 +277,7 @@ class BalanceController(Diagram):
 
     def _add_short_side(self, b, error, u_star):
         """u* - G·s·max(s·c·e, 0) from Drake primitives; returns its port."""
-        d = self.lqr_design
+        d = self.control_law
         s = d.short_side_sign
         side = b.AddNamedSystem("short_side_dcm", MatrixGain(s * d.short_side_row.reshape(1, 4)))
         clip = b.AddNamedSystem("short_side_clip", Saturation(min_value=[0.0], max_value=[np.inf]))
@@ -294,7 +299,7 @@ class BalanceController(Diagram):
         clipped = b.AddNamedSystem("clipped_part", Adder(2, 2))
         neg = b.AddNamedSystem("negate_command", Gain(-1.0, 2))
         gain = b.AddNamedSystem(
-            "saturation_coupling", MatrixGain(self.lqr_design.saturation_coupling)
+            "saturation_coupling", MatrixGain(self.control_law.coupling)
         )
         out = b.AddNamedSystem("coupled_command", Adder(2, 2))
         b.Connect(u_star, pre.get_input_port())

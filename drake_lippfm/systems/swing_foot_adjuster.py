@@ -3,8 +3,6 @@ drake_lippfm.model.step_law)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -13,17 +11,7 @@ from drake_lippfm.model.params import (
     RobotParams,
     SteppingParams,
 )
-from drake_lippfm.model.step_law import (
-    AdjusterState,
-    adjuster_update,
-    capture_region,
-    is_saturated,
-    landing_offset,
-    lateral_params,
-    plane_step_limits,
-    touchdown_now,
-    trigger_dcm,
-)
+from drake_lippfm.model.step_law import AdjusterState, StepLaw
 
 __all__ = [
     "SwingFootAdjuster",
@@ -112,19 +100,10 @@ class SwingFootAdjuster(LeafSystem):
         self._k = k
         st = params.stepping
         self._stepping = st
-        limits = np.array([plane_step_limits(st, p) for p in planes])
-        self._lower, self._upper = limits[:, 0], limits[:, 1]
-        self._mirror = np.array([p == "lateral" for p in planes])
-        self._nominal = np.zeros(k) if nominal is None else np.asarray(nominal, float).ravel()
-        if self._nominal.shape != (k,):
-            raise ParameterError("nominal", nominal, f"{k} values [m]")
-        self._reach = params.com_height * math.sin(params.fall_angle)
-        if capture_regions is None and st.trigger == "capture":
-            plane_params = [params if p == "sagittal" else lateral_params(params) for p in planes]
-            capture_regions = [capture_region(pp) for pp in plane_params]
-        if capture_regions is None:
-            capture_regions = [(-math.inf, math.inf)] * k
-        self._capture = np.asarray(capture_regions, dtype=float).reshape(k, 2)
+        #: The one definition of the tick and the landing law (model.step_law).
+        self._law = StepLaw.build(
+            params, planes, capture_regions=capture_regions, nominal=nominal
+        )
         stance0 = np.zeros(k) if initial_stance is None else np.asarray(initial_stance, float)
         sign0 = np.ones(k) if initial_sign is None else np.asarray(initial_sign, float)
         if stance0.shape != (k,) or sign0.shape != (k,) or not np.all(np.abs(sign0) == 1):
@@ -171,14 +150,19 @@ class SwingFootAdjuster(LeafSystem):
         return self._stepping
 
     @property
+    def step_law(self) -> StepLaw:
+        """The adjuster's law (:class:`~drake_lippfm.model.step_law.StepLaw`)."""
+        return self._law
+
+    @property
     def capture_regions(self) -> np.ndarray:
         """(k, 2) DCM interval per plane that the ``"capture"`` trigger keeps [m]."""
-        return self._capture.copy()
+        return self._law.capture.copy()
 
     @property
     def reach(self) -> float:
         """Leg reach around the COM, L·sin(fall_angle) [m]."""
-        return self._reach
+        return self._law.reach
 
     def get_state(self, context) -> AdjusterState:
         return AdjusterState.from_vector(
@@ -189,63 +173,45 @@ class SwingFootAdjuster(LeafSystem):
         """Reset the discrete state to no steps with the given stance and signs."""
         context.SetDiscreteState(self._state_index, AdjusterState.initial(stance, sign).to_vector())
 
-    # ----- the law -----
+    # ----- the law (model.step_law.StepLaw) -----
     def offsets(self, dcm, dcm_ref, com) -> np.ndarray:
         """Landing offset per plane in the plane's frame [m] (the law)."""
         dcm = np.asarray(dcm, float).reshape(self._k, 2)
         ref = np.asarray(dcm_ref, float).reshape(self._k, 2)
         xc = np.asarray(com, float).reshape(self._k, 4)[:, 0]
-        st = self._stepping
-        return landing_offset(
-            dcm[:, 0],
-            dcm[:, 1],
-            ref[:, 0],
-            ref[:, 1],
-            kp=st.kp,
-            kd=st.kd,
-            nominal=self._nominal,
-            lower=self._lower,
-            upper=self._upper,
-            com=xc,
-            reach=self._reach,
-        )
+        return self._law.offsets(dcm[:, 0], dcm[:, 1], ref[:, 0], ref[:, 1], com_x=xc)
 
     def _inputs(self, context):
-        dcm = self._dcm.Eval(context)
+        dcm = np.asarray(self._dcm.Eval(context)).reshape(self._k, 2)
         ref = (
-            self._dcm_ref.Eval(context)
+            np.asarray(self._dcm_ref.Eval(context)).reshape(self._k, 2)
             if self._dcm_ref.HasValue(context)
-            else np.zeros(2 * self._k)
+            else np.zeros((self._k, 2))
         )
-        return dcm, ref, self._com.Eval(context)
+        xc = np.asarray(self._com.Eval(context)).reshape(self._k, 4)[:, 0]
+        return dcm, ref, xc
 
     def _current_offsets(self, context):
-        return self.offsets(*self._inputs(context))
-
-    def _outside(self, zeta) -> bool:
-        """Whether zeta (one per plane) is outside its capture region in any plane."""
-        return bool(np.any((zeta < self._capture[:, 0]) | (zeta > self._capture[:, 1])))
+        dcm, ref, xc = self._inputs(context)
+        return self._law.offsets(dcm[:, 0], dcm[:, 1], ref[:, 0], ref[:, 1], com_x=xc)
 
     def _zeta(self, context) -> np.ndarray:
         return np.asarray(self._dcm.Eval(context)).reshape(self._k, 2)[:, 0]
 
     def _update(self, context, state):
-        s = self.get_state(context)
-        zeta = self._zeta(context)
-        outside = self._outside(trigger_dcm(self._stepping, s, zeta))
-        saturated = is_saturated(self._u.Eval(context), self._u_star.Eval(context))
-        new = adjuster_update(
-            self._stepping,
+        dcm, ref, xc = self._inputs(context)
+        tick = self._law.tick(
             context.get_time(),
-            s,
-            saturated=saturated,
-            outside_capture=outside,
-            offsets=self._current_offsets(context),
-            mirror=self._mirror,
-            dcm=zeta,
-            dcm_outside=self._outside(zeta),
+            self.get_state(context),
+            zeta=dcm[:, 0],
+            zeta_dot=dcm[:, 1],
+            zeta_ref=ref[:, 0],
+            zeta_ref_dot=ref[:, 1],
+            com_x=xc,
+            actuation=self._u.Eval(context),
+            unsaturated_actuation=self._u_star.Eval(context),
         )
-        state.get_mutable_discrete_state(self._state_index).SetFromVector(new.to_vector())
+        state.get_mutable_discrete_state(self._state_index).SetFromVector(tick.state.to_vector())
 
     # ----- outputs -----
     def _calc_landing(self, context, output):
@@ -267,8 +233,6 @@ class SwingFootAdjuster(LeafSystem):
 
     def _calc_touchdown(self, context, output, i):
         s = self.get_state(context)
-        now = bool(
-            touchdown_now(s, context.get_time(), self._stepping, self._outside(self._zeta(context)))
-        )
+        now = bool(self._law.touchdown(s, context.get_time(), self._zeta(context)))
         offset = self._current_offsets(context)[i] if now else 0.0
-        output.SetFromVector([1.0 if now else 0.0, offset, float(self._mirror[i])])
+        output.SetFromVector([1.0 if now else 0.0, offset, float(self._law.mirror[i])])

@@ -1,0 +1,43 @@
+"""The fixed-step integrator of the numpy paths (the fast sweep, the reach tubes).
+
+One classical Runge–Kutta step, on a stacked state ``x`` (4, N): every lane is
+one case, and the right-hand side ``f`` evaluates all lanes at once. Its
+stability on the linear test equation ẋ = λx needs |λ h| inside the RK4
+region, which reaches 2.785 on the negative real axis and 2.828 on the
+imaginary one (:data:`RK4_STABILITY_RADIUS` is the smaller);
+:func:`stable_step` turns the stiffest eigenvalue of a robot's closed loop
+into a step with a margin.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "RK4_STABILITY_RADIUS",
+    "rk4_step",
+    "stable_step",
+]
+
+#: |λ h| up to which RK4 is stable on both the negative real and imaginary axes.
+RK4_STABILITY_RADIUS = 2.78
+
+
+def rk4_step(f, x, h, k1=None):
+    """x(t + h) by one RK4 step of ẋ = f(x) (x an array, e.g. (4, N)).
+
+    ``k1`` = f(x) if the caller has it already (it is then not evaluated again).
+    """
+    k1 = f(x) if k1 is None else k1
+    k2 = f(x + (0.5 * h) * k1)
+    k3 = f(x + (0.5 * h) * k2)
+    k4 = f(x + h * k3)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def stable_step(max_abs_eigenvalue: float, fraction: float) -> float:
+    """The largest RK4 step h with |λ| h <= ``fraction`` · :data:`RK4_STABILITY_RADIUS`
+    for the stiffest eigenvalue magnitude ``max_abs_eigenvalue`` [1/s] (inf when 0)."""
+    if max_abs_eigenvalue <= 0.0:
+        return math.inf
+    return fraction * RK4_STABILITY_RADIUS / max_abs_eigenvalue
