@@ -12,10 +12,10 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.closed_loop import ClosedLoop
+from drake_lippfm.model.closed_loop import ClosedLoop, hip_speed_bound, stiffest_eigenvalue
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
-from drake_lippfm.model.integrators import rk4_step
+from drake_lippfm.model.integrators import RK4_STABILITY_RADIUS, rk4_step, stable_step
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.recovery_class import class_name, classify_recovery
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
@@ -23,7 +23,11 @@ from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
     "FastSweepResult",
+    "ASSUMED_HIP_RATE",
     "MAX_FAST_STEP",
+    "MIN_FAST_STEP",
+    "STEP_FRACTION",
+    "stable_substeps",
     "SETTLED_STATE",
     "case_array",
     "fast_push_recovery",
@@ -31,6 +35,47 @@ __all__ = [
 
 #: Largest RK4 step of the fast path [s] (it is also cut to divide update_period).
 MAX_FAST_STEP = 0.005
+
+
+#: Smallest RK4 step the fast path accepts [s]; a robot that needs less is refused.
+MIN_FAST_STEP = 2.5e-5
+
+
+#: Fraction of RK4's stability radius the chosen step uses on the stiffest
+#: eigenvalue (|λ| h <= 0.7: accurate, not just stable).
+STEP_FRACTION = 0.25
+
+
+#: Hip rate [rad/s] the step is first chosen for when the hip's worst case
+#: (:func:`~drake_lippfm.model.closed_loop.hip_speed_bound`) is higher; every
+#: lane's hip rate is watched and lanes that exceed it are run again with a step
+#: for the rate they reached.
+ASSUMED_HIP_RATE = 10.0
+
+
+def stable_substeps(params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None) -> int:
+    """RK4 steps per adjuster update period that resolve the robot's stiffest
+    closed-loop eigenvalue (:func:`~drake_lippfm.model.closed_loop.stiffest_eigenvalue`
+    at hip rate ``hip_rate``) with |λ| h <= :data:`STEP_FRACTION` · 2.78, and
+    h <= :data:`MAX_FAST_STEP`.
+
+    Raises:
+        ParameterError: the step would be below :data:`MIN_FAST_STEP` (naming
+            the field that makes the robot stiff).
+    """
+    period = params.stepping.update_period
+    lam, source = stiffest_eigenvalue(params, lqr, hip_rate)
+    h = min(MAX_FAST_STEP, stable_step(lam, STEP_FRACTION))
+    if not math.isfinite(lam) or h < MIN_FAST_STEP:
+        value = params.hip.stop_stiffness if source == "hip.stop_stiffness" else params.Iw
+        raise ParameterError(
+            source,
+            value,
+            f"a robot the fast sweep can integrate: its stiffest closed-loop eigenvalue "
+            f"{lam:.3g} 1/s needs an RK4 step of {h:.2g} s, below the smallest allowed "
+            f"{MIN_FAST_STEP:g} s (a softer hip stop or a heavier torso)",
+        )
+    return max(1, math.ceil(period / h - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -117,7 +162,7 @@ _COMPACT_MIN, _COMPACT_FRACTION = 32, 0.125
 def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
-    zeta_at_push_end, aborted_swings].
+    zeta_at_push_end, aborted_swings, largest |theta_w_dot| seen].
 
     A case's outcome is final at its first tick after a fall (the Simulator
     stops there; a non-finite state is a fall) or once settled; finished lanes
@@ -147,8 +192,9 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         np.ones((1, n)),
         np.full((1, n), np.nan),
     )
-    out = np.zeros((n, 7))
+    out = np.zeros((n, 8))
     out[:, 4:6] = np.nan
+    hip_rate = np.abs(x[3])
     fell = np.zeros(n, dtype=bool)
     live = np.ones(n, dtype=bool)  # lanes whose outcome is not final yet
     t_fall = np.full(n, np.nan)
@@ -182,6 +228,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
             out[j, 4] = t_fall[done]
             out[j, 5] = zeta_end[done]
             out[j, 6] = state.aborted[done]
+            out[j, 7] = hip_rate[done]
             live = live & ~done
             n_live = int(np.count_nonzero(live))
             if n_live == 0:
@@ -191,7 +238,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
                 idx, x, u, u_star = idx[live], x[:, live], u[:, live], u_star[:, live]
                 force, start, end, fell = force[live], start[live], end[live], fell[live]
                 zeta, zeta_dot = zeta[live], zeta_dot[live]
-                zeta_end, t_fall = zeta_end[live], t_fall[live]
+                zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
                 live = np.ones(len(idx), dtype=bool)
             else:
@@ -214,6 +261,7 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
             t0 = t + j * dt
             f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt)
+            hip_rate = np.maximum(hip_rate, np.abs(x[3]))
             down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall
             if np.any(down):
                 t_fall = np.where(down, t0 + dt, t_fall)
@@ -262,6 +310,19 @@ class FastSweepResult:
         return [class_name(c) for c in self.codes]
 
 
+def _check_substeps(params, lqr, substeps, hip_rate):
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise ParameterError("substeps", substeps, "an integer >= 1")
+    h = params.stepping.update_period / int(substeps)
+    lam, _ = stiffest_eigenvalue(params, lqr, hip_rate)
+    if lam * h > RK4_STABILITY_RADIUS:
+        need = math.ceil(lam * params.stepping.update_period / RK4_STABILITY_RADIUS)
+        raise ParameterError(
+            "substeps", substeps, f"an integer >= {need} for this robot (RK4 stability: "
+            f"stiffest closed-loop eigenvalue {lam:.3g} 1/s)"
+        )
+
+
 def fast_push_recovery(
     params: RobotParams,
     initial_states,
@@ -290,26 +351,51 @@ def fast_push_recovery(
             :func:`~drake_lippfm.stepping.capture_region`).
         dcm: how the DcmEstimator and the DCM-edge rule form the DCM (as in
             the stepping diagram); default ``DcmOptions()``.
-        substeps: RK4 steps per adjuster update period (default: the fewest
-            that keep the step <= :data:`MAX_FAST_STEP`).
+        substeps: RK4 steps per adjuster update period (default:
+            :func:`stable_substeps`, the fewest that resolve the robot's
+            stiffest closed-loop eigenvalue, with lanes whose hip outruns
+            :data:`ASSUMED_HIP_RATE` run again finer). Given explicitly it must
+            be RK4-stable for the robot.
+
+    A non-finite state is a fall, never a class.
+
+    Raises:
+        ParameterError: bad cases or settings, or a robot too stiff for
+            :data:`MIN_FAST_STEP`.
         executor, max_workers, chunks, progress: see
             :func:`~drake_lippfm.analysis.executors.map_chunks`.
     """
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    period = params.stepping.update_period
-    if substeps is None:
-        substeps = max(1, math.ceil(period / MAX_FAST_STEP - 1e-9))
-    if int(substeps) < 1:
-        raise ParameterError("substeps", substeps, "an integer >= 1")
     cases = case_array(initial_states, push_force, push_duration, push_start)
     model = _FastModel.build(params, design, capture, dcm)
-    fn = functools.partial(_run_cases, model, float(duration), int(substeps))
-    rows = np.asarray(
-        map_chunks(
-            fn, cases, executor=executor, max_workers=max_workers, chunks=chunks, progress=progress
+    bound = hip_speed_bound(params)
+    rate = min(bound, ASSUMED_HIP_RATE)
+    auto = substeps is None
+    if auto:
+        substeps = stable_substeps(params, model.lqr, rate)
+    else:
+        _check_substeps(params, model.lqr, substeps, rate)
+
+    def run(subset, n_sub):
+        fn = functools.partial(_run_cases, model, float(duration), int(n_sub))
+        got = map_chunks(
+            fn, subset, executor=executor, max_workers=max_workers, chunks=chunks,
+            progress=progress,
         )
-    ).reshape(len(cases), 7)
+        return np.asarray(got, dtype=float).reshape(len(subset), 8)
+
+    rows = run(cases, substeps)
+    # Lanes whose hip outran the rate the step was chosen for: again, finer.
+    while auto and rate < bound:
+        over = rows[:, 7] > rate
+        if not np.any(over):
+            break
+        rate = min(bound, 2.0 * float(np.max(rows[over, 7])))
+        finer = stable_substeps(params, model.lqr, rate)
+        if finer > substeps:
+            rows[over] = run(cases[over], finer)
+            substeps = finer
     return FastSweepResult(
         codes=rows[:, 0].astype(int),
         fell=rows[:, 1].astype(bool),

@@ -11,6 +11,7 @@ The fast sweep and the reach tubes integrate this right-hand side with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,8 @@ from drake_lippfm.model.params import RobotParams
 __all__ = [
     "ClosedLoop",
     "closed_loop_rhs",
+    "hip_speed_bound",
+    "stiffest_eigenvalue",
 ]
 
 
@@ -123,3 +126,51 @@ def closed_loop_rhs(params: RobotParams, lqr, *, limits=None, hip_stop: bool = F
         K = np.asarray(lqr, dtype=float)
         lqr = LqrDesign("gain", K, None, None, None, None, None, None)
     return ClosedLoop.build(params, lqr, limits=limits, hip_stop=hip_stop)
+
+
+def hip_speed_bound(params: RobotParams) -> float:
+    """An estimate of the largest hip rate |theta_w_dot| [rad/s]: the hip
+    accelerated at its largest free rate over twice its range,
+    sqrt(4·theta_max·a_max) with a_max = (|tau_a|max + mu g)/gamma + T/I_r,
+    I_r = gamma·Iw/(gamma + Iw) (the reduced inertia about the hip)."""
+    c = dynamics.constants_from_params(params)
+    tau_a = max(abs(v) for v in params.tau_a_limits)
+    i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
+    a_max = (tau_a + c.mu * c.g) / c.gamma + params.hip.torque_limit / i_r
+    return math.sqrt(4.0 * params.hip.angle_limit * a_max)
+
+
+def stiffest_eigenvalue(
+    params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None
+) -> tuple[float, str]:
+    """(|λ|max [1/s], source): the largest eigenvalue magnitude of the closed
+    loop's Jacobians over the cases an RK4 step must resolve, and which robot
+    field dominates it (``"hip.stop_stiffness"`` or ``"Iw"``).
+
+    The Jacobians are J = A(cos theta_a) - B diag(s_a, s_w) K (each torque
+    linear or saturated, s_i in {0, 1}; cos theta_a at 1 and at the fall angle)
+    and the same with the hip stop engaged: its torque -k s - k d |s|
+    theta_w_dot adds -k (1 + d v) on theta_w and -k d s on theta_w_dot, at the
+    hip rate v = ``hip_rate`` (default :func:`hip_speed_bound`) and the penetration
+    s = v·sqrt(I_r/k) + T/k it reaches (kinetic energy into the stop, plus the
+    hip torque held statically).
+    """
+    c = dynamics.constants_from_params(params)
+    a1, b = dynamics.linearized_matrices(c)
+    e0 = np.zeros((4, 4))
+    e0[2:, 0] = a1[2:, 0]
+    K = np.asarray(lqr.K, dtype=float)
+    k, d = params.hip.stop_stiffness, params.hip.stop_damping
+    v = hip_speed_bound(params) if hip_rate is None else float(hip_rate)
+    i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
+    s = v * math.sqrt(i_r / k) + params.hip.torque_limit / k
+    stop = np.zeros((4, 4))  # d(theta_a_ddot, theta_w_ddot)/d(theta_w, theta_w_dot) per unit qw
+    stop[2:, 1] = -k * (1.0 + d * v) * b[2:, 1]
+    stop[2:, 3] = -k * d * s * b[2:, 1]
+    free = stiff = 0.0
+    for cos_a in (1.0, math.cos(params.fall_angle)):
+        for slopes in ((1, 1), (1, 0), (0, 1), (0, 0)):
+            j = a1 - e0 + cos_a * e0 - b @ np.diag(np.asarray(slopes, float)) @ K
+            free = max(free, float(np.max(np.abs(np.linalg.eigvals(j)))))
+            stiff = max(stiff, float(np.max(np.abs(np.linalg.eigvals(j + stop)))))
+    return max(free, stiff), ("hip.stop_stiffness" if stiff > free else "Iw")
