@@ -34,7 +34,7 @@ from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.model import capture
 from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push
 
 ROBOTS = ("default", "point_mass_flywheel")
 

@@ -21,8 +21,8 @@ from pydrake.systems.analysis import Simulator
 
 from drake_lippfm import load_params
 from drake_lippfm.builders.balance import MakeBalanceDiagram
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody import simulate_multibody_balance
-from drake_lippfm.systems.push import Push
 
 TARGETS = {"multibody": 5.0, "lippfm": 200.0}
 

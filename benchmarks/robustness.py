@@ -12,8 +12,9 @@ import time
 from pathlib import Path
 
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.robustness import RobustnessOptions, run_robustness
+from drake_lippfm.analysis.robustness import run_robustness
 from drake_lippfm.model.params import load_params
+from drake_lippfm.model.scenario import RobustnessOptions
 from drake_lippfm.plotting.robustness import plot_robustness
 
 

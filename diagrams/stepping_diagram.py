@@ -12,6 +12,7 @@ from pathlib import Path
 from drake_lippfm import (
     MakeSteppingDiagram,
     Push,
+    Scenario,
     load_params,
 )
 from drake_lippfm.builders.export import export_diagram
@@ -19,12 +20,8 @@ from drake_lippfm.builders.export import export_diagram
 
 def build():
     """The shipped two-plane stepping diagram for the default robot."""
-    return MakeSteppingDiagram(
-        load_params("default"),
-        planes=("sagittal", "lateral"),
-        push=Push(800.0, 0.1),
-        push_direction=[0.94, 0.34],
-    ).diagram
+    scenario = Scenario(planes=["sagittal", "lateral"], push_direction=[0.94, 0.34])
+    return MakeSteppingDiagram(load_params("default"), scenario, push=Push(800.0, 0.1)).diagram
 
 
 if __name__ == "__main__":

@@ -14,10 +14,10 @@ from pathlib import Path
 
 from drake_lippfm import load_params
 from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.multibody import simulate_multibody_balance
 from drake_lippfm.multibody.replay import record_replay
 from drake_lippfm.plotting.multibody import plot_step_recovery, plot_template_comparison
-from drake_lippfm.systems.push import Push
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -28,7 +28,7 @@ def main() -> None:
     for force in (100.0, 300.0, 450.0):
         push = Push(force, 0.1, 0.3)
         mb = simulate_multibody_balance(p, 2.0, push=push, log_period=0.002)
-        lp = simulate_balance(p, [0.0, 0.0], 2.0, push=push, log_period=0.002)
+        lp = simulate_balance(p, [0.0, 0.0], 2.0, push=push, scenario=Scenario(log_period=0.002))
         runs.append((f"{force:g} N x 0.1 s", mb, lp))
     plot_template_comparison(runs, ROOT / "docs/figures/multibody_vs_lippfm.png")
     step = simulate_multibody_balance(p, 2.5, push=Push(650.0, 0.1, 0.3), log_period=0.002)

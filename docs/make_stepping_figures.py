@@ -19,12 +19,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm import load_params
+from drake_lippfm import Scenario, load_params
 from drake_lippfm.analysis import map_bounds
 from drake_lippfm.analysis.push_map import initial_state_map, push_map
 from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.plotting.push_map import plot_push_map
-from drake_lippfm.systems.push import Push
 
 
 def maps(p, out: Path) -> None:
@@ -49,14 +49,12 @@ def two_planes(p, out: Path) -> None:
     cases = [(20.0, 1, "tab:blue"), (160.0, 1, "tab:orange"), (-20.0, -1, "tab:green")]
     for angle, side, color in cases:
         a = math.radians(angle)
-        r = simulate_push_recovery(
-            p,
-            push=Push(800.0, 0.1),
+        scenario = Scenario(
+            planes=["sagittal", "lateral"],
             push_direction=[math.cos(a), math.sin(a)],
-            planes=("sagittal", "lateral"),
             lateral_swing_side=side,
-            duration=2.5,
         )
+        r = simulate_push_recovery(p, push=Push(800.0, 0.1), duration=2.5, scenario=scenario)
         x = r.logs["state"]
         stance = r.logs["stance_position"]
         steps = np.round(r.logs["steps_taken"][:, 0])

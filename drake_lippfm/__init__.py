@@ -20,6 +20,7 @@ from drake_lippfm.exceptions import (
     ParameterError,
 )
 from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dynamics import STATE_NAMES
 from drake_lippfm.model.params import (
     ControllerParams,
@@ -31,6 +32,15 @@ from drake_lippfm.model.params import (
     model_path,
     models_dir,
 )
+from drake_lippfm.model.scenario import (
+    Imperfections,
+    MapOptions,
+    Push,
+    RobustnessOptions,
+    Scenario,
+    load_options,
+    load_scenario,
+)
 from drake_lippfm.systems.controller import (
     AddBalanceController,
     BalanceController,
@@ -41,12 +51,19 @@ from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator, DcmEstimator_
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.plant import LippfmPlant, LippfmPlant_
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.reference import SwayReference
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
+    "DcmOptions",
+    "Imperfections",
+    "MapOptions",
+    "RobustnessOptions",
+    "Scenario",
+    "load_options",
+    "load_scenario",
     "STATE_NAMES",
     "AddBalanceController",
     "AddPushSource",

@@ -15,6 +15,7 @@ from drake_lippfm import (
 )
 from drake_lippfm.analysis import capture_lp
 from drake_lippfm.model import capture
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dynamics import constants_from_params, linearized_matrices
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
@@ -129,10 +130,11 @@ def test_capture_dcm_rate_identity(name):
 
 
 def test_rigid_omega_estimator_outputs_the_capture_dcm():
-    """DcmEstimator(omega_model='rigid', linear=True) gives capture_dcm for a state
+    """DcmEstimator(DcmOptions(omega_model="rigid", angle="leg", linear=True)) gives
+    capture_dcm for a state
     with the hip at rest (a Drake system against the closed form)."""
     p = load_params("default")
-    est = DcmEstimator(p, lever="com", omega_model="rigid", linear=True)
+    est = DcmEstimator(p, DcmOptions(lever="com", omega_model="rigid", angle="leg", linear=True))
     ctx = est.CreateDefaultContext()
     est.GetInputPort("state").FixValue(ctx, [0.03, 0.0, 0.4, 0.0])
     est.GetInputPort("actuation").FixValue(ctx, [0.0, 0.0])

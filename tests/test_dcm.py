@@ -14,6 +14,7 @@ from drake_lippfm import (
     ParameterError,
     load_params,
 )
+from drake_lippfm.model.dcm import DcmOptions
 
 
 def _estimate(est, x, u, zdd=None):
@@ -39,7 +40,9 @@ def test_zeta_is_com_plus_velocity_over_omega(shipped_params, lever):
     omega = np.sqrt(p.g / L)
     x_c = com[0] if lever == "com" else p.H * np.sin(x[0])
     xd_c = com[2] if lever == "com" else p.H * np.cos(x[0]) * x[2]
-    zeta, _ = _estimate(DcmEstimator(p, lever=lever), x, [5.0, -3.0])
+    zeta, _ = _estimate(
+        DcmEstimator(p, DcmOptions(lever=lever, omega_model="lipm", angle="leg")), x, [5.0, -3.0]
+    )
     assert zeta == pytest.approx(x_c + xd_c / omega, rel=1e-12)
 
 
@@ -69,7 +72,7 @@ def test_zeta_dot_is_time_derivative_on_nonlinear_plant(default_params, lever):
     b = DiagramBuilder()
     plant = b.AddSystem(LippfmPlant(p))
     torques = b.AddSystem(Sine([30.0, 15.0], [3.0, 5.0], [0.3, 1.0], 2))
-    est = b.AddSystem(DcmEstimator(p, lever=lever))
+    est = b.AddSystem(DcmEstimator(p, DcmOptions(lever=lever, omega_model="lipm", angle="leg")))
     b.Connect(torques.get_output_port(0), plant.GetInputPort("actuation"))
     b.Connect(torques.get_output_port(0), est.GetInputPort("actuation"))
     b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
@@ -97,7 +100,9 @@ def test_linear_zeta_dot_is_time_derivative_on_linearised_plant(default_params):
     b = DiagramBuilder()
     sys = b.AddSystem(lin)
     torques = b.AddSystem(Sine([30.0, 15.0], [3.0, 5.0], [0.3, 1.0], 2))
-    est = b.AddSystem(DcmEstimator(p, lever="flywheel", linear=True))
+    est = b.AddSystem(
+        DcmEstimator(p, DcmOptions(lever="flywheel", omega_model="lipm", angle="leg", linear=True))
+    )
     b.Connect(torques.get_output_port(0), sys.get_input_port())
     b.Connect(torques.get_output_port(0), est.GetInputPort("actuation"))
     b.Connect(sys.get_output_port(), est.GetInputPort("state"))
@@ -115,7 +120,11 @@ def test_linear_estimator_is_eq4_and_corrected_eq5(default_params):
     omega = np.sqrt(g / H)
     x = np.array([0.03, 0.01, -0.2, 0.4])  # [θa, θw, θa_dot, θw_dot]
     u = np.array([12.0, -7.0])
-    zeta, zeta_dot = _estimate(DcmEstimator(p, lever="flywheel", linear=True), x, u)
+    zeta, zeta_dot = _estimate(
+        DcmEstimator(p, DcmOptions(lever="flywheel", omega_model="lipm", angle="leg", linear=True)),
+        x,
+        u,
+    )
     eq4 = H * (x[2] + (u[0] - u[1] + mu * g * x[0]) / (omega * gamma))
     assert zeta_dot == pytest.approx(eq4, rel=1e-12)
     x3 = x[[0, 2, 3]]
@@ -132,8 +141,16 @@ def test_linear_and_nonlinear_agree_for_small_angles(default_params):
     u = [3.0, -1.0]
     for scale in (1e-2, 1e-3):
         x = scale * np.array([1.0, 0.5, -2.0, 1.0])
-        a = _estimate(DcmEstimator(p, lever="flywheel"), x, u)
-        b = _estimate(DcmEstimator(p, lever="flywheel", linear=True), x, u)
+        a = _estimate(
+            DcmEstimator(p, DcmOptions(lever="flywheel", omega_model="lipm", angle="leg")), x, u
+        )
+        b = _estimate(
+            DcmEstimator(
+                p, DcmOptions(lever="flywheel", omega_model="lipm", angle="leg", linear=True)
+            ),
+            x,
+            u,
+        )
         assert np.abs(a - b).max() < 10 * scale**2
 
 
@@ -141,7 +158,12 @@ def test_vertical_acceleration_changes_omega(default_params):
     """omega² = (g + Z̈c)/z_c."""
     p = default_params
     x = np.array([0.0, 0.0, 0.5, 0.0])
-    zeta, _ = _estimate(DcmEstimator(p, lever="flywheel"), x, [0, 0], zdd=-2.0)
+    zeta, _ = _estimate(
+        DcmEstimator(p, DcmOptions(lever="flywheel", omega_model="lipm", angle="leg")),
+        x,
+        [0, 0],
+        zdd=-2.0,
+    )
     assert zeta == pytest.approx(p.H * 0.5 / np.sqrt((p.g - 2.0) / p.H), rel=1e-12)
 
 
@@ -149,13 +171,19 @@ def test_pendulum_omega_is_lippfm_eigenvalue(default_params):
     """omega_model='pendulum' uses the unstable eigenvalue sqrt(mu g / gamma)."""
     p = default_params
     x = np.array([0.0, 0.0, 0.5, 0.0])
-    zeta, _ = _estimate(DcmEstimator(p, lever="flywheel", omega_model="pendulum"), x, [0, 0])
+    zeta, _ = _estimate(
+        DcmEstimator(p, DcmOptions(lever="flywheel", omega_model="pendulum", angle="leg")),
+        x,
+        [0, 0],
+    )
     assert zeta == pytest.approx(p.H * 0.5 / np.sqrt(p.mu * p.g / p.gamma), rel=1e-12)
 
 
 def test_estimator_scalar_conversion(default_params):
     """The estimator converts to AutoDiffXd with the exact derivative dzeta/dθa_dot."""
-    est = DcmEstimator(default_params).ToAutoDiffXd()
+    est = DcmEstimator(
+        default_params, DcmOptions(lever="com", omega_model="lipm", angle="leg")
+    ).ToAutoDiffXd()
     ctx = est.CreateDefaultContext()
     x = [
         AutoDiffXd(0.0, [0.0]),
@@ -174,6 +202,6 @@ def test_bad_options_are_named():
     """Unknown lever / omega model name the option and the allowed values."""
     p = load_params("default")
     with pytest.raises(ParameterError, match="lever"):
-        DcmEstimator(p, lever="knee")
+        DcmEstimator(p, DcmOptions(lever="knee", omega_model="lipm", angle="leg"))
     with pytest.raises(ParameterError, match="omega_model"):
-        DcmEstimator(p, omega_model="fast")
+        DcmEstimator(p, DcmOptions(lever="com", omega_model="fast", angle="leg"))

@@ -10,10 +10,11 @@ import pytest
 
 from drake_lippfm import ParameterError, load_params
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.push import Push
 
 
 def _edge(params, on):
@@ -53,7 +54,7 @@ def test_system_matches_estimator_dcm_and_pure_function(default_params):
     heel limit Fz·heel, or the input torque."""
     p = default_params
     edge = DcmEdgeAnkle(p)
-    est = DcmEstimator(p, omega_model="rigid", angle="momentum")
+    est = DcmEstimator(p, DcmOptions(lever="com", omega_model="rigid", angle="momentum"))
     ctx, ectx = edge.CreateDefaultContext(), est.CreateDefaultContext()
     lo, hi = p.tau_a_limits
     seen = set()
@@ -158,7 +159,7 @@ def test_setting_is_validated_and_shipped_on():
 def test_two_plane_diagram_has_one_rule_per_plane(default_params):
     """With two planes each plane gets its own rule with its own foot edges: the
     lateral one uses the inner/outer edges of the stance frame."""
-    h = MakeSteppingDiagram(default_params, planes=("sagittal", "lateral"))
+    h = MakeSteppingDiagram(default_params, Scenario(planes=["sagittal", "lateral"]))
     assert set(h.dcm_edge_ankles) == {"sagittal", "lateral"}
     lat = h.dcm_edge_ankles["lateral"]
     ctx = lat.CreateDefaultContext()

@@ -16,6 +16,8 @@ from drake_lippfm import (
     SwayReference,
     simulate_balance,
 )
+from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.scenario import Scenario
 
 
 def test_small_lean_recovers_within_limits(shipped_params):
@@ -149,7 +151,7 @@ def test_vertical_acceleration_reaches_plant_and_estimator(default_params):
     """The exported com_vertical_acceleration drives both the plant (g + Z̈c) and
     the DCM estimator (omega² = (g + Z̈c)/L)."""
     p = default_params
-    h = MakeBalanceDiagram(p)
+    h = MakeBalanceDiagram(p, Scenario(dcm=DcmOptions(omega_model="lipm", angle="leg")))
     ctx = h.diagram.CreateDefaultContext()
     h.diagram.GetInputPort("com_vertical_acceleration").FixValue(ctx, [-3.0])
     h.set_initial_state(ctx, [0.0, 0.0, 0.4, 0.0])

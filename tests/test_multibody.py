@@ -9,6 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm import ModelFileError, ParameterError
 from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.multibody import (
     AddBipedPlant,
     BipedConfig,
@@ -23,7 +24,6 @@ from drake_lippfm.multibody import (
 )
 from drake_lippfm.systems.controller import BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.push import Push
 
 PENDULUM_LINKS = ("left_thigh", "left_shank", "right_thigh", "right_shank")
 
@@ -216,7 +216,9 @@ def test_diagram_uses_the_lippfm_controller_classes(default_params):
 def small_push_runs(default_params):
     push = Push(100.0, 0.1, 0.3)
     mb = simulate_multibody_balance(default_params, 2.0, push=push, log_period=0.002)
-    lp = simulate_balance(default_params, [0.0, 0.0, 0.0, 0.0], 2.0, push=push, log_period=0.002)
+    lp = simulate_balance(
+        default_params, [0.0, 0.0, 0.0, 0.0], 2.0, push=push, scenario=Scenario(log_period=0.002)
+    )
     return mb, lp
 
 

@@ -5,14 +5,10 @@ import pytest
 from pydrake.common import RandomGenerator
 
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.robustness import (
-    PERTURBED_FIELDS,
-    RobustnessOptions,
-    draw_sample,
-    run_robustness,
-)
+from drake_lippfm.analysis.robustness import PERTURBED_FIELDS, draw_sample, run_robustness
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import load_params
+from drake_lippfm.model.scenario import Imperfections, RobustnessOptions, Scenario
 
 PARAMS = load_params("default")
 
@@ -151,13 +147,8 @@ def test_stepping_diagram_insertion_points():
     plain = names(MakeSteppingDiagram(PARAMS))
     assert not {n for n in plain if "delay" in n or "noise" in n or "actuator_limits" in n}
     heavy = PARAMS.replace(m=PARAMS.m * 1.2)
-    h = MakeSteppingDiagram(
-        PARAMS,
-        plant_params=heavy,
-        noise_std=(0.001,) * 4,
-        actuation_delay=0.01,
-        actuator_limit_scale=0.9,
-    )
+    errors = Imperfections(noise_std=[0.001] * 4, actuation_delay=0.01, actuator_limit_scale=0.9)
+    h = MakeSteppingDiagram(PARAMS, Scenario(imperfections=errors), plant_params=heavy)
     assert {
         "sagittal_measurement_noise",
         "sagittal_actuation_delay",
@@ -168,8 +159,8 @@ def test_stepping_diagram_insertion_points():
     ctx = h.plants["sagittal"].CreateDefaultContext()
     assert h.plants["sagittal"].GetConstants(ctx).m == pytest.approx(heavy.m)
     with pytest.raises(ParameterError, match="delay"):
-        MakeSteppingDiagram(PARAMS, actuation_delay=0.0105)
+        MakeSteppingDiagram(PARAMS, Scenario(imperfections=Imperfections(actuation_delay=0.0105)))
     with pytest.raises(ParameterError, match="actuator_limit_scale"):
-        MakeSteppingDiagram(PARAMS, actuator_limit_scale=1.5)
+        MakeSteppingDiagram(PARAMS, Scenario(imperfections=Imperfections(actuator_limit_scale=1.5)))
     with pytest.raises(ParameterError, match="controller"):
         run_robustness(PARAMS, 1, 0, controller="walking")

@@ -15,19 +15,20 @@ from drake_lippfm import (
     load_params,
 )
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dynamics import (
     com_state,
     constants_from_params,
     switch_support,
 )
-from drake_lippfm.model.recovery_class import class_name, classify_recovery
+from drake_lippfm.model.outcome import class_name, classify_recovery
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.model.step_law import (
     AdjusterState,
     adjuster_update,
     landing_offset,
 )
 from drake_lippfm.systems.fall_detector import FELL_MESSAGE_PREFIX
-from drake_lippfm.systems.push import Push
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 
@@ -292,14 +293,13 @@ def test_two_planes_diagonal_push_steps_in_x_and_y(angle_deg, side):
     offset towards the swing side is >= min_step_width)."""
     p, cap = _capture_params()
     a = math.radians(angle_deg)
-    r = simulate_push_recovery(
-        p,
-        push=Push(800.0, 0.1),
+    scenario = Scenario(
+        planes=["sagittal", "lateral"],
         push_direction=[math.cos(a), math.sin(a)],
-        planes=("sagittal", "lateral"),
-        capture_regions=cap,
         lateral_swing_side=side,
-        duration=2.5,
+    )
+    r = simulate_push_recovery(
+        p, push=Push(800.0, 0.1), capture_regions=cap, duration=2.5, scenario=scenario
     )
     assert r.verdict != "fell", r.summary()
     first = r.steps[0].position
@@ -315,16 +315,21 @@ def test_two_planes_diagonal_push_steps_in_x_and_y(angle_deg, side):
 def test_two_planes_mirror_symmetry():
     """Mirroring the push (y -> -y) and the swing side mirrors every step."""
     p, cap = _capture_params()
-    kw = dict(planes=("sagittal", "lateral"), capture_regions=cap, duration=1.5)
+    kw = dict(capture_regions=cap, duration=1.5)
     a = math.radians(25.0)
+    planes = ["sagittal", "lateral"]
     r1 = simulate_push_recovery(
-        p, push=Push(800.0, 0.1), push_direction=[math.cos(a), math.sin(a)], **kw
+        p,
+        push=Push(800.0, 0.1),
+        scenario=Scenario(planes=planes, push_direction=[math.cos(a), math.sin(a)]),
+        **kw,
     )
     r2 = simulate_push_recovery(
         p,
         push=Push(800.0, 0.1),
-        push_direction=[math.cos(a), -math.sin(a)],
-        lateral_swing_side=-1,
+        scenario=Scenario(
+            planes=planes, push_direction=[math.cos(a), -math.sin(a)], lateral_swing_side=-1
+        ),
         **kw,
     )
     assert len(r1.steps) == len(r2.steps) >= 1
@@ -368,14 +373,16 @@ def test_adjuster_ports_landing_and_reference(default_params):
 
 @pytest.mark.parametrize("theta_w", [0.2, 0.7])  # inside the hip range, and on the stop
 def test_momentum_dcm_rate_is_its_time_derivative(default_params, theta_w):
-    """DcmEstimator(angle="momentum"): zeta_dot equals the central difference of
+    """DcmEstimator with the momentum angle: zeta_dot equals the central difference of
     zeta along the nonlinear Eq. 1 (hip stop included) for a fixed input."""
     from drake_lippfm.model.dcm import estimate_dcm
     from drake_lippfm.model.dynamics import time_derivatives
     from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
     c = constants_from_params(default_params)
-    est = DcmEstimator(default_params, omega_model="rigid", angle="momentum")
+    est = DcmEstimator(
+        default_params, DcmOptions(lever="com", omega_model="rigid", angle="momentum")
+    )
     lever, omega = est.lever(c), est.omega(c)
     x = np.array([0.15, theta_w, -0.4, 1.3])
     u = np.array([-80.0, 35.0])
@@ -401,11 +408,11 @@ def test_bad_arguments_name_the_field(default_params):
     """Bad planes, push directions, swing sides and initial states raise
     ParameterError naming the argument."""
     with pytest.raises(ParameterError, match="planes"):
-        MakeSteppingDiagram(default_params, planes=("lateral", "sagittal"))
+        MakeSteppingDiagram(default_params, Scenario(planes=["lateral", "sagittal"]))
     with pytest.raises(ParameterError, match="push_direction"):
-        MakeSteppingDiagram(default_params, push=Push(10.0, 0.1), push_direction=[1.0, 0.0])
+        MakeSteppingDiagram(default_params, Scenario(push_direction=[1.0, 0.0]))
     with pytest.raises(ParameterError, match="lateral_swing_side"):
-        MakeSteppingDiagram(default_params, lateral_swing_side=0)
+        MakeSteppingDiagram(default_params, Scenario(lateral_swing_side=0))
     with pytest.raises(ParameterError, match="initial_state"):
         simulate_push_recovery(default_params, initial_state={"lateral": [0.0, 0.0]})
     with pytest.raises(ParameterError, match="theta_a"):

@@ -10,9 +10,10 @@ import numpy as np
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.analysis.fast_sweep import case_array
 from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.outcome import classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import classify_recovery
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push, Scenario
 
 __all__ = [
     "drake_push_recovery",
@@ -30,8 +31,7 @@ def _drake_cases(params, duration, design, capture, omega_model, angle, cases) -
             duration=duration,
             design=design,
             capture_regions=None if capture is None else [capture],
-            dcm_omega_model=omega_model,
-            dcm_angle=angle,
+            scenario=Scenario(dcm=DcmOptions(omega_model=omega_model, angle=angle)),
         )
         fell = r.fell
         code = classify_recovery(fell, len(r.steps), r.saturated_ticks)

@@ -14,10 +14,10 @@ from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import LqrDesign, unsaturated_command
-from drake_lippfm.model.dcm import dcm_position, estimate_dcm
+from drake_lippfm.model.dcm import DcmOptions, dcm_position, estimate_dcm
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import class_name, classify_recovery
 from drake_lippfm.model.step_law import (
     AdjusterState,
     adjuster_update,
@@ -75,7 +75,9 @@ class _FastModel:
         c = dynamics.constants_from_params(params)
         lqr = design_balance_controller(params, design=design)
         lo, hi = params.actuation_limits
-        est = DcmEstimator(params, omega_model=omega_model, angle=dcm_angle)
+        est = DcmEstimator(
+            params, DcmOptions(lever="com", omega_model=omega_model, angle=dcm_angle)
+        )
         lever = float(est.lever(c))
         omega = float(est.omega(c))
         st = params.stepping

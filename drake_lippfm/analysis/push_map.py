@@ -34,8 +34,8 @@ import numpy as np
 from drake_lippfm.analysis.fast_sweep import fast_push_recovery
 from drake_lippfm.analysis.map_bounds import initial_state_bounds, push_bounds
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.outcome import class_name
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import class_name
 
 __all__ = [
     "MAP_KINDS",

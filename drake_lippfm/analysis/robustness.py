@@ -60,18 +60,17 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Imperfections, Push, RobustnessOptions, Scenario
 from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.imperfections import AddActuatorModel, AddMeasurementNoise
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 
 __all__ = [
     "CONTROLLERS",
     "PERTURBED_FIELDS",
-    "RobustnessOptions",
     "RobustnessResult",
     "RobustnessSample",
     "draw_sample",
@@ -85,57 +84,6 @@ PERTURBED_FIELDS = ("m", "M", "Ip", "Iw", "h", "H")
 
 #: Controllers of :func:`run_robustness`.
 CONTROLLERS = ("balance", "stepping")
-
-
-@dataclass(frozen=True)
-class RobustnessOptions:
-    """Settings of the Monte-Carlo study (defaults: the issue's scenario).
-
-    Attributes:
-        parameter_error: relative half-range of the mass/inertia/height errors.
-        noise_std: std of the state measurement noise [rad, rad, rad/s, rad/s].
-        noise_period: how long each noise sample is held [s].
-        delay: actuation delay [s] (0 for none).
-        delay_step: sampling period of the delay line [s].
-        torque_limit_scale: actual actuator limits / limits the controller believes.
-        push_range: pushes are uniform in [-push_range, push_range] [N].
-        push_duration: duration of each push [s].
-        duration: simulated time per sample [s].
-    """
-
-    parameter_error: float = 0.2
-    noise_std: tuple[float, float, float, float] = (0.002, 0.002, 0.01, 0.01)
-    noise_period: float = 0.002
-    delay: float = 0.01
-    delay_step: float = 0.001
-    torque_limit_scale: float = 0.9
-    push_range: float = 700.0
-    push_duration: float = 0.1
-    duration: float = 3.0
-
-    def validate(self) -> RobustnessOptions:
-        if not (0.0 <= self.parameter_error < 1.0):
-            raise ParameterError("parameter_error", self.parameter_error, "0 <= value < 1")
-        if len(self.noise_std) != 4 or not all(0.0 <= s < math.inf for s in self.noise_std):
-            raise ParameterError("noise_std", self.noise_std, "4 finite values >= 0")
-        if not (0.0 < self.noise_period < math.inf):
-            raise ParameterError("noise_period", self.noise_period, "a finite value > 0 [s]")
-        if not (0.0 < self.delay_step < math.inf):
-            raise ParameterError("delay_step", self.delay_step, "a finite value > 0 [s]")
-        steps = self.delay / self.delay_step
-        if not (0.0 <= self.delay < math.inf) or abs(steps - round(steps)) > 1e-9:
-            raise ParameterError(
-                "delay", self.delay, f"a finite multiple >= 0 of delay_step = {self.delay_step} s"
-            )
-        if not (0.0 < self.torque_limit_scale <= 1.0):
-            raise ParameterError("torque_limit_scale", self.torque_limit_scale, "0 < value <= 1")
-        if not (0.0 < self.push_range < math.inf):
-            raise ParameterError("push_range", self.push_range, "a finite value > 0 [N]")
-        if not (0.0 < self.push_duration < self.duration < math.inf):
-            raise ParameterError(
-                "push_duration", self.push_duration, "0 < push_duration < duration [s]"
-            )
-        return self
 
 
 @dataclass(frozen=True)
@@ -309,20 +257,29 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
 STEPPING_ACCURACY = 1e-6
 
 
+def _imperfect_scenario(opts: RobustnessOptions) -> Scenario:
+    """The scenario of one robustness sample: the errors of ``opts``, one log sample."""
+    return Scenario(
+        log_period=opts.duration,
+        imperfections=Imperfections(
+            noise_std=list(opts.noise_std),
+            noise_period=opts.noise_period,
+            actuation_delay=opts.delay,
+            delay_step=opts.delay_step,
+            actuator_limit_scale=opts.torque_limit_scale,
+        ),
+    )
+
+
 def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, record: dict):
     del lqr  # the stepping diagram designs its own (nominal) controller
     perturbed, factors, force = draw_sample(params, opts, generator)
     record.update(factors=factors, force=force)
     handles = MakeSteppingDiagram(
         params,
+        _imperfect_scenario(opts),
         push=Push(force, opts.push_duration),
-        log_period=opts.duration,
         plant_params=perturbed,
-        noise_std=opts.noise_std,
-        noise_period=opts.noise_period,
-        actuation_delay=opts.delay,
-        delay_step=opts.delay_step,
-        actuator_limit_scale=opts.torque_limit_scale,
     )
     sim = Simulator(handles.diagram)
     sim.get_mutable_context().SetAccuracy(STEPPING_ACCURACY)
@@ -348,12 +305,13 @@ def _run_chunk(seeds, params, lqr, opts: RobustnessOptions, controller: str = "b
         nominal = simulate_balance(params, np.zeros(4), opts.duration, push=push)
         steps = None
         if controller == "stepping":
+            # log_period 0: every touchdown is logged, so the step count is exact
             r = simulate_push_recovery(
                 params,
                 push=push,
                 duration=opts.duration,
-                accuracy=STEPPING_ACCURACY,
-            )  # log_period 0: every touchdown is logged, so the step count is exact
+                scenario=Scenario(accuracy=STEPPING_ACCURACY),
+            )
             steps = -1 if r.fell else len(r.steps)
         out.append(
             RobustnessSample(
@@ -370,27 +328,27 @@ def _run_chunk(seeds, params, lqr, opts: RobustnessOptions, controller: str = "b
 
 def run_robustness(
     params: RobotParams,
-    samples: int,
-    seed: int,
+    samples: int | None = None,
+    seed: int | None = None,
     options: RobustnessOptions | None = None,
     *,
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
-    controller: str = "balance",
+    controller: str | None = None,
 ) -> RobustnessResult:
     """Run ``samples`` seeded Monte-Carlo pushes (see the module docstring).
 
+    ``samples``, ``seed`` and ``controller`` override those of ``options``
+    (:class:`~drake_lippfm.model.scenario.RobustnessOptions`).
     ``controller``: ``"balance"`` (ankle + hip, no stepping; the 0-step
     region) or ``"stepping"`` (the stepping diagram; also the 1-step region).
     """
-    opts = (RobustnessOptions() if options is None else options).validate()
-    if not isinstance(samples, int) or samples < 1:
-        raise ParameterError("samples", samples, "an integer >= 1")
-    if not isinstance(seed, int) or seed < 0:
-        raise ParameterError("seed", seed, "an integer >= 0")
-    if controller not in CONTROLLERS:
-        raise ParameterError("controller", controller, f"one of {CONTROLLERS}")
+    opts = RobustnessOptions() if options is None else options
+    changes = {"samples": samples, "seed": seed, "controller": controller}
+    opts = dataclasses.replace(opts, **{k: v for k, v in changes.items() if v is not None})
+    opts.validate()
+    samples, seed, controller = opts.samples, opts.seed, opts.controller
     params.validate()
     lqr = design_balance_controller(params)
     seeds = [

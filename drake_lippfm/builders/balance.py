@@ -18,24 +18,21 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.outcome import saturated_time, verdict
+from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 
 __all__ = [
     "BalanceDiagram",
     "BalanceResult",
     "MakeBalanceDiagram",
-    "VERDICTS",
     "simulate_balance",
 ]
-
-#: Verdicts of a balance simulation.
-VERDICTS = ("recovered", "balancing", "fell")
-
 
 @dataclass
 class BalanceDiagram:
@@ -66,30 +63,34 @@ class BalanceDiagram:
 
 def MakeBalanceDiagram(
     params: RobotParams,
+    scenario: Scenario | None = None,
     *,
     design: str | None = None,
-    reference=None,
-    dcm_lever: str = "com",
     push: Push | None = None,
-    log_period: float = 0.0,
+    reference=None,
     builder: DiagramBuilder | None = None,
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
     Args:
-        design: LQR design (``"four_state"`` / ``"three_state"``), default from params.
+        scenario: what the diagram is asked to do (:class:`Scenario`): its
+            ``design``, ``dcm`` options, ``pushes`` and ``log_period`` are used
+            (default ``Scenario()``).
+        design: LQR design; overrides the scenario's (which defaults to the
+            robot file's ``controller.design``).
+        push: a :class:`~drake_lippfm.model.scenario.Push` played into the
+            plant's ``external_force`` (which is then not exported); overrides
+            the scenario's pushes.
         reference: a system with output ports ``desired_state`` (and optionally
             ``feedforward_actuation``) that the controller tracks; None holds
             upright rest.
-        push: a :class:`~drake_lippfm.push.Push` played into the plant's
-            ``external_force`` (which is then not exported).
-        dcm_lever: the DcmEstimator lever, ``"com"`` or ``"flywheel"``.
-        log_period: logger period [s]; 0 logs every integrator step.
         builder: add into this builder instead of a new one (the diagram is
             then not built: ``diagram`` is None and the caller builds).
     """
-    if not (0.0 <= log_period < math.inf):
-        raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
+    scenario = Scenario() if scenario is None else scenario.validate()
+    design = scenario.design_or_none() if design is None else design
+    pushes = scenario.push_list() if push is None else [push]
+    log_period = scenario.log_period
     own = builder is None
     b = DiagramBuilder() if own else builder
     plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(params))
@@ -102,11 +103,11 @@ def MakeBalanceDiagram(
     ctrl = AddBalanceController(
         b, plant, params, design=design, desired_state=ref_state, feedforward_actuation=ref_ff
     )
-    est = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, lever=dcm_lever))
+    est = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, scenario.dcm))
     b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
-    if push is not None:
-        AddPushSource(b, push, plant.GetInputPort("external_force"))
+    if pushes:
+        AddPushSource(b, pushes, plant.GetInputPort("external_force"))
     fall = b.AddNamedSystem("fall_detector", FallDetector(params))
     b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
     loggers = {}
@@ -122,7 +123,7 @@ def MakeBalanceDiagram(
         loggers[name] = sink
     diagram = None
     if own:
-        if push is None:
+        if not pushes:
             b.ExportInput(plant.GetInputPort("external_force"), "external_force")
         b.ExportInput(plant.GetInputPort("com_vertical_acceleration"), "com_vertical_acceleration")
         b.ConnectInput("com_vertical_acceleration", est.GetInputPort("com_vertical_acceleration"))
@@ -190,61 +191,42 @@ class BalanceResult:
         }
 
 
-def _saturated_time(times, u, u_star, tol=1e-9):
-    dt = np.diff(times, prepend=times[0]) if len(times) else times
-    clipped = np.abs(u - u_star) > tol * (1.0 + np.abs(u_star))
-    return {
-        "tau_a": float(np.sum(dt * clipped[:, 0])),
-        "tau_w": float(np.sum(dt * clipped[:, 1])),
-        "any": float(np.sum(dt * clipped.any(axis=1))),
-    }
-
-
 def simulate_balance(
     params: RobotParams,
-    initial_state,
-    duration: float,
+    initial_state=None,
+    duration: float | None = None,
     *,
     design: str | None = None,
-    reference=None,
     push: Push | None = None,
-    accuracy: float = 1e-6,
-    recovery_tolerance: tuple[float, float] = (0.01, 0.05),
-    log_period: float = 0.0,
+    reference=None,
+    scenario: Scenario | None = None,
 ) -> BalanceResult:
-    """Simulate the balance diagram from ``initial_state`` for ``duration`` [s].
+    """Simulate the balance diagram; return a :class:`BalanceResult` with a verdict.
 
     Args:
         initial_state: [theta_a, theta_w, theta_a_dot, theta_w_dot], or
-            [theta_a, theta_a_dot] (hip at rest) [rad, rad/s].
-        push: a rectangular horizontal :class:`~drake_lippfm.push.Push` at
-            ``params.push_height``.
-        accuracy: integrator accuracy (Drake's default RK3, error controlled).
-        recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the end
-            below which the verdict is ``"recovered"``.
+            [theta_a, theta_a_dot] (hip at rest) [rad, rad/s]; overrides the
+            scenario's.
+        duration: simulated time [s]; overrides the scenario's.
+        design, push, reference: as in :func:`MakeBalanceDiagram`.
+        scenario: everything else (:class:`Scenario`: pushes, DCM options,
+            integrator ``accuracy``, ``recovery_tolerance``, ``log_period``).
     """
-    x0 = np.asarray(initial_state, dtype=float).ravel()
-    if x0.shape == (2,):
-        x0 = np.array([x0[0], 0.0, x0[1], 0.0])
-    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-        raise ParameterError(
-            "initial_state", initial_state, "4 finite values (or 2: theta_a, theta_a_dot)"
-        )
+    scenario = Scenario() if scenario is None else scenario
+    x0 = as_state(scenario.initial_state if initial_state is None else initial_state)
+    duration = scenario.duration if duration is None else duration
+    check_field("duration", duration, lambda v: 0.0 < v < math.inf, "a finite value > 0 [s]")
+    scenario.validate()
+    check_pushes_within(scenario.push_list() if push is None else [push], duration)
     if abs(x0[0]) >= params.fall_angle:
         raise ParameterError(
             "initial_state[theta_a]", x0[0], f"|theta_a| < fall_angle = {params.fall_angle} rad"
         )
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    if not (0.0 < accuracy < 1.0):
-        raise ParameterError("accuracy", accuracy, "0 < value < 1")
-    handles = MakeBalanceDiagram(
-        params, design=design, reference=reference, push=push, log_period=log_period
-    )
+    handles = MakeBalanceDiagram(params, scenario, design=design, push=push, reference=reference)
     diagram = handles.diagram
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
+    ctx.SetAccuracy(scenario.accuracy)
     handles.set_initial_state(ctx, x0)
     status = sim.AdvanceTo(duration)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
@@ -252,15 +234,9 @@ def simulate_balance(
     times = logs["state"].sample_times()
     data = {k: v.data().T.copy() for k, v in logs.items()}
     xf = handles.plant_context(ctx).get_continuous_state_vector().CopyToVector()
-    if fell:
-        verdict = "fell"
-    elif abs(xf[0]) <= recovery_tolerance[0] and abs(xf[2]) <= recovery_tolerance[1]:
-        verdict = "recovered"
-    else:
-        verdict = "balancing"
     u = data["actuation"]
     return BalanceResult(
-        verdict=verdict,
+        verdict=verdict(fell, [xf], scenario.recovery_tolerance),
         message=status.message() if fell else "",
         t_end=float(ctx.get_time()),
         times=times,
@@ -269,7 +245,7 @@ def simulate_balance(
             "tau_a": float(np.abs(u[:, 0]).max()) if len(u) else 0.0,
             "tau_w": float(np.abs(u[:, 1]).max()) if len(u) else 0.0,
         },
-        saturated_time=_saturated_time(times, u, data["unsaturated_actuation"]),
+        saturated_time=saturated_time(times, u, data["unsaturated_actuation"]),
         final_state=xf,
         params=params,
     )

@@ -25,8 +25,9 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import class_name, classify_recovery
+from drake_lippfm.model.outcome import class_name, classify_recovery, verdict
+from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
@@ -38,7 +39,7 @@ from drake_lippfm.systems.imperfections import (
     delay_steps,
 )
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
@@ -84,78 +85,65 @@ class SteppingDiagram:
 
 def MakeSteppingDiagram(
     params: RobotParams,
+    scenario: Scenario | None = None,
     *,
-    planes: tuple[str, ...] = ("sagittal",),
-    push: Push | None = None,
-    push_direction=None,
     design: str | None = None,
-    dcm_lever: str = "com",
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    push: Push | None = None,
     capture_regions=None,
-    lateral_swing_side: int = 1,
-    log_period: float = 0.0,
     plant_params: RobotParams | None = None,
-    noise_std=None,
-    noise_period: float = 0.002,
-    actuation_delay: float = 0.0,
-    delay_step: float = 0.001,
-    actuator_limit_scale: float = 1.0,
 ) -> SteppingDiagram:
     """Build the stepping diagram for ``params``.
 
     Args:
-        planes: ``("sagittal",)`` or ``("sagittal", "lateral")``.
-        push: a :class:`~drake_lippfm.push.Push` in the world; ``push_direction``
-            is a horizontal unit-ish vector [dx(, dy)] (default +x).
-        design: LQR design, default from params (one per plane; the lateral
+        scenario: what the diagram is asked to do (:class:`Scenario`, default
+            ``Scenario()``). Used here: ``planes`` (``["sagittal"]`` or
+            ``["sagittal", "lateral"]``), ``pushes`` and ``push_direction`` (a
+            horizontal world vector [dx(, dy)], default +x), ``design``,
+            ``dcm`` (:class:`~drake_lippfm.model.dcm.DcmOptions` of the
+            estimators and the DCM-edge rule; the defaults — two-mass COM
+            lever, which keeps the DCM continuous across a touchdown, the
+            rigid-hip omega on which the capture bounds of
+            :mod:`drake_lippfm.model.capture` are exact, and the momentum
+            angle, so a step also pays back the hip — make the ``"capture"``
+            trigger fire where the 0-step region really ends),
+            ``lateral_swing_side`` (+1 if the swing foot starts on the +y
+            side), ``log_period`` and ``imperfections`` (below).
+        design: LQR design; overrides the scenario's (one per plane; the lateral
             plane's saturation uses its inner/outer foot edges).
-        dcm_lever: DcmEstimator lever (``"com"`` keeps the DCM continuous
-            across a touchdown, see :func:`~drake_lippfm.dynamics.switch_support`).
-        dcm_omega_model: DcmEstimator omega; ``"rigid"`` (default) is the
-            rigid-hip eigenvalue on which the capture bounds of
-            :mod:`drake_lippfm.analysis.capture` are exact, so the ``"capture"``
-            trigger fires where the 0-step region really ends and a kp = 1 step
-            lands on that capture point.
-        dcm_angle: DcmEstimator angle; ``"momentum"`` (default) counts the
-            flywheel's angular momentum in the DCM (the DCM of
-            ``analysis.capture.capture_dcm``), so a step also pays back the hip:
-            the foot lands where the DCM goes once the hip returns to centre.
+        push: a world :class:`~drake_lippfm.model.scenario.Push`; overrides the
+            scenario's pushes.
         capture_regions: per-plane DCM intervals for the ``"capture"`` trigger.
-        lateral_swing_side: +1 if the swing foot starts on the +y side (stance
-            on the right foot), -1 for the left.
-        log_period: logger period [s]; 0 logs every integrator step.
+        plant_params: the true robot simulated by the plants; overrides
+            ``scenario.imperfections.true_robot`` (default ``params``).
 
-    A real robot's errors (all off by default; the controller side —
-    BalanceController gain and limits, DcmEstimator, SwingFootAdjuster — keeps
-    ``params``):
-
-    Args:
-        plant_params: the true robot simulated by the plants (default ``params``).
-        noise_std: std of Gaussian noise on the state the controller and the
-            DCM estimator read [rad, rad, rad/s, rad/s], Drake ``RandomSource``
-            held for ``noise_period`` [s] (see
-            :func:`~drake_lippfm.imperfections.AddMeasurementNoise`). The
-            FallDetector and the adjuster's ``com`` (leg reach) see the true state.
-        actuation_delay: transport delay [s] of the commanded torques, a Drake
-            ``DiscreteTimeDelay`` sampled at ``delay_step`` [s].
-        actuator_limit_scale: the true actuators clip at this fraction (0, 1]
-            of the limits the controller believes (a second Drake ``Saturation``).
-
-    Each is inserted only when set, so the default diagram is unchanged.
+    A real robot's errors (``scenario.imperfections``, all off by default;
+    the controller side — BalanceController gain and limits, DcmEstimator,
+    SwingFootAdjuster — keeps ``params``): ``noise_std``, Gaussian noise on
+    the state the controller and the DCM estimator read, a Drake
+    ``RandomSource`` held for ``noise_period`` (the FallDetector and the
+    adjuster's ``com`` see the true state); ``actuation_delay``, a Drake
+    ``DiscreteTimeDelay`` sampled at ``delay_step``; ``actuator_limit_scale``,
+    the true actuators clip at this fraction of the believed limits (a second
+    Drake ``Saturation``). Each is inserted only when set, so the default
+    diagram is unchanged.
     """
-    planes = tuple(planes)
-    if planes not in (("sagittal",), ("sagittal", "lateral")):
-        raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
-    if lateral_swing_side not in (1, -1):
-        raise ParameterError("lateral_swing_side", lateral_swing_side, "+1 or -1")
-    if not (0.0 <= log_period < math.inf):
-        raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
+    scenario = Scenario() if scenario is None else scenario.validate()
+    planes = tuple(scenario.planes)
+    design = scenario.design_or_none() if design is None else design
+    pushes = scenario.push_list() if push is None else [push]
+    push_direction = scenario.push_direction or None
+    lateral_swing_side = scenario.lateral_swing_side
+    log_period = scenario.log_period
+    dcm = scenario.dcm
+    imp = scenario.imperfections
+    if plant_params is None:
+        plant_params = scenario.true_robot_params()
     if plant_params is not None:
         plant_params.validate()
+    noise_std = imp.noise_std or None
+    noise_period, delay_step = imp.noise_period, imp.delay_step
+    actuation_delay, actuator_limit_scale = imp.actuation_delay, imp.actuator_limit_scale
     steps_delay = delay_steps(actuation_delay, delay_step)
-    if not (0.0 < actuator_limit_scale <= 1.0):
-        raise ParameterError("actuator_limit_scale", actuator_limit_scale, "0 < value <= 1")
     actuator_model = steps_delay > 0 or actuator_limit_scale != 1.0
     k = len(planes)
     period = params.stepping.update_period
@@ -211,7 +199,7 @@ def MakeSteppingDiagram(
         if params.stepping.dcm_edge_ankle:
             edge = b.AddNamedSystem(
                 f"{plane}_dcm_edge_ankle",
-                DcmEdgeAnkle(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
+                DcmEdgeAnkle(pp, dcm),
             )
             b.Connect(measured, edge.GetInputPort("state"))
             b.Connect(edge.GetOutputPort("actuation"), applied)
@@ -227,7 +215,7 @@ def MakeSteppingDiagram(
         ctrl.set_name(f"{plane}_balance_controller")
         est = b.AddNamedSystem(
             f"{plane}_dcm_estimator",
-            DcmEstimator(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
+            DcmEstimator(pp, dcm),
         )
         b.Connect(measured, est.GetInputPort("state"))
         torques = (
@@ -251,7 +239,7 @@ def MakeSteppingDiagram(
             edges[plane] = edge
     for name in ("dcm", "com", "actuation", "unsaturated_actuation"):
         b.Connect(mux[name].get_output_port(), adjuster.GetInputPort(name))
-    if push is not None:
+    if pushes:
         direction = np.zeros(k)
         if push_direction is None:
             direction[0] = 1.0
@@ -260,7 +248,7 @@ def MakeSteppingDiagram(
             if d.shape != (k,) or not np.all(np.isfinite(d)):
                 raise ParameterError("push_direction", push_direction, f"{k} finite values")
             direction[:] = d
-        AddPushSource(b, push, force_frame.GetInputPort("world_force"), direction=direction)
+        AddPushSource(b, pushes, force_frame.GetInputPort("world_force"), direction=direction)
     else:
         b.ExportInput(force_frame.GetInputPort("world_force"), "external_force")
     loggers = {}
@@ -355,74 +343,55 @@ class PushRecoveryResult:
         }
 
 
-def _as_state(x0, name):
-    x = np.asarray(x0, dtype=float).ravel()
-    if x.shape == (2,):
-        x = np.array([x[0], 0.0, x[1], 0.0])
-    if x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise ParameterError(name, x0, "4 finite values (or 2: theta_a, theta_a_dot)")
-    return x
-
-
 def simulate_push_recovery(
     params: RobotParams,
-    *,
     initial_state=None,
+    duration: float | None = None,
+    *,
     push: Push | None = None,
-    push_direction=None,
-    planes: tuple[str, ...] = ("sagittal",),
-    duration: float = 3.0,
     design: str | None = None,
     capture_regions=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
-    lateral_swing_side: int = 1,
-    accuracy: float = 1e-6,
-    recovery_tolerance: tuple[float, float] = (0.01, 0.05),
-    log_period: float = 0.0,
+    scenario: Scenario | None = None,
     handles: SteppingDiagram | None = None,
 ) -> PushRecoveryResult:
     """Simulate a push (or an initial state) with stepping; return verdict and steps.
 
     Args:
-        initial_state: one plane's state, or {plane: state}; states are
+        initial_state: the sagittal state, or {plane: state}; states are
             [theta_a, theta_w, theta_a_dot, theta_w_dot] or [theta_a,
-            theta_a_dot] in the plane's stance frame. Default upright rest.
-        push, push_direction: a world push (see :func:`MakeSteppingDiagram`).
+            theta_a_dot] in the plane's stance frame; overrides the scenario's
+            (default upright rest).
+        duration: simulated time [s]; overrides the scenario's.
+        push, design, capture_regions: as in :func:`MakeSteppingDiagram`.
+        scenario: everything else (:class:`Scenario`: planes, pushes and their
+            direction, DCM options, imperfections, integrator ``accuracy``,
+            ``recovery_tolerance`` — |theta_a|, |theta_a_dot| at the end, in
+            every plane, for ``"recovered"`` — and ``log_period``).
         handles: reuse a built :func:`MakeSteppingDiagram` (its push, planes and
-            design then apply; ``push``/``planes`` arguments are ignored).
-        recovery_tolerance: (|theta_a|, |theta_a_dot|) at the end, in every
-            plane, for ``"recovered"``.
+            design then apply).
     """
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    if not (0.0 < accuracy < 1.0):
-        raise ParameterError("accuracy", accuracy, "0 < value < 1")
+    scenario = Scenario() if scenario is None else scenario
+    duration = scenario.duration if duration is None else duration
+    check_field("duration", duration, lambda v: 0.0 < v < math.inf, "a finite value > 0 [s]")
+    scenario.validate()
+    check_pushes_within(scenario.push_list() if push is None else [push], duration)
     if handles is None:
         handles = MakeSteppingDiagram(
-            params,
-            planes=planes,
-            push=push,
-            push_direction=push_direction,
-            design=design,
-            capture_regions=capture_regions,
-            dcm_omega_model=dcm_omega_model,
-            dcm_angle=dcm_angle,
-            lateral_swing_side=lateral_swing_side,
-            log_period=log_period,
+            params, scenario, design=design, push=push, capture_regions=capture_regions
         )
     planes = handles.planes
     if initial_state is None:
-        x0s = {p: np.zeros(4) for p in planes}
+        x0s = {p: x for p, x in scenario.initial_states().items() if p in planes}
+        x0s.update({p: np.zeros(4) for p in planes if p not in x0s})
     elif isinstance(initial_state, dict):
         unknown = set(initial_state) - set(planes)
         if unknown:
             raise ParameterError("initial_state", sorted(unknown), f"planes among {planes}")
         x0s = {
-            p: _as_state(initial_state.get(p, np.zeros(4)), f"initial_state[{p}]") for p in planes
+            p: as_state(initial_state.get(p, np.zeros(4)), f"initial_state[{p}]") for p in planes
         }
     else:
-        x0s = {planes[0]: _as_state(initial_state, "initial_state")}
+        x0s = {planes[0]: as_state(initial_state, "initial_state")}
         x0s.update({p: np.zeros(4) for p in planes[1:]})
     for p, x in x0s.items():
         if abs(x[0]) >= handles.plane_params[p].fall_angle:
@@ -431,7 +400,7 @@ def simulate_push_recovery(
             )
     sim = Simulator(handles.diagram)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
+    ctx.SetAccuracy(scenario.accuracy)
     for p, x in x0s.items():
         handles.set_initial_state(ctx, p, x)
     status = sim.AdvanceTo(duration)
@@ -445,14 +414,10 @@ def simulate_push_recovery(
         p: handles.plants[p].GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
         for p in planes
     }
-    settled = all(
-        abs(x[0]) <= recovery_tolerance[0] and abs(x[2]) <= recovery_tolerance[1]
-        for x in finals.values()
-    )
-    verdict = "fell" if fell else ("recovered" if settled else "balancing")
+    outcome = verdict(fell, finals.values(), scenario.recovery_tolerance)
     code = classify_recovery(fell, len(steps), adj_state.saturated_ticks)
     return PushRecoveryResult(
-        verdict=verdict,
+        verdict=outcome,
         map_class=class_name(code),
         steps=steps,
         message=status.message() if fell else "",

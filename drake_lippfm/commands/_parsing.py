@@ -23,7 +23,7 @@ def parse_floats(
 
 def parse_push(text: str, flag: str = "--push", default_start: float = 0.0):
     """``FORCE,DURATION[,START]`` → :class:`~drake_lippfm.push.Push`."""
-    from drake_lippfm.systems.push import Push
+    from drake_lippfm.model.scenario import Push
 
     v = parse_floats(text, flag, (2, 3), "FORCE,DURATION[,START] in N, s, s")
     return Push(v[0], v[1], v[2] if len(v) == 3 else default_start)

@@ -43,8 +43,9 @@ def register(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from drake_lippfm.analysis.robustness import RobustnessOptions, run_robustness
+    from drake_lippfm.analysis.robustness import run_robustness
     from drake_lippfm.model.params import load_params
+    from drake_lippfm.model.scenario import RobustnessOptions
     from drake_lippfm.plotting.robustness import plot_robustness
 
     params = load_params(args.params)

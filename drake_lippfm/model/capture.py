@@ -16,7 +16,7 @@ L/(mu g) = 1/Fz). Every bound here is on the DCM with **this** omega and lever,
 .. math::  \zeta = x + \dot x/\omega_a = L\,(\theta_a + \dot\theta_a/\omega_a),
 
 (:func:`capture_omega`, :func:`capture_dcm`). It equals the estimator's
-``DcmEstimator(params, lever="com", omega_model="rigid", linear=True)``. Other
+``DcmEstimator(params, DcmOptions(omega_model="rigid", angle="leg", linear=True))``. Other
 omegas do not give an exact interval: the paper's LIPM omega sqrt(g/L) and the
 pendulum's own sqrt(mu g/gamma) (the unstable eigenvalue with a *free* hip) are
 both larger than omega_a, so a bound "zeta <= toe" on their DCM over-estimates

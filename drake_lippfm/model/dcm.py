@@ -1,7 +1,5 @@
 """The DCM of the LIPPFM (paper Eq. 3–4) as pure functions of the state and actuation."""
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 
 from drake_lippfm.exceptions import ParameterError
@@ -34,7 +32,7 @@ OMEGA_MODELS = ("lipm", "pendulum", "rigid")
 DCM_ANGLES = ("leg", "momentum")
 
 
-@dataclass(frozen=True)
+@dataclass
 class DcmOptions:
     """How a DCM is formed: one value that every estimator, diagram and sweep takes.
 
@@ -58,6 +56,10 @@ class DcmOptions:
     linear: bool = False
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> "DcmOptions":
+        """Raise :class:`ParameterError` for an unknown choice; return self."""
         for name, value, allowed in (
             ("dcm.lever", self.lever, DCM_LEVERS),
             ("dcm.omega_model", self.omega_model, OMEGA_MODELS),
@@ -67,9 +69,10 @@ class DcmOptions:
                 raise ParameterError(name, value, f"one of {list(allowed)}")
         if not isinstance(self.linear, bool):
             raise ParameterError("dcm.linear", self.linear, "true or false")
+        return self
 
     @classmethod
-    def paper(cls) -> DcmOptions:
+    def paper(cls) -> "DcmOptions":
         """The paper's Eq. 3–5: lever H, omega² = g/H, the leg angle, small angles."""
         return cls(lever="flywheel", omega_model="lipm", angle="leg", linear=True)
 

@@ -20,7 +20,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
@@ -31,7 +33,6 @@ from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.push import Push
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -43,6 +44,10 @@ __all__ = [
     "run_multibody_balance",
     "simulate_multibody_balance",
 ]
+
+#: The DCM of the multibody diagram's estimator and step sequencer: the leg
+#: angle and the paper's omega² = g/z_c with the two-mass COM lever.
+MULTIBODY_DCM = DcmOptions(lever="com", omega_model="lipm", angle="leg")
 
 #: Who decides the steps (see :func:`MakeMultibodyBalanceDiagram`).
 STEP_DECIDERS = ("sequencer", "adjuster")
@@ -171,7 +176,7 @@ def MakeMultibodyBalanceDiagram(
         state=est.GetOutputPort("state"),
         actuation=act.GetInputPort("actuation"),
     )
-    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, hip_stop=False))
+    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, MULTIBODY_DCM, hip_stop=False))
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):
         b.Connect(x_port, sys.GetInputPort("multibody_state"))
@@ -209,7 +214,6 @@ def MakeMultibodyBalanceDiagram(
         loggers[name] = sink
     visualizer = None
     if meshcat is not None:
-
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)
     diagram = None
     if own:

@@ -10,8 +10,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.biped import BipedPlant
-from drake_lippfm.systems.push import Push
 
 __all__ = ["TorsoPush"]
 

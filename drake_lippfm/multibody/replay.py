@@ -17,13 +17,13 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.multibody.diagram import (
     MakeMultibodyBalanceDiagram,
     MultibodyBalanceResult,
     run_multibody_balance,
 )
-from drake_lippfm.systems.push import Push
 
 __all__ = [
     "Replay",

@@ -26,7 +26,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.dcm import DCM_ANGLES, OMEGA_MODELS, dcm_lever, dcm_position
+from drake_lippfm.model.dcm import DcmOptions, dcm_position
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.params import RobotParams
 
@@ -51,7 +51,7 @@ class DcmEdgeAnkle(LeafSystem):
     BalanceController's saturated [tau_a, tau_w] [N·m]. Output ``actuation``
     is [dcm_edge_ankle_torque(tau_a, zeta), tau_w]: the hip torque passes
     through. zeta is the DCM of a :class:`~drake_lippfm.dcm.DcmEstimator`
-    with the same ``lever``, ``omega_model`` and ``angle``
+    with the same :class:`~drake_lippfm.model.dcm.DcmOptions`
     (:func:`~drake_lippfm.dcm.dcm_position`, no vertical COM acceleration):
     it depends on the state only, so the rule adds no algebraic loop and the
     DcmEstimator may read its output. The robot's constants are a numeric
@@ -59,24 +59,14 @@ class DcmEdgeAnkle(LeafSystem):
     edges and the torque limits are those of ``params``.
     """
 
-    def __init__(
-        self,
-        params: RobotParams,
-        *,
-        lever: str = "com",
-        omega_model: str = "rigid",
-        angle: str = "momentum",
-    ):
+    def __init__(self, params: RobotParams, options: DcmOptions | None = None):
         LeafSystem.__init__(self)
         params.validate()
-
-        if omega_model not in OMEGA_MODELS:
-            raise ParameterError("omega_model", omega_model, f"one of {list(OMEGA_MODELS)}")
-        if angle not in DCM_ANGLES:
-            raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
+        options = DcmOptions() if options is None else options
+        if not isinstance(options, DcmOptions):
+            raise ParameterError("options", options, "a DcmOptions value")
         c = dynamics.constants_from_params(params)
-        dcm_lever(c, lever)  # validates the name
-        self._lever, self._omega_model, self._angle = lever, omega_model, angle
+        self._options = options
         self._toe, self._heel = params.foot.toe, params.foot.heel
         self._limits = tuple(float(v) for v in params.tau_a_limits)
         self._parameter_index = self.DeclareNumericParameter(BasicVector(c.to_vector()))
@@ -84,15 +74,19 @@ class DcmEdgeAnkle(LeafSystem):
         self._actuation = self.DeclareVectorInputPort("actuation", 2)
         self.DeclareVectorOutputPort("actuation", 2, self._calc)
 
+    @property
+    def options(self) -> DcmOptions:
+        """How the rule forms the DCM (as the diagram's DcmEstimator)."""
+        return self._options
+
     def GetConstants(self, context) -> dynamics.LippfmConstants:
         v = context.get_numeric_parameter(self._parameter_index).CopyToVector()
         return dynamics.LippfmConstants.from_vector(v)
 
     def dcm(self, c: dynamics.LippfmConstants, x):
         """zeta [m] for constants ``c`` and state ``x`` (floats or arrays)."""
-        lever = dcm_lever(c, self._lever)
-        omega = dynamics.natural_frequency(c, lever, 0.0, self._omega_model)
-        return dcm_position(c, x, lever=lever, omega=omega, angle=self._angle)
+        o = self._options
+        return dcm_position(c, x, lever=o.lever_value(c), omega=o.omega(c), angle=o.angle)
 
     def command(self, c: dynamics.LippfmConstants, x, u):
         """[tau_a, tau_w] out for state ``x`` and controller actuation ``u``
