@@ -11,6 +11,8 @@ import argparse
 import importlib
 import sys
 
+from drake_lippfm.commands._scenario import apply_scenario_defaults
+
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: Subcommand modules under ``drake_lippfm.commands``, in ``--help`` order.
@@ -34,11 +36,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
         importlib.import_module(f"drake_lippfm.commands.{name}").register(sub)
+    parser.subcommands = sub
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        apply_scenario_defaults(parser, parser.subcommands, argv)
+    except ValueError as e:  # a bad scenario file
+        print(f"drake-lippfm: error: {e}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

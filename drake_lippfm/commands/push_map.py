@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from drake_lippfm.commands._parsing import parse_floats
+from drake_lippfm.commands._scenario import add_scenario_argument
 
 __all__ = ["register", "run"]
 
@@ -59,6 +60,7 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--out", default="out/push_map", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
+
+from drake_lippfm.commands._scenario import add_scenario_argument
 
 __all__ = ["register", "run"]
 
@@ -37,6 +40,7 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--out", default="out/robustness", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 
@@ -49,9 +53,9 @@ def run(args) -> int:
     from drake_lippfm.plotting.robustness import plot_robustness
 
     params = load_params(args.params)
-    opts = RobustnessOptions()
+    opts = getattr(args, "robustness_options", None) or RobustnessOptions()
     if args.push_range is not None:
-        opts = RobustnessOptions(push_range=args.push_range)
+        opts = dataclasses.replace(opts, push_range=args.push_range)
     with tqdm(total=args.samples, desc="robustness", unit="push", disable=args.json) as bar:
         result = run_robustness(
             params,

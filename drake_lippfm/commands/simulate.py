@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from drake_lippfm.commands._parsing import parse_floats, parse_push
+from drake_lippfm.commands._scenario import add_scenario_argument
 
 __all__ = ["register", "run"]
 
@@ -35,6 +36,7 @@ def register(sub) -> None:
     )
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 
@@ -48,7 +50,10 @@ def run(args) -> int:
         args.initial_state, "--initial-state", (2, 4), "THETA_A,THETA_A_DOT (or 4 values)"
     )
     push = parse_push(args.push) if args.push else None
-    result = simulate_balance(params, x0, args.duration, design=args.design, push=push)
+    scenario = getattr(args, "scenario_value", None)
+    result = simulate_balance(
+        params, x0, args.duration, design=args.design, push=push, scenario=scenario
+    )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fig_path = out / "balance.png"

@@ -112,11 +112,14 @@ def push_trajectory(pushes, size: int = 1, direction=None) -> PiecewisePolynomia
     else:
         d[:] = np.asarray(direction, dtype=float)
     pushes = list(pushes)
-    times = sorted({0.0} | {p.start for p in pushes} | {p.end for p in pushes})
+    times = []
+    for t in sorted({0.0} | {p.start for p in pushes} | {p.end for p in pushes}):
+        if not times or t - times[-1] > 1e-12:  # 0.1 + 0.05 and 0.15 are one break
+            times.append(t)
     breaks = times + [times[-1] + 1.0]
     values = np.zeros((size, len(breaks)))
     for i, t in enumerate(breaks):
-        f = sum(p.force for p in pushes if p.start <= t < p.end)
+        f = sum(p.force for p in pushes if p.start - 1e-12 <= t < p.end - 1e-12)
         values[:, i] = f * d
     return PiecewisePolynomial.ZeroOrderHold(breaks, values)
 
