@@ -1,4 +1,4 @@
-"""How much of the capture limit the balance controllers reach (issue 3, part 7).
+"""How much of the capture limit the balance controllers reach.
 
 Prints, for each robot:
 
@@ -8,10 +8,10 @@ Prints, for each robot:
    design vs the LP with theta_w = 0) and ankle + hip (the YAML's
    ``four_state`` design vs the LP with the hip), forward and backward, with
    the hip's overshoot past its stop;
-2. with one step (needs ``drake_lippfm.push_recovery`` from the stepping work):
+2. with one step (needs ``drake_lippfm.builders.stepping`` from the stepping work):
    the largest rectangular push recovered with at most one step against the
    push that Koolen's 1-step bound plus the flywheel margin allows
-   (:func:`~drake_lippfm.analysis.capture.push_capture_force`), and, as a
+   (:func:`~drake_lippfm.model.capture.push_capture_force`), and, as a
    diagnostic, against the same bound with the swing lasting from the push's
    start to the measured touchdown t_td (the "delay-adjusted" bound:
    ``n_step_dcm_bound(params, 1, t_td, ...)``; t_td = lift-off + swing_time
@@ -109,7 +109,7 @@ def omega_comparison(params):
 
 def _push_recovery_module():
     try:
-        return importlib.import_module("drake_lippfm.push_recovery")
+        return importlib.import_module("drake_lippfm.builders.stepping")
     except ImportError:
         return None
 
@@ -298,7 +298,7 @@ def main(argv=None):
         print(f"{robot:<20}" + "".join(f"{k}={v:.4f}  " for k, v in d.items()))
     print("\nLargest push recovered with <= 1 step vs Koolen's 1-step bound + hip margin")
     if report["one_step"] is None:
-        print("  (not measured: drake_lippfm.push_recovery / params.stepping not in this tree)")
+        print("  (not measured: drake_lippfm.builders.stepping / params.stepping not in this tree)")
     else:
         print(
             f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'edge':>5}{'T [s]':>6}"

@@ -1,7 +1,7 @@
 """Monte-Carlo robustness on the default robot (±20 % errors, noise, 10 ms delay,
 torque limits 10 % low): survival in the nominal 0-step region, reproducibility
 of a seed, serial vs process-pool time, and a table of scenarios side by side
-(the issue's target scenario is ±20 % errors with the 10 ms delay). Writes
+(the target scenario is ±20 % errors with the 10 ms delay). Writes
 docs/figures/robustness.png.
 
 Run: PYTHONPATH=. python benchmarks/robustness.py [--samples N]

@@ -35,7 +35,7 @@ def write(tmp_path, text, name="robot.yaml"):
 
 
 def test_default_robot_values_and_derived_quantities():
-    """The shipped default robot has the issue's values; gamma, mu and the
+    """The shipped default robot has the documented values; gamma, mu and the
     ankle-torque limits follow from them by hand arithmetic."""
     p = load_params("default")
     assert (p.m, p.h, p.Ip, p.M, p.H, p.Iw, p.g) == (20.0, 0.45, 5.0, 50.0, 0.95, 8.0, 9.81)

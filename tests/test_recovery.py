@@ -1,5 +1,5 @@
 """The hip-locked (ankle-strategy) LQR design and how much of the numerical capture
-limit the tuned balance controllers recover without stepping (issue 3, part 7)."""
+limit the tuned balance controllers recover without stepping."""
 
 import numpy as np
 import pytest

@@ -73,7 +73,7 @@ def numerical_capture_limit(
     Decision variables: the initial rate v, states x_0..x_N and zero-order-hold
     inputs u_0..u_N on t_k = k·dt (N = horizon/dt), with x_{k+1} = A_d x_k + B_d u_k
     the exact discretisation (Drake ``DiscreteTimeApproximation``) of
-    :func:`~drake_lippfm.dynamics.linearized_matrices`. Constraints at every sample:
+    :func:`~drake_lippfm.model.dynamics.linearized_matrices`. Constraints at every sample:
     tau_a ∈ ``params.tau_a_limits`` (CoP on the foot), |tau_w| <= hip.torque_limit,
     |theta_a| <= fall_angle; ``"ankle"``: theta_w ≡ 0 (tau_w is then the affine
     holding torque, bounded at both ends of each interval); ``"hip"``:

@@ -56,7 +56,7 @@ def drake_push_recovery(
     progress=None,
 ) -> np.ndarray:
     """The same cases as :func:`fast_push_recovery`, each simulated with Drake's
-    Simulator (:func:`~drake_lippfm.push_recovery.simulate_push_recovery`);
+    Simulator (:func:`~drake_lippfm.builders.stepping.simulate_push_recovery`);
     returns the class codes."""
     cases = case_array(initial_states, push_force, push_duration, push_start)
     fn = functools.partial(

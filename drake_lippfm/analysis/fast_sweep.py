@@ -102,8 +102,9 @@ class _FastModel:
         )
 
     def actuation(self, x):
-        """(u, u*) of the BalanceController: u* = :func:`~drake_lippfm.control.unsaturated_command`
-        (-K x, plus the short-side term if any), u = clip(u*, limits)."""
+        """(u, u*) of the BalanceController: u* =
+        :func:`~drake_lippfm.model.control_law.unsaturated_command` (-K x, plus the
+        short-side term if any), u = clip(u*, limits)."""
         ua, uw = unsaturated_command(self.lqr, x)
         return (
             (np.clip(ua, self.u_lo[0], self.u_hi[0]), np.clip(uw, self.u_lo[1], self.u_hi[1])),
@@ -113,9 +114,9 @@ class _FastModel:
     def applied(self, x):
         """The torques the plant gets: the BalanceController's saturated u, then
         (``stepping.dcm_edge_ankle``) the DCM-edge ankle rule of
-        :class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`: the same
-        :func:`~drake_lippfm.dcm_edge.dcm_edge_ankle_torque` on the same
-        state-only DCM (:func:`~drake_lippfm.dcm.dcm_position`)."""
+        :class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`: the same
+        :func:`~drake_lippfm.model.dcm_edge.dcm_edge_ankle_torque` on the same
+        state-only DCM (:func:`~drake_lippfm.model.dcm.dcm_position`)."""
         u, _ = self.actuation(x)
         if not self.dcm_edge_ankle:
             return u
@@ -341,7 +342,7 @@ def fast_push_recovery(
             push [N], [s], [s] at ``params.push_height``.
         duration: simulated time per case [s].
         capture: (lo, hi) DCM region of the ``"capture"`` trigger (default
-            :func:`~drake_lippfm.stepping.capture_region`).
+            :func:`~drake_lippfm.model.step_law.capture_region`).
         dcm_omega_model, dcm_angle: the DcmEstimator's omega and angle (as in
             the stepping diagram).
         substeps: RK4 steps per adjuster update period (default: the fewest

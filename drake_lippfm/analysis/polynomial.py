@@ -1,7 +1,7 @@
-"""Symbolic and polynomial forms of the LIPPFM closed loop, from :mod:`drake_lippfm.dynamics`.
+"""Symbolic and polynomial forms of the LIPPFM closed loop, from :mod:`drake_lippfm.model.dynamics`.
 
 The equations are not written again here: :func:`symbolic_dynamics` calls
-:func:`drake_lippfm.dynamics.time_derivatives` on Drake symbolic ``Expression``
+:func:`drake_lippfm.model.dynamics.time_derivatives` on Drake symbolic ``Expression``
 objects (``hip_stop=False``) and then rewrites every ``sin(theta_a)`` and
 ``cos(theta_a)`` node of the expression tree into a placeholder variable
 (``Expression.Unapply``), so the vector field becomes a polynomial in

@@ -9,13 +9,14 @@ pushes (force x duration at ``params.push_height``) from upright rest — as
 * ``fell`` (code -1).
 
 :func:`fast_push_recovery` simulates thousands of cases at once on numpy arrays.
-It is the stepping diagram of :func:`~drake_lippfm.push_recovery.MakeSteppingDiagram`
+It is the stepping diagram of :func:`~drake_lippfm.builders.stepping.MakeSteppingDiagram`
 (sagittal plane) written as array code with *the same functions*: the
-equations from :mod:`drake_lippfm.dynamics` (accelerations, dcm, dcm_rate,
-switch_support), the LQR gain of :func:`~drake_lippfm.control.design_balance_controller`
+equations from :mod:`drake_lippfm.model.dynamics` (accelerations, dcm, dcm_rate,
+switch_support), the LQR gain of :func:`~drake_lippfm.systems.controller.design_balance_controller`
 with the same saturation limits, the DCM lever and omega of a
-:class:`~drake_lippfm.dcm.DcmEstimator`, and the adjuster's
-:func:`~drake_lippfm.stepping.landing_offset` / :func:`~drake_lippfm.stepping.adjuster_update`.
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`, and the adjuster's
+:func:`~drake_lippfm.model.step_law.landing_offset` /
+:func:`~drake_lippfm.model.step_law.adjuster_update`.
 It integrates with fixed-step RK4 whose steps divide the adjuster's update
 period, so the decision ticks fall on the same instants as in the Simulator;
 a push's end inside a step is applied as the exact impulse over that step.

@@ -2,7 +2,7 @@ r"""Reach certificates: plane boxes whose every trajectory provably enters a
 sound terminal region.
 
 A quadratic certificate ``E = {xᵀ P x <= rho}`` of the saturated loop
-(:func:`drake_lippfm.analysis.roa.certify_saturated_loop`) is invariant and
+(:func:`drake_lippfm.analysis.sos.certify_saturated_loop`) is invariant and
 inside the region of attraction, but any ellipse is a poor fit to the
 strip-shaped recoverable set (``benchmarks/roa_ellipse_bound.py``: at most
 ~42 %). This module certifies more: a box ``B`` of initial states in the
@@ -174,7 +174,7 @@ def closed_loop_jacobian(params: RobotParams, K, cos_theta_a, slopes) -> np.ndar
     ``slopes`` = (s_a, s_w), each 1 (linear) or 0 (saturated).
 
     J = A_0 + cos(theta_a) E_0 - B diag(s_a, s_w) K with (A_0 + E_0, B) the
-    linearisation about upright (:func:`drake_lippfm.dynamics.linearized_matrices`)
+    linearisation about upright (:func:`drake_lippfm.model.dynamics.linearized_matrices`)
     and E_0 its gravity column.
     """
     c = dynamics.constants_from_params(params)

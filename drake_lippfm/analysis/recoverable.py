@@ -119,7 +119,7 @@ def recoverable_grid(
     tolerance: float = 1e-2,
 ) -> np.ndarray:
     """Recovered map (len(theta_a), len(theta_a_dot)) in the plane theta_w =
-    theta_w_dot = 0, by vectorised RK4 on :func:`drake_lippfm.dynamics.time_derivatives`
+    theta_w_dot = 0, by vectorised RK4 on :func:`drake_lippfm.model.dynamics.time_derivatives`
     (numpy arrays; same plant equations, hip stop included when ``saturated``).
 
     A point is recovered if |theta_a| stays below the fall angle and the state

@@ -1,10 +1,10 @@
 """How far a balance controller recovers without stepping, by bisection on simulations.
 
 :func:`largest_recovered_theta_a_dot` finds the largest initial theta_a_dot from
-a given lean that :func:`drake_lippfm.diagrams.simulate_balance` (the nonlinear
+a given lean that :func:`drake_lippfm.builders.balance.simulate_balance` (the nonlinear
 plant, the LQR and its saturation, Drake's Simulator) brings back to upright
 rest, with the hip never past its stop by more than a tolerance. Compare it with
-:func:`drake_lippfm.analysis.capture.numerical_capture_limit`.
+:func:`drake_lippfm.analysis.capture_lp.numerical_capture_limit`.
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ plain statement of what it proves (:attr:`QuadraticCertificate.proven_for`):
 
 All four speak about the plain law ``u = sat(-K x)`` of the ``four_state``
 LQR: the controller's optional short-side term (``controller.Q_short_side``)
-is removed for the analysis (:meth:`~drake_lippfm.control.LqrDesign.without_short_side`),
+is removed for the analysis (:meth:`~drake_lippfm.model.control_law.LqrDesign.without_short_side`),
 in the certificates and in the Simulator loop that checks them alike.
 
 The alternation (bilinear SOS, Jarvis-Wloszek et al. 2003; Tedrake,

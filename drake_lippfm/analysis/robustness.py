@@ -23,16 +23,16 @@ if the ``FallDetector`` never fires within ``duration``.
 
 Whether a push lies in the **nominal 0-step region** is decided by simulating
 the nominal robot (no errors, noise or delay) with the same push and the
-same controller (:func:`drake_lippfm.diagrams.simulate_balance`): the
+same controller (:func:`drake_lippfm.builders.balance.simulate_balance`): the
 push is in the region if the nominal robot does not fall without stepping.
 
 With ``controller="stepping"`` each sample is instead the stepping diagram
-(:func:`drake_lippfm.push_recovery.MakeSteppingDiagram`: BalanceController,
+(:func:`drake_lippfm.builders.stepping.MakeSteppingDiagram`: BalanceController,
 DcmEstimator and SwingFootAdjuster on the nominal robot, the plant drawn as
 above, the same noise, delay and weaker actuators through its insertion
 points). A push is in the **nominal 1-step region** when the nominal robot with
 the stepping controller and no errors survives it with at most one step
-(:func:`drake_lippfm.push_recovery.simulate_push_recovery`) but not without a
+(:func:`drake_lippfm.builders.stepping.simulate_push_recovery`) but not without a
 step (``simulate_balance`` falls).
 
 Sample ``i`` uses ``RandomGenerator(seed_i)`` with ``seed_i`` from numpy's

@@ -1,11 +1,11 @@
 """Stepping diagrams and a one-call push-recovery simulation.
 
 :func:`MakeSteppingDiagram` composes, per plane (sagittal, and optionally
-lateral), the core :class:`~drake_lippfm.plant.LippfmPlant` (with its
-support-switch event enabled), :class:`~drake_lippfm.control.BalanceController`,
-:class:`~drake_lippfm.dcm.DcmEstimator` and
-:class:`~drake_lippfm.verdict.FallDetector`, and one
-:class:`~drake_lippfm.stepping.SwingFootAdjuster` shared by the planes (a step
+lateral), the core :class:`~drake_lippfm.systems.plant.LippfmPlant` (with its
+support-switch event enabled), :class:`~drake_lippfm.systems.controller.BalanceController`,
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` and
+:class:`~drake_lippfm.systems.fall_detector.FallDetector`, and one
+:class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster` shared by the planes (a step
 is one foot landing at (x, y)). :func:`simulate_push_recovery` runs it with
 Drake's Simulator and returns the verdict, the steps and the map class.
 """

@@ -22,7 +22,7 @@ def parse_floats(
 
 
 def parse_push(text: str, flag: str = "--push", default_start: float = 0.0):
-    """``FORCE,DURATION[,START]`` → :class:`~drake_lippfm.push.Push`."""
+    """``FORCE,DURATION[,START]`` → :class:`~drake_lippfm.systems.push.Push`."""
     from drake_lippfm.model.scenario import Push
 
     v = parse_floats(text, flag, (2, 3), "FORCE,DURATION[,START] in N, s, s")

@@ -63,7 +63,7 @@ Numerical limit
 :func:`numerical_capture_limit` poses "the largest initial theta_a_dot from
 which an admissible input brings the robot to rest" as a linear program with
 Drake's ``MathematicalProgram`` on the zero-order-hold discretisation
-(Drake's ``DiscreteTimeApproximation``) of :func:`~drake_lippfm.dynamics.linearized_matrices`.
+(Drake's ``DiscreteTimeApproximation``) of :func:`~drake_lippfm.model.dynamics.linearized_matrices`.
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def hip_coupling(params: RobotParams) -> float:
 def capture_dcm(params: RobotParams, theta_a, theta_a_dot, theta_w=0.0, theta_w_dot=0.0):
     """zeta = L (Theta + Theta_dot/omega_a) [m], Theta = theta_a + Iw/(gamma+Iw)·theta_w.
 
-    For the hip at rest this is the linear DCM of :func:`drake_lippfm.dynamics.dcm`
+    For the hip at rest this is the linear DCM of :func:`drake_lippfm.model.dynamics.dcm`
     with lever L = mu/(m+M) and omega = :func:`capture_omega`. Works on arrays.
     """
     cw = params.Iw / (params.gamma + params.Iw)

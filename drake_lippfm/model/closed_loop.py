@@ -13,7 +13,7 @@ __all__ = [
 
 def closed_loop_rhs(params: RobotParams, K, *, limits=None, hip_stop: bool = False):
     """f(x) = ẋ of the loop u = clip(-K x, limits) on numpy arrays x (4, N)
-    (:func:`drake_lippfm.dynamics.time_derivatives`); ``limits`` (lo, hi)
+    (:func:`drake_lippfm.model.dynamics.time_derivatives`); ``limits`` (lo, hi)
     defaults to ``params.actuation_limits``."""
     c = dynamics.constants_from_params(params)
     lo, hi = params.actuation_limits if limits is None else limits

@@ -21,7 +21,7 @@ __all__ = [
 DCM_LEVERS = ("com", "flywheel")
 
 
-#: How omega is computed (see :func:`drake_lippfm.dynamics.natural_frequency`).
+#: How omega is computed (see :func:`drake_lippfm.model.dynamics.natural_frequency`).
 OMEGA_MODELS = ("lipm", "pendulum", "rigid")
 
 
@@ -107,7 +107,7 @@ def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, a
     """zeta [m] of :func:`estimate_dcm` (it depends on the state only, not on
     the actuation), for any scalar type or numpy arrays. ``lever`` [m] and
     ``omega`` [rad/s] are values (e.g. :func:`dcm_lever`,
-    :func:`~drake_lippfm.dynamics.natural_frequency`)."""
+    :func:`~drake_lippfm.model.dynamics.natural_frequency`)."""
     th, thd = _lever_angle(c, x, angle)
     return dynamics.dcm(lever, omega, th, thd, linear=linear)
 

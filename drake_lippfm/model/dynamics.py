@@ -172,7 +172,7 @@ class LippfmConstants(NamedTuple):
 
 
 def constants_from_params(params) -> LippfmConstants:
-    """Float constants from a :class:`~drake_lippfm.params.RobotParams`."""
+    """Float constants from a :class:`~drake_lippfm.model.params.RobotParams`."""
     return LippfmConstants(
         m=params.m,
         h=params.h,
@@ -311,7 +311,7 @@ def natural_frequency(c: LippfmConstants, lever, zdd=0.0, model: str = "lipm"):
     omega² = mu (g + Z̈c)/gamma (the two agree for a point-mass pendulum);
     ``model="rigid"`` is that eigenvalue with the hip held rigid,
     omega² = mu (g + Z̈c)/(gamma + Iw), the omega on which the capture bounds of
-    :mod:`drake_lippfm.analysis.capture` are exact.
+    :mod:`drake_lippfm.model.capture` are exact.
     """
     if model == "lipm":
         return _sqrt((c.g + zdd) / lever)

@@ -154,7 +154,7 @@ class ControllerParams:
             (the paper's reduced x = [theta_a, theta_a_dot, theta_w_dot]; the
             theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
             ankle strategy: the hip held rigid, see
-            :func:`drake_lippfm.control.design_balance_controller`).
+            :func:`drake_lippfm.systems.controller.design_balance_controller`).
         Q: 4×4 symmetric positive semi-definite state weight [1/unit²].
         R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²].
         Q_short_side: empty (default: one linear gain both ways), or a 4×4
@@ -162,7 +162,7 @@ class ControllerParams:
             both shipped robots). The ``four_state`` and ``three_state`` designs
             then add a piecewise-linear term that acts only while the DCM is on
             that side, the rank-one part of the LQR gain of these weights along
-            the DCM (see :func:`drake_lippfm.control.design_balance_controller`).
+            the DCM (see :func:`drake_lippfm.systems.controller.design_balance_controller`).
             Ignored by ``hip_locked`` and when toe = heel.
     """
 
@@ -180,7 +180,7 @@ class ControllerParams:
         return np.asarray(self.R, dtype=float)
 
 
-#: Step triggers of the :class:`~drake_lippfm.stepping.SwingFootAdjuster`.
+#: Step triggers of the :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`.
 STEP_TRIGGERS = ("saturation", "capture")
 
 
@@ -234,7 +234,7 @@ class SteppingParams:
             h = 0. False: a swing lands ``swing_time`` after lift-off. No
             effect with ``capture_horizon`` = 0 or the ``"saturation"`` trigger.
         dcm_edge_ankle: the DCM-edge ankle rule in the stepping diagram
-            (:class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`): while the
+            (:class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`): while the
             estimated DCM is past the toe (heel), the ankle torque is set to
             its toe (heel) limit, i.e. the CoP goes to the edge nearest the
             DCM, overriding the LQR's saturated ankle torque (capture-point

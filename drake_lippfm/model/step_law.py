@@ -20,7 +20,7 @@ the plant's "toe" and its outer edge the "heel" (:func:`lateral_params`), and a
 lateral step always lands at an offset in [min_step_width, max_step_width]
 (never through the stance leg). After every lateral step the stance foot
 changes side and the lateral state is mirrored
-(:func:`~drake_lippfm.dynamics.switch_support` with ``mirror``). The adjuster's
+(:func:`~drake_lippfm.model.dynamics.switch_support` with ``mirror``). The adjuster's
 ``stance_sign`` output is +1 in the sagittal plane and ±1 (world +y = sign ·
 stance-frame +x) in the lateral one.
 """
@@ -92,9 +92,9 @@ def capture_region(params: RobotParams, region: str | None = None) -> tuple[floa
     """The 0-step capture region of the DCM from the stance ankle [m].
 
     ``region`` (default ``params.stepping.capture_region``): ``"ankle"`` is
-    :func:`drake_lippfm.analysis.capture.ankle_dcm_bounds`; ``"flywheel"``
+    :func:`drake_lippfm.model.capture.ankle_dcm_bounds`; ``"flywheel"``
     widens it on both sides by
-    :func:`drake_lippfm.analysis.capture.flywheel_dcm_margin` (the one
+    :func:`drake_lippfm.model.capture.flywheel_dcm_margin` (the one
     definition of each bound). The bounds are on the rigid-hip DCM, which the
     stepping diagram's DcmEstimator outputs (``omega_model="rigid"``).
     """

@@ -52,12 +52,12 @@ class LippfmActuationAdapter(LeafSystem):
     the pendulum); the hip applies -(tau_w + tau_stop) - u_swing_hip so that
     the net torque of both hips on the torso is exactly the LIPPFM's tau_w on
     the flywheel plus the LIPPFM's compliant hip stop tau_stop
-    (:func:`drake_lippfm.dynamics.hip_stop_torque` with the robot's
+    (:func:`drake_lippfm.model.dynamics.hip_stop_torque` with the robot's
     ``hip.angle_limit``, ``stop_stiffness`` and ``stop_damping``) on the
     torso's angle relative to the stance leg, -q_hip, clipped to
     ``hip.torque_limit`` (a stiffer stop kicked the new stance leg when a
     step landed with the torso pitched past it); its constants are a numeric parameter of the
-    context (:data:`~drake_lippfm.dynamics.PARAMETER_NAMES`). (The URDF hip
+    context (:data:`~drake_lippfm.model.dynamics.PARAMETER_NAMES`). (The URDF hip
     joints have a wider range, which the swing leg needs; without the stop the
     LQR, designed for a robot that has one, pitches the torso past 1 rad in a
     large push.)

@@ -3,7 +3,7 @@
 All of them have defaults; a YAML file with any subset of the keys can be read
 with :func:`load_biped_config` (Drake's ``yaml_load_typed``, unknown keys are
 rejected). The LIPPFM parameters of the robot stay in ``models/*.yaml``
-(:class:`~drake_lippfm.params.RobotParams`); this file only says how the
+(:class:`~drake_lippfm.model.params.RobotParams`); this file only says how the
 multibody robot is simulated and how its legs are driven.
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field

@@ -1,9 +1,9 @@
 """The balance diagram with the multibody biped in place of the LIPPFM plant.
 
 The controller systems are the LIPPFM diagram's own classes —
-:class:`~drake_lippfm.control.BalanceController` (with the ankle-torque limit
+:class:`~drake_lippfm.systems.controller.BalanceController` (with the ankle-torque limit
 scaled by ``BipedConfig.ankle_torque_margin``) and
-:class:`~drake_lippfm.dcm.DcmEstimator` (``hip_stop=False``) — fed by
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` (``hip_stop=False``) — fed by
 :class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`.
 """
 
@@ -77,8 +77,8 @@ class MultibodyBalanceDiagram:
         diagram: the Diagram (None when built into a caller's builder).
         biped: :class:`~drake_lippfm.multibody.biped.BipedPlant` (plant,
             scene_graph, leg indices).
-        controller: the :class:`~drake_lippfm.control.BalanceController`.
-        dcm_estimator: the :class:`~drake_lippfm.dcm.DcmEstimator`.
+        controller: the :class:`~drake_lippfm.systems.controller.BalanceController`.
+        dcm_estimator: the :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`.
         state_estimator, actuation_adapter, step_sequencer, push,
         fall_detector: the multibody-side systems.
         loggers: VectorLogSinks by name (see ``_LOGGED``).
@@ -127,7 +127,7 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    The same arguments as :func:`drake_lippfm.diagrams.MakeBalanceDiagram`
+    The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
     the multibody robot is simulated. ``meshcat`` (a ``Meshcat``) adds a
@@ -136,7 +136,7 @@ def MakeMultibodyBalanceDiagram(
 
     ``step_decider`` says who decides when and where to step:
     ``"adjuster"`` (default: the LIPPFM stepping diagram's very own
-    ``SwingFootAdjuster`` from :mod:`drake_lippfm.stepping`, with
+    ``SwingFootAdjuster`` from :mod:`drake_lippfm.model.step_law`, with
     ``params.stepping``, its decisions every ``config.sequencer_period`` and its
     capture region the multibody foot's trigger interval; the sequencer then
     only executes the step) or ``"sequencer"`` (the :class:`StepSequencer`'s

@@ -26,11 +26,11 @@ class TorsoPush(LeafSystem):
         - spatial_forces
         - external_force
 
-    The :class:`~drake_lippfm.push.Push` (force F [N], +x forward, for
+    The :class:`~drake_lippfm.systems.push.Push` (force F [N], +x forward, for
     ``duration`` [s] from ``start`` [s]; None: no push) acts
     at ``params.effective_push_height`` above the stance ankle of the upright
     robot (by default H, the torso COM = the LIPPFM's flywheel, where
-    :class:`~drake_lippfm.plant.LippfmPlant`'s ``external_force`` acts).
+    :class:`~drake_lippfm.systems.plant.LippfmPlant`'s ``external_force`` acts).
     The pulse [force, duration, start] is a numeric parameter of the context
     (:meth:`SetPush`), so one built diagram can be swept over pushes.
 

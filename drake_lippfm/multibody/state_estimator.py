@@ -33,7 +33,7 @@ class LippfmStateEstimator(LeafSystem):
 
     * ``theta_a = atan2(x_c - x_a, z_c - z_a)`` [rad] with (x_c, z_c) the
       whole-body COM and (x_a, z_a) the stance ankle axis (positive leans
-      forward, as in :mod:`drake_lippfm.dynamics`); ``theta_a_dot`` is its exact
+      forward, as in :mod:`drake_lippfm.model.dynamics`); ``theta_a_dot`` is its exact
       rate from the COM and ankle velocities.
     * ``theta_w = pitch_torso - theta_a`` [rad]: the torso's pitch relative to
       that pendulum line, so the flywheel's absolute angle theta_a + theta_w

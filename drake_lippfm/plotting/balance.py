@@ -13,7 +13,7 @@ __all__ = [
 
 
 def plot_balance_result(result, path: str | Path | None = None, title: str | None = None):
-    """Time series of a :class:`~drake_lippfm.diagrams.BalanceResult`.
+    """Time series of a :class:`~drake_lippfm.builders.balance.BalanceResult`.
 
     Panels: theta_a with the fall angle; theta_w with the hip stops; the DCM
     zeta with the foot's edges; tau_a and tau_w with their limits (applied and

@@ -183,7 +183,7 @@ def _with_short_side(params, lqr, design, plant):
 
     K_s is the same design's gain with Q_short_side; G = (K_s - K) c / (c·c) is
     the least-squares rank-one part of the difference along the capture-DCM row
-    c (:func:`drake_lippfm.analysis.capture.capture_dcm`), so on the short side
+    c (:func:`drake_lippfm.model.capture.capture_dcm`), so on the short side
     the gain is K + G c, the closest gain to K_s that differs from K only
     through the DCM (and so stays continuous where the DCM changes sign).
     """

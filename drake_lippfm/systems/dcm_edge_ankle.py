@@ -11,10 +11,10 @@ out of the capture region and a second step follows (docs/stepping.md).
 
 :func:`dcm_edge_ankle_torque` is the rule, a pure function on floats or numpy
 arrays; :class:`DcmEdgeAnkle` is the Drake system the stepping diagram
-(:func:`~drake_lippfm.push_recovery.MakeSteppingDiagram`) inserts between the
-:class:`~drake_lippfm.control.BalanceController` and the plant, and the fast
+(:func:`~drake_lippfm.builders.stepping.MakeSteppingDiagram`) inserts between the
+:class:`~drake_lippfm.systems.controller.BalanceController` and the plant, and the fast
 sweep (:mod:`drake_lippfm.analysis.push_map`) calls the same function. It is
-switched by ``stepping.dcm_edge_ankle`` (:class:`~drake_lippfm.params.SteppingParams`).
+switched by ``stepping.dcm_edge_ankle`` (:class:`~drake_lippfm.model.params.SteppingParams`).
 The balance controller itself (and so every balance-only result and the
 region-of-attraction certificates of the plain law sat(-K x)) is unchanged.
 """
@@ -50,9 +50,9 @@ class DcmEdgeAnkle(LeafSystem):
     theta_w, theta_a_dot, theta_w_dot] (stance frame), ``actuation`` the
     BalanceController's saturated [tau_a, tau_w] [N·m]. Output ``actuation``
     is [dcm_edge_ankle_torque(tau_a, zeta), tau_w]: the hip torque passes
-    through. zeta is the DCM of a :class:`~drake_lippfm.dcm.DcmEstimator`
+    through. zeta is the DCM of a :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`
     with the same :class:`~drake_lippfm.model.dcm.DcmOptions`
-    (:func:`~drake_lippfm.dcm.dcm_position`, no vertical COM acceleration):
+    (:func:`~drake_lippfm.model.dcm.dcm_position`, no vertical COM acceleration):
     it depends on the state only, so the rule adds no algebraic loop and the
     DcmEstimator may read its output. The robot's constants are a numeric
     parameter of the context (as in the plant and the estimator); the foot

@@ -13,7 +13,7 @@ Both helpers wire Drake primitives only:
       commanded ─ DiscreteTimeDelay ─ Saturation(true limits) ─ plant actuation
 
 They are shared by :mod:`drake_lippfm.analysis.robustness` (balance diagram)
-and :func:`drake_lippfm.push_recovery.MakeSteppingDiagram` (stepping diagram).
+and :func:`drake_lippfm.builders.stepping.MakeSteppingDiagram` (stepping diagram).
 """
 
 from __future__ import annotations

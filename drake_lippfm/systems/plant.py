@@ -42,7 +42,7 @@ def LippfmPlant_(T):
             - center_of_pressure
 
         State ``[theta_a, theta_w, theta_a_dot, theta_w_dot]`` [rad, rad/s]
-        (conventions in :mod:`drake_lippfm.dynamics`).
+        (conventions in :mod:`drake_lippfm.model.dynamics`).
 
         Ports:
             actuation: [tau_a, tau_w] [N·m].
@@ -57,7 +57,7 @@ def LippfmPlant_(T):
                 it on the foot).
 
         Physical constants are numeric parameters of the context (see
-        :data:`~drake_lippfm.dynamics.PARAMETER_NAMES`), so one built diagram
+        :data:`~drake_lippfm.model.dynamics.PARAMETER_NAMES`), so one built diagram
         can be swept over robots with :meth:`SetRobotParams`.
 
         Hip stop: past ``|theta_w| = hip.angle_limit`` a stiff Hunt–Crossley
@@ -72,8 +72,8 @@ def LippfmPlant_(T):
         offset 0). At an event time, if switch > 0.5, the state is
         re-expressed about the new ankle ``landing_offset`` [m] ahead
         (mirrored when mirror > 0.5) with
-        :func:`~drake_lippfm.dynamics.switch_support`. The
-        :class:`~drake_lippfm.stepping.SwingFootAdjuster` drives this port and
+        :func:`~drake_lippfm.model.dynamics.switch_support`. The
+        :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster` drives this port and
         shares the period, so both see the same context at a touchdown.
         Unconnected, ``touchdown`` never switches. Without ``touchdown_period``
         the plant is as before (no port, no event). The switch is numeric

@@ -66,7 +66,7 @@ class SwingFootAdjuster(LeafSystem):
     ``stance_position`` (k) world stance ankle [m]; ``stance_sign`` (k) world
     axis = sign · plant axis; ``steps_taken`` [count, time of last touchdown];
     ``<plane>_touchdown`` [switch, landing_offset, mirror] for the plane's
-    :class:`~drake_lippfm.plant.LippfmPlant` ``touchdown`` input.
+    :class:`~drake_lippfm.systems.plant.LippfmPlant` ``touchdown`` input.
 
     Decisions happen in a periodic unrestricted update every
     ``stepping.update_period`` (:func:`adjuster_update`); the plants get the
