@@ -9,12 +9,11 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.analysis.fast_sweep import case_array
-from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
-from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.builders.stepping import simulate_push_recovery
 from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.outcome import classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import classify_recovery
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push, Scenario
 
 __all__ = [
     "drake_push_recovery",
@@ -23,19 +22,17 @@ __all__ = [
 
 def _drake_cases(params, duration, design, capture, dcm, cases) -> list:
     out = []
+    scenario = Scenario(dcm=dcm)
     for row in np.asarray(cases, dtype=float):
         push = Push(row[4], row[6], row[5]) if row[4] != 0.0 and row[6] > 0.0 else None
-        handles = MakeSteppingDiagram(
+        r = simulate_push_recovery(
             params,
+            initial_state=row[:4],
+            duration=duration,
             push=push,
             design=design,
             capture_regions=None if capture is None else [capture],
-            dcm_lever=dcm.lever,
-            dcm_omega_model=dcm.omega_model,
-            dcm_angle=dcm.angle,
-        )
-        r = simulate_push_recovery(
-            params, initial_state=row[:4], duration=duration, handles=handles
+            scenario=scenario,
         )
         fell = r.fell
         code = classify_recovery(fell, len(r.steps), r.saturated_ticks)
@@ -60,14 +57,10 @@ def drake_push_recovery(
 ) -> np.ndarray:
     """The same cases as :func:`~drake_lippfm.analysis.fast_sweep.fast_push_recovery`,
     each simulated with Drake's Simulator on the stepping diagram
-    (:func:`~drake_lippfm.builders.stepping.MakeSteppingDiagram` with the same
-    design, capture region and DCM options ``dcm``, default ``DcmOptions()``);
+    (:func:`~drake_lippfm.builders.stepping.simulate_push_recovery` with the
+    same design, capture region and DCM options ``dcm``, default ``DcmOptions()``);
     returns the class codes."""
     dcm = DcmOptions() if dcm is None else dcm
-    if dcm.linear:
-        raise ParameterError(
-            "dcm.linear", dcm.linear, "False (the stepping diagram forms the nonlinear DCM)"
-        )
     cases = case_array(initial_states, push_force, push_duration, push_start)
     fn = functools.partial(_drake_cases, params, float(duration), design, capture, dcm)
     rows = map_chunks(fn, cases, executor=executor, max_workers=max_workers, progress=progress)

@@ -1,9 +1,9 @@
 """The balance diagram with the multibody biped in place of the LIPPFM plant.
 
 The controller systems are the LIPPFM diagram's own classes —
-:class:`~drake_lippfm.control.BalanceController` (with the ankle-torque limit
+:class:`~drake_lippfm.systems.controller.BalanceController` (with the ankle-torque limit
 scaled by ``BipedConfig.ankle_torque_margin``) and
-:class:`~drake_lippfm.dcm.DcmEstimator` (``hip_stop=False``) — fed by
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` (``hip_stop=False``) — fed by
 :class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`.
 """
 
@@ -20,7 +20,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
@@ -31,7 +33,6 @@ from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.push import Push
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -43,6 +44,10 @@ __all__ = [
     "run_multibody_balance",
     "simulate_multibody_balance",
 ]
+
+#: The DCM of the multibody diagram's estimator and step sequencer: the leg
+#: angle and the paper's omega² = g/z_c with the two-mass COM lever.
+MULTIBODY_DCM = DcmOptions(lever="com", omega_model="lipm", angle="leg")
 
 #: Who decides the steps (see :func:`MakeMultibodyBalanceDiagram`).
 STEP_DECIDERS = ("sequencer", "adjuster")
@@ -72,8 +77,8 @@ class MultibodyBalanceDiagram:
         diagram: the Diagram (None when built into a caller's builder).
         biped: :class:`~drake_lippfm.multibody.biped.BipedPlant` (plant,
             scene_graph, leg indices).
-        controller: the :class:`~drake_lippfm.control.BalanceController`.
-        dcm_estimator: the :class:`~drake_lippfm.dcm.DcmEstimator`.
+        controller: the :class:`~drake_lippfm.systems.controller.BalanceController`.
+        dcm_estimator: the :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`.
         state_estimator, actuation_adapter, step_sequencer, push,
         fall_detector: the multibody-side systems.
         loggers: VectorLogSinks by name (see ``_LOGGED``).
@@ -122,7 +127,7 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    The same arguments as :func:`drake_lippfm.diagrams.MakeBalanceDiagram`
+    The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
     the multibody robot is simulated. ``meshcat`` (a ``Meshcat``) adds a
@@ -131,7 +136,7 @@ def MakeMultibodyBalanceDiagram(
 
     ``step_decider`` says who decides when and where to step:
     ``"adjuster"`` (default: the LIPPFM stepping diagram's very own
-    ``SwingFootAdjuster`` from :mod:`drake_lippfm.stepping`, with
+    ``SwingFootAdjuster`` from :mod:`drake_lippfm.model.step_law`, with
     ``params.stepping``, its decisions every ``config.sequencer_period`` and its
     capture region the multibody foot's trigger interval; the sequencer then
     only executes the step) or ``"sequencer"`` (the :class:`StepSequencer`'s
@@ -171,7 +176,7 @@ def MakeMultibodyBalanceDiagram(
         state=est.GetOutputPort("state"),
         actuation=act.GetInputPort("actuation"),
     )
-    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, hip_stop=False))
+    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, MULTIBODY_DCM, hip_stop=False))
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):
         b.Connect(x_port, sys.GetInputPort("multibody_state"))
@@ -209,7 +214,6 @@ def MakeMultibodyBalanceDiagram(
         loggers[name] = sink
     visualizer = None
     if meshcat is not None:
-
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)
     diagram = None
     if own:
