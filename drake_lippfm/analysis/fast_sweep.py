@@ -16,8 +16,8 @@ from drake_lippfm.model.closed_loop import ClosedLoop, hip_speed_bound, stiffest
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
 from drake_lippfm.model.integrators import RK4_STABILITY_RADIUS, rk4_step, stable_step
-from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.outcome import class_name, classify_recovery
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.systems.controller import design_balance_controller
 
