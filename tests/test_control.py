@@ -210,3 +210,43 @@ def test_short_side_term_is_off_for_a_symmetric_foot(default_params):
     foot = type(default_params.foot)(0.15, 0.15, 0.05, 0.08)
     d = design_balance_controller(default_params.replace(foot=foot))
     assert d.short_side_gain is None
+
+
+@pytest.mark.parametrize("design", ["four_state", "three_state", "hip_locked"])
+def test_balance_controller_diagram_is_the_control_law(default_params, design):
+    """For every design, on 60 random states (seed 21, about half saturating)
+    with a desired state and feedforward, the BalanceController diagram's
+    ``actuation`` and ``unsaturated_actuation`` equal the ControlLaw it was
+    built from (u, u*) to 1e-9 N·m; both saturated and unsaturated cases
+    occur, and for ``hip_locked`` the saturation coupling changes u*."""
+    from drake_lippfm.model.control_law import ControlLaw
+    from drake_lippfm.model.step_law import is_saturated
+    from drake_lippfm.systems.controller import BalanceController
+
+    ctrl = BalanceController(default_params, design=design)
+    law = ControlLaw.from_design(ctrl.lqr_design, default_params.actuation_limits)
+    ctx = ctrl.CreateDefaultContext()
+    rng = np.random.default_rng(21)
+    errors = rng.normal(scale=[0.05, 0.1, 0.3, 1.0], size=(60, 4))
+    sat, coupled = set(), False
+    for e in errors:
+        xd = rng.normal(scale=0.01, size=4)
+        ff = rng.normal(scale=5.0, size=2)
+        ctrl.GetInputPort("state").FixValue(ctx, e + xd)
+        ctrl.GetInputPort("desired_state").FixValue(ctx, xd)
+        ctrl.GetInputPort("feedforward_actuation").FixValue(ctx, ff)
+        u, u_star = law(e, ff)
+        got_u = ctrl.GetOutputPort("actuation").Eval(ctx)
+        got_star = ctrl.GetOutputPort("unsaturated_actuation").Eval(ctx)
+        np.testing.assert_allclose(got_u, u, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got_star, u_star, rtol=1e-12, atol=1e-9)
+        sat.add(bool(is_saturated(u, u_star)))
+        coupled |= not np.allclose(u_star, law.feedback(e, ff))
+    assert sat == {True, False}
+    assert coupled == (design == "hip_locked")
+    # The same law on a stack of cases (the fast sweeps' form) gives the same values.
+    U, U_star = law(errors.T)
+    assert U.shape == U_star.shape == (2, 60)
+    for i in (0, 30, 59):
+        np.testing.assert_allclose(U[:, i], law(errors[i])[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(U_star[:, i], law(errors[i])[1], rtol=0, atol=1e-9)

@@ -2,6 +2,7 @@
 map classes respect the capture bounds, and the push-map command writes the
 grid and classes it computed."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,42 +11,189 @@ import pytest
 from drake_lippfm import ParameterError, load_params
 from drake_lippfm.analysis.drake_reference import drake_push_recovery
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.fast_sweep import fast_push_recovery
+from drake_lippfm.analysis.fast_sweep import (
+    ASSUMED_HIP_RATE,
+    fast_push_recovery,
+    stable_substeps,
+)
 from drake_lippfm.analysis.push_map import initial_state_map
 from drake_lippfm.model import capture as cap
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.plotting.push_map import plot_push_map
+from drake_lippfm.systems.controller import design_balance_controller
 
 
-@pytest.mark.parametrize("robot", ["default", "point_mass_flywheel"])
-def test_fast_sweep_agrees_with_simulator_initial_states(robot):
-    """On 24 random initial states (seed 3) the fast path and the Drake Simulator
-    give the same class for at least 23."""
-    p = load_params(robot)
-    rng = np.random.default_rng(3)
-    x0 = np.column_stack([rng.uniform(-0.4, 0.4, 24), rng.uniform(-2.5, 2.5, 24)])
-    fast = fast_push_recovery(p, x0, max_workers=1).codes
-    drake = drake_push_recovery(p, x0)
-    assert np.sum(fast == drake) >= 23, (fast, drake)
-    assert len(set(fast.tolist())) >= 3  # the sample spans several classes
+def _robot(p, design=None, trigger=None, **top):
+    """``p`` with another controller design, step trigger or top-level fields."""
+    ctl = p.controller if design is None else dataclasses.replace(p.controller, design=design)
+    st = p.stepping if trigger is None else dataclasses.replace(p.stepping, trigger=trigger)
+    return p.replace(controller=ctl, stepping=st, **top)
+
+
+def _agreement(p, n_states, n_pushes, seed, dcm=None, duration=3.0):
+    """(fast codes, Drake codes) on ``n_states`` random initial states (theta_a
+    within 0.8 fall_angle, theta_a_dot within 2.5 rad/s) and ``n_pushes`` random
+    pushes from rest (up to 1.2 (m + M) g, 0.05-0.4 s), seeded."""
+    rng = np.random.default_rng(seed)
+    a = 0.8 * p.fall_angle
+    x0 = np.column_stack([rng.uniform(-a, a, n_states), rng.uniform(-2.5, 2.5, n_states)])
+    force = rng.uniform(0.0, 1.2 * p.total_mass * p.g, n_pushes)
+    dur = rng.uniform(0.05, 0.4, n_pushes)
+    fast, drake = [], []
+    for cases, kw in (
+        (x0, {}),
+        (np.zeros((n_pushes, 4)), dict(push_force=force, push_duration=dur)),
+    ):
+        if len(cases):
+            fast.append(
+                fast_push_recovery(p, cases, dcm=dcm, duration=duration, max_workers=1, **kw).codes
+            )
+            drake.append(drake_push_recovery(p, cases, dcm=dcm, duration=duration, **kw))
+    return np.concatenate(fast), np.concatenate(drake)
 
 
 @pytest.mark.parametrize("trigger", ["capture", "saturation"])
-def test_fast_sweep_agrees_with_simulator_pushes(default_params, trigger):
-    """On 16 random pushes (seed 4) from rest the two paths agree on >= 15 classes,
-    with either step trigger."""
-    import dataclasses
+@pytest.mark.parametrize("design", ["four_state", "three_state", "hip_locked"])
+def test_fast_sweep_agrees_with_simulator(default_params, design, trigger):
+    """For every controller design and step trigger, the fast sweep and the
+    Drake Simulator give the same class on 4 random initial states and 3 random
+    pushes (seed 3; benchmarks/push_map.py --designs measures >= 99 % on large
+    samples)."""
+    fast, drake = _agreement(_robot(default_params, design, trigger), 4, 3, seed=3)
+    np.testing.assert_array_equal(fast, drake)
 
-    default_params = default_params.replace(
-        stepping=dataclasses.replace(default_params.stepping, trigger=trigger)
-    )
-    rng = np.random.default_rng(4)
-    n = 16
-    force = rng.uniform(0.0, 800.0, n)
-    dur = rng.uniform(0.05, 0.4, n)
-    kw = dict(push_force=force, push_duration=dur)
-    fast = fast_push_recovery(default_params, np.zeros((n, 4)), max_workers=1, **kw).codes
-    drake = drake_push_recovery(default_params, np.zeros((n, 4)), **kw)
-    assert np.sum(fast == drake) >= n - 1, (fast, drake)
+
+@pytest.mark.parametrize(
+    "dcm",
+    [
+        DcmOptions(angle="leg"),
+        DcmOptions(omega_model="lipm"),
+        DcmOptions(lever="flywheel"),
+        DcmOptions(linear=True),
+    ],
+    ids=["leg-angle", "lipm-omega", "flywheel-lever", "linear"],
+)
+def test_fast_sweep_agrees_with_simulator_dcm_options(default_params, dcm):
+    """With each non-default DCM option (estimator and edge rule alike), the
+    fast sweep and the Simulator agree on 3 random states and 2 pushes (seed 6)."""
+    fast, drake = _agreement(default_params, 3, 2, seed=6, dcm=dcm)
+    np.testing.assert_array_equal(fast, drake)
+
+
+def test_fast_sweep_agrees_with_simulator_point_mass_flywheel():
+    """The second shipped robot: the two paths agree on 5 random states and 2
+    pushes (seed 3), over several classes."""
+    fast, drake = _agreement(load_params("point_mass_flywheel"), 5, 2, seed=3)
+    np.testing.assert_array_equal(fast, drake)
+    assert len(set(drake.tolist())) >= 3
+
+
+def test_hip_locked_sweep_applies_the_saturation_coupling(default_params):
+    """The hip_locked design's saturation coupling (tau_w re-computed from the
+    clipped tau_a) is in the fast sweep: on three initial states where a sweep
+    without it said fell / step_4 / fell (saturation trigger), the sweep now
+    gives the Simulator's classes."""
+    p = _robot(default_params, "hip_locked", "saturation")
+    rng = np.random.default_rng(3)
+    x0 = np.column_stack([rng.uniform(-0.4, 0.4, 24), rng.uniform(-2.5, 2.5, 24)])[[8, 9, 18]]
+    fast = fast_push_recovery(p, x0, max_workers=1).codes
+    np.testing.assert_array_equal(fast, drake_push_recovery(p, x0))
+    assert fast.tolist() != [-1, 5, -1]
+
+
+def kid_robot():
+    """A kid-size robot: 3 kg, about 0.3 m tall, a 5 N·m hip, a 0.01 kg·m² torso."""
+    from drake_lippfm import FootParams, HipParams, RobotParams
+
+    p = load_params("default")
+    return RobotParams(
+        name="kid",
+        m=1.0,
+        h=0.12,
+        Ip=0.02,
+        M=2.0,
+        H=0.24,
+        Iw=0.01,
+        foot=FootParams(0.06, 0.03, 0.02, 0.03),
+        hip=HipParams(5.0, 0.5),
+        controller=dataclasses.replace(
+            p.controller, R=np.diag([1 / 2.0**2, 1 / 6.0**2]).tolist(), Q_short_side=[]
+        ),
+        stepping=dataclasses.replace(
+            p.stepping, max_step_length=0.15, max_step_width=0.1, min_step_width=0.03
+        ),
+    ).validate()
+
+
+def _stiff(p, name):
+    if name == "kid":
+        return kid_robot()
+    if name == "light-torso":
+        return p.replace(Iw=1e-2)
+    k = {"stop-2e6": 2e6, "stop-1e7": 1e7}[name]
+    return p.replace(hip=dataclasses.replace(p.hip, stop_stiffness=k))
+
+
+@pytest.mark.parametrize("name", ["stop-2e6", "stop-1e7", "light-torso", "kid"])
+def test_stiff_robots_get_a_stable_step_and_agree(default_params, name):
+    """Robots whose stiffest closed-loop eigenvalue needs a smaller RK4 step (a
+    100x and 500x stiffer hip stop, Iw = 0.01 kg·m², a kid-size robot): the
+    sweep takes more substeps than the default robot's one, and agrees with
+    the Simulator on 3 random states and 2 pushes (seed 7)."""
+    p = _stiff(default_params, name)
+    lqr = design_balance_controller(p)
+    assert stable_substeps(p, lqr, ASSUMED_HIP_RATE) > 1
+    assert stable_substeps(default_params, design_balance_controller(default_params)) == 1
+    fast, drake = _agreement(p, 3, 2, seed=7)
+    np.testing.assert_array_equal(fast, drake)
+
+
+def test_stiff_hip_stop_cell_recovers_with_one_step(default_params):
+    """With hip.stop_stiffness = 1e7 the cell theta_a = -0.24, theta_a_dot = 0
+    recovers with one step (Drake's Simulator says so; a 5 ms RK4 step blew up
+    on the stop and called it fell)."""
+    p = _stiff(default_params, "stop-1e7")
+    x0 = np.array([[-0.24, 0.0]])
+    fast = fast_push_recovery(p, x0, max_workers=1).codes
+    assert fast.tolist() == [2]
+    np.testing.assert_array_equal(fast, drake_push_recovery(p, x0))
+
+
+def test_too_stiff_robot_is_refused_or_right(default_params):
+    """Iw = 1e-3 kg·m² (a 5 ms step turned 440 of 441 cells into "fell"): the
+    robot is refused with a ParameterError naming a field, or the sweep gives
+    the Simulator's hip-recoverable verdicts at (0.05, 0), (0, 0.3), (-0.05, 0)
+    (recovered, no step)."""
+    try:
+        p = default_params.replace(Iw=1e-3)
+        codes = fast_push_recovery(
+            p, np.array([[0.05, 0.0], [0.0, 0.3], [-0.05, 0.0]]), duration=1.5, max_workers=1
+        ).codes
+    except ParameterError as e:
+        assert "Iw" in str(e) or "stop_stiffness" in str(e)
+    else:
+        assert set(codes.tolist()) <= {0, 1}, codes
+
+
+def test_non_finite_state_is_a_fall_never_a_class(default_params):
+    """push_height = 1e308 makes every pushed state overflow: each pushed cell
+    is "fell" (once classed "ankle"), the unpushed one stays "ankle" — or the
+    robot is refused with a ParameterError naming push_height."""
+    try:
+        p = default_params.replace(push_height=1e308)
+    except ParameterError as e:
+        assert "push_height" in str(e)
+        return
+    with np.errstate(all="ignore"):
+        r = fast_push_recovery(
+            p,
+            np.zeros((4, 4)),
+            push_force=[0.0, 10.0, 200.0, 800.0],
+            push_duration=0.1,
+            duration=0.5,
+            max_workers=1,
+        )
+    assert r.classes == ["ankle", "fell", "fell", "fell"]
 
 
 def test_fast_sweep_is_independent_of_chunking(default_params):

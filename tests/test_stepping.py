@@ -635,3 +635,71 @@ def test_fast_sweep_agrees_with_simulator_with_aborted_swings(default_params):
     assert np.sum(fast.codes == drake) >= 9, (fast.codes, drake)
     assert np.any((fast.aborted_swings > 0) & (fast.steps == 0))
     assert np.any(fast.steps > 0)
+
+
+@pytest.mark.parametrize("trigger", ["capture", "saturation"])
+def test_adjuster_system_and_array_tick_are_one_law(default_params, trigger):
+    """The SwingFootAdjuster's update (Drake Simulator, one case at a time) and
+    StepLaw.tick on a stack of 40 cases (the fast sweep's form) give the same
+    new state, touchdowns and offsets, from random pre-tick states and inputs
+    (seed 8: swings due and not, saturated and not, DCMs in and out of the
+    region); several cases land and several start a swing."""
+    from drake_lippfm.model.step_law import AdjusterState, StepLaw
+
+    p = _with_stepping(default_params, trigger=trigger, saturation_time=0.01)
+    law = StepLaw.build(p)
+    adj = SwingFootAdjuster(p)
+    rng = np.random.default_rng(8)
+    n = 40
+    swing = (rng.uniform(size=n) < 0.5).astype(float)
+    pre = AdjusterState(
+        rng.choice([0.0, 0.005, 0.01], n),
+        rng.integers(0, 3, n).astype(float),
+        swing,
+        np.where(swing > 0.5, rng.choice([-0.1, 0.0, 0.2], n), np.inf),
+        rng.integers(0, 3, n).astype(float),
+        np.full(n, np.nan),
+        np.zeros(n),
+        rng.normal(scale=0.2, size=(1, n)),
+        np.ones((1, n)),
+        rng.normal(scale=0.2, size=(1, n)),
+    )
+    zeta = rng.uniform(-0.4, 0.5, n)
+    zeta_dot = rng.normal(scale=0.5, size=n)
+    com_x = rng.normal(scale=0.1, size=n)
+    u_star = rng.normal(scale=[[150.0], [80.0]], size=(2, n))
+    u = law_u = np.clip(u_star, *(v[:, None] for v in p.actuation_limits))
+    tick = law.tick(
+        0.0,
+        pre,
+        zeta=zeta[None],
+        zeta_dot=zeta_dot[None],
+        com_x=com_x[None],
+        actuation=law_u,
+        unsaturated_actuation=u_star,
+    )
+    for i in range(n):
+        ctx = adj.CreateDefaultContext()
+        one = AdjusterState(
+            *(np.asarray(getattr(pre, f.name))[..., i] for f in dataclasses.fields(AdjusterState))
+        )
+        ctx.SetDiscreteState(0, one.to_vector())
+        adj.GetInputPort("dcm").FixValue(ctx, [zeta[i], zeta_dot[i]])
+        adj.GetInputPort("com").FixValue(ctx, [com_x[i], 0.8, 0.0, 0.0])
+        adj.GetInputPort("actuation").FixValue(ctx, u[:, i])
+        adj.GetInputPort("unsaturated_actuation").FixValue(ctx, u_star[:, i])
+        land = adj.GetOutputPort("sagittal_touchdown").Eval(ctx)
+        assert bool(land[0]) == bool(tick.land[i])
+        if land[0]:
+            assert land[1] == pytest.approx(tick.offsets[0, i], abs=1e-15)
+        sim = Simulator(adj, ctx)
+        sim.AdvanceTo(0.5 * p.stepping.update_period)
+        got = adj.get_state(ctx).to_vector()
+        want = AdjusterState(
+            *(
+                np.asarray(getattr(tick.state, f.name))[..., i]
+                for f in dataclasses.fields(AdjusterState)
+            )
+        ).to_vector()
+        np.testing.assert_array_equal(got, want)
+    assert 3 <= np.sum(tick.land) and 3 <= np.sum((tick.state.swing > 0.5) & (pre.swing < 0.5))

@@ -67,10 +67,9 @@ def stable_substeps(params: RobotParams, lqr: LqrDesign, hip_rate: float | None 
     lam, source = stiffest_eigenvalue(params, lqr, hip_rate)
     h = min(MAX_FAST_STEP, stable_step(lam, STEP_FRACTION))
     if not math.isfinite(lam) or h < MIN_FAST_STEP:
-        value = params.hip.stop_stiffness if source == "hip.stop_stiffness" else params.Iw
         raise ParameterError(
-            source,
-            value,
+            "hip.stop_stiffness / Iw" if source == "hip.stop_stiffness" else "Iw",
+            (params.hip.stop_stiffness, params.Iw) if source == "hip.stop_stiffness" else params.Iw,
             f"a robot the fast sweep can integrate: its stiffest closed-loop eigenvalue "
             f"{lam:.3g} 1/s needs an RK4 step of {h:.2g} s, below the smallest allowed "
             f"{MIN_FAST_STEP:g} s (a softer hip stop or a heavier torso)",
@@ -160,6 +159,12 @@ _COMPACT_MIN, _COMPACT_FRACTION = 32, 0.125
 
 
 def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
+    """:func:`_simulate`, with overflow silenced: a state that overflows is a fall."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _simulate(model, duration, substeps, cases)
+
+
+def _simulate(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
     zeta_at_push_end, aborted_swings, largest |theta_w_dot| seen].
