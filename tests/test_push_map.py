@@ -33,23 +33,19 @@ def _robot(p, design=None, trigger=None, **top):
 def _agreement(p, n_states, n_pushes, seed, dcm=None, duration=3.0):
     """(fast codes, Drake codes) on ``n_states`` random initial states (theta_a
     within 0.8 fall_angle, theta_a_dot within 2.5 rad/s) and ``n_pushes`` random
-    pushes from rest (up to 1.2 (m + M) g, 0.05-0.4 s), seeded."""
+    pushes from rest (up to 1.2 (m + M) g, 0.05-0.4 s), seeded; one call of each."""
     rng = np.random.default_rng(seed)
     a = 0.8 * p.fall_angle
-    x0 = np.column_stack([rng.uniform(-a, a, n_states), rng.uniform(-2.5, 2.5, n_states)])
-    force = rng.uniform(0.0, 1.2 * p.total_mass * p.g, n_pushes)
-    dur = rng.uniform(0.05, 0.4, n_pushes)
-    fast, drake = [], []
-    for cases, kw in (
-        (x0, {}),
-        (np.zeros((n_pushes, 4)), dict(push_force=force, push_duration=dur)),
-    ):
-        if len(cases):
-            fast.append(
-                fast_push_recovery(p, cases, dcm=dcm, duration=duration, max_workers=1, **kw).codes
-            )
-            drake.append(drake_push_recovery(p, cases, dcm=dcm, duration=duration, **kw))
-    return np.concatenate(fast), np.concatenate(drake)
+    x0 = np.zeros((n_states + n_pushes, 4))
+    x0[:n_states, 0] = rng.uniform(-a, a, n_states)
+    x0[:n_states, 2] = rng.uniform(-2.5, 2.5, n_states)
+    force = np.zeros(n_states + n_pushes)
+    dur = np.zeros(n_states + n_pushes)
+    force[n_states:] = rng.uniform(0.0, 1.2 * p.total_mass * p.g, n_pushes)
+    dur[n_states:] = rng.uniform(0.05, 0.4, n_pushes)
+    kw = dict(push_force=force, push_duration=dur, dcm=dcm, duration=duration)
+    fast = fast_push_recovery(p, x0, max_workers=1, chunks=1, **kw).codes
+    return fast, drake_push_recovery(p, x0, **kw)
 
 
 @pytest.mark.parametrize("trigger", ["capture", "saturation"])

@@ -12,10 +12,15 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.closed_loop import ClosedLoop, hip_speed_bound, stiffest_eigenvalue
+from drake_lippfm.model.closed_loop import (
+    ClosedLoop,
+    hip_speed_bound,
+    loop_eigenvalues,
+    stiffest_eigenvalue,
+)
 from drake_lippfm.model.control_law import LqrDesign
-from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
-from drake_lippfm.model.integrators import RK4_STABILITY_RADIUS, rk4_step, stable_step
+from drake_lippfm.model.dcm import DcmOptions, dcm_from_accelerations, estimate_dcm
+from drake_lippfm.model.integrators import RK4_STABILITY_RADIUS, rk4_step
 from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
@@ -26,6 +31,7 @@ __all__ = [
     "ASSUMED_HIP_RATE",
     "MAX_FAST_STEP",
     "MIN_FAST_STEP",
+    "REAL_STEP_FRACTION",
     "STEP_FRACTION",
     "stable_substeps",
     "SETTLED_STATE",
@@ -41,9 +47,11 @@ MAX_FAST_STEP = 0.005
 MIN_FAST_STEP = 2.5e-5
 
 
-#: Fraction of RK4's stability radius the chosen step uses on the stiffest
-#: eigenvalue (|λ| h <= 0.7: accurate, not just stable).
+#: Fractions of RK4's stability radius (2.78) the chosen step may use on an
+#: oscillatory eigenvalue (|λ| h <= 0.7: accurate, not just stable) and on a
+#: real one (a fast decaying transient: stable with a margin).
 STEP_FRACTION = 0.25
+REAL_STEP_FRACTION = 0.9
 
 
 #: Hip rate [rad/s] the step is first chosen for when the hip's worst case
@@ -55,8 +63,9 @@ ASSUMED_HIP_RATE = 10.0
 
 def stable_substeps(params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None) -> int:
     """RK4 steps per adjuster update period that resolve the robot's stiffest
-    closed-loop eigenvalue (:func:`~drake_lippfm.model.closed_loop.stiffest_eigenvalue`
-    at hip rate ``hip_rate``) with |λ| h <= :data:`STEP_FRACTION` · 2.78, and
+    closed-loop eigenvalues (:func:`~drake_lippfm.model.closed_loop.loop_eigenvalues`
+    at hip rate ``hip_rate``): |λ| h <= :data:`STEP_FRACTION` · 2.78 for an
+    oscillatory one, :data:`REAL_STEP_FRACTION` · 2.78 for a real one, and
     h <= :data:`MAX_FAST_STEP`.
 
     Raises:
@@ -65,7 +74,11 @@ def stable_substeps(params: RobotParams, lqr: LqrDesign, hip_rate: float | None 
     """
     period = params.stepping.update_period
     lam, source = stiffest_eigenvalue(params, lqr, hip_rate)
-    h = min(MAX_FAST_STEP, stable_step(lam, STEP_FRACTION))
+    eig = np.concatenate(loop_eigenvalues(params, lqr, hip_rate))
+    oscillatory = np.abs(eig.imag) > 0.1 * np.abs(eig)
+    frac = np.where(oscillatory, STEP_FRACTION, REAL_STEP_FRACTION)
+    limits = frac * RK4_STABILITY_RADIUS / np.maximum(np.abs(eig), 1e-300)
+    h = min(MAX_FAST_STEP, float(np.min(limits)))
     if not math.isfinite(lam) or h < MIN_FAST_STEP:
         raise ParameterError(
             "hip.stop_stiffness / Iw" if source == "hip.stop_stiffness" else "Iw",
@@ -120,7 +133,27 @@ class _FastModel:
         """The torques the plant gets (2, N) at states x (4, N): the
         BalanceController's saturated u, then (``stepping.dcm_edge_ankle``) the
         DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
-        return self.loop.actuation(np.asarray(x, dtype=float))[0]
+        return np.stack(self.loop.actuation(np.asarray(x, dtype=float))[0])
+
+    def tick_values(self, x):
+        """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
+        it (no push known; it reads the applied torques), the controller's u
+        and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied) from
+        which the integrator's first stage follows without evaluating them again."""
+        sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
+        applied, u, u_star = self.loop.actuation(x)
+        o = self.dcm_options
+        if o.linear:
+            dcm = estimate_dcm(
+                self.loop.c, x, applied, lever=self.lever, omega=self.omega, linear=True,
+                angle=o.angle,
+            )
+        else:
+            acc = self.loop.accelerations(x, applied, sin_a, cos_a)
+            dcm = dcm_from_accelerations(
+                self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle
+            )
+        return dcm, u, u_star, (sin_a, cos_a, applied)
 
     def dcm(self, x, applied=None):
         """[zeta, zeta_dot] as the DcmEstimator computes them at states x (4, N)
@@ -164,7 +197,9 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         return _simulate(model, duration, substeps, cases)
 
 
-def _simulate(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
+def _simulate(
+    model: _FastModel, duration: float, substeps: int, cases: np.ndarray, stats=None
+) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
     zeta_at_push_end, aborted_swings, largest |theta_w_dot| seen].
@@ -209,10 +244,14 @@ def _simulate(model: _FastModel, duration: float, substeps: int, cases: np.ndarr
     u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
     for k in range(n_ticks + 1):
         t = k * period
-        applied, u, u_star = loop.actuation(x)
-        zeta, zeta_dot = model.dcm(x, applied)
-        after = t >= end - 1e-12
-        zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x)
+        if any_push:
+            after = t >= end - 1e-12
+            zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
+        else:
+            after = True
+            if k == 0:
+                zeta_end = zeta.copy()
         # ----- finished lanes: fallen, or settled (their classes are final) -----
         settled = (
             after
@@ -245,27 +284,32 @@ def _simulate(model: _FastModel, duration: float, substeps: int, cases: np.ndarr
                 zeta, zeta_dot = zeta[live], zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
+                sin_a, cos_a, applied = pieces
+                pieces = (sin_a[live], cos_a[live], (applied[0][live], applied[1][live]))
                 live = np.ones(len(idx), dtype=bool)
-            else:
-                x[:, done] = 0.0  # carried at rest (keeps the arithmetic finite)
-                force = np.where(done, 0.0, force)
+            # else: finished lanes are carried along (their outcome is recorded)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
         tick = law.tick(
             t,
             state,
             zeta=zeta[None, :],
             zeta_dot=zeta_dot[None, :],
-            com_x=(lever * np.sin(x[0]))[None, :],
+            com_x=(lever * pieces[0])[None, :],
             actuation=u,
             unsaturated_actuation=u_star,
         )
         state = tick.state
-        x = law.switch_support(loop.c, x, tick)
+        if np.any(tick.land):
+            x = law.switch_support(loop.c, x, tick)
+            pieces = None
         # ----- integrate to the next tick (RK4) -----
+        if stats is not None:
+            stats["lane_steps"] = stats.get("lane_steps", 0) + x.shape[1] * substeps
         for j in range(substeps):
             t0 = t + j * dt
             f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
-            x = rk4_step(lambda y, f=f: loop(y, f), x, dt)
+            k1 = loop(x, f, pieces) if j == 0 and pieces is not None else None
+            x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
             hip_rate = np.maximum(hip_rate, np.abs(x[3]))
             down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall
             if np.any(down):

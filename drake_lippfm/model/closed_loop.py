@@ -26,6 +26,7 @@ __all__ = [
     "ClosedLoop",
     "closed_loop_rhs",
     "hip_speed_bound",
+    "loop_eigenvalues",
     "stiffest_eigenvalue",
 ]
 
@@ -91,11 +92,11 @@ class ClosedLoop:
         )
 
     def actuation(self, x):
-        """(u applied to the plant, u of the controller, u* of the controller),
-        each (2, N) [N·m]."""
+        """((tau_a, tau_w) applied to the plant, u of the controller (2, N), u* of
+        the controller (2, N)) [N·m]."""
         u, u_star = self.law(x)
         if self.edge_dcm is None:
-            return u, u, u_star
+            return (u[0], u[1]), u, u_star
         ta = dcm_edge_ankle_torque(
             u[0],
             self.zeta(x),
@@ -103,15 +104,25 @@ class ClosedLoop:
             heel=self.heel,
             tau_a_limits=(self.law.lower[0], self.law.upper[0]),
         )
-        return np.stack([ta, u[1]]), u, u_star
+        return (ta, u[1]), u, u_star
 
-    def __call__(self, x, force=0.0):
-        """ẋ (4, N) at states x (4, N) under a horizontal push ``force`` [N]."""
-        sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
-        applied, _, _ = self.actuation(x)
-        add, wdd = dynamics.accelerations_from_trig(
+    def accelerations(self, x, applied, sin_a, cos_a, force=0.0):
+        """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques."""
+        return dynamics.accelerations_from_trig(
             self.c, sin_a, cos_a, x[1], x[3], applied[0], applied[1], 0.0, force, self.hip_stop
         )
+
+    def __call__(self, x, force=0.0, pieces=None):
+        """ẋ (4, N) at states x (4, N) under a horizontal push ``force`` [N].
+
+        ``pieces`` = (sin theta_a, cos theta_a, applied torques) already
+        computed at the same x (not computed again)."""
+        if pieces is None:
+            sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
+            applied = self.actuation(x)[0]
+        else:
+            sin_a, cos_a, applied = pieces
+        add, wdd = self.accelerations(x, applied, sin_a, cos_a, force)
         return np.stack([x[2], x[3], add, wdd])
 
 
@@ -140,20 +151,19 @@ def hip_speed_bound(params: RobotParams) -> float:
     return math.sqrt(4.0 * params.hip.angle_limit * a_max)
 
 
-def stiffest_eigenvalue(
+def loop_eigenvalues(
     params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None
-) -> tuple[float, str]:
-    """(|λ|max [1/s], source): the largest eigenvalue magnitude of the closed
-    loop's Jacobians over the cases an RK4 step must resolve, and which robot
-    field dominates it (``"hip.stop_stiffness"`` or ``"Iw"``).
+) -> tuple[np.ndarray, np.ndarray]:
+    """(free, stop): the eigenvalues [1/s] of the closed loop's Jacobians over
+    the cases an RK4 step must resolve, with the hip stop off and engaged.
 
     The Jacobians are J = A(cos theta_a) - B diag(s_a, s_w) K (each torque
     linear or saturated, s_i in {0, 1}; cos theta_a at 1 and at the fall angle)
     and the same with the hip stop engaged: its torque -k s - k d |s|
     theta_w_dot adds -k (1 + d v) on theta_w and -k d s on theta_w_dot, at the
-    hip rate v = ``hip_rate`` (default :func:`hip_speed_bound`) and the penetration
-    s = v·sqrt(I_r/k) + T/k it reaches (kinetic energy into the stop, plus the
-    hip torque held statically).
+    hip rate v = ``hip_rate`` (default :func:`hip_speed_bound`) and the
+    penetration s = v·sqrt(I_r/k) + T/k it reaches (kinetic energy into the
+    stop, plus the hip torque held statically).
     """
     c = dynamics.constants_from_params(params)
     a1, b = dynamics.linearized_matrices(c)
@@ -164,13 +174,23 @@ def stiffest_eigenvalue(
     v = hip_speed_bound(params) if hip_rate is None else float(hip_rate)
     i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
     s = v * math.sqrt(i_r / k) + params.hip.torque_limit / k
-    stop = np.zeros((4, 4))  # d(theta_a_ddot, theta_w_ddot)/d(theta_w, theta_w_dot) per unit qw
+    stop = np.zeros((4, 4))  # d(theta_a_ddot, theta_w_ddot)/d(theta_w, theta_w_dot)
     stop[2:, 1] = -k * (1.0 + d * v) * b[2:, 1]
     stop[2:, 3] = -k * d * s * b[2:, 1]
-    free = stiff = 0.0
+    free, stiff = [], []
     for cos_a in (1.0, math.cos(params.fall_angle)):
         for slopes in ((1, 1), (1, 0), (0, 1), (0, 0)):
             j = a1 - e0 + cos_a * e0 - b @ np.diag(np.asarray(slopes, float)) @ K
-            free = max(free, float(np.max(np.abs(np.linalg.eigvals(j)))))
-            stiff = max(stiff, float(np.max(np.abs(np.linalg.eigvals(j + stop)))))
-    return max(free, stiff), ("hip.stop_stiffness" if stiff > free else "Iw")
+            free.append(np.linalg.eigvals(j))
+            stiff.append(np.linalg.eigvals(j + stop))
+    return np.concatenate(free), np.concatenate(stiff)
+
+
+def stiffest_eigenvalue(
+    params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None
+) -> tuple[float, str]:
+    """(|λ|max [1/s], source) over :func:`loop_eigenvalues`, and which robot
+    field dominates it (``"hip.stop_stiffness"`` or ``"Iw"``)."""
+    free, stop = loop_eigenvalues(params, lqr, hip_rate)
+    f, s = float(np.max(np.abs(free))), float(np.max(np.abs(stop)))
+    return max(f, s), ("hip.stop_stiffness" if s > f else "Iw")

@@ -12,6 +12,7 @@ __all__ = [
     "DCM_LEVERS",
     "OMEGA_MODELS",
     "dcm_lever",
+    "dcm_from_accelerations",
     "dcm_position",
     "estimate_dcm",
 ]
@@ -112,6 +113,17 @@ def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, a
     return dynamics.dcm(lever, omega, th, thd, linear=linear)
 
 
+def dcm_from_accelerations(c: LippfmConstants, x, accelerations, *, lever, omega, angle="leg"):
+    """(zeta, zeta_dot) [m, m/s] of :func:`estimate_dcm` (nonlinear form) from the
+    accelerations (theta_a_ddot, theta_w_ddot) already computed at ``x`` — for
+    callers that have them (the fast sweep shares them with its integrator)."""
+    th, thd = _lever_angle(c, x, angle)
+    tadd, twdd = accelerations
+    thdd = tadd if angle == "leg" else tadd + c.flywheel_weight * twdd
+    zeta = dynamics.dcm(lever, omega, th, thd)
+    return zeta, dynamics.dcm_rate(lever, omega, th, thd, thdd)
+
+
 def estimate_dcm(
     c: LippfmConstants,
     x,
@@ -132,23 +144,16 @@ def estimate_dcm(
     first row of Eq. 1 over gamma + Iw: (tau_a + mu (g + Z̈c) sin theta_a)/(gamma
     + Iw) (sin -> theta_a when ``linear``), with no hip term.
     """
+    if not linear:
+        acc = dynamics.accelerations(
+            c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
+        )
+        return dcm_from_accelerations(c, x, acc, lever=lever, omega=omega, angle=angle)
     th, thd = _lever_angle(c, x, angle)
     if angle == "leg":
-        if linear:
-            thdd = dynamics.linearized_theta_a_ddot(c, x[0], u[0], u[1], zdd)
-        else:
-            thdd, _ = dynamics.accelerations(
-                c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
-            )
+        thdd = dynamics.linearized_theta_a_ddot(c, x[0], u[0], u[1], zdd)
     else:
-        cw = c.flywheel_weight
-        if linear:
-            thdd = (u[0] + c.mu * (c.g + zdd) * x[0]) / (c.gamma + c.Iw)
-        else:
-            tadd, twdd = dynamics.accelerations(
-                c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
-            )
-            thdd = tadd + cw * twdd
-    zeta = dynamics.dcm(lever, omega, th, thd, linear=linear)
-    zeta_dot = dynamics.dcm_rate(lever, omega, th, thd, thdd, linear=linear)
+        thdd = (u[0] + c.mu * (c.g + zdd) * x[0]) / (c.gamma + c.Iw)
+    zeta = dynamics.dcm(lever, omega, th, thd, linear=True)
+    zeta_dot = dynamics.dcm_rate(lever, omega, th, thd, thdd, linear=True)
     return zeta, zeta_dot

@@ -204,7 +204,10 @@ def relu(x):
 def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     """Torque of the compliant hip stop on theta_w [N·m] (zero inside the range)."""
     lim = c.hip_angle_limit
-    s = relu(theta_w - lim) - relu(-theta_w - lim)
+    if isinstance(theta_w, np.ndarray) and theta_w.dtype != object:
+        s = theta_w - np.clip(theta_w, -lim, lim)  # the same values, fewer array passes
+    else:
+        s = relu(theta_w - lim) - relu(-theta_w - lim)
     return (
         -c.hip_stop_stiffness * s
         - c.hip_stop_stiffness * c.hip_stop_damping * _abs(s) * theta_w_dot

@@ -310,6 +310,7 @@ def adjuster_update(
     mirror,
     dcm=None,
     dcm_outside=None,
+    land=None,
 ) -> AdjusterState:
     """One update tick of the adjuster (floats or arrays of cases).
 
@@ -337,12 +338,13 @@ def adjuster_update(
         dcm: zeta per plane at this tick, shape (k, ...), kept as
             ``previous_dcm`` (re-expressed in the new stance frame where a
             touchdown happens) for :func:`trigger_dcm`; None keeps it NaN.
+        land: :func:`touchdown_now` of this tick if the caller has it.
     """
     period = stepping.update_period
     saturated = np.asarray(saturated, dtype=bool)
     sat_time = np.where(saturated, np.asarray(state.saturated_time) + period, 0.0)
     sat_ticks = np.asarray(state.saturated_ticks) + saturated
-    land = touchdown_now(state, t, stepping, dcm_outside)
+    land = touchdown_now(state, t, stepping, dcm_outside) if land is None else land
     if swing_may_abort(stepping):
         abort = _swing_due(state, t) & ~land & ~np.asarray(outside_capture, dtype=bool)
     else:
@@ -477,7 +479,8 @@ class StepLaw:
         """Whether the DCM ``zeta`` (k, ...) is outside its capture region in any plane."""
         lo = _per_plane(self.capture[:, 0], zeta)
         hi = _per_plane(self.capture[:, 1], zeta)
-        return np.any((zeta < lo) | (zeta > hi), axis=0)
+        out = (zeta < lo) | (zeta > hi)
+        return out[0] if len(self.capture) == 1 else np.any(out, axis=0)
 
     def touchdown(self, state: AdjusterState, t, zeta):
         """True where a swing lands at this tick (:func:`touchdown_now`)."""
@@ -523,6 +526,7 @@ class StepLaw:
             mirror=self.mirror,
             dcm=zeta,
             dcm_outside=outside_now,
+            land=land,
         )
         return AdjusterTick(new, land, offsets)
 
