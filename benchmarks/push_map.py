@@ -7,14 +7,20 @@ Prints, for the default robot:
     Drake's Simulator (simulate_push_recovery, one diagram per case, all cores):
     wall time per case, and the same cases with the fast path;
   * the per-case speed-up and the class agreement on those cases;
-  * the same agreement for N random pushes (force x duration).
+  * the same agreement for N random pushes (force x duration);
+  * with ``--designs`` (and ``--triggers``), the agreement of every listed
+    controller design x step trigger on ``--design-cases`` random initial
+    states and as many pushes (seed ``--seed``).
 
     PYTHONPATH=. python benchmarks/push_map.py [--cases 500] [--grid 201] [--params default]
+    PYTHONPATH=. python benchmarks/push_map.py --cases 0 --grid 0 \
+        --designs four_state,three_state,hip_locked --triggers capture,saturation
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -32,6 +38,9 @@ def main() -> None:
     ap.add_argument("--cases", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--designs", default="", help="comma-separated controller designs")
+    ap.add_argument("--triggers", default="", help="comma-separated step triggers")
+    ap.add_argument("--design-cases", type=int, default=100)
     args = ap.parse_args()
     params = load_params(args.params)
     workers = default_workers()
@@ -42,6 +51,10 @@ def main() -> None:
         f"{args.duration} s per case"
     )
 
+    if args.designs:
+        design_agreement(params, args)
+    if args.grid < 2 or args.cases < 1:
+        return
     # --- the full grid, fast path ---
     th, rr = np.meshgrid(np.linspace(*theta, args.grid), np.linspace(*rate, args.grid))
     grid = np.column_stack([th.ravel(), rr.ravel()])
@@ -103,10 +116,42 @@ def main() -> None:
     print()
     print(f"speed-up per case (Simulator per case / fast per case on the grid): {speedup:.0f}x")
     print(
-        f"201x201 budget: {t_grid:.2f} s (target <= 10 s); "
+        f"{args.grid}x{args.grid} budget: {t_grid:.2f} s (target <= 3 s); "
         f"agreement {100 * np.mean(rows[0][1] == rows[0][2]):.2f} % / "
         f"{100 * np.mean(rows[1][1] == rows[1][2]):.2f} % (target >= 99.5 %)"
     )
+
+
+def design_agreement(params, args) -> None:
+    """Agreement per controller design x trigger on random states and pushes."""
+    theta = (-0.8 * params.fall_angle, 0.8 * params.fall_angle)
+    n = args.design_cases
+    triggers = args.triggers.split(",") if args.triggers else [params.stepping.trigger]
+    print(f"{'design':12s}{'trigger':12s}{'states':>10s}{'pushes':>10s}{'Drake [s]':>11s}")
+    for design in args.designs.split(","):
+        for trigger in triggers:
+            p = params.replace(
+                controller=dataclasses.replace(params.controller, design=design),
+                stepping=dataclasses.replace(params.stepping, trigger=trigger),
+            )
+            rng = np.random.default_rng(args.seed)
+            x0 = np.zeros((2 * n, 4))
+            x0[:n, 0] = rng.uniform(*theta, n)
+            x0[:n, 2] = rng.uniform(-2.5, 2.5, n)
+            force, dur = np.zeros(2 * n), np.zeros(2 * n)
+            force[n:] = rng.uniform(0.0, 1.2 * p.total_mass * p.g, n)
+            dur[n:] = rng.uniform(0.05, 0.4, n)
+            kw = dict(push_force=force, push_duration=dur, duration=args.duration)
+            fast = fast_push_recovery(p, x0, **kw).codes
+            t0 = time.perf_counter()
+            drake = drake_push_recovery(p, x0, **kw)
+            td = time.perf_counter() - t0
+            same = fast == drake
+            print(
+                f"{design:12s}{trigger:12s}{100 * same[:n].mean():9.2f}%"
+                f"{100 * same[n:].mean():9.2f}%{td:11.1f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -300,3 +300,25 @@ def test_plot_has_one_colour_per_class(tmp_path, default_params):
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels[:2] == ["ankle", "hip"] and labels[-1] == "fell"
     assert len(labels) == 3 + max(1, int(m.codes.max()) - 1)
+
+
+@pytest.mark.parametrize("design", ["four_state", "hip_locked"])
+def test_stacked_closed_loop_is_the_plant_and_the_law(default_params, design):
+    """The fast sweep's stacked right-hand side (one (4, N) evaluation) equals,
+    case by case, Eq. 1 (dynamics.time_derivatives on floats) under the
+    controller's law and the DCM-edge rule evaluated on that one case, to
+    1e-9, on 50 random states and pushes (seed 9)."""
+    from drake_lippfm.analysis.fast_sweep import _FastModel
+    from drake_lippfm.model import dynamics
+
+    p = _robot(default_params, design)
+    model = _FastModel.build(p)
+    rng = np.random.default_rng(9)
+    x = rng.uniform([-0.4, -0.6, -2.0, -4.0], [0.4, 0.6, 2.0, 4.0], (50, 4)).T
+    force = rng.uniform(-300.0, 300.0, 50)
+    stacked = model.loop(x, force)
+    c = dynamics.constants_from_params(p)
+    for i in range(50):
+        u = model.applied(x[:, i])
+        one = dynamics.time_derivatives(c, list(x[:, i]), list(u), 0.0, float(force[i]))
+        np.testing.assert_allclose(stacked[:, i], one, rtol=1e-12, atol=1e-9)

@@ -205,3 +205,26 @@ def test_plane_area_is_the_union_of_slice_and_boxes(reach):
     assert reach.plane_area <= grid_area * 1.02
     assert reach.plane_area >= grid_area * 0.99 - 1e-4
     assert reach.contains(reach.sample(np.random.default_rng(2), 500)).all()
+
+
+def test_tube_centres_are_the_closed_loop_rk4(terminal):
+    """The stacked, vectorised tube code integrates each box centre exactly as
+    a one-lane RK4 of closed_loop_rhs (the same ControlLaw and dynamics) does:
+    the first box's sampled centres agree to 1e-12 while 30 boxes run together;
+    a coupled (hip_locked) design is refused (the tube Jacobians model
+    u = sat(-K x) only)."""
+    from drake_lippfm.model.integrators import rk4_step
+
+    rng = np.random.default_rng(4)
+    centres = np.column_stack([rng.uniform(-0.3, 0.3, 30), rng.uniform(-2, 2, 30)])
+    r = tube_bound(PARAMS, LQR, terminal, centres, [0.005, 0.02], SMALL)
+    f = closed_loop_rhs(PARAMS, LQR)
+    y = np.array([[centres[0, 0]], [0.0], [centres[0, 1]], [0.0]])
+    h = SMALL.time_step
+    for k in range(1, len(r.times)):
+        y = rk4_step(f, y, h)
+        np.testing.assert_allclose(y[:, 0], r.centres[k], rtol=0, atol=1e-12)
+    assert len(r.times) > 10
+    hip_locked = design_balance_controller(PARAMS, design="hip_locked")
+    with pytest.raises(ParameterError, match="lqr"):
+        tube_bound(PARAMS, hip_locked, terminal, centres[:2], [0.005, 0.02], SMALL)

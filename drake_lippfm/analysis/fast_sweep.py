@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.analysis.executors import default_workers, map_chunks
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.closed_loop import (
     ClosedLoop,
@@ -412,7 +412,8 @@ def fast_push_recovery(
         ParameterError: bad cases or settings, or a robot too stiff for
             :data:`MIN_FAST_STEP`.
         executor, max_workers, chunks, progress: see
-            :func:`~drake_lippfm.analysis.executors.map_chunks`.
+            :func:`~drake_lippfm.analysis.executors.map_chunks` (default: one
+            chunk per worker, each taking every k-th case).
     """
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
@@ -427,12 +428,23 @@ def fast_push_recovery(
         _check_substeps(params, model.lqr, substeps, rate)
 
     def run(subset, n_sub):
+        # One chunk per worker by default, each taking every k-th case (lanes
+        # that fall early and lanes that step late are shared out evenly).
+        k = int(chunks) if chunks is not None else int(max_workers or default_workers())
+        k = max(1, min(k, len(subset)))
+        order = np.concatenate([np.arange(i, len(subset), k) for i in range(k)])
         fn = functools.partial(_run_cases, model, float(duration), int(n_sub))
         got = map_chunks(
-            fn, subset, executor=executor, max_workers=max_workers, chunks=chunks,
+            fn,
+            subset[order],
+            executor=executor,
+            max_workers=max_workers,
+            chunks=k,
             progress=progress,
         )
-        return np.asarray(got, dtype=float).reshape(len(subset), 8)
+        out = np.empty((len(subset), 8))
+        out[order] = np.asarray(got, dtype=float).reshape(len(subset), 8)
+        return out
 
     rows = run(cases, substeps)
     # Lanes whose hip outran the rate the step was chosen for: again, finer.

@@ -80,7 +80,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.analysis.executors import default_workers, map_chunks
 from drake_lippfm.analysis.recoverable import recoverable_grid
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
@@ -351,7 +351,7 @@ def tube_bound(
 
 def _pnorm(P, v):
     """sqrt(vᵀ P v) column-wise for v (4, N)."""
-    return np.sqrt(np.maximum(np.einsum("in,ij,jn->n", v, P, v), 0.0))
+    return np.sqrt(np.maximum(np.sum(v * (P @ v), axis=0), 0.0))
 
 
 @dataclass(frozen=True)
@@ -543,12 +543,20 @@ def certify_reach(
         fn = functools.partial(
             _tube_chunk, params=params, lqr=lqr, terminal=terminal, half_widths=half, options=opts
         )
-        ok = np.array(
-            map_chunks(
-                fn, list(centres), executor=executor, max_workers=max_workers, progress=progress
-            ),
-            dtype=bool,
+        # One chunk per worker, each taking every k-th box (so long and short
+        # tubes are shared out evenly; chunk results come back in box order).
+        k = max(1, min(len(centres), int(max_workers or default_workers())))
+        order = np.concatenate([np.arange(i, len(centres), k) for i in range(k)])
+        got = map_chunks(
+            fn,
+            list(centres[order]),
+            executor=executor,
+            max_workers=max_workers,
+            chunks=k,
+            progress=progress,
         )
+        ok = np.zeros(len(centres), dtype=bool)
+        ok[order] = np.asarray(got, dtype=bool)
         good = centres[ok]
         boxes.append(
             np.column_stack(
