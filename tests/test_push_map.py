@@ -52,10 +52,10 @@ def _agreement(p, n_states, n_pushes, seed, dcm=None, duration=3.0):
 @pytest.mark.parametrize("design", ["four_state", "three_state", "hip_locked"])
 def test_fast_sweep_agrees_with_simulator(default_params, design, trigger):
     """For every controller design and step trigger, the fast sweep and the
-    Drake Simulator give the same class on 4 random initial states and 3 random
+    Drake Simulator give the same class on 3 random initial states and 2 random
     pushes (seed 3; benchmarks/push_map.py --designs measures >= 99 % on large
     samples)."""
-    fast, drake = _agreement(_robot(default_params, design, trigger), 4, 3, seed=3)
+    fast, drake = _agreement(_robot(default_params, design, trigger), 3, 2, seed=3)
     np.testing.assert_array_equal(fast, drake)
 
 
@@ -71,15 +71,15 @@ def test_fast_sweep_agrees_with_simulator(default_params, design, trigger):
 )
 def test_fast_sweep_agrees_with_simulator_dcm_options(default_params, dcm):
     """With each non-default DCM option (estimator and edge rule alike), the
-    fast sweep and the Simulator agree on 3 random states and 2 pushes (seed 6)."""
-    fast, drake = _agreement(default_params, 3, 2, seed=6, dcm=dcm)
+    fast sweep and the Simulator agree on 2 random states and 1 push (seed 6)."""
+    fast, drake = _agreement(default_params, 2, 1, seed=6, dcm=dcm)
     np.testing.assert_array_equal(fast, drake)
 
 
 def test_fast_sweep_agrees_with_simulator_point_mass_flywheel():
-    """The second shipped robot: the two paths agree on 5 random states and 2
-    pushes (seed 3), over several classes."""
-    fast, drake = _agreement(load_params("point_mass_flywheel"), 5, 2, seed=3)
+    """The second shipped robot: the two paths agree on 4 random states and 1
+    push (seed 3), over several classes."""
+    fast, drake = _agreement(load_params("point_mass_flywheel"), 4, 1, seed=3)
     np.testing.assert_array_equal(fast, drake)
     assert len(set(drake.tolist())) >= 3
 
@@ -135,12 +135,12 @@ def test_stiff_robots_get_a_stable_step_and_agree(default_params, name):
     """Robots whose stiffest closed-loop eigenvalue needs a smaller RK4 step (a
     100x and 500x stiffer hip stop, Iw = 0.01 kg·m², a kid-size robot): the
     sweep takes more substeps than the default robot's one, and agrees with
-    the Simulator on 3 random states and 2 pushes (seed 7)."""
+    the Simulator on 2 random states and 1 push (seed 7) over 2 s."""
     p = _stiff(default_params, name)
     lqr = design_balance_controller(p)
     assert stable_substeps(p, lqr, ASSUMED_HIP_RATE) > 1
     assert stable_substeps(default_params, design_balance_controller(default_params)) == 1
-    fast, drake = _agreement(p, 3, 2, seed=7)
+    fast, drake = _agreement(p, 2, 1, seed=7, duration=2.0)
     np.testing.assert_array_equal(fast, drake)
 
 

@@ -2,6 +2,8 @@
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import LippfmConstants
@@ -120,8 +122,10 @@ def dcm_from_accelerations(c: LippfmConstants, x, accelerations, *, lever, omega
     th, thd = _lever_angle(c, x, angle)
     tadd, twdd = accelerations
     thdd = tadd if angle == "leg" else tadd + c.flywheel_weight * twdd
-    zeta = dynamics.dcm(lever, omega, th, thd)
-    return zeta, dynamics.dcm_rate(lever, omega, th, thd, thdd)
+    numeric = isinstance(th, np.ndarray) and th.dtype != object
+    trig = (np.sin(th), np.cos(th)) if numeric else None
+    zeta = dynamics.dcm(lever, omega, th, thd, trig=trig)
+    return zeta, dynamics.dcm_rate(lever, omega, th, thd, thdd, trig=trig)
 
 
 def estimate_dcm(

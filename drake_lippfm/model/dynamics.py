@@ -346,26 +346,31 @@ def natural_frequency(c: LippfmConstants, lever, zdd=0.0, model: str = "lipm"):
     raise ValueError(f"omega model = {model!r} is invalid: allowed 'lipm', 'pendulum' or 'rigid'")
 
 
-def dcm(lever, omega, theta_a, theta_a_dot, linear: bool = False):
+def dcm(lever, omega, theta_a, theta_a_dot, linear: bool = False, trig=None):
     """zeta = x_c + x_c_dot/omega [m] (paper Eq. 3).
 
     ``linear=False`` uses x_c = L sin(theta_a); ``linear=True`` the paper's
-    small-angle x_c = L·theta_a.
+    small-angle x_c = L·theta_a. ``trig`` = (sin, cos) of theta_a if the caller
+    has them.
     """
     if linear:
         return lever * theta_a + lever * theta_a_dot / omega
-    return lever * _sin(theta_a) + lever * _cos(theta_a) * theta_a_dot / omega
+    s, co = (_sin(theta_a), _cos(theta_a)) if trig is None else trig
+    return lever * s + lever * co * theta_a_dot / omega
 
 
-def dcm_rate(lever, omega, theta_a, theta_a_dot, theta_a_ddot, linear: bool = False):
+def dcm_rate(
+    lever, omega, theta_a, theta_a_dot, theta_a_ddot, linear: bool = False, trig=None
+):
     """zeta_dot [m/s], the exact time derivative of :func:`dcm` (omega constant).
 
     With ``linear=True`` and theta_a_ddot from the linearised model this is the
     paper's Eq. 4: H·(theta_a_dot + (tau_a - tau_w + mu·g·theta_a)/(omega·gamma)).
+    ``trig`` as in :func:`dcm`.
     """
     if linear:
         return lever * theta_a_dot + lever * theta_a_ddot / omega
-    s, co = _sin(theta_a), _cos(theta_a)
+    s, co = (_sin(theta_a), _cos(theta_a)) if trig is None else trig
     x_dot = lever * co * theta_a_dot
     x_ddot = lever * (co * theta_a_ddot - s * theta_a_dot**2)
     return x_dot + x_ddot / omega
