@@ -9,7 +9,9 @@ implementation of this loop can reach. The fast sweep
 (:func:`drake_lippfm.analysis.fast_sweep.fast_push_recovery`'s kernel, one
 process) is timed on the same initial states, and its lane-steps counted (the
 lanes it actually integrated, carried lanes included). Each path is run
-``--repeats`` times, interleaved; the best time of each is kept.
+``--repeats`` times, interleaved; the best wall and CPU (process) time of
+each is kept. The ratio is of CPU time (on a shared machine wall time also
+counts other processes).
 
     PYTHONPATH=. python benchmarks/sweep_speed.py [--grid 101] [--repeats 3]
 """
@@ -81,26 +83,30 @@ def main() -> None:
     cases = case_array(np.column_stack([th.ravel(), rr.ravel()]), None, None, 0.0)
     x0 = np.ascontiguousarray(cases[:, :4].T)
     n = len(cases)
-    best_fast = best_plain = np.inf
+    best = {"fast": [np.inf, np.inf], "plain": [np.inf, np.inf]}
     lane_steps = 0
+
+    def timed(name, fn):
+        w, c = time.perf_counter(), time.process_time()
+        with np.errstate(all="ignore"):
+            fn()
+        b = best[name]
+        b[0], b[1] = min(b[0], time.perf_counter() - w), min(b[1], time.process_time() - c)
+
     for _ in range(args.repeats):
         stats: dict = {}
-        t0 = time.perf_counter()
-        with np.errstate(all="ignore"):
-            _simulate(model, args.duration, substeps, cases, stats)
-        best_fast = min(best_fast, time.perf_counter() - t0)
+        timed("fast", lambda stats=stats: _simulate(model, args.duration, substeps, cases, stats))
         lane_steps = stats["lane_steps"]
-        t0 = time.perf_counter()
-        with np.errstate(all="ignore"):
-            plain_numpy_rk4(p, model.lqr, x0, dt, steps)
-        best_plain = min(best_plain, time.perf_counter() - t0)
-    per_fast = best_fast / lane_steps * 1e9
-    per_plain = best_plain / (n * steps) * 1e9
+        timed("plain", lambda: plain_numpy_rk4(p, model.lqr, x0, dt, steps))
+    work = {"fast": lane_steps, "plain": n * steps}
     print(f"robot {p.name}: {n} lanes, {args.duration} s, RK4 step {dt * 1e3:g} ms, one process")
-    print(f"{'':22s}{'wall [s]':>10s}{'lane-steps':>14s}{'ns / lane-step':>16s}")
-    print(f"{'plain numpy RK4':22s}{best_plain:10.2f}{n * steps:14d}{per_plain:16.1f}")
-    print(f"{'fast sweep':22s}{best_fast:10.2f}{lane_steps:14d}{per_fast:16.1f}")
-    print(f"ratio fast / plain per lane-step: {per_fast / per_plain:.2f} (target <= 1.5)")
+    print(f"{'':18s}{'wall [s]':>10s}{'CPU [s]':>10s}{'lane-steps':>12s}{'CPU ns/lane-step':>18s}")
+    per = {}
+    for name, label in (("plain", "plain numpy RK4"), ("fast", "fast sweep")):
+        w, c = best[name]
+        per[name] = c / work[name] * 1e9
+        print(f"{label:18s}{w:10.2f}{c:10.2f}{work[name]:12d}{per[name]:18.1f}")
+    print(f"ratio fast / plain per lane-step: {per['fast'] / per['plain']:.2f} (target <= 1.5)")
 
 
 if __name__ == "__main__":

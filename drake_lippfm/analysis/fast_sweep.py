@@ -138,11 +138,13 @@ class _FastModel:
     def tick_values(self, x):
         """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
         it (no push known; it reads the applied torques), the controller's u
-        and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied) from
-        which the integrator's first stage follows without evaluating them again."""
+        and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
+        unpushed accelerations or None) from which the integrator's first stage
+        follows without evaluating them again."""
         sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
         applied, u, u_star = self.loop.actuation(x)
         o = self.dcm_options
+        acc = None
         if o.linear:
             dcm = estimate_dcm(
                 self.loop.c, x, applied, lever=self.lever, omega=self.omega, linear=True,
@@ -153,7 +155,7 @@ class _FastModel:
             dcm = dcm_from_accelerations(
                 self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle
             )
-        return dcm, u, u_star, (sin_a, cos_a, applied)
+        return dcm, u, u_star, (sin_a, cos_a, applied, acc)
 
     def dcm(self, x, applied=None):
         """[zeta, zeta_dot] as the DcmEstimator computes them at states x (4, N)
@@ -183,6 +185,10 @@ def _push_force(force, start, end, t0, t1):
 #: its limits: reaching saturation again would need the stable closed loop to
 #: amplify the state 100-fold, so no later tick can change the class.
 SETTLED_STATE = 1e-3
+
+
+#: Ticks between two settling tests of the lanes.
+_SETTLE_EVERY = 4
 
 
 #: Finished lanes are compacted out of the working arrays once they are at
@@ -252,14 +258,17 @@ def _simulate(
             after = True
             if k == 0:
                 zeta_end = zeta.copy()
-        # ----- finished lanes: fallen, or settled (their classes are final) -----
-        settled = (
-            after
-            & (state.swing < 0.5)
-            & np.all(np.abs(u_star) <= u_small, axis=0)
-            & np.all(np.abs(x) <= SETTLED_STATE, axis=0)
-        )
-        if k < n_ticks:
+        # ----- finished lanes: fallen, or settled (their classes are final; the
+        # settling test, which nothing after it can change, every few ticks) -----
+        if k < n_ticks and k % _SETTLE_EVERY:
+            done = live & fell
+        elif k < n_ticks:
+            settled = (
+                after
+                & (state.swing < 0.5)
+                & np.all(np.abs(u_star) <= u_small, axis=0)
+                & np.all(np.abs(x) <= SETTLED_STATE, axis=0)
+            )
             done = live & (fell | settled)
         else:  # the end: every lane is final (a non-finite state is a fall)
             done = live
@@ -284,8 +293,13 @@ def _simulate(
                 zeta, zeta_dot = zeta[live], zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
-                sin_a, cos_a, applied = pieces
-                pieces = (sin_a[live], cos_a[live], (applied[0][live], applied[1][live]))
+                sin_a, cos_a, applied, acc = pieces
+                pieces = (
+                    sin_a[live],
+                    cos_a[live],
+                    (applied[0][live], applied[1][live]),
+                    None if acc is None else (acc[0][live], acc[1][live]),
+                )
                 live = np.ones(len(idx), dtype=bool)
             # else: finished lanes are carried along (their outcome is recorded)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
@@ -308,7 +322,13 @@ def _simulate(
         for j in range(substeps):
             t0 = t + j * dt
             f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
-            k1 = loop(x, f, pieces) if j == 0 and pieces is not None else None
+            k1 = None
+            if j == 0 and pieces is not None:
+                acc = pieces[3]
+                if acc is not None and not any_push:  # the estimator's (unpushed) rates
+                    k1 = np.stack([x[2], x[3], acc[0], acc[1]])
+                else:
+                    k1 = loop(x, f, pieces[:3])
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
             hip_rate = np.maximum(hip_rate, np.abs(x[3]))
             down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall

@@ -351,20 +351,24 @@ def adjuster_update(
         abort = np.zeros_like(land)
     stance = np.asarray(state.stance, dtype=float)
     sign = np.asarray(state.sign, dtype=float)
-    offsets = np.asarray(offsets, dtype=float)
-    flip = np.asarray(mirror, dtype=bool).reshape((-1,) + (1,) * (stance.ndim - 1))
-    new_stance = np.where(land, stance + sign * offsets, stance)
-    new_sign = np.where(land & flip, -sign, sign)
-    if dcm is None:
-        prev = np.asarray(state.previous_dcm, dtype=float)
-    else:
-        z = np.asarray(dcm, dtype=float)
-        prev = np.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
-    steps = np.asarray(state.steps) + land
-    swing = np.where(land | abort, 0.0, state.swing)
-    aborted = np.asarray(state.aborted) + abort
-    sat_time = np.where(land, 0.0, sat_time)
-    last = np.where(land, t, state.last_touchdown)
+    z = None if dcm is None else np.asarray(dcm, dtype=float)
+    any_land, any_abort = bool(np.any(land)), bool(np.any(abort))
+    if any_land:
+        offsets = np.asarray(offsets, dtype=float)
+        flip = np.asarray(mirror, dtype=bool).reshape((-1,) + (1,) * (stance.ndim - 1))
+        new_stance = np.where(land, stance + sign * offsets, stance)
+        new_sign = np.where(land & flip, -sign, sign)
+        if z is not None:
+            z = np.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
+        steps = np.asarray(state.steps) + land
+        sat_time = np.where(land, 0.0, sat_time)
+        last = np.where(land, t, state.last_touchdown)
+    else:  # the same values without the array passes (most ticks)
+        new_stance, new_sign = stance, sign
+        steps, last = np.asarray(state.steps, dtype=float), state.last_touchdown
+    prev = np.asarray(state.previous_dcm, dtype=float) if z is None else z
+    swing = np.where(land | abort, 0.0, state.swing) if any_land or any_abort else state.swing
+    aborted = np.asarray(state.aborted) + abort if any_abort else state.aborted
     if stepping.trigger == "saturation":
         trig = sat_time >= stepping.saturation_time - _TIME_EPS
     else:
@@ -384,7 +388,8 @@ class AdjusterTick:
     Attributes:
         state: the adjuster's state after the tick.
         land: True where a swing lands at this tick (the plants switch support).
-        offsets: the landing law's offsets per plane at this tick [m], (k, ...).
+        offsets: the landing law's offsets per plane at this tick [m], (k, ...);
+            None when nothing lands (they are used only at a touchdown).
     """
 
     state: AdjusterState
@@ -503,9 +508,9 @@ class StepLaw:
 
         In order: the trigger's DCM (:func:`trigger_dcm`), the capture test on
         it and on the DCM itself (:meth:`outside`), the saturation check
-        (:func:`is_saturated` on u and u* stacked as (2k, ...)), the landing
-        law (:meth:`offsets`), the touchdown decision (:func:`touchdown_now`)
-        and the state update (:func:`adjuster_update`). The support switch
+        (:func:`is_saturated` on u and u* stacked as (2k, ...)), the touchdown
+        decision (:func:`touchdown_now`), the landing law (:meth:`offsets`,
+        where something lands) and the state update (:func:`adjuster_update`). The support switch
         follows from ``land`` and ``offsets`` (:meth:`switch_support`; in a
         Drake diagram the plant applies it at the same tick).
         """
@@ -514,8 +519,12 @@ class StepLaw:
         outside = self.outside(trigger_dcm(st, state, zeta))
         outside_now = self.outside(zeta)
         saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
-        offsets = self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
         land = touchdown_now(state, t, st, outside_now)
+        offsets = (
+            self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
+            if np.any(land)
+            else None
+        )
         new = adjuster_update(
             st,
             t,
