@@ -8,7 +8,7 @@ Prints, for each robot:
    design vs the LP with theta_w = 0) and ankle + hip (the YAML's
    ``four_state`` design vs the LP with the hip), forward and backward, with
    the hip's overshoot past its stop;
-2. with one step (needs ``drake_lippfm.builders.stepping`` from the stepping work):
+2. with one step (the stepping diagram, Drake Simulator):
    the largest rectangular push recovered with at most one step against the
    push that Koolen's 1-step bound plus the flywheel margin allows
    (:func:`~drake_lippfm.model.capture.push_capture_force`), and, as a
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import json
 import time
 
@@ -32,6 +31,7 @@ from drake_lippfm import load_params
 from drake_lippfm.analysis import capture_lp
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.builders.stepping import simulate_push_recovery
 from drake_lippfm.model import capture
 from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
 from drake_lippfm.model.scenario import Push
@@ -107,13 +107,6 @@ def omega_comparison(params):
     return out
 
 
-def _push_recovery_module():
-    try:
-        return importlib.import_module("drake_lippfm.builders.stepping")
-    except ImportError:
-        return None
-
-
 def one_step_rows(
     params, durations, tolerance, triggers=None, horizons=None, aborts=None, edges=None
 ):
@@ -123,10 +116,7 @@ def one_step_rows(
     ``stepping.abort_swing`` in ``aborts`` (None: the robot's own; with h = 0
     only the robot's own, abort_swing has no effect there), and each
     ``stepping.dcm_edge_ankle`` in ``edges`` (None: the robot's own)."""
-    mod = _push_recovery_module()
-    stepping = getattr(params, "stepping", None)
-    if mod is None or stepping is None:
-        return None
+    stepping = params.stepping
     rows = []
     for trigger in triggers or [stepping.trigger]:
         hs = horizons if trigger == "capture" and horizons else [stepping.capture_horizon]
@@ -141,7 +131,7 @@ def one_step_rows(
                         abort_swing=a,
                         dcm_edge_ankle=e,
                     )
-                    rows += _one_step_rows(mod, params.replace(stepping=st), durations, tolerance)
+                    rows += _one_step_rows(params.replace(stepping=st), durations, tolerance)
     return rows
 
 
@@ -163,7 +153,7 @@ def _lift_off(result, t_td):
     return float(before[-1]) if len(before) else float("nan")
 
 
-def _one_step_rows(mod, params, durations, tolerance):
+def _one_step_rows(params, durations, tolerance):
     stepping = params.stepping
     rows = []
     for duration in durations:
@@ -176,7 +166,7 @@ def _one_step_rows(mod, params, durations, tolerance):
         zero = float(capture.push_capture_force(params, duration, hip_bound))
 
         def run(force, duration=duration):
-            return mod.simulate_push_recovery(params, push=Push(force, duration), duration=4.0)
+            return simulate_push_recovery(params, push=Push(force, duration), duration=4.0)
 
         def ok(force):
             r = run(force)
@@ -297,29 +287,26 @@ def main(argv=None):
     for robot, d in report["omega_claims"].items():
         print(f"{robot:<20}" + "".join(f"{k}={v:.4f}  " for k, v in d.items()))
     print("\nLargest push recovered with <= 1 step vs Koolen's 1-step bound + hip margin")
-    if report["one_step"] is None:
-        print("  (not measured: drake_lippfm.builders.stepping / params.stepping not in this tree)")
-    else:
+    print(
+        f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'edge':>5}{'T [s]':>6}"
+        f"{'bound F [N]':>12}"
+        f"{'0-step F':>10}"
+        f"{'LQR+step F':>11}{'fraction':>9}{'steps':>6}{'lift':>7}{'land':>7}"
+        f"{'delayed F':>10}{'fraction':>9}{'s':>6}"
+    )
+    for r in report["one_step"]:
         print(
-            f"{'robot':<20}{'trigger':<11}{'h [s]':>6}{'abort':>6}{'edge':>5}{'T [s]':>6}"
-            f"{'bound F [N]':>12}"
-            f"{'0-step F':>10}"
-            f"{'LQR+step F':>11}{'fraction':>9}{'steps':>6}{'lift':>7}{'land':>7}"
-            f"{'delayed F':>10}{'fraction':>9}{'s':>6}"
+            f"{r['robot']:<20}{r['trigger']:<11}{r['capture_horizon']:>6.2f}"
+            f"{'yes' if r['abort_swing'] else 'no':>6}"
+            f"{'yes' if r['dcm_edge_ankle'] else 'no':>5}"
+            f"{r['push_duration']:>6.2f}"
+            f"{r['koolen_1_step_plus_hip_force']:>12.1f}{r['zero_step_plus_hip_force']:>10.1f}"
+            f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.1f}%"
+            f"{r['steps_at_largest']:>6d}{r['trigger_time']:>7.3f}{r['touchdown_time']:>7.3f}"
+            f"{r['delay_adjusted_bound_force']:>10.1f}"
+            f"{100 * r['delay_adjusted_fraction']:>8.1f}%"
+            f"{r['seconds']:>6.1f}"
         )
-        for r in report["one_step"]:
-            print(
-                f"{r['robot']:<20}{r['trigger']:<11}{r['capture_horizon']:>6.2f}"
-                f"{'yes' if r['abort_swing'] else 'no':>6}"
-                f"{'yes' if r['dcm_edge_ankle'] else 'no':>5}"
-                f"{r['push_duration']:>6.2f}"
-                f"{r['koolen_1_step_plus_hip_force']:>12.1f}{r['zero_step_plus_hip_force']:>10.1f}"
-                f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.1f}%"
-                f"{r['steps_at_largest']:>6d}{r['trigger_time']:>7.3f}{r['touchdown_time']:>7.3f}"
-                f"{r['delay_adjusted_bound_force']:>10.1f}"
-                f"{100 * r['delay_adjusted_fraction']:>8.1f}%"
-                f"{r['seconds']:>6.1f}"
-            )
     return report
 
 

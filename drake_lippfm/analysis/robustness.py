@@ -55,18 +55,13 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import RandomSimulation, Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.analysis.executors import map_chunks
-from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.scenario import Imperfections, Push, RobustnessOptions, Scenario
-from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
-from drake_lippfm.systems.fall_detector import FallDetector
-from drake_lippfm.systems.imperfections import AddActuatorModel, AddMeasurementNoise
-from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource
+from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
     "CONTROLLERS",
@@ -230,27 +225,21 @@ def draw_sample(params: RobotParams, opts: RobustnessOptions, generator: RandomG
 def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dict):
     perturbed, factors, force = draw_sample(params, opts, generator)
     record.update(factors=factors, force=force)
-    b = DiagramBuilder()
-    plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(perturbed))
-    measured = AddMeasurementNoise(
-        b, plant.GetOutputPort("state"), opts.noise_std, opts.noise_period
-    )
-    lo, hi = params.actuation_limits
-    command = AddActuatorModel(
-        b,
-        plant.GetInputPort("actuation"),
-        (opts.torque_limit_scale * lo, opts.torque_limit_scale * hi),
-        delay=opts.delay,
-        delay_step=opts.delay_step,
-    )
     # The controller believes the nominal robot and its limits.
-    AddBalanceController(b, None, params, lqr_design=lqr, state=measured, actuation=command)
-    AddPushSource(b, Push(force, opts.push_duration), plant.GetInputPort("external_force"))
-    fall = b.AddNamedSystem("fall_detector", FallDetector(params))
-    b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
-    sim = Simulator(b.Build())
-    sim.get_mutable_context().SetAccuracy(1e-5)
+    handles = MakeBalanceDiagram(
+        params,
+        _imperfect_scenario(opts),
+        push=Push(force, opts.push_duration),
+        plant_params=perturbed,
+        lqr_design=lqr,
+    )
+    sim = Simulator(handles.diagram)
+    sim.get_mutable_context().SetAccuracy(BALANCE_ACCURACY)
     return sim
+
+
+#: Integrator accuracy of the balance samples.
+BALANCE_ACCURACY = 1e-5
 
 
 #: Integrator accuracy of the stepping samples (that of simulate_push_recovery).

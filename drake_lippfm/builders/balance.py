@@ -18,12 +18,14 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.outcome import saturated_time, verdict
 from drake_lippfm.model.params import RobotParams, check_field
 from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 
@@ -69,6 +71,8 @@ def MakeBalanceDiagram(
     push: Push | None = None,
     reference=None,
     builder: DiagramBuilder | None = None,
+    plant_params: RobotParams | None = None,
+    lqr_design: LqrDesign | None = None,
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
@@ -86,6 +90,15 @@ def MakeBalanceDiagram(
             upright rest.
         builder: add into this builder instead of a new one (the diagram is
             then not built: ``diagram`` is None and the caller builds).
+        plant_params: the true robot the plant simulates (default ``params``,
+            or the scenario's ``imperfections.true_robot``); the controller,
+            the estimator and the fall detector keep ``params``.
+        lqr_design: a ready :class:`~drake_lippfm.model.control_law.LqrDesign`
+            for ``params`` (skips the design, e.g. in a Monte-Carlo loop).
+
+    The scenario's ``imperfections`` (noise on the state the controller and the
+    estimator read, actuation delay, weaker actuators) are inserted as in the
+    stepping diagram (:func:`~drake_lippfm.systems.imperfections.AddImperfections`).
     """
     scenario = Scenario() if scenario is None else scenario.validate()
     design = scenario.design_or_none() if design is None else design
@@ -93,7 +106,14 @@ def MakeBalanceDiagram(
     log_period = scenario.log_period
     own = builder is None
     b = DiagramBuilder() if own else builder
-    plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(params))
+    if plant_params is None:
+        plant_params = scenario.true_robot_params()
+    plant = b.AddNamedSystem(
+        "lippfm_plant", LippfmPlant(params if plant_params is None else plant_params)
+    )
+    measured, command = AddImperfections(
+        b, plant, scenario.imperfections, params.actuation_limits
+    )
     ref_state = ref_ff = None
     if reference is not None:
         b.AddSystem(reference)
@@ -101,10 +121,18 @@ def MakeBalanceDiagram(
         if reference.HasOutputPort("feedforward_actuation"):
             ref_ff = reference.GetOutputPort("feedforward_actuation")
     ctrl = AddBalanceController(
-        b, plant, params, design=design, desired_state=ref_state, feedforward_actuation=ref_ff
+        b,
+        plant,
+        params,
+        design=design,
+        lqr_design=lqr_design,
+        desired_state=ref_state,
+        feedforward_actuation=ref_ff,
+        state=measured,
+        actuation=command,
     )
     est = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, scenario.dcm))
-    b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
+    b.Connect(measured, est.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
     if pushes:
         AddPushSource(b, pushes, plant.GetInputPort("external_force"))

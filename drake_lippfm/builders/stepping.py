@@ -33,11 +33,7 @@ from drake_lippfm.systems.controller import AddBalanceController, BalanceControl
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
-from drake_lippfm.systems.imperfections import (
-    AddActuatorModel,
-    AddMeasurementNoise,
-    delay_steps,
-)
+from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
@@ -140,11 +136,6 @@ def MakeSteppingDiagram(
         plant_params = scenario.true_robot_params()
     if plant_params is not None:
         plant_params.validate()
-    noise_std = imp.noise_std or None
-    noise_period, delay_step = imp.noise_period, imp.delay_step
-    actuation_delay, actuator_limit_scale = imp.actuation_delay, imp.actuator_limit_scale
-    steps_delay = delay_steps(actuation_delay, delay_step)
-    actuator_model = steps_delay > 0 or actuator_limit_scale != 1.0
     k = len(planes)
     period = params.stepping.update_period
     b = DiagramBuilder()
@@ -180,21 +171,9 @@ def MakeSteppingDiagram(
         plant = b.AddNamedSystem(
             f"{plane}_plant", LippfmPlant(plant_plane_params[plane], touchdown_period=period)
         )
-        measured = plant.GetOutputPort("state")
-        if noise_std is not None:
-            measured = AddMeasurementNoise(b, measured, noise_std, noise_period, prefix=f"{plane}_")
-        command = None
-        if actuator_model:
-            lo, hi = pp.actuation_limits
-            command = AddActuatorModel(
-                b,
-                plant.GetInputPort("actuation"),
-                (actuator_limit_scale * lo, actuator_limit_scale * hi),
-                delay=actuation_delay,
-                delay_step=delay_step,
-                prefix=f"{plane}_",
-            )
-        applied = command if command is not None else plant.GetInputPort("actuation")
+        measured, applied = AddImperfections(
+            b, plant, imp, pp.actuation_limits, prefix=f"{plane}_"
+        )
         edge = None
         if params.stepping.dcm_edge_ankle:
             edge = b.AddNamedSystem(

@@ -12,8 +12,9 @@ Both helpers wire Drake primitives only:
 
       commanded ─ DiscreteTimeDelay ─ Saturation(true limits) ─ plant actuation
 
-They are shared by :mod:`drake_lippfm.analysis.robustness` (balance diagram)
-and :func:`drake_lippfm.builders.stepping.MakeSteppingDiagram` (stepping diagram).
+:func:`AddImperfections` inserts what an
+:class:`~drake_lippfm.model.scenario.Imperfections` value sets, for the balance
+and the stepping diagram builders alike.
 """
 
 from __future__ import annotations
@@ -26,8 +27,10 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import Adder, DiscreteTimeDelay, Gain, RandomSource, Saturation
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.scenario import Imperfections
 
 __all__ = [
+    "AddImperfections",
     "AddActuatorModel",
     "AddMeasurementNoise",
     "delay_steps",
@@ -93,3 +96,41 @@ def AddActuatorModel(
     )
     builder.Connect(line.get_output_port(), saturation.get_input_port())
     return line.get_input_port()
+
+
+def AddImperfections(
+    builder: DiagramBuilder,
+    plant,
+    imperfections: Imperfections,
+    limits: tuple,
+    *,
+    prefix: str = "",
+) -> tuple[OutputPort, InputPort]:
+    """Insert the ``imperfections`` between ``plant`` and its controller.
+
+    Returns (the state port the controller and the DCM estimator read, the
+    input port the controller's command drives). Measurement noise is added
+    when ``imperfections.noise_std`` is set; the actuator model (delay and the
+    true limits, ``actuator_limit_scale`` × ``limits`` = (lower, upper) [N·m])
+    when a delay or a scale other than 1 is set. With nothing set the plant's
+    own ``state`` and ``actuation`` ports are returned and nothing is added.
+    """
+    imperfections.validate()
+    measured = plant.GetOutputPort("state")
+    if imperfections.noise_std:
+        measured = AddMeasurementNoise(
+            builder, measured, imperfections.noise_std, imperfections.noise_period, prefix=prefix
+        )
+    command = plant.GetInputPort("actuation")
+    scale = imperfections.actuator_limit_scale
+    if imperfections.actuation_delay > 0.0 or scale != 1.0:
+        lo, hi = (np.asarray(v, dtype=float) for v in limits)
+        command = AddActuatorModel(
+            builder,
+            command,
+            (scale * lo, scale * hi),
+            delay=imperfections.actuation_delay,
+            delay_step=imperfections.delay_step,
+            prefix=prefix,
+        )
+    return measured, command
