@@ -114,8 +114,8 @@ def test_config_validation_names_the_field(tmp_path):
     with pytest.raises(ParameterError, match="initial_stance"):
         BipedConfig(initial_stance="middle").validate()
     f = tmp_path / "cfg.yaml"
-    f.write_text("step_duration: 0.25\n")
-    assert load_biped_config(f).step_duration == 0.25
+    f.write_text("retract_duration: 0.25\n")
+    assert load_biped_config(f).retract_duration == 0.25
     f.write_text("no_such_key: 1\n")
     with pytest.raises(ModelFileError):
         load_biped_config(f)

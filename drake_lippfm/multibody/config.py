@@ -38,6 +38,12 @@ STANCE_FEET = ("left", "right")
 class BipedConfig:
     """How the multibody biped is simulated and driven.
 
+    When and how far it steps is the robot file's
+    (:class:`~drake_lippfm.model.params.SteppingParams`: ``swing_time`` is the time
+    from step trigger to planned touchdown,
+    ``max_step_length`` the longest step from the stance ankle); this holds
+    what only the multibody robot has.
+
     Attributes:
         model_url: URDF to load (``package://drake_lippfm/...`` or a file path).
         time_step: discrete MultibodyPlant step [s].
@@ -58,11 +64,8 @@ class BipedConfig:
         swing_clearance: height of the swing foot above the ground while the
             robot stands on one leg [m].
         step_height: apex height of the swing foot during a step [m].
-        step_duration: time from step trigger to planned touchdown [s].
         retract_duration: time to bring the trailing foot under the hip after
             touchdown [s].
-        max_step_length: longest step the leg may take, from the stance
-            ankle [m].
         ankle_torque_margin: the ankle torque is saturated at this fraction
             of the LIPPFM's [-Fz·toe, Fz·heel], so the real foot (whose
             vertical load varies) does not tip over its edge [-].
@@ -73,7 +76,7 @@ class BipedConfig:
         touchdown_depth: how far below the ground the swing ankle's target
             ends, so that the foot is pressed down [m].
         min_swing_fraction: touchdown is only accepted after this fraction of
-            ``step_duration`` [-].
+            the robot file's ``stepping.swing_time`` [-].
         fall_com_height: COM height above the ground under which the robot
             has fallen [m].
         fall_check_period: how often the fall detector looks [s].
@@ -94,9 +97,7 @@ class BipedConfig:
     sequencer_period: float = 0.006
     swing_clearance: float = 0.03
     step_height: float = 0.06
-    step_duration: float = 0.30
     retract_duration: float = 0.30
-    max_step_length: float = 0.60
     ankle_torque_margin: float = 0.85
     step_trigger_margin: float = 0.8
     touchdown_force: float = 100.0
@@ -143,9 +144,7 @@ class BipedConfig:
             "knee_stiffness",
             "swing_hip_stiffness",
             "swing_ankle_stiffness",
-            "step_duration",
             "retract_duration",
-            "max_step_length",
             "step_trigger_margin",
             "touchdown_force",
             "fall_com_height",

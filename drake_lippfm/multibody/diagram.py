@@ -244,7 +244,7 @@ def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
     """The LIPPFM stepping diagram's SwingFootAdjuster deciding the steps.
 
     The multibody swing is a real foot motion that reaches the ground by
-    contact ``step_duration`` after lift-off, so it cannot wait in the air or
+    contact ``stepping.swing_time`` after lift-off, so it cannot wait in the air or
     be aborted as the LIPPFM's massless swing can (``stepping.abort_swing``):
     the adjuster here lifts off on the DCM itself (``capture_horizon`` = 0) and
     every lift-off is a step. Its ``steps_taken`` still goes to the sequencer,

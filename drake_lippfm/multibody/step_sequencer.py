@@ -92,7 +92,7 @@ class StepSequencer(LeafSystem):
     with the current effective CoP p = zeta - zeta_dot/omega held, omega² =
     g/z_c, T the time left to the planned touchdown — re-planned at every
     step of the swing (so the foot goes where the DCM goes, the paper's
-    DCM-driven swing-foot adjustment) and clipped to ``max_step_length``.
+    DCM-driven swing-foot adjustment) and clipped to ``stepping.max_step_length``.
     The swing ankle follows :func:`swing_trajectory` there (apex
     ``step_height``, ending ``touchdown_depth`` below the ground so it lands). Touchdown is
     the swing foot's vertical contact force exceeding ``touchdown_force``
@@ -138,6 +138,8 @@ class StepSequencer(LeafSystem):
         c = dynamics.constants_from_params(params)
         self._omega = float(dynamics.natural_frequency(c, c.com_height))
         self._toe, self._heel = params.foot.toe, params.foot.heel
+        self._step_duration = params.stepping.swing_time
+        self._max_step = params.stepping.max_step_length
         self._dcm = self.DeclareVectorInputPort("dcm", 2)
         self._feet = self.DeclareVectorInputPort("feet", 4)
         self._contact = self.DeclareAbstractInputPort(
@@ -194,7 +196,7 @@ class StepSequencer(LeafSystem):
         with the current effective CoP p = zeta - zeta_dot/omega held."""
         w = self._omega
         pred = zeta + zeta_dot / w * math.expm1(w * max(remaining, 0.0))
-        reach = self._cfg.max_step_length
+        reach = self._max_step
         return min(max(pred, -reach), reach)
 
     def _hold_beside(self, x, t, feet, duration):
@@ -255,13 +257,13 @@ class StepSequencer(LeafSystem):
             if trigger:
                 sw = 1 - st
                 x[_PHASE] = _STEP
-                x[_T0], x[_DUR] = t, cfg.step_duration
+                x[_T0], x[_DUR] = t, self._step_duration
                 x[_X0], x[_Z0] = feet[2 * sw], feet[2 * sw + 1]
                 if external:
                     x[_X1] = x[_LAND] = self._landing.Eval(context)[0]
                 else:
                     x[_X1] = x[_LAND] = feet[2 * st] + self._landing_offset(
-                        zeta, zeta_dot, cfg.step_duration
+                        zeta, zeta_dot, self._step_duration
                     )
                 x[_Z1] = self._biped.ankle_height - cfg.touchdown_depth
                 x[_APEX] = cfg.step_height
