@@ -31,7 +31,7 @@ from drake_lippfm import load_params
 from drake_lippfm.analysis import capture_lp
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.builders.balance import simulate_balance
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model import capture
 from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
 from drake_lippfm.model.scenario import Push

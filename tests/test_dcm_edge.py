@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from drake_lippfm import ParameterError, load_params
-from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.scenario import Push, Scenario

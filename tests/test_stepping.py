@@ -14,7 +14,8 @@ from drake_lippfm import (
     ParameterError,
     load_params,
 )
-from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dynamics import (
     com_state,

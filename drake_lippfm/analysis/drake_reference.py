@@ -9,7 +9,7 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.analysis.fast_sweep import case_array
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.outcome import classify_recovery
 from drake_lippfm.model.params import RobotParams

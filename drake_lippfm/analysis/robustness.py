@@ -58,7 +58,8 @@ from pydrake.systems.analysis import RandomSimulation, Simulator
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
-from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.scenario import Imperfections, Push, RobustnessOptions, Scenario
 from drake_lippfm.systems.controller import design_balance_controller

@@ -36,6 +36,7 @@ __all__ = [
     "simulate_balance",
 ]
 
+
 @dataclass
 class BalanceDiagram:
     """Named handles into a built balance diagram.
@@ -111,9 +112,7 @@ def MakeBalanceDiagram(
     plant = b.AddNamedSystem(
         "lippfm_plant", LippfmPlant(params if plant_params is None else plant_params)
     )
-    measured, command = AddImperfections(
-        b, plant, scenario.imperfections, params.actuation_limits
-    )
+    measured, command = AddImperfections(b, plant, scenario.imperfections, params.actuation_limits)
     ref_state = ref_ff = None
     if reference is not None:
         b.AddSystem(reference)
