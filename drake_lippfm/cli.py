@@ -24,6 +24,7 @@ COMMANDS = (
     "animate",
     "roa",
     "robustness",
+    "layout",
 )
 
 

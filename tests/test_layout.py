@@ -1,9 +1,10 @@
 """The package's layers hold: imports only go down, no cycles, no hidden imports.
 
-The layers (README "Layout"), lowest first: ``exceptions``; ``model`` (pure
-equations and laws); ``systems`` (Drake systems); ``builders``, ``multibody``
-and ``walking`` (diagrams and runners); ``analysis``; ``plotting``;
-``commands`` and ``cli``. The test reads every module's imports with ``ast``.
+The layers (README "Layout", ``drake_lippfm.commands.layout.LAYERS``), lowest
+first: ``exceptions``; ``model`` (pure equations and laws); ``systems`` (Drake
+systems); ``builders``, ``multibody`` and ``walking`` (diagrams and runners);
+``analysis``; ``plotting``; ``commands`` and ``cli``. The test reads every
+module's imports with ``ast`` itself.
 """
 
 from __future__ import annotations
@@ -14,22 +15,9 @@ from pathlib import Path
 
 import pytest
 
+from drake_lippfm.commands.layout import layer_of
+
 PACKAGE = Path(__file__).resolve().parents[1] / "drake_lippfm"
-
-LAYERS = {
-    "exceptions": 0,
-    "model": 1,
-    "systems": 2,
-    "builders": 3,
-    "multibody": 3,
-    "walking": 3,
-    "analysis": 4,
-    "plotting": 5,
-    "commands": 6,
-    "cli": 6,
-    "__init__": 7,
-}
-
 
 def _modules():
     for path in sorted(PACKAGE.rglob("*.py")):
@@ -40,10 +28,7 @@ def _modules():
         yield name, path
 
 
-def _layer(module: str) -> int:
-    parts = module.split(".")
-    key = parts[1] if len(parts) > 1 else "__init__"
-    return LAYERS[key]
+_layer = layer_of
 
 
 def _imports(path: Path):
@@ -149,3 +134,17 @@ def test_cross_module_imports_are_public(name):
         public = set(getattr(mod, "__all__", ()))
         for n in names:
             assert n in public, f"{name}:{line} imports {n!r}, not in {module}.__all__"
+
+
+def test_layout_command_reports_no_upward_import(capsys):
+    """`drake-lippfm layout --json` reads the same graph: every part's imports go to
+    lower layers, and it lists every module of the package."""
+    import json
+
+    from drake_lippfm.cli import main
+
+    assert main(["layout", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["upward_imports"] == []
+    listed = {m for mods in out["modules"].values() for m in mods}
+    assert listed == set(MODULES)

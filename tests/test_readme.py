@@ -31,3 +31,35 @@ def test_main_command_runs_the_report():
     """The main job is one command that runs `drake-lippfm report`."""
     cmd = _block("main-command").strip()
     assert cmd.count("\n") == 0 and "drake-lippfm report" in cmd
+
+
+def _images(text: str) -> list[str]:
+    return re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+
+
+def test_readme_is_short_and_its_links_resolve():
+    """The README stays under 10 KB, and every relative link and image of the
+    README and of docs/*.md points at a file that exists."""
+    assert len(README.encode()) < 10_000
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    missing = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text()):
+            if target.startswith(("http://", "https://")):
+                continue
+            if not (page.parent / target).exists():
+                missing.append(f"{page.name}: {target}")
+    assert missing == []
+
+
+def test_main_job_writes_every_readme_image(tmp_path):
+    """`drake-lippfm report` (small grid) writes a file of the same name as every
+    image the README shows, and README_FIGURES lists exactly those images."""
+    from drake_lippfm.cli import main
+    from drake_lippfm.commands.report import README_FIGURES
+
+    shown = sorted(Path(p).name for p in _images(README))
+    assert shown == sorted(README_FIGURES)
+    assert main(["report", "--grid", "5", "--out", str(tmp_path), "--json"]) == 0
+    written = {p.name for p in tmp_path.iterdir()}
+    assert set(shown) <= written

@@ -1,14 +1,16 @@
-"""``drake-lippfm report``: the main job — every figure of the README for one robot."""
+"""``drake-lippfm report``: the main job — every figure of the README, and the
+figures of the docs that show the same runs, for one robot."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-__all__ = ["JOBS", "register", "run"]
+__all__ = ["JOBS", "README_FIGURES", "register", "run"]
 
 
-def _balance(params, out: Path) -> dict:
+def _balance(params, out: Path, grid: int) -> dict:
+    del grid
     from drake_lippfm.builders.balance import simulate_balance
     from drake_lippfm.plotting.balance import plot_balance_result
 
@@ -21,8 +23,9 @@ def _balance(params, out: Path) -> dict:
     return files
 
 
-def _push_maps(params, out: Path) -> dict:
-    """The paper's Fig. 2 for this robot: over initial states and over pushes."""
+def _push_maps(params, out: Path, grid: int) -> dict:
+    """The paper's Fig. 2 for this robot, ``grid`` x ``grid``: over initial states and over
+    pushes, with the capture bounds and the numerical (LP) limit."""
     from drake_lippfm.analysis import map_bounds
     from drake_lippfm.analysis.push_map import initial_state_map, push_map
     from drake_lippfm.plotting.push_map import plot_push_map
@@ -30,10 +33,10 @@ def _push_maps(params, out: Path) -> dict:
     files = {}
     for kind in ("initial-state", "push"):
         if kind == "initial-state":
-            m = initial_state_map(params, 101, with_bounds=False)
+            m = initial_state_map(params, grid, with_bounds=False)
             m.bounds = map_bounds.initial_state_bounds(params, m.x, numerical=True)
         else:
-            m = push_map(params, 101, duration_range=(0.05, 0.4), with_bounds=False)
+            m = push_map(params, grid, with_bounds=False)
             m.bounds = map_bounds.push_bounds(params, m, numerical=True)
         stem = out / f"push_map_{kind.replace('-', '_')}"
         plot_push_map(m, stem.with_suffix(".png"))
@@ -42,19 +45,45 @@ def _push_maps(params, out: Path) -> dict:
     return files
 
 
-#: (name, function(params, out_dir) -> JSON-able dict), run in order.
-JOBS = [("balance", _balance), ("push_maps", _push_maps)]
+def _layout(params, out: Path, grid: int) -> dict:
+    """The package's layers and imports, read from the code (robot-independent)."""
+    from drake_lippfm.commands.layout import LAYERS, module_graph, package_edges
+    from drake_lippfm.plotting.layout import plot_layout
+
+    del params, grid
+    graph = module_graph()
+    edges = package_edges(graph)
+    parts = sorted(
+        {m.split(".")[1] if "." in m else "__init__" for m in graph}, key=lambda p: (LAYERS[p], p)
+    )
+    counts = {
+        p: sum(1 for m in graph if (m.split(".")[1] if "." in m else "__init__") == p)
+        for p in parts
+    }
+    path = out / "layout.png"
+    plot_layout(parts, LAYERS, edges, counts, path)
+    return {"figure": str(path), "imports_between_parts": sum(edges.values())}
+
+
+#: (name, function(params, out_dir, grid) -> JSON-able dict), run in order.
+JOBS = [("balance", _balance), ("push_maps", _push_maps), ("layout", _layout)]
+
+#: The figures the README shows, all written by this command.
+README_FIGURES = ("push_map_push.png", "layout.png")
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "report",
-        help="run the main job: every README figure for one robot",
+        help="run the main job: every README figure (and the docs' balance and map figures)",
         description="Simulate the shipped scenarios and write their figures and a "
         "report.json into --out.",
     )
     p.add_argument("--params", default="default", help="robot YAML path or shipped name")
     p.add_argument("--out", default="out", help="output folder")
+    p.add_argument(
+        "--grid", type=int, default=201, help="cells per axis of the push maps (default 201)"
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
@@ -62,14 +91,17 @@ def register(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
+    from drake_lippfm.exceptions import ParameterError
     from drake_lippfm.model.params import load_params
 
+    if args.grid < 3:
+        raise ParameterError("--grid", args.grid, "an integer >= 3")
     params = load_params(args.params)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     report = {"robot": params.name}
     for name, job in tqdm(JOBS, desc="report", unit="job", disable=args.json):
-        report[name] = job(params, out)
+        report[name] = job(params, out, args.grid)
     (out / "report.json").write_text(json.dumps(report, indent=2))
     if args.json:
         print(json.dumps(report, indent=2))
