@@ -101,8 +101,34 @@ def model_path(name_or_path: str | Path) -> Path:
     raise ModelFileError(p, f"no such file; shipped robots are {available} (or give a path)")
 
 
+class _ImmutableOnceValid:
+    """Fields are set while a file is loaded (``yaml_load_typed`` assigns them one
+    by one); :meth:`RobotParams.validate` then freezes the value, and with it
+    every group, so a validated robot can be shared by systems and processes
+    and is never validated twice. Changes go through :meth:`RobotParams.replace`
+    or ``dataclasses.replace`` (which build new, unvalidated values)."""
+
+    __slots__ = ()
+
+    def __setattr__(self, name, value):
+        if self.__dict__.get("_validated", False):
+            raise dataclasses.FrozenInstanceError(
+                f"{type(self).__name__}.{name}: a validated robot is immutable; "
+                "allowed: params.replace(...) or dataclasses.replace(...)"
+            )
+        object.__setattr__(self, name, value)
+
+    @property
+    def is_validated(self) -> bool:
+        """Whether :meth:`RobotParams.validate` has passed (and frozen) this value."""
+        return self.__dict__.get("_validated", False)
+
+    def _freeze(self) -> None:
+        object.__setattr__(self, "_validated", True)
+
+
 @dataclass
-class FootParams:
+class FootParams(_ImmutableOnceValid):
     """Support foot, as distances from the ankle to each edge [m].
 
     ``toe``/``heel`` bound the sagittal centre of pressure (forward/backward),
@@ -116,7 +142,7 @@ class FootParams:
 
 
 @dataclass
-class HipParams:
+class HipParams(_ImmutableOnceValid):
     """The hip that drives the flywheel (torso).
 
     Attributes:
@@ -145,7 +171,7 @@ CONTROLLER_DESIGNS = ("four_state", "three_state", "hip_locked")
 
 
 @dataclass
-class ControllerParams:
+class ControllerParams(_ImmutableOnceValid):
     """LQR weights on the state [theta_a, theta_w, theta_a_dot, theta_w_dot].
 
     Attributes:
@@ -189,7 +215,7 @@ CAPTURE_REGIONS = ("ankle", "flywheel")
 
 
 @dataclass
-class SteppingParams:
+class SteppingParams(_ImmutableOnceValid):
     """When and where the swing foot steps (the paper's DCM step strategy).
 
     Attributes:
@@ -263,7 +289,7 @@ class SteppingParams:
 
 
 @dataclass
-class RobotParams:
+class RobotParams(_ImmutableOnceValid):
     """One LIPPFM robot (paper symbols; SI units).
 
     Attributes:
@@ -361,7 +387,10 @@ class RobotParams:
 
     # ----- validation -----
     def validate(self, source: str | None = None) -> "RobotParams":
-        """Raise :class:`ParameterError` for the first invalid field; return self."""
+        """Raise :class:`ParameterError` for the first invalid field; return self,
+        validated and from then on immutable (a second call returns at once)."""
+        if self.is_validated:
+            return self
 
         def check(name, value, ok, allowed):
             check_field(name, value, ok, allowed, source, required=True)
@@ -406,6 +435,8 @@ class RobotParams:
         )
         validate_controller(self.controller, source)
         validate_stepping(self.stepping, source)
+        for group in (self.foot, self.hip, self.controller, self.stepping, self):
+            group._freeze()
         return self
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -20,16 +21,42 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 
-__all__ = ["PHASES", "StepSequencer", "foot_vertical_forces", "swing_trajectory"]
+__all__ = [
+    "PHASES",
+    "SequencerState",
+    "StepSequencer",
+    "foot_vertical_forces",
+    "swing_trajectory",
+]
 
 #: Phases of the sequencer: standing on one foot (swing foot held beside it),
 #: stepping (swing foot moving to the landing point), retracting (after
 #: touchdown, the trailing foot moves under the hip).
 PHASES = ("stand", "step", "retract")
 _STAND, _STEP, _RETRACT = range(3)
-# Discrete state layout.
-_STANCE, _PHASE, _T0, _X0, _Z0, _X1, _Z1, _DUR, _APEX, _COUNT, _LAND, _REQ, _DECIDED = range(13)
-_NSTATE = 13
+#: The sequencer's discrete state, a Drake ``namedview`` of its vector: stance
+#: foot (index into STANCE_FEET), phase (index into PHASES), the current swing
+#: or retract motion (start time t0 [s], from (x0, z0) to (x1, z1) [m] in
+#: ``duration`` [s] with an ``apex`` lift [m]), touchdowns so far, the last
+#: planned landing x [m], and the step request / decided-step count last seen.
+SequencerState = namedview(
+    "SequencerState",
+    [
+        "stance",
+        "phase",
+        "t0",
+        "x0",
+        "z0",
+        "x1",
+        "z1",
+        "duration",
+        "apex",
+        "count",
+        "landing",
+        "request",
+        "decided",
+    ],
+)
 
 
 def swing_trajectory(s, x0, z0, x1, z1, duration, apex):
@@ -148,19 +175,19 @@ class StepSequencer(LeafSystem):
         self._request = self.DeclareVectorInputPort("step_request", 1)
         self._landing = self.DeclareVectorInputPort("landing_position", 1)
         self._decided = self.DeclareVectorInputPort("steps_taken", 2)
-        x0 = np.zeros(_NSTATE)
-        x0[_STANCE] = STANCE_FEET.index(cfg.initial_stance)
-        x0[_PHASE] = _STAND
-        x0[_DUR] = 1.0
-        x0[_LAND] = math.nan
-        self._state = self.DeclareDiscreteState(BasicVector(x0))
+        x0 = SequencerState.Zero()
+        x0.stance = STANCE_FEET.index(cfg.initial_stance)
+        x0.phase = _STAND
+        x0.duration = 1.0
+        x0.landing = math.nan
+        self._state = self.DeclareDiscreteState(BasicVector(x0[:]))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.sequencer_period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         deps = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort(
             "stance_foot",
             1,
-            lambda ctx, o: o.SetFromVector([self._x(ctx)[_STANCE]]),
+            lambda ctx, o: o.SetFromVector([self._x(ctx).stance]),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
@@ -172,13 +199,13 @@ class StepSequencer(LeafSystem):
         self.DeclareVectorOutputPort(
             "landing_position",
             1,
-            lambda ctx, o: o.SetFromVector([self._x(ctx)[_LAND]]),
+            lambda ctx, o: o.SetFromVector([self._x(ctx).landing]),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
             "step_count",
             1,
-            lambda ctx, o: o.SetFromVector([self._x(ctx)[_COUNT]]),
+            lambda ctx, o: o.SetFromVector([self._x(ctx).count]),
             prerequisites_of_calc=deps,
         )
 
@@ -187,8 +214,9 @@ class StepSequencer(LeafSystem):
         """omega = sqrt(g / z_c) used for the landing prediction [rad/s]."""
         return self._omega
 
-    def _x(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._state).get_value()
+    def _x(self, context) -> SequencerState:
+        """A view of the discrete state (a copy: events write it back)."""
+        return SequencerState(context.get_discrete_state(self._state).get_value().copy())
 
     def _landing_offset(self, zeta, zeta_dot, remaining):
         """Predicted DCM at touchdown, from the stance ankle [m], clipped to the
@@ -201,76 +229,76 @@ class StepSequencer(LeafSystem):
 
     def _hold_beside(self, x, t, feet, duration):
         """Plan a move of the swing foot to beside the stance foot."""
-        st = int(x[_STANCE])
+        st = int(x.stance)
         sw = 1 - st
-        x[_PHASE] = _RETRACT
-        x[_T0], x[_DUR] = t, duration
-        x[_X0], x[_Z0] = feet[2 * sw], feet[2 * sw + 1]
-        x[_X1] = feet[2 * st]
-        x[_Z1] = self._biped.ankle_height + self._cfg.swing_clearance
-        x[_APEX] = self._cfg.step_height
+        x.phase = _RETRACT
+        x.t0, x.duration = t, duration
+        x.x0, x.z0 = feet[2 * sw], feet[2 * sw + 1]
+        x.x1 = feet[2 * st]
+        x.z1 = self._biped.ankle_height + self._cfg.swing_clearance
+        x.apex = self._cfg.step_height
 
     def _initialize(self, context, discrete_state):
-        x = self._x(context).copy()
+        x = self._x(context)
         self._hold_beside(x, context.get_time(), self._feet.Eval(context), 1e-3)
-        x[_PHASE] = _STAND
-        discrete_state.set_value(self._state, x)
+        x.phase = _STAND
+        discrete_state.set_value(self._state, x[:])
 
     def _update(self, context, discrete_state):
         cfg = self._cfg
-        x = self._x(context).copy()
+        x = self._x(context)
         t = context.get_time()
         feet = self._feet.Eval(context)
-        st = int(x[_STANCE])
-        s = (t - x[_T0]) / x[_DUR]
-        if x[_PHASE] == _RETRACT and s >= 1.0:
-            x[_PHASE] = _STAND
+        st = int(x.stance)
+        s = (t - x.t0) / x.duration
+        if x.phase == _RETRACT and s >= 1.0:
+            x.phase = _STAND
         zeta, zeta_dot = self._dcm.Eval(context)
         external = self._request.HasValue(context)
         request = external and self._request.Eval(context)[0] > 0.5
-        rising = request and x[_REQ] < 0.5
-        falling = external and not request and x[_REQ] > 0.5
-        x[_REQ] = 1.0 if request else 0.0
+        rising = request and x.request < 0.5
+        falling = external and not request and x.request > 0.5
+        x.request = 1.0 if request else 0.0
         decided = self._decided.Eval(context)[0] if self._decided.HasValue(context) else None
         if rising and decided is not None:
-            x[_DECIDED] = decided
-        if x[_PHASE] == _STEP and falling and decided is not None and decided <= x[_DECIDED]:
+            x.decided = decided
+        if x.phase == _STEP and falling and decided is not None and decided <= x.decided:
             # The decider ended the swing without a touchdown: cancel the step.
             self._hold_beside(x, t, feet, cfg.retract_duration)
-        if x[_PHASE] == _STEP:
+        if x.phase == _STEP:
             if s >= cfg.min_swing_fraction:
                 fz = foot_vertical_forces(self._contact.Eval(context), self._feet_bodies)
                 if fz[1 - st] > cfg.touchdown_force:
-                    x[_STANCE] = 1 - st
-                    x[_COUNT] += 1
+                    x.stance = 1 - st
+                    x.count += 1
                     self._hold_beside(x, t, feet, cfg.retract_duration)
-            if x[_PHASE] == _STEP and s < 1.0:
+            if x.phase == _STEP and s < 1.0:
                 if not external:
-                    x[_X1] = x[_LAND] = feet[2 * st] + self._landing_offset(
-                        zeta, zeta_dot, (1.0 - s) * x[_DUR]
+                    x.x1 = x.landing = feet[2 * st] + self._landing_offset(
+                        zeta, zeta_dot, (1.0 - s) * x.duration
                     )
                 elif request:
-                    x[_X1] = x[_LAND] = self._landing.Eval(context)[0]
-        elif cfg.stepping and (x[_PHASE] == _STAND or s >= cfg.min_swing_fraction):
+                    x.x1 = x.landing = self._landing.Eval(context)[0]
+        elif cfg.stepping and (x.phase == _STAND or s >= cfg.min_swing_fraction):
             m = cfg.step_trigger_margin
             trigger = rising if external else (zeta > m * self._toe or zeta < -m * self._heel)
             if trigger:
                 sw = 1 - st
-                x[_PHASE] = _STEP
-                x[_T0], x[_DUR] = t, self._step_duration
-                x[_X0], x[_Z0] = feet[2 * sw], feet[2 * sw + 1]
+                x.phase = _STEP
+                x.t0, x.duration = t, self._step_duration
+                x.x0, x.z0 = feet[2 * sw], feet[2 * sw + 1]
                 if external:
-                    x[_X1] = x[_LAND] = self._landing.Eval(context)[0]
+                    x.x1 = x.landing = self._landing.Eval(context)[0]
                 else:
-                    x[_X1] = x[_LAND] = feet[2 * st] + self._landing_offset(
+                    x.x1 = x.landing = feet[2 * st] + self._landing_offset(
                         zeta, zeta_dot, self._step_duration
                     )
-                x[_Z1] = self._biped.ankle_height - cfg.touchdown_depth
-                x[_APEX] = cfg.step_height
-        discrete_state.set_value(self._state, x)
+                x.z1 = self._biped.ankle_height - cfg.touchdown_depth
+                x.apex = cfg.step_height
+        discrete_state.set_value(self._state, x[:])
 
     def _calc_target(self, context, output):
         x = self._x(context)
-        s = (context.get_time() - x[_T0]) / x[_DUR]
-        p, v = swing_trajectory(s, x[_X0], x[_Z0], x[_X1], x[_Z1], x[_DUR], x[_APEX])
+        s = (context.get_time() - x.t0) / x.duration
+        p, v = swing_trajectory(s, x.x0, x.z0, x.x1, x.z1, x.duration, x.apex)
         output.SetFromVector(np.concatenate([p, v]))
