@@ -1,5 +1,5 @@
 """The Drake Simulator reference of the fast sweep: the same cases run through
-the stepping diagram (MakeSteppingDiagram + simulate_push_recovery)."""
+the stepping diagram (simulate_push_recovery)."""
 
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def drake_push_recovery(
 ) -> np.ndarray:
     """The same cases as :func:`~drake_lippfm.analysis.fast_sweep.fast_push_recovery`,
     each simulated with Drake's Simulator on the stepping diagram
-    (:func:`~drake_lippfm.builders.stepping.simulate_push_recovery` with the
+    (:func:`~drake_lippfm.builders.push_recovery.simulate_push_recovery` with the
     same design, capture region and DCM options ``dcm``, default ``DcmOptions()``);
     returns the class codes."""
     dcm = DcmOptions() if dcm is None else dcm
