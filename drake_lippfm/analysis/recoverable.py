@@ -15,6 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.model.closed_loop import closed_loop_rhs
 from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
 from drake_lippfm.systems.fall_detector import FallDetector
@@ -135,11 +136,7 @@ def recoverable_grid(
     f = closed_loop_rhs(params, lqr.K, limits=limits, hip_stop=saturated)
     alive = np.abs(x[0]) < fall
     for _ in range(int(round(duration / dt))):
-        k1 = f(x)
-        k2 = f(x + 0.5 * dt * k1)
-        k3 = f(x + 0.5 * dt * k2)
-        k4 = f(x + dt * k3)
-        x = x + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, x, dt)
         alive &= np.abs(x[0]) < fall
         x[:, ~alive] = 0.0  # frozen once fallen (keeps the arithmetic finite)
     ok = alive & (np.max(np.abs(x), axis=0) <= tolerance)

@@ -133,10 +133,11 @@ def closed_loop_rhs(params: RobotParams, lqr, *, limits=None, hip_stop: bool = F
     saturation coupling included) or a 2×4 gain K (the plain u = sat(-K x));
     ``limits`` (lo, hi) defaults to ``params.actuation_limits``.
     """
-    if not isinstance(lqr, LqrDesign):
-        K = np.asarray(lqr, dtype=float)
-        lqr = LqrDesign("gain", K, None, None, None, None, None, None)
-    return ClosedLoop.build(params, lqr, limits=limits, hip_stop=hip_stop)
+    if isinstance(lqr, LqrDesign):
+        return ClosedLoop.build(params, lqr, limits=limits, hip_stop=hip_stop)
+    lo, hi = params.actuation_limits if limits is None else limits
+    law = ControlLaw(np.asarray(lqr, dtype=float), np.asarray(lo, float), np.asarray(hi, float))
+    return ClosedLoop(dynamics.constants_from_params(params), law, hip_stop)
 
 
 def hip_speed_bound(params: RobotParams) -> float:
