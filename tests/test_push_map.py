@@ -322,3 +322,14 @@ def test_stacked_closed_loop_is_the_plant_and_the_law(default_params, design):
         u = model.applied(x[:, i])
         one = dynamics.time_derivatives(c, list(x[:, i]), list(u), 0.0, float(force[i]))
         np.testing.assert_allclose(stacked[:, i], one, rtol=1e-12, atol=1e-9)
+
+
+def test_explicit_substeps_must_be_stable(default_params):
+    """A user-chosen RK4 step that is unstable for the robot (one 5 ms step on a
+    hip stop 500x stiffer) is refused with a ParameterError naming substeps and
+    the smallest stable count; for the default robot one step is accepted."""
+    p = _stiff(default_params, "stop-1e7")
+    with pytest.raises(ParameterError, match=r"substeps.*>= \d+"):
+        fast_push_recovery(p, np.zeros((1, 2)), substeps=1, duration=0.01)
+    r = fast_push_recovery(default_params, np.zeros((1, 2)), substeps=1, duration=0.01)
+    assert r.classes == ["ankle"]
