@@ -210,10 +210,10 @@ def test_simulator_touchdown_is_continuous_in_com(default_params):
     assert s.swing == 1.0, "the push should have triggered a swing by 0.1 s"
     t_td = float(s.touchdown_time)
     sim.AdvanceTo(t_td)
-    x_before = plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
+    x_before = plant.GetOutputPort("state").Eval(plant.GetMyContextFromRoot(ctx)).copy()
     stance_before = float(h.adjuster.get_state(adj_ctx).stance[0])
     sim.AdvanceTo(t_td + 1e-9)
-    x_after = plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
+    x_after = plant.GetOutputPort("state").Eval(plant.GetMyContextFromRoot(ctx)).copy()
     s_after = h.adjuster.get_state(adj_ctx)
     assert int(s_after.steps) == 1
     stance_after = float(s_after.stance[0])

@@ -18,10 +18,12 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.implementation import AddDcmEstimator, AddLippfmPlant
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource, Push
 
@@ -73,6 +75,7 @@ def MakeBalanceDiagram(
     push: Push | None = None,
     log_period: float = 0.0,
     builder: DiagramBuilder | None = None,
+    implementation: str = "symbolic",
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
@@ -87,12 +90,16 @@ def MakeBalanceDiagram(
         log_period: logger period [s]; 0 logs every integrator step.
         builder: add into this builder instead of a new one (the diagram is
             then not built: ``diagram`` is None and the caller builds).
+        implementation: ``"symbolic"`` (default) builds the plant and the DCM
+            estimator evaluated in C++, ``"python"`` the Python reference
+            systems (:mod:`~drake_lippfm.systems.implementation`).
     """
     if not (0.0 <= log_period < math.inf):
         raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
     own = builder is None
     b = DiagramBuilder() if own else builder
-    plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(params))
+    force_mode = "optional" if push is None else "connected"
+    plant = AddLippfmPlant(b, "lippfm_plant", params, implementation, external_force=force_mode)
     ref_state = ref_ff = None
     if reference is not None:
         b.AddSystem(reference)
@@ -102,7 +109,13 @@ def MakeBalanceDiagram(
     ctrl = AddBalanceController(
         b, plant, params, design=design, desired_state=ref_state, feedforward_actuation=ref_ff
     )
-    est = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, lever=dcm_lever))
+    est = AddDcmEstimator(
+        b,
+        "dcm_estimator",
+        params,
+        DcmOptions(lever=dcm_lever, omega_model="lipm", angle="leg"),
+        implementation,
+    )
     b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
     if push is not None:
@@ -251,7 +264,7 @@ def simulate_balance(
     logs = {k: v.FindLog(ctx) for k, v in handles.loggers.items()}
     times = logs["state"].sample_times()
     data = {k: v.data().T.copy() for k, v in logs.items()}
-    xf = handles.plant_context(ctx).get_continuous_state_vector().CopyToVector()
+    xf = handles.plant.GetOutputPort("state").Eval(handles.plant_context(ctx)).copy()
     if fell:
         verdict = "fell"
     elif abs(xf[0]) <= recovery_tolerance[0] and abs(xf[2]) <= recovery_tolerance[1]:

@@ -25,6 +25,7 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.recovery_class import class_name, classify_recovery
 from drake_lippfm.model.step_law import lateral_params
@@ -37,9 +38,14 @@ from drake_lippfm.systems.imperfections import (
     AddMeasurementNoise,
     delay_steps,
 )
+from drake_lippfm.systems.implementation import (
+    AddDcmEdgeAnkle,
+    AddDcmEstimator,
+    AddLippfmPlant,
+    AddStanceFrameForce,
+)
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource, Push
-from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -101,6 +107,7 @@ def MakeSteppingDiagram(
     actuation_delay: float = 0.0,
     delay_step: float = 0.001,
     actuator_limit_scale: float = 1.0,
+    implementation: str = "symbolic",
 ) -> SteppingDiagram:
     """Build the stepping diagram for ``params``.
 
@@ -143,6 +150,10 @@ def MakeSteppingDiagram(
             of the limits the controller believes (a second Drake ``Saturation``).
 
     Each is inserted only when set, so the default diagram is unchanged.
+
+    ``implementation``: ``"symbolic"`` (default) builds the plants, DCM
+    estimators and DCM-edge rules evaluated in C++, ``"python"`` the Python
+    reference systems (:mod:`~drake_lippfm.systems.implementation`).
     """
     planes = tuple(planes)
     if planes not in (("sagittal",), ("sagittal", "lateral")):
@@ -182,16 +193,28 @@ def MakeSteppingDiagram(
             ("unsaturated_actuation", 2),
         )
     }
-    force_frame = b.AddNamedSystem("stance_frame_force", StanceFrameForce(k))
+    force_frame = AddStanceFrameForce(
+        b,
+        "stance_frame_force",
+        k,
+        implementation,
+        world_force="optional" if push is None else "connected",
+    )
     force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
     b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
     b.Connect(force_frame.GetOutputPort("stance_force"), force_demux.get_input_port())
     plants, ctrls, ests, falls, edges = {}, {}, {}, {}, {}
     for i, plane in enumerate(planes):
         pp = plane_params[plane]
-        plant = b.AddNamedSystem(
-            f"{plane}_plant", LippfmPlant(plant_plane_params[plane], touchdown_period=period)
+        plant = AddLippfmPlant(
+            b,
+            f"{plane}_plant",
+            plant_plane_params[plane],
+            implementation,
+            touchdown_period=period,
+            external_force="connected",
         )
+        dcm_options = DcmOptions(lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle)
         measured = plant.GetOutputPort("state")
         if noise_std is not None:
             measured = AddMeasurementNoise(b, measured, noise_std, noise_period, prefix=f"{plane}_")
@@ -209,10 +232,7 @@ def MakeSteppingDiagram(
         applied = command if command is not None else plant.GetInputPort("actuation")
         edge = None
         if params.stepping.dcm_edge_ankle:
-            edge = b.AddNamedSystem(
-                f"{plane}_dcm_edge_ankle",
-                DcmEdgeAnkle(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
-            )
+            edge = AddDcmEdgeAnkle(b, f"{plane}_dcm_edge_ankle", pp, dcm_options, implementation)
             b.Connect(measured, edge.GetInputPort("state"))
             b.Connect(edge.GetOutputPort("actuation"), applied)
         ctrl = AddBalanceController(
@@ -225,10 +245,7 @@ def MakeSteppingDiagram(
             prefix=f"{plane}_",
         )
         ctrl.set_name(f"{plane}_balance_controller")
-        est = b.AddNamedSystem(
-            f"{plane}_dcm_estimator",
-            DcmEstimator(pp, lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle),
-        )
+        est = AddDcmEstimator(b, f"{plane}_dcm_estimator", pp, dcm_options, implementation)
         b.Connect(measured, est.GetInputPort("state"))
         torques = (
             ctrl.GetOutputPort("actuation") if edge is None else edge.GetOutputPort("actuation")
@@ -442,7 +459,9 @@ def simulate_push_recovery(
     adj_state = handles.adjuster.get_state(handles.adjuster.GetMyContextFromRoot(ctx))
     steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
     finals = {
-        p: handles.plants[p].GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
+        p: handles.plants[p].GetOutputPort("state").Eval(
+            handles.plants[p].GetMyContextFromRoot(ctx)
+        ).copy()
         for p in planes
     }
     settled = all(

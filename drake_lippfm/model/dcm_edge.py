@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.symbolic import Expression, Variable, if_then_else
 
 __all__ = [
     "dcm_edge_ankle_torque",
@@ -22,8 +23,11 @@ def dcm_edge_ankle_torque(tau_a, zeta, *, toe, heel, tau_a_limits):
     * zeta < -heel: ``upper`` (CoP on the heel);
     * else ``tau_a`` unchanged (at zeta = an edge too).
 
-    A float in gives a float out.
+    A float in gives a float out; a symbolic ``Expression`` in gives the same
+    rule as nested ``if_then_else`` (the C++-evaluated DCM-edge system).
     """
     lo, hi = tau_a_limits
+    if isinstance(zeta, (Expression, Variable)) or isinstance(tau_a, (Expression, Variable)):
+        return if_then_else(zeta > toe, lo, if_then_else(zeta < -heel, hi, tau_a))
     out = np.where(zeta > toe, lo, np.where(zeta < -heel, hi, tau_a))
     return float(out) if np.ndim(out) == 0 else out

@@ -196,10 +196,12 @@ def relu(x):
 def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     """Torque of the compliant hip stop on theta_w [N·m] (zero inside the range)."""
     lim = c.hip_angle_limit
-    s = relu(theta_w - lim) - relu(-theta_w - lim)
+    over, under = relu(theta_w - lim), relu(-theta_w - lim)
+    # |s| = over + under (at most one side is past its limit), with no kink
+    # inside the range: Drake's symbolic derivative of abs(s) is NaN where s = 0.
     return (
-        -c.hip_stop_stiffness * s
-        - c.hip_stop_stiffness * c.hip_stop_damping * _abs(s) * theta_w_dot
+        -c.hip_stop_stiffness * (over - under)
+        - c.hip_stop_stiffness * c.hip_stop_damping * (over + under) * theta_w_dot
     )
 
 

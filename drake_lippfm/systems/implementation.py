@@ -1,0 +1,123 @@
+"""Which implementation of the LIPPFM systems a diagram uses: C++-evaluated or Python.
+
+The shipped diagrams use the ``"symbolic"`` systems (Drake's C++
+``SymbolicVectorSystem`` evaluating the expressions of
+:mod:`drake_lippfm.model`, see :mod:`~drake_lippfm.systems.symbolic_form`);
+``"python"`` builds the readable Python ``LeafSystem``s instead (the
+reference: constants as numeric parameters of the context, every scalar type
+by ``TemplateSystem``). The two give the same trajectories to round-off
+(tests/test_symbolic_systems.py). The helpers add one system to a builder
+under ``name`` and return it.
+"""
+
+from __future__ import annotations
+
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.symbolic_dcm_edge_ankle import SymbolicDcmEdgeAnkle
+from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
+from drake_lippfm.systems.symbolic_plant import LippfmSymbolicPlant
+from drake_lippfm.systems.symbolic_stance_frame_force import SymbolicStanceFrameForce
+
+__all__ = [
+    "IMPLEMENTATIONS",
+    "AddDcmEdgeAnkle",
+    "AddDcmEstimator",
+    "AddLippfmPlant",
+    "AddStanceFrameForce",
+    "check_implementation",
+]
+
+#: ``"symbolic"`` (C++-evaluated, the default of the shipped diagrams) or ``"python"``.
+IMPLEMENTATIONS = ("symbolic", "python")
+
+
+def check_implementation(implementation: str) -> str:
+    if implementation not in IMPLEMENTATIONS:
+        raise ParameterError("implementation", implementation, f"one of {list(IMPLEMENTATIONS)}")
+    return implementation
+
+
+def AddLippfmPlant(
+    builder,
+    name: str,
+    params: RobotParams,
+    implementation: str = "symbolic",
+    *,
+    hip_stop: bool = True,
+    touchdown_period: float | None = None,
+    external_force: str = "optional",
+):
+    """Add a LIPPFM plant. ``external_force`` is the symbolic plant's input mode
+    (:data:`~drake_lippfm.systems.symbolic_form.INPUT_MODES`): pass
+    ``"connected"`` when a time-varying source will drive it."""
+    if check_implementation(implementation) == "python":
+        system = LippfmPlant(params, hip_stop=hip_stop, touchdown_period=touchdown_period)
+    else:
+        system = LippfmSymbolicPlant(
+            params,
+            hip_stop=hip_stop,
+            touchdown_period=touchdown_period,
+            external_force=external_force,
+        )
+    return builder.AddNamedSystem(name, system)
+
+
+def AddDcmEstimator(
+    builder,
+    name: str,
+    params: RobotParams,
+    options: DcmOptions,
+    implementation: str = "symbolic",
+):
+    """Add a DCM estimator for ``options``."""
+    if check_implementation(implementation) == "python":
+        system = DcmEstimator(
+            params,
+            lever=options.lever,
+            omega_model=options.omega_model,
+            linear=options.linear,
+            angle=options.angle,
+        )
+    else:
+        system = SymbolicDcmEstimator(params, options)
+    return builder.AddNamedSystem(name, system)
+
+
+def AddDcmEdgeAnkle(
+    builder,
+    name: str,
+    params: RobotParams,
+    options: DcmOptions,
+    implementation: str = "symbolic",
+):
+    """Add the DCM-edge ankle rule for ``options`` (linear is not used by the rule)."""
+    if check_implementation(implementation) == "python":
+        system = DcmEdgeAnkle(
+            params, lever=options.lever, omega_model=options.omega_model, angle=options.angle
+        )
+    else:
+        system = SymbolicDcmEdgeAnkle(params, options)
+    return builder.AddNamedSystem(name, system)
+
+
+def AddStanceFrameForce(
+    builder,
+    name: str,
+    size: int,
+    implementation: str = "symbolic",
+    *,
+    world_force: str = "optional",
+):
+    """Add the world-to-stance-frame push for ``size`` planes (``world_force``:
+    the symbolic system's input mode)."""
+    if check_implementation(implementation) == "python":
+        system = StanceFrameForce(size)
+    else:
+        system = SymbolicStanceFrameForce(size, world_force=world_force)
+    return builder.AddNamedSystem(name, system)
