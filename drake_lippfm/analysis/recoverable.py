@@ -13,12 +13,13 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.model.closed_loop import closed_loop_rhs
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
 from drake_lippfm.systems.fall_detector import FallDetector
-from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.implementation import AddLippfmPlant
 
 __all__ = [
     "grid_area",
@@ -28,7 +29,8 @@ __all__ = [
 
 # --------------------------------------------------------------------------- validation
 def _recovery_diagram(params: RobotParams, lqr: LqrDesign, saturated: bool):
-    """LippfmPlant + BalanceController (+ FallDetector) for soundness checks.
+    """Plant + BalanceController (+ FallDetector) for soundness checks; the
+    plant is the C++-evaluated LippfmSymbolicPlant (no push, no Z̈c ports).
 
     Saturated: the real plant (hip stop on) and the controller's Drake
     ``Saturation``; unsaturated: no hip stop and infinite limits (the loop the
@@ -37,7 +39,9 @@ def _recovery_diagram(params: RobotParams, lqr: LqrDesign, saturated: bool):
 
 
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(params, hip_stop=saturated))
+    plant = AddLippfmPlant(
+        b, "lippfm_plant", params, "symbolic", hip_stop=saturated, external_force="zero"
+    )
     limits = None if saturated else (np.full(2, -np.inf), np.full(2, np.inf))
     AddBalanceController(b, plant, params, lqr_design=lqr, actuation_limits=limits)
     fall_angle = params.fall_angle if saturated else 0.5 * math.pi * 0.999
@@ -52,7 +56,7 @@ def _simulate_chunk(states, params, lqr, saturated, duration, tolerance, accurac
 
     diagram, plant, sim = _recovery_diagram(params, lqr, saturated)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
+    configure_accuracy(sim, accuracy)
     pctx = plant.GetMyMutableContextFromRoot(ctx)
     out = []
     for x0 in states:
@@ -74,7 +78,7 @@ def simulate_recovery(
     saturated: bool = True,
     duration: float = 4.0,
     tolerance: float = 1e-2,
-    accuracy: float = 1e-6,
+    accuracy: float = DEFAULT_ACCURACY,
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,

@@ -58,6 +58,7 @@ from pydrake.systems.analysis import RandomSimulation, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
 from drake_lippfm.exceptions import ParameterError
@@ -65,7 +66,7 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.imperfections import AddActuatorModel, AddMeasurementNoise
-from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.implementation import AddLippfmPlant
 from drake_lippfm.systems.push import AddPushSource, Push
 
 __all__ = [
@@ -283,7 +284,7 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
     perturbed, factors, force = draw_sample(params, opts, generator)
     record.update(factors=factors, force=force)
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("lippfm_plant", LippfmPlant(perturbed))
+    plant = AddLippfmPlant(b, "lippfm_plant", perturbed, external_force="connected")
     measured = AddMeasurementNoise(
         b, plant.GetOutputPort("state"), opts.noise_std, opts.noise_period
     )
@@ -301,12 +302,12 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
     fall = b.AddNamedSystem("fall_detector", FallDetector(params))
     b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
     sim = Simulator(b.Build())
-    sim.get_mutable_context().SetAccuracy(1e-5)
+    configure_accuracy(sim, DEFAULT_ACCURACY, maximum_step_size=opts.push_duration)
     return sim
 
 
 #: Integrator accuracy of the stepping samples (that of simulate_push_recovery).
-STEPPING_ACCURACY = 1e-6
+STEPPING_ACCURACY = DEFAULT_ACCURACY
 
 
 def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, record: dict):
@@ -325,7 +326,7 @@ def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, re
         actuator_limit_scale=opts.torque_limit_scale,
     )
     sim = Simulator(handles.diagram)
-    sim.get_mutable_context().SetAccuracy(STEPPING_ACCURACY)
+    configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=opts.push_duration)
     return sim
 
 

@@ -17,6 +17,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
@@ -221,7 +222,7 @@ def simulate_balance(
     design: str | None = None,
     reference=None,
     push: Push | None = None,
-    accuracy: float = 1e-6,
+    accuracy: float = DEFAULT_ACCURACY,
     recovery_tolerance: tuple[float, float] = (0.01, 0.05),
     log_period: float = 0.0,
 ) -> BalanceResult:
@@ -232,7 +233,9 @@ def simulate_balance(
             [theta_a, theta_a_dot] (hip at rest) [rad, rad/s].
         push: a rectangular horizontal :class:`~drake_lippfm.push.Push` at
             ``params.push_height``.
-        accuracy: integrator accuracy (Drake's default RK3, error controlled).
+        accuracy: target accuracy of Drake's error-controlled RK3 and of the
+            fall witness (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`);
+            with a push the step is at most the push's duration.
         recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the end
             below which the verdict is ``"recovered"``.
     """
@@ -249,15 +252,14 @@ def simulate_balance(
         )
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    if not (0.0 < accuracy < 1.0):
-        raise ParameterError("accuracy", accuracy, "0 < value < 1")
+    check_accuracy(accuracy)
     handles = MakeBalanceDiagram(
         params, design=design, reference=reference, push=push, log_period=log_period
     )
     diagram = handles.diagram
     sim = Simulator(diagram)
+    configure_accuracy(sim, accuracy, maximum_step_size=None if push is None else push.duration)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
     handles.set_initial_state(ctx, x0)
     status = sim.AdvanceTo(duration)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition

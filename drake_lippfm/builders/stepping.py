@@ -24,6 +24,7 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
@@ -394,7 +395,7 @@ def simulate_push_recovery(
     dcm_omega_model: str = "rigid",
     dcm_angle: str = "momentum",
     lateral_swing_side: int = 1,
-    accuracy: float = 1e-6,
+    accuracy: float = DEFAULT_ACCURACY,
     recovery_tolerance: tuple[float, float] = (0.01, 0.05),
     log_period: float = 0.0,
     handles: SteppingDiagram | None = None,
@@ -408,13 +409,15 @@ def simulate_push_recovery(
         push, push_direction: a world push (see :func:`MakeSteppingDiagram`).
         handles: reuse a built :func:`MakeSteppingDiagram` (its push, planes and
             design then apply; ``push``/``planes`` arguments are ignored).
+        accuracy: target accuracy of Drake's error-controlled RK3 and of the
+            fall witnesses (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`);
+            with ``push`` the step is at most the push's duration.
         recovery_tolerance: (|theta_a|, |theta_a_dot|) at the end, in every
             plane, for ``"recovered"``.
     """
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    if not (0.0 < accuracy < 1.0):
-        raise ParameterError("accuracy", accuracy, "0 < value < 1")
+    check_accuracy(accuracy)
     if handles is None:
         handles = MakeSteppingDiagram(
             params,
@@ -447,8 +450,9 @@ def simulate_push_recovery(
                 f"initial_state[{p}].theta_a", x[0], f"|theta_a| < fall_angle = {params.fall_angle}"
             )
     sim = Simulator(handles.diagram)
+    push_duration = None if push is None else push.duration
+    configure_accuracy(sim, accuracy, maximum_step_size=push_duration)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
     for p, x in x0s.items():
         handles.set_initial_state(ctx, p, x)
     status = sim.AdvanceTo(duration)

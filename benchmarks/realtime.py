@@ -1,0 +1,87 @@
+"""Realtime factor of the balance and stepping diagrams: C++-evaluated systems
+against the Python reference systems, measured side by side in one run.
+
+    PYTHONPATH=. nice -n 10 python benchmarks/realtime.py [--repeats N] [--duration T]
+
+Each diagram is built twice from the same builder, ``implementation="python"``
+(the Python LeafSystems: today's diagram, the baseline) and
+``implementation="symbolic"`` (plant, DCM estimator, DCM-edge rule and
+stance-frame push as Drake ``SymbolicVectorSystem``s), and simulated as the
+runners do (default error-controlled RK3, the runner's default accuracy).
+Balance: ``MakeBalanceDiagram`` with a 150 N x 0.1 s push at 0.3 s. Stepping:
+``MakeSteppingDiagram`` with a 600 N x 0.1 s push at 0.2 s (one step).
+Realtime factor = simulated time / time of ``Simulator.AdvanceTo`` (wall and
+this process's CPU; construction excluded), median of N interleaved runs; the
+ratio is symbolic / python. Also printed: integrator steps of each and the
+largest state difference between the two logged trajectories.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_lippfm import load_params
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
+from drake_lippfm.builders.balance import MakeBalanceDiagram
+from drake_lippfm.builders.stepping import MakeSteppingDiagram
+from drake_lippfm.systems.push import Push
+
+#: ratio targets (symbolic / python realtime factor)
+TARGETS = {"balance": 4.0, "stepping": 3.0}
+
+
+def _build(kind: str, params, implementation: str):
+    if kind == "balance":
+        return MakeBalanceDiagram(params, push=Push(150.0, 0.1, 0.3), implementation=implementation)
+    return MakeSteppingDiagram(params, push=Push(600.0, 0.1, 0.2), implementation=implementation)
+
+
+def _run(kind: str, params, implementation: str, duration: float):
+    h = _build(kind, params, implementation)
+    sim = configure_accuracy(Simulator(h.diagram), DEFAULT_ACCURACY)
+    ctx = sim.get_mutable_context()
+    sim.Initialize()
+    wall, cpu = time.perf_counter(), time.process_time()
+    sim.AdvanceTo(duration)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    log = h.loggers["state"].FindLog(ctx)
+    steps = sim.get_integrator().get_num_steps_taken()
+    return ctx.get_time() / wall, ctx.get_time() / cpu, steps, log.data().copy()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--duration", type=float, default=3.0)
+    args = ap.parse_args()
+    params = load_params("default")
+    med = statistics.median
+    print(f"simulated {args.duration} s per run, median of {args.repeats} interleaved runs")
+    print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
+    head = f"{'diagram':<10}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
+    print(head + f"{'target':>8}{'met':>5}{'steps':>12}{'max |dx|':>11}")
+    for kind in ("balance", "stepping"):
+        res = {"python": [], "symbolic": []}
+        for _ in range(args.repeats):
+            for impl in res:
+                res[impl].append(_run(kind, params, impl, args.duration))
+        py, sym = res["python"], res["symbolic"]
+        w_py, w_sym = med(r[0] for r in py), med(r[0] for r in sym)
+        c_py, c_sym = med(r[1] for r in py), med(r[1] for r in sym)
+        ratio = w_sym / w_py
+        a, b = py[0][3], sym[0][3]
+        dx = float(np.max(np.abs(a - b))) if a.shape == b.shape else float("nan")
+        met = "yes" if ratio >= TARGETS[kind] else "no"
+        print(
+            f"{kind:<10}{w_py:>9.1f}x{w_sym:>9.1f}x{ratio:>7.2f}x{c_sym / c_py:>10.2f}x"
+            f"{TARGETS[kind]:>7.1f}x{met:>5}{py[0][2]:>6}/{sym[0][2]:<5}{dx:>11.1e}"
+        )
+
+
+if __name__ == "__main__":
+    main()
