@@ -29,7 +29,7 @@ from drake_lippfm import load_params
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push
 
 #: ratio targets (symbolic / python realtime factor)
 TARGETS = {"balance": 4.0, "stepping": 3.0}

@@ -9,13 +9,13 @@ from pydrake.systems.analysis import Simulator
 from drake_lippfm import ParameterError
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push, Scenario
 
 PUSH = Push(150.0, 0.1, 0.3)
 
 
 def _run(params, accuracy, log_period=0.01):
-    h = MakeBalanceDiagram(params, push=PUSH, log_period=log_period)
+    h = MakeBalanceDiagram(params, Scenario(log_period=log_period), push=PUSH)
     sim = configure_accuracy(Simulator(h.diagram), accuracy)
     assert sim.get_integrator().get_target_accuracy() == accuracy
     ctx = sim.get_mutable_context()
@@ -51,7 +51,11 @@ def test_simulate_balance_passes_accuracy_to_the_integrator(default_params, refe
     (the setting is used), the tighter one within 1e-6 of a 1e-9 run."""
     runs = {
         a: simulate_balance(
-            default_params, [0.05, 0.0], 1.5, push=PUSH, accuracy=a, log_period=0.01
+            default_params,
+            [0.05, 0.0],
+            1.5,
+            push=PUSH,
+            scenario=Scenario(accuracy=a, log_period=0.01),
         ).logs["state"]
         for a in (1e-3, 1e-7)
     }
@@ -59,7 +63,7 @@ def test_simulate_balance_passes_accuracy_to_the_integrator(default_params, refe
     assert np.abs(runs[1e-3] - x_ref).max() > 1e-6
     assert np.abs(runs[1e-7] - x_ref).max() < 1e-6
     with pytest.raises(ParameterError, match="accuracy"):
-        simulate_balance(default_params, [0.0, 0.0], 1.0, accuracy=0.0)
+        simulate_balance(default_params, [0.0, 0.0], 1.0, scenario=Scenario(accuracy=0.0))
 
 
 def test_short_push_is_not_stepped_over(default_params):

@@ -16,7 +16,7 @@ from drake_lippfm.systems.controller import linearize_plant
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.symbolic_dcm_edge_ankle import SymbolicDcmEdgeAnkle
 from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
@@ -137,10 +137,9 @@ def test_dcm_estimator_and_edge_rule_match_reference(shipped_params, options):
     actuation equal the Python systems' at random states and torques (the rule
     on both sides of both foot edges)."""
     p = shipped_params
-    kw = dict(lever=options.lever, omega_model=options.omega_model, angle=options.angle)
     pairs = [
-        (DcmEstimator(p, linear=options.linear, **kw), SymbolicDcmEstimator(p, options), "dcm"),
-        (DcmEdgeAnkle(p, **kw), SymbolicDcmEdgeAnkle(p, options), "actuation"),
+        (DcmEstimator(p, options), SymbolicDcmEstimator(p, options), "dcm"),
+        (DcmEdgeAnkle(p, options), SymbolicDcmEdgeAnkle(p, options), "actuation"),
     ]
     x_all, u_all, _, zdd_all = _cases(60)
     edges = {"toe": 0, "heel": 0}

@@ -23,16 +23,16 @@ if the ``FallDetector`` never fires within ``duration``.
 
 Whether a push lies in the **nominal 0-step region** is decided by simulating
 the nominal robot (no errors, noise or delay) with the same push and the
-same controller (:func:`drake_lippfm.diagrams.simulate_balance`): the
+same controller (:func:`drake_lippfm.builders.balance.simulate_balance`): the
 push is in the region if the nominal robot does not fall without stepping.
 
 With ``controller="stepping"`` each sample is instead the stepping diagram
-(:func:`drake_lippfm.push_recovery.MakeSteppingDiagram`: BalanceController,
+(:func:`drake_lippfm.builders.stepping.MakeSteppingDiagram`: BalanceController,
 DcmEstimator and SwingFootAdjuster on the nominal robot, the plant drawn as
 above, the same noise, delay and weaker actuators through its insertion
 points). A push is in the **nominal 1-step region** when the nominal robot with
 the stepping controller and no errors survives it with at most one step
-(:func:`drake_lippfm.push_recovery.simulate_push_recovery`) but not without a
+(:func:`drake_lippfm.builders.stepping.simulate_push_recovery`) but not without a
 step (``simulate_balance`` falls).
 
 Sample ``i`` uses ``RandomGenerator(seed_i)`` with ``seed_i`` from numpy's
@@ -55,24 +55,19 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import RandomSimulation, Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
-from drake_lippfm.builders.balance import simulate_balance
-from drake_lippfm.builders.stepping import MakeSteppingDiagram, simulate_push_recovery
-from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
+from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.systems.controller import AddBalanceController, design_balance_controller
-from drake_lippfm.systems.fall_detector import FallDetector
-from drake_lippfm.systems.imperfections import AddActuatorModel, AddMeasurementNoise
-from drake_lippfm.systems.implementation import AddLippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.model.scenario import Imperfections, Push, RobustnessOptions, Scenario
+from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
     "CONTROLLERS",
     "PERTURBED_FIELDS",
-    "RobustnessOptions",
     "RobustnessResult",
     "RobustnessSample",
     "draw_sample",
@@ -86,57 +81,6 @@ PERTURBED_FIELDS = ("m", "M", "Ip", "Iw", "h", "H")
 
 #: Controllers of :func:`run_robustness`.
 CONTROLLERS = ("balance", "stepping")
-
-
-@dataclass(frozen=True)
-class RobustnessOptions:
-    """Settings of the Monte-Carlo study (defaults: the issue's scenario).
-
-    Attributes:
-        parameter_error: relative half-range of the mass/inertia/height errors.
-        noise_std: std of the state measurement noise [rad, rad, rad/s, rad/s].
-        noise_period: how long each noise sample is held [s].
-        delay: actuation delay [s] (0 for none).
-        delay_step: sampling period of the delay line [s].
-        torque_limit_scale: actual actuator limits / limits the controller believes.
-        push_range: pushes are uniform in [-push_range, push_range] [N].
-        push_duration: duration of each push [s].
-        duration: simulated time per sample [s].
-    """
-
-    parameter_error: float = 0.2
-    noise_std: tuple[float, float, float, float] = (0.002, 0.002, 0.01, 0.01)
-    noise_period: float = 0.002
-    delay: float = 0.01
-    delay_step: float = 0.001
-    torque_limit_scale: float = 0.9
-    push_range: float = 700.0
-    push_duration: float = 0.1
-    duration: float = 3.0
-
-    def validate(self) -> RobustnessOptions:
-        if not (0.0 <= self.parameter_error < 1.0):
-            raise ParameterError("parameter_error", self.parameter_error, "0 <= value < 1")
-        if len(self.noise_std) != 4 or not all(0.0 <= s < math.inf for s in self.noise_std):
-            raise ParameterError("noise_std", self.noise_std, "4 finite values >= 0")
-        if not (0.0 < self.noise_period < math.inf):
-            raise ParameterError("noise_period", self.noise_period, "a finite value > 0 [s]")
-        if not (0.0 < self.delay_step < math.inf):
-            raise ParameterError("delay_step", self.delay_step, "a finite value > 0 [s]")
-        steps = self.delay / self.delay_step
-        if not (0.0 <= self.delay < math.inf) or abs(steps - round(steps)) > 1e-9:
-            raise ParameterError(
-                "delay", self.delay, f"a finite multiple >= 0 of delay_step = {self.delay_step} s"
-            )
-        if not (0.0 < self.torque_limit_scale <= 1.0):
-            raise ParameterError("torque_limit_scale", self.torque_limit_scale, "0 < value <= 1")
-        if not (0.0 < self.push_range < math.inf):
-            raise ParameterError("push_range", self.push_range, "a finite value > 0 [N]")
-        if not (0.0 < self.push_duration < self.duration < math.inf):
-            raise ParameterError(
-                "push_duration", self.push_duration, "0 < push_duration < duration [s]"
-            )
-        return self
 
 
 @dataclass(frozen=True)
@@ -283,31 +227,39 @@ def draw_sample(params: RobotParams, opts: RobustnessOptions, generator: RandomG
 def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dict):
     perturbed, factors, force = draw_sample(params, opts, generator)
     record.update(factors=factors, force=force)
-    b = DiagramBuilder()
-    plant = AddLippfmPlant(b, "lippfm_plant", perturbed, external_force="connected")
-    measured = AddMeasurementNoise(
-        b, plant.GetOutputPort("state"), opts.noise_std, opts.noise_period
-    )
-    lo, hi = params.actuation_limits
-    command = AddActuatorModel(
-        b,
-        plant.GetInputPort("actuation"),
-        (opts.torque_limit_scale * lo, opts.torque_limit_scale * hi),
-        delay=opts.delay,
-        delay_step=opts.delay_step,
-    )
     # The controller believes the nominal robot and its limits.
-    AddBalanceController(b, None, params, lqr_design=lqr, state=measured, actuation=command)
-    AddPushSource(b, Push(force, opts.push_duration), plant.GetInputPort("external_force"))
-    fall = b.AddNamedSystem("fall_detector", FallDetector(params))
-    b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
-    sim = Simulator(b.Build())
-    configure_accuracy(sim, DEFAULT_ACCURACY, maximum_step_size=opts.push_duration)
+    handles = MakeBalanceDiagram(
+        params,
+        _imperfect_scenario(opts),
+        push=Push(force, opts.push_duration),
+        plant_params=perturbed,
+        lqr_design=lqr,
+    )
+    sim = Simulator(handles.diagram)
+    configure_accuracy(sim, BALANCE_ACCURACY, maximum_step_size=opts.push_duration)
     return sim
+
+
+#: Integrator accuracy of the balance samples.
+BALANCE_ACCURACY = DEFAULT_ACCURACY
 
 
 #: Integrator accuracy of the stepping samples (that of simulate_push_recovery).
 STEPPING_ACCURACY = DEFAULT_ACCURACY
+
+
+def _imperfect_scenario(opts: RobustnessOptions) -> Scenario:
+    """The scenario of one robustness sample: the errors of ``opts``, one log sample."""
+    return Scenario(
+        log_period=opts.duration,
+        imperfections=Imperfections(
+            noise_std=list(opts.noise_std),
+            noise_period=opts.noise_period,
+            actuation_delay=opts.delay,
+            delay_step=opts.delay_step,
+            actuator_limit_scale=opts.torque_limit_scale,
+        ),
+    )
 
 
 def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, record: dict):
@@ -316,14 +268,9 @@ def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, re
     record.update(factors=factors, force=force)
     handles = MakeSteppingDiagram(
         params,
+        _imperfect_scenario(opts),
         push=Push(force, opts.push_duration),
-        log_period=opts.duration,
         plant_params=perturbed,
-        noise_std=opts.noise_std,
-        noise_period=opts.noise_period,
-        actuation_delay=opts.delay,
-        delay_step=opts.delay_step,
-        actuator_limit_scale=opts.torque_limit_scale,
     )
     sim = Simulator(handles.diagram)
     configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=opts.push_duration)
@@ -349,12 +296,13 @@ def _run_chunk(seeds, params, lqr, opts: RobustnessOptions, controller: str = "b
         nominal = simulate_balance(params, np.zeros(4), opts.duration, push=push)
         steps = None
         if controller == "stepping":
+            # log_period 0: every touchdown is logged, so the step count is exact
             r = simulate_push_recovery(
                 params,
                 push=push,
                 duration=opts.duration,
-                accuracy=STEPPING_ACCURACY,
-            )  # log_period 0: every touchdown is logged, so the step count is exact
+                scenario=Scenario(accuracy=STEPPING_ACCURACY),
+            )
             steps = -1 if r.fell else len(r.steps)
         out.append(
             RobustnessSample(
@@ -371,27 +319,27 @@ def _run_chunk(seeds, params, lqr, opts: RobustnessOptions, controller: str = "b
 
 def run_robustness(
     params: RobotParams,
-    samples: int,
-    seed: int,
+    samples: int | None = None,
+    seed: int | None = None,
     options: RobustnessOptions | None = None,
     *,
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
-    controller: str = "balance",
+    controller: str | None = None,
 ) -> RobustnessResult:
     """Run ``samples`` seeded Monte-Carlo pushes (see the module docstring).
 
+    ``samples``, ``seed`` and ``controller`` override those of ``options``
+    (:class:`~drake_lippfm.model.scenario.RobustnessOptions`).
     ``controller``: ``"balance"`` (ankle + hip, no stepping; the 0-step
     region) or ``"stepping"`` (the stepping diagram; also the 1-step region).
     """
-    opts = (RobustnessOptions() if options is None else options).validate()
-    if not isinstance(samples, int) or samples < 1:
-        raise ParameterError("samples", samples, "an integer >= 1")
-    if not isinstance(seed, int) or seed < 0:
-        raise ParameterError("seed", seed, "an integer >= 0")
-    if controller not in CONTROLLERS:
-        raise ParameterError("controller", controller, f"one of {CONTROLLERS}")
+    opts = RobustnessOptions() if options is None else options
+    changes = {"samples": samples, "seed": seed, "controller": controller}
+    opts = dataclasses.replace(opts, **{k: v for k, v in changes.items() if v is not None})
+    opts.validate()
+    samples, seed, controller = opts.samples, opts.seed, opts.controller
     params.validate()
     lqr = design_balance_controller(params)
     seeds = [

@@ -7,14 +7,16 @@ such as the fall verdict's, localise their crossings to). Every runner of the
 package calls :func:`configure_accuracy`, which sets both, so the documented
 ``accuracy`` is the one the integrator works to:
 
-* :data:`DEFAULT_ACCURACY` = 1e-4 is the integrator's own default, i.e. the
+* :data:`~drake_lippfm.model.accuracy.DEFAULT_ACCURACY` = 1e-4 (the
+  default of ``Scenario.accuracy``) is the integrator's own default, i.e. the
   accuracy every published result of the package was computed with; a
   pushed 3 s balance run is then within ~3e-7 rad of a 1e-12 reference at the
   end (tests/test_accuracy.py bounds the whole trajectory by 10·accuracy).
 * A smaller value costs steps (about 1.9× per decade for the balance diagram)
   and brings the trajectory closer to the reference.
-* ``maximum_step_size`` caps the step: the runners pass a push's duration,
-  so that no step can pass over a short push without sampling it.
+* ``maximum_step_size`` caps the step: the runners pass the shortest push's
+  duration (:func:`shortest_push`), so that no step can pass over a short
+  push without sampling it.
 """
 
 from __future__ import annotations
@@ -22,27 +24,14 @@ from __future__ import annotations
 import math
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.accuracy import DEFAULT_ACCURACY, check_accuracy
 
 __all__ = [
     "DEFAULT_ACCURACY",
     "check_accuracy",
     "configure_accuracy",
+    "shortest_push",
 ]
-
-#: Default target accuracy of the runners' integrator (Drake's RK3 default).
-DEFAULT_ACCURACY = 1e-4
-
-
-def check_accuracy(accuracy: float, name: str = "accuracy") -> float:
-    """``accuracy`` as a float in (0, 1), or a ParameterError naming ``name``."""
-    try:
-        value = float(accuracy)
-    except (TypeError, ValueError):
-        raise ParameterError(name, accuracy, "0 < value < 1") from None
-    if not (0.0 < value < 1.0):
-        raise ParameterError(name, accuracy, "0 < value < 1")
-    return value
-
 
 def configure_accuracy(simulator, accuracy: float, *, maximum_step_size: float | None = None):
     """Make ``simulator`` integrate to ``accuracy``; return the simulator.
@@ -62,3 +51,9 @@ def configure_accuracy(simulator, accuracy: float, *, maximum_step_size: float |
         )
     simulator.get_mutable_context().SetAccuracy(accuracy)
     return simulator
+
+
+def shortest_push(pushes) -> float | None:
+    """The shortest ``duration`` [s] among ``pushes`` (None when there are none)."""
+    durations = [float(p.duration) for p in pushes or ()]
+    return min(durations) if durations else None

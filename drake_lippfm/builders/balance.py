@@ -17,27 +17,26 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
+from drake_lippfm.builders.accuracy import configure_accuracy, shortest_push
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.dcm import DcmOptions
-from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.outcome import saturated_time, verdict
+from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.implementation import AddDcmEstimator, AddLippfmPlant
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 
 __all__ = [
     "BalanceDiagram",
     "BalanceResult",
     "MakeBalanceDiagram",
-    "VERDICTS",
     "simulate_balance",
 ]
-
-#: Verdicts of a balance simulation.
-VERDICTS = ("recovered", "balancing", "fell")
 
 
 @dataclass
@@ -69,38 +68,61 @@ class BalanceDiagram:
 
 def MakeBalanceDiagram(
     params: RobotParams,
+    scenario: Scenario | None = None,
     *,
     design: str | None = None,
-    reference=None,
-    dcm_lever: str = "com",
     push: Push | None = None,
-    log_period: float = 0.0,
+    reference=None,
     builder: DiagramBuilder | None = None,
+    plant_params: RobotParams | None = None,
+    lqr_design: LqrDesign | None = None,
     implementation: str = "symbolic",
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
     Args:
-        design: LQR design (``"four_state"`` / ``"three_state"``), default from params.
+        scenario: what the diagram is asked to do (:class:`Scenario`): its
+            ``design``, ``dcm`` options, ``pushes`` and ``log_period`` are used
+            (default ``Scenario()``).
+        design: LQR design; overrides the scenario's (which defaults to the
+            robot file's ``controller.design``).
+        push: a :class:`~drake_lippfm.model.scenario.Push` played into the
+            plant's ``external_force`` (which is then not exported); overrides
+            the scenario's pushes.
         reference: a system with output ports ``desired_state`` (and optionally
             ``feedforward_actuation``) that the controller tracks; None holds
             upright rest.
-        push: a :class:`~drake_lippfm.push.Push` played into the plant's
-            ``external_force`` (which is then not exported).
-        dcm_lever: the DcmEstimator lever, ``"com"`` or ``"flywheel"``.
-        log_period: logger period [s]; 0 logs every integrator step.
         builder: add into this builder instead of a new one (the diagram is
             then not built: ``diagram`` is None and the caller builds).
+        plant_params: the true robot the plant simulates (default ``params``,
+            or the scenario's ``imperfections.true_robot``); the controller,
+            the estimator and the fall detector keep ``params``.
+        lqr_design: a ready :class:`~drake_lippfm.model.control_law.LqrDesign`
+            for ``params`` (skips the design, e.g. in a Monte-Carlo loop).
         implementation: ``"symbolic"`` (default) builds the plant and the DCM
             estimator evaluated in C++, ``"python"`` the Python reference
             systems (:mod:`~drake_lippfm.systems.implementation`).
+
+    The scenario's ``imperfections`` (noise on the state the controller and the
+    estimator read, actuation delay, weaker actuators) are inserted as in the
+    stepping diagram (:func:`~drake_lippfm.systems.imperfections.AddImperfections`).
     """
-    if not (0.0 <= log_period < math.inf):
-        raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
+    scenario = Scenario() if scenario is None else scenario.validate()
+    design = scenario.design_or_none() if design is None else design
+    pushes = scenario.push_list() if push is None else [push]
+    log_period = scenario.log_period
     own = builder is None
     b = DiagramBuilder() if own else builder
-    force_mode = "optional" if push is None else "connected"
-    plant = AddLippfmPlant(b, "lippfm_plant", params, implementation, external_force=force_mode)
+    if plant_params is None:
+        plant_params = scenario.true_robot_params()
+    plant = AddLippfmPlant(
+        b,
+        "lippfm_plant",
+        params if plant_params is None else plant_params,
+        implementation,
+        external_force="connected" if pushes else "optional",
+    )
+    measured, command = AddImperfections(b, plant, scenario.imperfections, params.actuation_limits)
     ref_state = ref_ff = None
     if reference is not None:
         b.AddSystem(reference)
@@ -108,19 +130,21 @@ def MakeBalanceDiagram(
         if reference.HasOutputPort("feedforward_actuation"):
             ref_ff = reference.GetOutputPort("feedforward_actuation")
     ctrl = AddBalanceController(
-        b, plant, params, design=design, desired_state=ref_state, feedforward_actuation=ref_ff
-    )
-    est = AddDcmEstimator(
         b,
-        "dcm_estimator",
+        plant,
         params,
-        DcmOptions(lever=dcm_lever, omega_model="lipm", angle="leg"),
-        implementation,
+        design=design,
+        lqr_design=lqr_design,
+        desired_state=ref_state,
+        feedforward_actuation=ref_ff,
+        state=measured,
+        actuation=command,
     )
-    b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
+    est = AddDcmEstimator(b, "dcm_estimator", params, scenario.dcm, implementation)
+    b.Connect(measured, est.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
-    if push is not None:
-        AddPushSource(b, push, plant.GetInputPort("external_force"))
+    if pushes:
+        AddPushSource(b, pushes, plant.GetInputPort("external_force"))
     fall = b.AddNamedSystem("fall_detector", FallDetector(params))
     b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
     loggers = {}
@@ -136,7 +160,7 @@ def MakeBalanceDiagram(
         loggers[name] = sink
     diagram = None
     if own:
-        if push is None:
+        if not pushes:
             b.ExportInput(plant.GetInputPort("external_force"), "external_force")
         b.ExportInput(plant.GetInputPort("com_vertical_acceleration"), "com_vertical_acceleration")
         b.ConnectInput("com_vertical_acceleration", est.GetInputPort("com_vertical_acceleration"))
@@ -204,61 +228,42 @@ class BalanceResult:
         }
 
 
-def _saturated_time(times, u, u_star, tol=1e-9):
-    dt = np.diff(times, prepend=times[0]) if len(times) else times
-    clipped = np.abs(u - u_star) > tol * (1.0 + np.abs(u_star))
-    return {
-        "tau_a": float(np.sum(dt * clipped[:, 0])),
-        "tau_w": float(np.sum(dt * clipped[:, 1])),
-        "any": float(np.sum(dt * clipped.any(axis=1))),
-    }
-
-
 def simulate_balance(
     params: RobotParams,
-    initial_state,
-    duration: float,
+    initial_state=None,
+    duration: float | None = None,
     *,
     design: str | None = None,
-    reference=None,
     push: Push | None = None,
-    accuracy: float = DEFAULT_ACCURACY,
-    recovery_tolerance: tuple[float, float] = (0.01, 0.05),
-    log_period: float = 0.0,
+    reference=None,
+    scenario: Scenario | None = None,
 ) -> BalanceResult:
-    """Simulate the balance diagram from ``initial_state`` for ``duration`` [s].
+    """Simulate the balance diagram; return a :class:`BalanceResult` with a verdict.
 
     Args:
         initial_state: [theta_a, theta_w, theta_a_dot, theta_w_dot], or
-            [theta_a, theta_a_dot] (hip at rest) [rad, rad/s].
-        push: a rectangular horizontal :class:`~drake_lippfm.push.Push` at
-            ``params.push_height``.
-        accuracy: target accuracy of Drake's error-controlled RK3 and of the
-            fall witness (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`);
-            with a push the step is at most the push's duration.
-        recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the end
-            below which the verdict is ``"recovered"``.
+            [theta_a, theta_a_dot] (hip at rest) [rad, rad/s]; overrides the
+            scenario's.
+        duration: simulated time [s]; overrides the scenario's.
+        design, push, reference: as in :func:`MakeBalanceDiagram`.
+        scenario: everything else (:class:`Scenario`: pushes, DCM options,
+            integrator ``accuracy``, ``recovery_tolerance``, ``log_period``).
     """
-    x0 = np.asarray(initial_state, dtype=float).ravel()
-    if x0.shape == (2,):
-        x0 = np.array([x0[0], 0.0, x0[1], 0.0])
-    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-        raise ParameterError(
-            "initial_state", initial_state, "4 finite values (or 2: theta_a, theta_a_dot)"
-        )
+    scenario = Scenario() if scenario is None else scenario
+    x0 = as_state(scenario.initial_state if initial_state is None else initial_state)
+    duration = scenario.duration if duration is None else duration
+    check_field("duration", duration, lambda v: 0.0 < v < math.inf, "a finite value > 0 [s]")
+    scenario.validate()
+    check_pushes_within(scenario.push_list() if push is None else [push], duration)
     if abs(x0[0]) >= params.fall_angle:
         raise ParameterError(
             "initial_state[theta_a]", x0[0], f"|theta_a| < fall_angle = {params.fall_angle} rad"
         )
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    check_accuracy(accuracy)
-    handles = MakeBalanceDiagram(
-        params, design=design, reference=reference, push=push, log_period=log_period
-    )
+    handles = MakeBalanceDiagram(params, scenario, design=design, push=push, reference=reference)
     diagram = handles.diagram
     sim = Simulator(diagram)
-    configure_accuracy(sim, accuracy, maximum_step_size=None if push is None else push.duration)
+    pushes = scenario.push_list() if push is None else [push]
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=shortest_push(pushes))
     ctx = sim.get_mutable_context()
     handles.set_initial_state(ctx, x0)
     status = sim.AdvanceTo(duration)
@@ -267,15 +272,9 @@ def simulate_balance(
     times = logs["state"].sample_times()
     data = {k: v.data().T.copy() for k, v in logs.items()}
     xf = handles.plant.GetOutputPort("state").Eval(handles.plant_context(ctx)).copy()
-    if fell:
-        verdict = "fell"
-    elif abs(xf[0]) <= recovery_tolerance[0] and abs(xf[2]) <= recovery_tolerance[1]:
-        verdict = "recovered"
-    else:
-        verdict = "balancing"
     u = data["actuation"]
     return BalanceResult(
-        verdict=verdict,
+        verdict=verdict(fell, [xf], scenario.recovery_tolerance),
         message=status.message() if fell else "",
         t_end=float(ctx.get_time()),
         times=times,
@@ -284,7 +283,7 @@ def simulate_balance(
             "tau_a": float(np.abs(u[:, 0]).max()) if len(u) else 0.0,
             "tau_w": float(np.abs(u[:, 1]).max()) if len(u) else 0.0,
         },
-        saturated_time=_saturated_time(times, u, data["unsaturated_actuation"]),
+        saturated_time=saturated_time(times, u, data["unsaturated_actuation"]),
         final_state=xf,
         params=params,
     )

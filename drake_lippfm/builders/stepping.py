@@ -1,22 +1,20 @@
-"""Stepping diagrams and a one-call push-recovery simulation.
+"""Stepping diagrams: per plane a LIPPFM with its controller, one swing-foot adjuster.
 
 :func:`MakeSteppingDiagram` composes, per plane (sagittal, and optionally
-lateral), the core :class:`~drake_lippfm.plant.LippfmPlant` (with its
-support-switch event enabled), :class:`~drake_lippfm.control.BalanceController`,
-:class:`~drake_lippfm.dcm.DcmEstimator` and
-:class:`~drake_lippfm.verdict.FallDetector`, and one
-:class:`~drake_lippfm.stepping.SwingFootAdjuster` shared by the planes (a step
-is one foot landing at (x, y)). :func:`simulate_push_recovery` runs it with
-Drake's Simulator and returns the verdict, the steps and the map class.
+lateral), the core :class:`~drake_lippfm.systems.plant.LippfmPlant` (with its
+support-switch event enabled), :class:`~drake_lippfm.systems.controller.BalanceController`,
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` and
+:class:`~drake_lippfm.systems.fall_detector.FallDetector`, and one
+:class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster` shared by the planes (a step
+is one foot landing at (x, y)). :func:`~drake_lippfm.builders.push_recovery.simulate_push_recovery`
+runs it with Drake's Simulator and returns the verdict, the steps and the map class.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer,
@@ -24,21 +22,15 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import class_name, classify_recovery
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
-from drake_lippfm.systems.imperfections import (
-    AddActuatorModel,
-    AddMeasurementNoise,
-    delay_steps,
-)
+from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.implementation import (
     AddDcmEdgeAnkle,
     AddDcmEstimator,
@@ -46,16 +38,14 @@ from drake_lippfm.systems.implementation import (
     AddStanceFrameForce,
 )
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
-    "PushRecoveryResult",
-    "Step",
     "SteppingDiagram",
     "MakeSteppingDiagram",
-    "simulate_push_recovery",
 ]
+
 
 @dataclass
 class SteppingDiagram:
@@ -91,84 +81,67 @@ class SteppingDiagram:
 
 def MakeSteppingDiagram(
     params: RobotParams,
+    scenario: Scenario | None = None,
     *,
-    planes: tuple[str, ...] = ("sagittal",),
-    push: Push | None = None,
-    push_direction=None,
     design: str | None = None,
-    dcm_lever: str = "com",
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    push: Push | None = None,
     capture_regions=None,
-    lateral_swing_side: int = 1,
-    log_period: float = 0.0,
     plant_params: RobotParams | None = None,
-    noise_std=None,
-    noise_period: float = 0.002,
-    actuation_delay: float = 0.0,
-    delay_step: float = 0.001,
-    actuator_limit_scale: float = 1.0,
     implementation: str = "symbolic",
 ) -> SteppingDiagram:
     """Build the stepping diagram for ``params``.
 
     Args:
-        planes: ``("sagittal",)`` or ``("sagittal", "lateral")``.
-        push: a :class:`~drake_lippfm.push.Push` in the world; ``push_direction``
-            is a horizontal unit-ish vector [dx(, dy)] (default +x).
-        design: LQR design, default from params (one per plane; the lateral
+        scenario: what the diagram is asked to do (:class:`Scenario`, default
+            ``Scenario()``). Used here: ``planes`` (``["sagittal"]`` or
+            ``["sagittal", "lateral"]``), ``pushes`` and ``push_direction`` (a
+            horizontal world vector [dx(, dy)], default +x), ``design``,
+            ``dcm`` (:class:`~drake_lippfm.model.dcm.DcmOptions` of the
+            estimators and the DCM-edge rule; the defaults — two-mass COM
+            lever, which keeps the DCM continuous across a touchdown, the
+            rigid-hip omega on which the capture bounds of
+            :mod:`drake_lippfm.model.capture` are exact, and the momentum
+            angle, so a step also pays back the hip — make the ``"capture"``
+            trigger fire where the 0-step region really ends),
+            ``lateral_swing_side`` (+1 if the swing foot starts on the +y
+            side), ``log_period`` and ``imperfections`` (below).
+        design: LQR design; overrides the scenario's (one per plane; the lateral
             plane's saturation uses its inner/outer foot edges).
-        dcm_lever: DcmEstimator lever (``"com"`` keeps the DCM continuous
-            across a touchdown, see :func:`~drake_lippfm.dynamics.switch_support`).
-        dcm_omega_model: DcmEstimator omega; ``"rigid"`` (default) is the
-            rigid-hip eigenvalue on which the capture bounds of
-            :mod:`drake_lippfm.analysis.capture` are exact, so the ``"capture"``
-            trigger fires where the 0-step region really ends and a kp = 1 step
-            lands on that capture point.
-        dcm_angle: DcmEstimator angle; ``"momentum"`` (default) counts the
-            flywheel's angular momentum in the DCM (the DCM of
-            ``analysis.capture.capture_dcm``), so a step also pays back the hip:
-            the foot lands where the DCM goes once the hip returns to centre.
+        push: a world :class:`~drake_lippfm.model.scenario.Push`; overrides the
+            scenario's pushes.
         capture_regions: per-plane DCM intervals for the ``"capture"`` trigger.
-        lateral_swing_side: +1 if the swing foot starts on the +y side (stance
-            on the right foot), -1 for the left.
-        log_period: logger period [s]; 0 logs every integrator step.
+        plant_params: the true robot simulated by the plants; overrides
+            ``scenario.imperfections.true_robot`` (default ``params``).
 
-    A real robot's errors (all off by default; the controller side —
-    BalanceController gain and limits, DcmEstimator, SwingFootAdjuster — keeps
-    ``params``):
-
-    Args:
-        plant_params: the true robot simulated by the plants (default ``params``).
-        noise_std: std of Gaussian noise on the state the controller and the
-            DCM estimator read [rad, rad, rad/s, rad/s], Drake ``RandomSource``
-            held for ``noise_period`` [s] (see
-            :func:`~drake_lippfm.imperfections.AddMeasurementNoise`). The
-            FallDetector and the adjuster's ``com`` (leg reach) see the true state.
-        actuation_delay: transport delay [s] of the commanded torques, a Drake
-            ``DiscreteTimeDelay`` sampled at ``delay_step`` [s].
-        actuator_limit_scale: the true actuators clip at this fraction (0, 1]
-            of the limits the controller believes (a second Drake ``Saturation``).
-
-    Each is inserted only when set, so the default diagram is unchanged.
+    A real robot's errors (``scenario.imperfections``, all off by default;
+    the controller side — BalanceController gain and limits, DcmEstimator,
+    SwingFootAdjuster — keeps ``params``): ``noise_std``, Gaussian noise on
+    the state the controller and the DCM estimator read, a Drake
+    ``RandomSource`` held for ``noise_period`` (the FallDetector and the
+    adjuster's ``com`` see the true state); ``actuation_delay``, a Drake
+    ``DiscreteTimeDelay`` sampled at ``delay_step``; ``actuator_limit_scale``,
+    the true actuators clip at this fraction of the believed limits (a second
+    Drake ``Saturation``). Each is inserted only when set, so the default
+    diagram is unchanged.
 
     ``implementation``: ``"symbolic"`` (default) builds the plants, DCM
-    estimators and DCM-edge rules evaluated in C++, ``"python"`` the Python
-    reference systems (:mod:`~drake_lippfm.systems.implementation`).
+    estimators, DCM-edge rules and the stance-frame push evaluated in C++,
+    ``"python"`` the Python reference systems
+    (:mod:`~drake_lippfm.systems.implementation`).
     """
-    planes = tuple(planes)
-    if planes not in (("sagittal",), ("sagittal", "lateral")):
-        raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
-    if lateral_swing_side not in (1, -1):
-        raise ParameterError("lateral_swing_side", lateral_swing_side, "+1 or -1")
-    if not (0.0 <= log_period < math.inf):
-        raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
+    scenario = Scenario() if scenario is None else scenario.validate()
+    planes = tuple(scenario.planes)
+    design = scenario.design_or_none() if design is None else design
+    pushes = scenario.push_list() if push is None else [push]
+    push_direction = scenario.push_direction or None
+    lateral_swing_side = scenario.lateral_swing_side
+    log_period = scenario.log_period
+    dcm = scenario.dcm
+    imp = scenario.imperfections
+    if plant_params is None:
+        plant_params = scenario.true_robot_params()
     if plant_params is not None:
         plant_params.validate()
-    steps_delay = delay_steps(actuation_delay, delay_step)
-    if not (0.0 < actuator_limit_scale <= 1.0):
-        raise ParameterError("actuator_limit_scale", actuator_limit_scale, "0 < value <= 1")
-    actuator_model = steps_delay > 0 or actuator_limit_scale != 1.0
     k = len(planes)
     period = params.stepping.update_period
     b = DiagramBuilder()
@@ -199,7 +172,7 @@ def MakeSteppingDiagram(
         "stance_frame_force",
         k,
         implementation,
-        world_force="optional" if push is None else "connected",
+        world_force="connected" if pushes else "optional",
     )
     force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
     b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
@@ -215,25 +188,10 @@ def MakeSteppingDiagram(
             touchdown_period=period,
             external_force="connected",
         )
-        dcm_options = DcmOptions(lever=dcm_lever, omega_model=dcm_omega_model, angle=dcm_angle)
-        measured = plant.GetOutputPort("state")
-        if noise_std is not None:
-            measured = AddMeasurementNoise(b, measured, noise_std, noise_period, prefix=f"{plane}_")
-        command = None
-        if actuator_model:
-            lo, hi = pp.actuation_limits
-            command = AddActuatorModel(
-                b,
-                plant.GetInputPort("actuation"),
-                (actuator_limit_scale * lo, actuator_limit_scale * hi),
-                delay=actuation_delay,
-                delay_step=delay_step,
-                prefix=f"{plane}_",
-            )
-        applied = command if command is not None else plant.GetInputPort("actuation")
+        measured, applied = AddImperfections(b, plant, imp, pp.actuation_limits, prefix=f"{plane}_")
         edge = None
         if params.stepping.dcm_edge_ankle:
-            edge = AddDcmEdgeAnkle(b, f"{plane}_dcm_edge_ankle", pp, dcm_options, implementation)
+            edge = AddDcmEdgeAnkle(b, f"{plane}_dcm_edge_ankle", pp, dcm, implementation)
             b.Connect(measured, edge.GetInputPort("state"))
             b.Connect(edge.GetOutputPort("actuation"), applied)
         ctrl = AddBalanceController(
@@ -246,7 +204,7 @@ def MakeSteppingDiagram(
             prefix=f"{plane}_",
         )
         ctrl.set_name(f"{plane}_balance_controller")
-        est = AddDcmEstimator(b, f"{plane}_dcm_estimator", pp, dcm_options, implementation)
+        est = AddDcmEstimator(b, f"{plane}_dcm_estimator", pp, dcm, implementation)
         b.Connect(measured, est.GetInputPort("state"))
         torques = (
             ctrl.GetOutputPort("actuation") if edge is None else edge.GetOutputPort("actuation")
@@ -269,7 +227,7 @@ def MakeSteppingDiagram(
             edges[plane] = edge
     for name in ("dcm", "com", "actuation", "unsaturated_actuation"):
         b.Connect(mux[name].get_output_port(), adjuster.GetInputPort(name))
-    if push is not None:
+    if pushes:
         direction = np.zeros(k)
         if push_direction is None:
             direction[0] = 1.0
@@ -278,7 +236,7 @@ def MakeSteppingDiagram(
             if d.shape != (k,) or not np.all(np.isfinite(d)):
                 raise ParameterError("push_direction", push_direction, f"{k} finite values")
             direction[:] = d
-        AddPushSource(b, push, force_frame.GetInputPort("world_force"), direction=direction)
+        AddPushSource(b, pushes, force_frame.GetInputPort("world_force"), direction=direction)
     else:
         b.ExportInput(force_frame.GetInputPort("world_force"), "external_force")
     loggers = {}
@@ -314,187 +272,3 @@ def MakeSteppingDiagram(
         plant_plane_params,
         edges,
     )
-
-
-@dataclass(frozen=True)
-class Step:
-    """One touchdown: ``time`` [s] and the new stance ankle ``position`` in the
-    world, one entry per plane [m]."""
-
-    time: float
-    position: tuple[float, ...]
-
-
-@dataclass
-class PushRecoveryResult:
-    """Outcome of :func:`simulate_push_recovery`.
-
-    Attributes:
-        verdict: ``"recovered"``, ``"balancing"`` (up, not settled) or ``"fell"``.
-        map_class: ``"ankle"``, ``"hip"``, ``"step_<k>"`` or ``"fell"``
-            (:func:`class_name` of :func:`classify_recovery`).
-        steps: the touchdowns, in order.
-        message: the Simulator's termination message for a fall.
-        t_end: when the simulation stopped [s].
-        saturated_ticks: adjuster ticks at which u* was clipped.
-        times, logs: logged samples ([n] and {name: (n, size)}).
-        final_state: {plane: state} at ``t_end`` (stance frames).
-        aborted_swings: swings that ended without a touchdown
-            (``stepping.abort_swing``).
-    """
-
-    verdict: str
-    map_class: str
-    steps: list[Step]
-    message: str
-    t_end: float
-    saturated_ticks: int
-    times: np.ndarray
-    logs: dict[str, np.ndarray] = field(repr=False)
-    final_state: dict[str, np.ndarray] = field(repr=False)
-    planes: tuple[str, ...] = ("sagittal",)
-    aborted_swings: int = 0
-
-    @property
-    def fell(self) -> bool:
-        return self.verdict == "fell"
-
-    def summary(self) -> dict:
-        """A JSON-ready summary."""
-        return {
-            "verdict": self.verdict,
-            "class": self.map_class,
-            "message": self.message,
-            "t_end": self.t_end,
-            "planes": list(self.planes),
-            "steps": [{"time": s.time, "position": list(s.position)} for s in self.steps],
-            "saturated_ticks": self.saturated_ticks,
-            "aborted_swings": self.aborted_swings,
-        }
-
-
-def _as_state(x0, name):
-    x = np.asarray(x0, dtype=float).ravel()
-    if x.shape == (2,):
-        x = np.array([x[0], 0.0, x[1], 0.0])
-    if x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise ParameterError(name, x0, "4 finite values (or 2: theta_a, theta_a_dot)")
-    return x
-
-
-def simulate_push_recovery(
-    params: RobotParams,
-    *,
-    initial_state=None,
-    push: Push | None = None,
-    push_direction=None,
-    planes: tuple[str, ...] = ("sagittal",),
-    duration: float = 3.0,
-    design: str | None = None,
-    capture_regions=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
-    lateral_swing_side: int = 1,
-    accuracy: float = DEFAULT_ACCURACY,
-    recovery_tolerance: tuple[float, float] = (0.01, 0.05),
-    log_period: float = 0.0,
-    handles: SteppingDiagram | None = None,
-) -> PushRecoveryResult:
-    """Simulate a push (or an initial state) with stepping; return verdict and steps.
-
-    Args:
-        initial_state: one plane's state, or {plane: state}; states are
-            [theta_a, theta_w, theta_a_dot, theta_w_dot] or [theta_a,
-            theta_a_dot] in the plane's stance frame. Default upright rest.
-        push, push_direction: a world push (see :func:`MakeSteppingDiagram`).
-        handles: reuse a built :func:`MakeSteppingDiagram` (its push, planes and
-            design then apply; ``push``/``planes`` arguments are ignored).
-        accuracy: target accuracy of Drake's error-controlled RK3 and of the
-            fall witnesses (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`);
-            with ``push`` the step is at most the push's duration.
-        recovery_tolerance: (|theta_a|, |theta_a_dot|) at the end, in every
-            plane, for ``"recovered"``.
-    """
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    check_accuracy(accuracy)
-    if handles is None:
-        handles = MakeSteppingDiagram(
-            params,
-            planes=planes,
-            push=push,
-            push_direction=push_direction,
-            design=design,
-            capture_regions=capture_regions,
-            dcm_omega_model=dcm_omega_model,
-            dcm_angle=dcm_angle,
-            lateral_swing_side=lateral_swing_side,
-            log_period=log_period,
-        )
-    planes = handles.planes
-    if initial_state is None:
-        x0s = {p: np.zeros(4) for p in planes}
-    elif isinstance(initial_state, dict):
-        unknown = set(initial_state) - set(planes)
-        if unknown:
-            raise ParameterError("initial_state", sorted(unknown), f"planes among {planes}")
-        x0s = {
-            p: _as_state(initial_state.get(p, np.zeros(4)), f"initial_state[{p}]") for p in planes
-        }
-    else:
-        x0s = {planes[0]: _as_state(initial_state, "initial_state")}
-        x0s.update({p: np.zeros(4) for p in planes[1:]})
-    for p, x in x0s.items():
-        if abs(x[0]) >= handles.plane_params[p].fall_angle:
-            raise ParameterError(
-                f"initial_state[{p}].theta_a", x[0], f"|theta_a| < fall_angle = {params.fall_angle}"
-            )
-    sim = Simulator(handles.diagram)
-    push_duration = None if push is None else push.duration
-    configure_accuracy(sim, accuracy, maximum_step_size=push_duration)
-    ctx = sim.get_mutable_context()
-    for p, x in x0s.items():
-        handles.set_initial_state(ctx, p, x)
-    status = sim.AdvanceTo(duration)
-    fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
-    logs = {n: s.FindLog(ctx) for n, s in handles.loggers.items()}
-    times = logs["state"].sample_times().copy()
-    data = {n: v.data().T.copy() for n, v in logs.items()}
-    adj_state = handles.adjuster.get_state(handles.adjuster.GetMyContextFromRoot(ctx))
-    steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
-    finals = {
-        p: handles.plants[p].GetOutputPort("state").Eval(
-            handles.plants[p].GetMyContextFromRoot(ctx)
-        ).copy()
-        for p in planes
-    }
-    settled = all(
-        abs(x[0]) <= recovery_tolerance[0] and abs(x[2]) <= recovery_tolerance[1]
-        for x in finals.values()
-    )
-    verdict = "fell" if fell else ("recovered" if settled else "balancing")
-    code = classify_recovery(fell, len(steps), adj_state.saturated_ticks)
-    return PushRecoveryResult(
-        verdict=verdict,
-        map_class=class_name(code),
-        steps=steps,
-        message=status.message() if fell else "",
-        t_end=float(ctx.get_time()),
-        saturated_ticks=int(adj_state.saturated_ticks),
-        times=times,
-        logs=data,
-        final_state=finals,
-        planes=planes,
-        aborted_swings=int(adj_state.aborted),
-    )
-
-
-def _steps_from_logs(steps_taken: np.ndarray, stance: np.ndarray) -> list[Step]:
-    out: list[Step] = []
-    count = 0
-    for row, pos in zip(steps_taken, stance, strict=True):
-        n = int(round(row[0]))
-        if n > count:
-            out.append(Step(time=float(row[1]), position=tuple(float(v) for v in pos)))
-            count = n
-    return out

@@ -77,13 +77,7 @@ def AddDcmEstimator(
 ):
     """Add a DCM estimator for ``options``."""
     if check_implementation(implementation) == "python":
-        system = DcmEstimator(
-            params,
-            lever=options.lever,
-            omega_model=options.omega_model,
-            linear=options.linear,
-            angle=options.angle,
-        )
+        system = DcmEstimator(params, options)
     else:
         system = SymbolicDcmEstimator(params, options)
     return builder.AddNamedSystem(name, system)
@@ -98,9 +92,7 @@ def AddDcmEdgeAnkle(
 ):
     """Add the DCM-edge ankle rule for ``options`` (linear is not used by the rule)."""
     if check_implementation(implementation) == "python":
-        system = DcmEdgeAnkle(
-            params, lever=options.lever, omega_model=options.omega_model, angle=options.angle
-        )
+        system = DcmEdgeAnkle(params, options)
     else:
         system = SymbolicDcmEdgeAnkle(params, options)
     return builder.AddNamedSystem(name, system)
