@@ -182,3 +182,33 @@ def test_too_low_multiplier_degree_is_refused():
         RoaOptions(taylor_order=5, multiplier_degree=2).validate()
     assert RoaOptions(taylor_order=5, multiplier_degree=4).validate().multiplier_degree == 4
     assert RoaOptions().validate().taylor_order == 3
+
+
+def test_alternation_progress_counts_exactly_the_iterations():
+    """The roa progress bar's total holds: each alternation reports exactly
+    ``iterations`` steps, the ones it did plus the rest when it converges early."""
+    from drake_lippfm.analysis.roa import AlternationProgress
+
+    counted = []
+    steps = AlternationProgress(counted.append, 5)
+    steps.update(1)
+    steps.update(1)
+    steps.finish()
+    assert sum(counted) == 5
+    for _ in range(5):
+        steps.update(1)
+    steps.finish()
+    assert sum(counted) == 10
+
+
+def test_cli_roa_drake_is_opt_in(capsys):
+    """`drake-lippfm roa` skips Drake's RegionOfAttraction on the surrogate unless
+    `--drake-roa` is given; `--drake-roa` and `--no-drake-roa` are exclusive."""
+    from drake_lippfm.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["roa"]).drake_roa is False
+    assert parser.parse_args(["roa", "--drake-roa"]).drake_roa is True
+    with pytest.raises(SystemExit):
+        parser.parse_args(["roa", "--drake-roa", "--no-drake-roa"])
+    assert "not allowed with" in capsys.readouterr().err

@@ -94,6 +94,7 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
+    "AlternationProgress",
     "RoaResult",
     "compute_regions_of_attraction",
 ]
@@ -129,6 +130,25 @@ class RoaResult:
         return c["reach"].plane_area / c["saturated"].plane_area
 
 
+class AlternationProgress:
+    """Forwards alternation steps to ``progress`` and tops each alternation up
+    to ``per_run`` steps at :meth:`finish` (it may converge early), so a
+    progress bar's total of ``per_run`` per alternation is exact."""
+
+    def __init__(self, progress, per_run: int):
+        self._progress, self._per_run, self._done = progress, int(per_run), 0
+
+    def update(self, n: int = 1) -> None:
+        self._done += n
+        if self._progress is not None:
+            self._progress(n)
+
+    def finish(self) -> None:
+        if self._progress is not None and self._done < self._per_run:
+            self._progress(self._per_run - self._done)
+        self._done = 0
+
+
 def compute_regions_of_attraction(
     params: RobotParams,
     options: RoaOptions | None = None,
@@ -139,16 +159,24 @@ def compute_regions_of_attraction(
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    reach_progress: Callable[[int], None] | None = None,
 ) -> RoaResult:
     """The certificates of the module docstring for ``params``' LQR loop
     (its short-side term removed).
 
     ``drake=False`` skips the two Drake ``RegionOfAttraction`` runs on the
-    unsaturated surrogate (the slow part: about a minute each). ``reach``
+    unsaturated surrogate (the slow part: 90 s and ~9 min on 2 cores). ``reach``
     (None: skipped) adds the reach certificate into ``saturated``, its tubes
-    run on ``executor``. ``progress(n)`` is called after each alternation
-    step (at most ``2·options.iterations`` in all) and each chunk of tubes.
+    run on ``executor``. ``progress(n)`` counts alternation steps: exactly
+    ``options.iterations`` per alternation (an alternation that converges
+    early reports the rest when it ends), so ``options.iterations`` in all,
+    ``2·options.iterations`` with ``drake``. ``reach_progress(n)`` (default
+    ``progress``) is called with the number of boxes of each chunk of tubes
+    (their count is only known as the certificate refines).
     """
+    if reach_progress is None:
+        reach_progress = progress
+    alternation = AlternationProgress(progress, (options or RoaOptions()).iterations)
     opts = (RoaOptions() if options is None else options).validate()
     params.validate()
     lqr = design_balance_controller(params, design="four_state") if lqr is None else lqr
@@ -157,7 +185,10 @@ def compute_regions_of_attraction(
     lqr = lqr.without_short_side()
     out = RoaResult(params, lqr, opts)
     out.certificates["unsaturated_region"] = certify_unsaturated_region(params, lqr, opts)
-    out.certificates["saturated"] = certify_saturated_loop(params, lqr, opts, progress=progress)
+    out.certificates["saturated"] = certify_saturated_loop(
+        params, lqr, opts, progress=alternation.update
+    )
+    alternation.finish()
     if reach is not None:
         out.certificates["reach"] = certify_reach(
             params,
@@ -166,7 +197,7 @@ def compute_regions_of_attraction(
             reach,
             executor=executor,
             max_workers=max_workers,
-            progress=progress,
+            progress=reach_progress,
         )
     if not drake:
         return out
@@ -179,8 +210,14 @@ def compute_regions_of_attraction(
     d0 = out.certificates["drake_default"]
     # Keep the candidate search where the pendulum is physically up (|theta_a| < pi/2).
     P_imp, _, hist = improve_quadratic_candidate(
-        dyn.x, surrogate, d0.P, opts, bounds=[(np.eye(4)[0], math.pi / 2)], progress=progress
+        dyn.x,
+        surrogate,
+        d0.P,
+        opts,
+        bounds=[(np.eye(4)[0], math.pi / 2)],
+        progress=alternation.update,
     )
+    alternation.finish()
     improved = drake_region_of_attraction(params, lqr, opts.taylor_order, candidate=P_imp)
     out.certificates["drake_improved"] = QuadraticCertificate(
         improved.name,

@@ -236,7 +236,7 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
         lqr_design=lqr,
     )
     sim = Simulator(handles.diagram)
-    configure_accuracy(sim, BALANCE_ACCURACY, maximum_step_size=opts.push_duration)
+    configure_accuracy(sim, BALANCE_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 
@@ -273,7 +273,7 @@ def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, re
         plant_params=perturbed,
     )
     sim = Simulator(handles.diagram)
-    configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=opts.push_duration)
+    configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 

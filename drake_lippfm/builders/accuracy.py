@@ -14,9 +14,10 @@ package calls :func:`configure_accuracy`, which sets both, so the documented
   end (tests/test_accuracy.py bounds the whole trajectory by 10·accuracy).
 * A smaller value costs steps (about 1.9× per decade for the balance diagram)
   and brings the trajectory closer to the reference.
-* ``maximum_step_size`` caps the step: the runners pass the shortest push's
-  duration (:func:`shortest_push`), so that no step can pass over a short
-  push without sampling it.
+* ``maximum_step_size`` caps the step: the runners pass
+  :func:`push_step_limit`, twice the shortest push's duration. RK3's stages are
+  at most half a step apart, so no step can pass over a push without sampling
+  it (pushes of 0.05 s or more leave Drake's default 0.1 s cap unchanged).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ __all__ = [
     "DEFAULT_ACCURACY",
     "check_accuracy",
     "configure_accuracy",
-    "shortest_push",
+    "push_step_limit",
 ]
 
 def configure_accuracy(simulator, accuracy: float, *, maximum_step_size: float | None = None):
@@ -53,7 +54,8 @@ def configure_accuracy(simulator, accuracy: float, *, maximum_step_size: float |
     return simulator
 
 
-def shortest_push(pushes) -> float | None:
-    """The shortest ``duration`` [s] among ``pushes`` (None when there are none)."""
+def push_step_limit(pushes) -> float | None:
+    """Twice the shortest ``duration`` [s] among ``pushes`` (None when there are none):
+    the largest RK3 step that still samples every push."""
     durations = [float(p.duration) for p in pushes or ()]
-    return min(durations) if durations else None
+    return 2.0 * min(durations) if durations else None

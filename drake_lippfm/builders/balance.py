@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_lippfm.builders.accuracy import configure_accuracy, shortest_push
+from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.outcome import saturated_time, verdict
@@ -263,7 +263,7 @@ def simulate_balance(
     diagram = handles.diagram
     sim = Simulator(diagram)
     pushes = scenario.push_list() if push is None else [push]
-    configure_accuracy(sim, scenario.accuracy, maximum_step_size=shortest_push(pushes))
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
     handles.set_initial_state(ctx, x0)
     status = sim.AdvanceTo(duration)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
-from drake_lippfm.builders.accuracy import configure_accuracy, shortest_push
+from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, SteppingDiagram
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.outcome import class_name, classify_recovery, verdict
@@ -141,7 +141,7 @@ def simulate_push_recovery(
             )
     sim = Simulator(handles.diagram)
     pushes = scenario.push_list() if push is None else [push]
-    configure_accuracy(sim, scenario.accuracy, maximum_step_size=shortest_push(pushes))
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
     for p, x in x0s.items():
         handles.set_initial_state(ctx, p, x)

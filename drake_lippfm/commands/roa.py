@@ -11,11 +11,12 @@ __all__ = ["register", "run"]
 def register(sub) -> None:
     p = sub.add_parser(
         "roa",
-        help="certify regions of attraction of the LQR loop (SOS, Drake RegionOfAttraction)",
-        description="Compute quadratic region-of-attraction certificates (Drake "
-        "RegionOfAttraction on a Taylor surrogate; a saturation-aware SOS certificate "
-        "sound for the true sin dynamics), check them with the Drake Simulator and "
-        "report tightness in the (theta_a, theta_a_dot) plane.",
+        help="certify regions of attraction of the LQR loop (SOS, reach tubes)",
+        description="Compute region-of-attraction certificates sound for the real "
+        "saturated loop with true sin dynamics (a saturation-aware SOS ellipse and the "
+        "reach certificate of boxes proven to enter it; with --drake-roa also Drake's "
+        "RegionOfAttraction on the unsaturated Taylor surrogate), check them with the "
+        "Drake Simulator and report tightness in the (theta_a, theta_a_dot) plane.",
     )
     p.add_argument("--params", default="default", help="robot YAML path or shipped name")
     p.add_argument(
@@ -31,10 +32,17 @@ def register(sub) -> None:
     p.add_argument("--samples", type=int, default=1000, help="Simulator samples per certificate")
     p.add_argument("--seed", type=int, default=0, help="sampling seed")
     p.add_argument("--grid", type=int, default=121, help="points per axis of the recovery map")
-    p.add_argument(
+    drake = p.add_mutually_exclusive_group()
+    drake.add_argument(
+        "--drake-roa",
+        action="store_true",
+        help="also run Drake's RegionOfAttraction on the unsaturated Taylor surrogate and "
+        "its improved candidate (certificates of the surrogate only; adds ~10 min on 2 cores)",
+    )
+    drake.add_argument(
         "--no-drake-roa",
         action="store_true",
-        help="skip Drake's RegionOfAttraction on the unsaturated surrogate (slow)",
+        help="skip Drake's RegionOfAttraction on the surrogate (the default)",
     )
     p.add_argument(
         "--reach-depth",
@@ -77,9 +85,17 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fig = out / "roa.png"
-    n_cert = (2 if args.no_drake_roa else 4) + (reach is not None)
-    # The reach certificate's box count is only known as it refines: no total then.
-    total = None if reach else 2 * opts.iterations + n_cert * args.samples
+    drake = bool(args.drake_roa)
+    n_cert = (4 if drake else 2) + (reach is not None)
+    # Alternation steps and checked samples; the reach certificate's box count is
+    # only known as it refines, so its boxes are counted in the bar's postfix.
+    total = (2 if drake else 1) * opts.iterations + n_cert * args.samples
+    boxes = [0]
+
+    def reach_progress(n: int) -> None:
+        boxes[0] += n
+        bar.set_postfix(reach_boxes=boxes[0])
+
     with tqdm(total=total, desc="roa", unit="step", disable=args.json) as bar:
         summary = roa_report(
             params,
@@ -87,12 +103,13 @@ def run(args) -> int:
             samples=args.samples,
             seed=args.seed,
             grid=args.grid,
-            drake=not args.no_drake_roa,
+            drake=drake,
             reach=reach,
             figure_path=fig,
             push_map_figure_path=out / "roa_on_push_map.png",
             max_workers=args.workers,
             progress=bar.update,
+            reach_progress=reach_progress,
         )
     summary["figure"] = str(fig)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))

@@ -35,6 +35,7 @@ def roa_report(
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    reach_progress: Callable[[int], None] | None = None,
 ) -> dict:
     """Certificates, their Simulator checks (``samples`` each) and tightness
     against a ``grid``×``grid`` simulated map; a JSON-ready dict (and a figure).
@@ -45,7 +46,9 @@ def roa_report(
     ``push_map_figure_path`` also draws the saturated certificates over the
     stepping controller's initial-state push-recovery map. ``reach`` (None:
     skipped) adds the reach certificate (:func:`certify_reach`), checked like
-    the others (its samples all lie in the plane).
+    the others (its samples all lie in the plane). ``progress`` counts the
+    alternation steps and the checked samples, ``reach_progress`` the reach
+    certificate's boxes (see :func:`compute_regions_of_attraction`).
     """
     result = compute_regions_of_attraction(
         params,
@@ -55,6 +58,7 @@ def roa_report(
         executor=executor,
         max_workers=max_workers,
         progress=progress,
+        reach_progress=reach_progress,
     )
     lqr = result.lqr
     ta = np.linspace(-params.fall_angle, params.fall_angle, grid)
