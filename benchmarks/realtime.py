@@ -10,6 +10,11 @@ stance-frame push as Drake ``SymbolicVectorSystem``s), and simulated as the
 runners do (default error-controlled RK3, the runner's default accuracy).
 Balance: ``MakeBalanceDiagram`` with a 150 N x 0.1 s push at 0.3 s. Stepping:
 ``MakeSteppingDiagram`` with a 600 N x 0.1 s push at 0.2 s (one step).
+Multibody: ``MakeMultibodyBalanceDiagram`` (the planar URDF biped, discrete
+MultibodyPlant) with a 650 N x 0.1 s torso push at 0.3 s (one step), run by
+``run_multibody_balance``; only its DCM estimator has a symbolic form (the
+multibody adapters are Python systems), so ``max |dx|`` compares its logged
+multibody state.
 Realtime factor = simulated time / time of ``Simulator.AdvanceTo`` (wall and
 this process's CPU; construction excluded), median of N interleaved runs; the
 ratio is symbolic / python. Also printed: integrator steps of each and the
@@ -30,9 +35,10 @@ from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.scenario import Push
+from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
 #: ratio targets (symbolic / python realtime factor)
-TARGETS = {"balance": 4.0, "stepping": 3.0}
+TARGETS = {"balance": 4.0, "stepping": 3.0, "multibody": 1.5}
 
 
 def _build(kind: str, params, implementation: str):
@@ -41,7 +47,17 @@ def _build(kind: str, params, implementation: str):
     return MakeSteppingDiagram(params, push=Push(600.0, 0.1, 0.2), implementation=implementation)
 
 
+def _run_multibody(params, implementation: str, duration: float):
+    h = MakeMultibodyBalanceDiagram(
+        params, push=Push(650.0, 0.1, 0.3), implementation=implementation
+    )
+    r = run_multibody_balance(h, duration)
+    return r.realtime_factor, r.cpu_realtime_factor, r.steps, r.logs["state"]
+
+
 def _run(kind: str, params, implementation: str, duration: float):
+    if kind == "multibody":
+        return _run_multibody(params, implementation, duration)
     h = _build(kind, params, implementation)
     sim = configure_accuracy(Simulator(h.diagram), DEFAULT_ACCURACY)
     ctx = sim.get_mutable_context()
@@ -57,7 +73,7 @@ def _run(kind: str, params, implementation: str, duration: float):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--duration", type=float, default=2.5)
     args = ap.parse_args()
     params = load_params("default")
     med = statistics.median
@@ -65,7 +81,7 @@ def main() -> None:
     print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
     head = f"{'diagram':<10}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
     print(head + f"{'target':>8}{'met':>5}{'steps':>12}{'max |dx|':>11}")
-    for kind in ("balance", "stepping"):
+    for kind in ("balance", "stepping", "multibody"):
         res = {"python": [], "symbolic": []}
         for _ in range(args.repeats):
             for impl in res:

@@ -33,6 +33,7 @@ from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.implementation import AddDcmEstimator
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -124,9 +125,12 @@ def MakeMultibodyBalanceDiagram(
     meshcat_fps: float = 30.0,
     step_decider: str = "adjuster",
     builder: DiagramBuilder | None = None,
+    implementation: str = "symbolic",
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
+    ``implementation`` chooses the DCM estimator's (``"symbolic"``, evaluated
+    in C++, or the ``"python"`` reference; :mod:`~drake_lippfm.systems.implementation`).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
@@ -176,7 +180,9 @@ def MakeMultibodyBalanceDiagram(
         state=est.GetOutputPort("state"),
         actuation=act.GetInputPort("actuation"),
     )
-    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, MULTIBODY_DCM, hip_stop=False))
+    dcm = AddDcmEstimator(
+        b, "dcm_estimator", params, MULTIBODY_DCM, implementation, hip_stop=False
+    )
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):
         b.Connect(x_port, sys.GetInputPort("multibody_state"))

@@ -74,12 +74,14 @@ def AddDcmEstimator(
     params: RobotParams,
     options: DcmOptions,
     implementation: str = "symbolic",
+    *,
+    hip_stop: bool = True,
 ):
-    """Add a DCM estimator for ``options``."""
+    """Add a DCM estimator for ``options`` (``hip_stop``: in its zeta_dot)."""
     if check_implementation(implementation) == "python":
-        system = DcmEstimator(params, options)
+        system = DcmEstimator(params, options, hip_stop=hip_stop)
     else:
-        system = SymbolicDcmEstimator(params, options)
+        system = SymbolicDcmEstimator(params, options, hip_stop=hip_stop)
     return builder.AddNamedSystem(name, system)
 
 
