@@ -8,7 +8,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm import ModelFileError, ParameterError
-from drake_lippfm.builders.balance import simulate_balance
+from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.multibody import (
     AddBipedPlant,
@@ -201,11 +201,15 @@ def test_swing_trajectory_ends_and_velocity():
 
 
 def test_diagram_uses_the_lippfm_controller_classes(default_params):
-    """The multibody diagram holds the very BalanceController and DcmEstimator
-    classes of the LIPPFM diagram, with the same LQR gain."""
+    """The multibody diagram holds the very BalanceController and DCM estimator
+    classes of the LIPPFM diagram (the Python DcmEstimator with
+    implementation="python"), with the same LQR gain."""
     h = MakeMultibodyBalanceDiagram(default_params)
-    assert type(h.controller) is BalanceController
-    assert type(h.dcm_estimator) is DcmEstimator
+    lippfm = MakeBalanceDiagram(default_params)
+    assert type(h.controller) is BalanceController is type(lippfm.controller)
+    assert type(h.dcm_estimator) is type(lippfm.dcm_estimator)
+    reference = MakeMultibodyBalanceDiagram(default_params, implementation="python")
+    assert type(reference.dcm_estimator) is DcmEstimator
     ref = BalanceController(default_params)
     np.testing.assert_array_equal(h.controller.lqr_design.K, ref.lqr_design.K)
     for name in ("state", "dcm", "actuation", "stance_foot"):

@@ -8,6 +8,23 @@ reference: constants as numeric parameters of the context, every scalar type
 by ``TemplateSystem``). The two give the same trajectories to round-off
 (tests/test_symbolic_systems.py). The helpers add one system to a builder
 under ``name`` and return it.
+
+What each diagram uses, and why (``benchmarks/realtime.py``, ratios of one run):
+
+* balance (``MakeBalanceDiagram``): symbolic plant and DCM estimator — the
+  derivative loop is then all C++ (plant, the controller's Drake primitives);
+  what stays in Python is once per step (the fall witness, the centre of
+  pressure readout). About 2.3–2.5× the all-Python diagram.
+* stepping (``MakeSteppingDiagram``): symbolic plants (support switch as a held
+  offset), DCM estimators, DCM-edge rules and stance-frame push; the swing-foot
+  adjuster's decisions stay Python, at every 5 ms tick and logged step, and set
+  the pace: about 1.5×.
+* planar multibody: only the DCM estimator has a symbolic form; the
+  MultibodyPlant is C++ already and the adapters (state estimator, actuation,
+  step sequencer, push, fall detector) are Python systems.
+* Soundness and Monte-Carlo runs (``analysis.recoverable``,
+  ``analysis.robustness``) build the symbolic plant per sample (a rebuild
+  costs milliseconds).
 """
 
 from __future__ import annotations
