@@ -38,12 +38,20 @@ class ParameterError(DrakeLippfmError, ValueError):
 
 
 class ModelFileError(DrakeLippfmError, ValueError):
-    """A model file (YAML parameters or URDF) is missing, unreadable or malformed."""
+    """A model file (YAML parameters or URDF) is missing, unreadable or malformed.
 
-    def __init__(self, path, reason: str):
+    Attributes:
+        path: the file.
+        reason: what is wrong.
+        line: the 1-based line of the problem, or None.
+    """
+
+    def __init__(self, path, reason: str, line: int | None = None):
         self.path = str(path)
         self.reason = reason
-        super().__init__(f"{path}: {reason}")
+        self.line = line
+        where = f"{path}, line {line}" if line is not None else f"{path}"
+        super().__init__(f"{where}: {reason}")
 
 
 class ControllerDesignError(DrakeLippfmError, ValueError):

@@ -12,6 +12,7 @@ from drake_lippfm.analysis.executors import (
     map_chunks,
 )
 from drake_lippfm.analysis.recoverable import simulate_recovery
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import load_params
 
 
@@ -34,7 +35,7 @@ def test_as_executor_rejects_non_executors():
     assert as_executor(None) is None
     ex = SerialExecutor()
     assert as_executor(ex) is ex
-    with pytest.raises(TypeError, match="Executor"):
+    with pytest.raises(ParameterError, match="Executor"):
         as_executor(object())
 
 

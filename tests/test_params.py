@@ -72,22 +72,23 @@ def test_massless_leg_with_zero_height_is_valid(tmp_path):
 @pytest.mark.parametrize(
     "old,new,field,allowed",
     [
-        ("m: 20.0", "m: -1.0", "m", ">= 0"),
-        ("M: 50.0", "M: -5.0", "M", ">= 0"),
-        ("H: 0.95", "H: 0.0", "H", "> 0"),
-        ("Iw: 8.0", "Iw: 0.0", "Iw", "> 0"),
-        ("g: 9.81", "g: -9.81", "g", "> 0"),
-        ("toe: 0.2", "toe: -0.1", "foot.toe", ">= 0"),
-        ("heel: 0.1", "heel: -0.1", "foot.heel", ">= 0"),
-        ("inner: 0.05", "inner: -0.05", "foot.inner", ">= 0"),
-        ("outer: 0.08", "outer: -0.08", "foot.outer", ">= 0"),
-        ("torque_limit: 100.0", "torque_limit: 0.0", "hip.torque_limit", "> 0"),
-        ("angle_limit: 0.5", "angle_limit: -0.5", "hip.angle_limit", "0 < value"),
+        ("m: 20.0", "m: -1.0", "m", "0 <= value <= 1000 kg"),
+        ("M: 50.0", "M: -5.0", "M", "0 <= value <= 1000 kg"),
+        ("H: 0.95", "H: 0.0", "H", "0.02 <= value <= 5 m"),
+        ("Iw: 8.0", "Iw: 0.0", "Iw", "0 < value <= 1000"),
+        ("g: 9.81", "g: -9.81", "g", "1 <= value <= 30"),
+        ("toe: 0.2", "toe: -0.1", "foot.toe", "0 <= value <= 1 m"),
+        ("heel: 0.1", "heel: -0.1", "foot.heel", "0 <= value <= 1 m"),
+        ("inner: 0.05", "inner: -0.05", "foot.inner", "0 <= value <= 1 m"),
+        ("outer: 0.08", "outer: -0.08", "foot.outer", "0 <= value <= 1 m"),
+        ("torque_limit: 100.0", "torque_limit: 0.0", "hip.torque_limit", "0 < value"),
+        ("angle_limit: 0.5", "angle_limit: -0.5", "hip.angle_limit", "0.01 <= value < pi"),
         ("Ip: 5.0", "Ip: .nan", "Ip", "required"),
     ],
 )
 def test_bad_values_name_field_value_and_range(tmp_path, old, new, field, allowed):
-    """Each out-of-range field raises a ValueError naming it, its value and the range."""
+    """Each out-of-range field raises a ValueError naming it, its value, the range
+    and the line of the file."""
     assert old in GOOD
     with pytest.raises(ParameterError) as e:
         load_params(write(tmp_path, GOOD.replace(old, new)))
@@ -95,6 +96,8 @@ def test_bad_values_name_field_value_and_range(tmp_path, old, new, field, allowe
     assert e.value.field == field
     msg = str(e.value)
     assert field in msg and allowed in msg and "allowed" in msg
+    line = next(i + 1 for i, t in enumerate(GOOD.replace(old, new).splitlines()) if new in t)
+    assert f"line {line}" in msg
 
 
 def test_missing_required_field_is_reported(tmp_path):

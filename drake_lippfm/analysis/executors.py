@@ -14,10 +14,24 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
-__all__ = ["SerialExecutor", "as_executor", "default_workers", "executor_scope", "map_chunks"]
+from drake_lippfm.exceptions import ParameterError
+
+__all__ = [
+    "MAX_WORKERS",
+    "SerialExecutor",
+    "as_executor",
+    "check_max_workers",
+    "default_workers",
+    "executor_scope",
+    "map_chunks",
+]
+
+#: Most local processes a pool may start (more only with an explicit executor).
+MAX_WORKERS = 256
 
 
 class SerialExecutor(Executor):
@@ -40,45 +54,86 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def check_max_workers(max_workers) -> int | None:
+    """``max_workers`` if it is None or an integer 1 <= value <= :data:`MAX_WORKERS`.
+
+    Sweeps call it before any work, so a bad value fails at once. A pool never
+    gets more processes than it has work chunks (see :func:`map_chunks`).
+    """
+    if max_workers is None:
+        return None
+    if (
+        isinstance(max_workers, bool)
+        or not isinstance(max_workers, int)
+        or not (1 <= max_workers <= MAX_WORKERS)
+    ):
+        raise ParameterError(
+            "max_workers",
+            max_workers,
+            f"None (one per core, {default_workers()} here) or an integer 1 <= value <= "
+            f"{MAX_WORKERS}",
+        )
+    return max_workers
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which cancels the work (no traceback
+    from every worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def as_executor(executor):
     """``executor`` as a ``concurrent.futures.Executor``.
 
     A ``dask.distributed.Client`` becomes ``client.get_executor()``; an
     ``Executor`` (or None) is returned unchanged. Anything else raises
-    ``TypeError``.
+    :class:`~drake_lippfm.exceptions.ParameterError`.
     """
     if executor is None or isinstance(executor, Executor):
         return executor
     module = type(executor).__module__ or ""
     if module.startswith("distributed") and hasattr(executor, "get_executor"):
         return executor.get_executor()
-    raise TypeError(
-        f"executor must be a concurrent.futures.Executor or a dask.distributed.Client, "
-        f"got {type(executor).__name__}"
+    raise ParameterError(
+        "executor",
+        type(executor).__name__,
+        "None, a concurrent.futures.Executor or a dask.distributed.Client",
     )
 
 
 @contextlib.contextmanager
 def executor_scope(
-    executor: Executor | None = None, max_workers: int | None = None
+    executor: Executor | None = None, max_workers: int | None = None, tasks: int | None = None
 ) -> Iterator[Executor]:
     """Yield ``executor``, or a local fork-based process pool that is shut down on exit.
 
-    ``max_workers=1`` with no executor gives a :class:`SerialExecutor`.
+    ``max_workers=1`` with no executor gives a :class:`SerialExecutor`; a pool
+    has at most ``tasks`` processes (no idle forks). On an exception (Ctrl-C
+    included) queued work is cancelled and the workers are stopped at once.
     """
+    check_max_workers(max_workers)
     if executor is not None:
         yield as_executor(executor)
         return
-    workers = default_workers() if max_workers is None else int(max_workers)
-    if workers < 1:
-        raise ValueError(f"max_workers = {max_workers!r} is invalid: allowed an integer >= 1")
+    workers = default_workers() if max_workers is None else max_workers
+    if tasks is not None:
+        workers = max(1, min(workers, int(tasks)))
     if workers == 1:
         yield SerialExecutor()
         return
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("fork"),
+        initializer=_ignore_sigint,
+    )
     try:
         yield pool
-    finally:
+    except BaseException:
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()  # the pool's own workers, started above
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    else:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -99,10 +154,11 @@ def map_chunks(
     as each chunk completes.
     """
     n = len(items)
+    check_max_workers(max_workers)
     if n == 0:
         return []
-    with executor_scope(executor, max_workers) as ex:
-        k = chunks if chunks is not None else max(1, 4 * default_workers())
+    k = chunks if chunks is not None else max(1, 4 * default_workers())
+    with executor_scope(executor, max_workers, tasks=min(int(k), n)) as ex:
         k = max(1, min(int(k), n))
         bounds = [(i * n) // k for i in range(k + 1)]
         futures = [ex.submit(fn, items[bounds[i] : bounds[i + 1]]) for i in range(k)]

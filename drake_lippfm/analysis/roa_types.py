@@ -53,8 +53,10 @@ class RoaOptions:
 
     def validate(self) -> RoaOptions:
         n = self.taylor_order
-        if not isinstance(n, int) or n < 3 or n % 2 == 0:
-            raise ParameterError("taylor_order", n, "an odd integer >= 3")
+        if isinstance(n, bool) or not isinstance(n, int) or n not in (3, 5):
+            raise ParameterError(
+                "taylor_order", n, "3 or 5 (odd, >= 3; multiplier_degree <= 4 must reach n - 1)"
+            )
         if not isinstance(self.iterations, int) or self.iterations < 0:
             raise ParameterError("iterations", self.iterations, "an integer >= 0")
         if not (0.0 < self.backoff < 1.0):

@@ -273,8 +273,13 @@ def draw_sample(params: RobotParams, opts: RobustnessOptions, generator: RandomG
     """(perturbed params, factors, push force) drawn from ``generator``."""
     rng = np.random.default_rng(generator())
     e = opts.parameter_error
-    factors = {k: float(rng.uniform(1.0 - e, 1.0 + e)) for k in PERTURBED_FIELDS}
-    perturbed = params.replace(**{k: getattr(params, k) * f for k, f in factors.items()})
+    while True:  # only physical robots: Ip (about the ankle) >= m·h², see RobotParams.validate
+        factors = {k: float(rng.uniform(1.0 - e, 1.0 + e)) for k in PERTURBED_FIELDS}
+        values = {k: getattr(params, k) * f for k, f in factors.items()}
+        ip, m, h = (values.get(k, getattr(params, k)) for k in ("Ip", "m", "h"))
+        if ip >= m * h**2:
+            break
+    perturbed = params.replace(**values)
     force = float(rng.uniform(-opts.push_range, opts.push_range))
     return perturbed, factors, force
 

@@ -19,6 +19,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.ranges import as_state, check_duration
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
@@ -223,19 +224,14 @@ def simulate_balance(
         recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the end
             below which the verdict is ``"recovered"``.
     """
-    x0 = np.asarray(initial_state, dtype=float).ravel()
-    if x0.shape == (2,):
-        x0 = np.array([x0[0], 0.0, x0[1], 0.0])
-    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-        raise ParameterError(
-            "initial_state", initial_state, "4 finite values (or 2: theta_a, theta_a_dot)"
-        )
+    x0 = as_state(initial_state, "initial_state")
     if abs(x0[0]) >= params.fall_angle:
         raise ParameterError(
             "initial_state[theta_a]", x0[0], f"|theta_a| < fall_angle = {params.fall_angle} rad"
         )
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
+    duration = check_duration("duration", duration)
+    if Push.check(push) is not None:
+        push.check_within(duration)
     if not (0.0 < accuracy < 1.0):
         raise ParameterError("accuracy", accuracy, "0 < value < 1")
     handles = MakeBalanceDiagram(

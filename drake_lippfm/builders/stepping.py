@@ -26,6 +26,7 @@ from pydrake.systems.primitives import (
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.ranges import as_state, check_duration
 from drake_lippfm.model.recovery_class import class_name, classify_recovery
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
@@ -356,12 +357,7 @@ class PushRecoveryResult:
 
 
 def _as_state(x0, name):
-    x = np.asarray(x0, dtype=float).ravel()
-    if x.shape == (2,):
-        x = np.array([x[0], 0.0, x[1], 0.0])
-    if x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise ParameterError(name, x0, "4 finite values (or 2: theta_a, theta_a_dot)")
-    return x
+    return as_state(x0, name)
 
 
 def simulate_push_recovery(
@@ -394,8 +390,9 @@ def simulate_push_recovery(
         recovery_tolerance: (|theta_a|, |theta_a_dot|) at the end, in every
             plane, for ``"recovered"``.
     """
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
+    duration = check_duration("duration", duration)
+    if Push.check(push) is not None:
+        push.check_within(duration)
     if not (0.0 < accuracy < 1.0):
         raise ParameterError("accuracy", accuracy, "0 < value < 1")
     if handles is None:

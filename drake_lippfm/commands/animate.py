@@ -4,11 +4,20 @@ Meshcat HTML replay (robot, push arrow, footsteps) and a JSON summary."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from drake_lippfm.commands._parsing import parse_push
+from drake_lippfm.commands._parsing import (
+    check_number,
+    check_out_dir,
+    parse_push,
+    staged_outputs,
+)
+from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["register", "run"]
+__all__ = ["MAX_DURATION", "register", "run"]
+
+#: Longest replay without --force [s]: the multibody biped runs ~8x faster than real
+#: time, and the HTML replay grows with every frame (~1 MB per simulated second).
+MAX_DURATION = 60.0
 
 
 def register(sub) -> None:
@@ -37,6 +46,9 @@ def register(sub) -> None:
         "the same system as in the LIPPFM stepping diagram) or the multibody "
         "StepSequencer's own DCM rule",
     )
+    p.add_argument(
+        "--force", action="store_true", help=f"allow --duration above {MAX_DURATION:g} s"
+    )
     p.add_argument("--out", default="out/animate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -47,26 +59,38 @@ def run(args) -> int:
     from drake_lippfm.multibody.config import load_biped_config
     from drake_lippfm.multibody.replay import record_replay
 
+    out = check_out_dir(args.out)
+    why = "" if args.force else (
+        f" (about {args.duration / 8.0:.3g} s of wall time and {args.duration:.3g} MB of "
+        "replay; pass --force)"
+    )
+    duration = check_number(
+        "--duration", args.duration, 0.0, 3600.0 if args.force else MAX_DURATION, "s", why
+    )
+    push = parse_push(args.push, default_start=0.3)
+    if push.start >= duration:
+        raise ParameterError(
+            "--push", args.push, f"a push that starts before the end, START < --duration = "
+            f"{duration:g} s"
+        )
+    check_number("--fps", args.fps, 0.0, 240.0, "frames/s")
     params = load_params(args.params)
     config = load_biped_config(args.config) if args.config else None
-    push = parse_push(args.push, default_start=0.3)
-    if not (0.0 < args.fps <= 240.0):
-        raise ValueError(f"--fps = {args.fps} is invalid: allowed 0 < value <= 240")
-    out = Path(args.out)
-    replay = record_replay(
-        params,
-        args.duration,
-        push=push,
-        config=config,
-        out=out / "replay.html",
-        fps=args.fps,
-        step_decider=args.step_decider,
-    )
-    summary = replay.result.summary()
-    summary["push"] = {"force": push.force, "duration": push.duration, "start": push.start}
-    summary["replay"] = str(replay.path)
-    summary["step_decider"] = args.step_decider
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with staged_outputs(out) as stage:
+        replay = record_replay(
+            params,
+            duration,
+            push=push,
+            config=config,
+            out=stage.path("replay.html"),
+            fps=args.fps,
+            step_decider=args.step_decider,
+        )
+        summary = replay.result.summary()
+        summary["push"] = {"force": push.force, "duration": push.duration, "start": push.start}
+        summary["replay"] = str(stage.final("replay.html"))
+        summary["step_decider"] = args.step_decider
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -76,6 +100,7 @@ def run(args) -> int:
         print(
             f"{params.name} (multibody): {summary['verdict']} after a "
             f"{push.force:g} N x {push.duration:g} s push; "
-            f"{replay.result.steps} step(s){': ' + steps if steps else ''}; wrote {replay.path}"
+            f"{replay.result.steps} step(s){': ' + steps if steps else ''}; "
+            f"wrote {summary['replay']}"
         )
     return 0

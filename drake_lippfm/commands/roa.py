@@ -3,9 +3,27 @@
 from __future__ import annotations
 
 import json
+import shutil
+import sys
+import tempfile
 from pathlib import Path
 
-__all__ = ["register", "run"]
+from drake_lippfm.commands._parsing import (
+    check_count,
+    check_number,
+    check_out_dir,
+    resolve_workers,
+    staged_outputs,
+)
+
+__all__ = ["MAX_GRID", "MAX_SAMPLES", "register", "run"]
+
+#: Largest --samples without --force (Simulator checks, ~2 ms each, per certificate).
+MAX_SAMPLES = 100_000
+#: Largest --grid without --force (Simulator runs for the recovery map: grid²).
+MAX_GRID = 401
+#: Largest --iterations (each is two SOS programs: ~1 s at order 3, minutes at 5).
+MAX_ITERATIONS = 200
 
 
 def register(sub) -> None:
@@ -49,6 +67,14 @@ def register(sub) -> None:
         help="RK4 step of the reach certificate's tubes [s] (smaller: tighter, slower)",
     )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument(
+        "--force-workers", action="store_true", help="allow more --workers than cores"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"allow --samples above {MAX_SAMPLES} and --grid above {MAX_GRID}",
+    )
     p.add_argument("--out", default="out/roa", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -62,21 +88,53 @@ def run(args) -> int:
     from drake_lippfm.commands.roa_report import roa_report
     from drake_lippfm.model.params import load_params
 
-    params = load_params(args.params)
+
+    out = check_out_dir(args.out)
+    workers = resolve_workers(args.workers, args.force_workers)
+    degree = args.taylor_order - 1 if args.multiplier_degree is None else args.multiplier_degree
+    RoaOptions(taylor_order=args.taylor_order, multiplier_degree=degree).validate()
+    check_count(
+        "--iterations",
+        args.iterations,
+        0,
+        MAX_ITERATIONS,
+        " (alternation steps, two SOS programs each)",
+    )
+    force = args.force
+    check_count(
+        "--samples",
+        args.samples,
+        1,
+        10**7 if force else MAX_SAMPLES,
+        "" if force else " (Simulator checks per certificate, ~2 ms each; pass --force)",
+    )
+    check_count(
+        "--grid",
+        args.grid,
+        3,
+        10**4 if force else MAX_GRID,
+        "" if force else " (the recovery map simulates grid² states; pass --force)",
+    )
+    if args.reach_depth != -1:
+        check_count("--reach-depth", args.reach_depth, 0, 10, " (or -1 to skip the reach tube)")
+        check_number("--reach-time-step", args.reach_time_step, 0.0, 0.01, "s")
     degree = args.taylor_order - 1 if args.multiplier_degree is None else args.multiplier_degree
     opts = RoaOptions(
         taylor_order=args.taylor_order, iterations=args.iterations, multiplier_degree=degree
     ).validate()
-    if args.samples < 1:
-        raise ValueError(f"--samples = {args.samples} is invalid: allowed an integer >= 1")
-    if args.grid < 3:
-        raise ValueError(f"--grid = {args.grid} is invalid: allowed an integer >= 3")
     reach = None
     if args.reach_depth != -1:
         reach = ReachOptions(depth=args.reach_depth, time_step=args.reach_time_step).validate()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig = out / "roa.png"
+    params = load_params(args.params)
+    if opts.taylor_order == 5 and not args.json:
+        print(
+            f"roa: taylor order 5: each SOS program takes minutes (about 1-3 min with "
+            f"Clarabel); {2 * opts.iterations} alternation programs follow",
+            file=sys.stderr,
+        )
+    scratch = tempfile.TemporaryDirectory(prefix="drake-lippfm-roa-")
+    fig = Path(scratch.name) / "roa.png"
+    map_fig = Path(scratch.name) / "roa_on_push_map.png"
     n_cert = (2 if args.no_drake_roa else 4) + (reach is not None)
     # The reach certificate's box count is only known as it refines: no total then.
     total = None if reach else 2 * opts.iterations + n_cert * args.samples
@@ -90,12 +148,16 @@ def run(args) -> int:
             drake=not args.no_drake_roa,
             reach=reach,
             figure_path=fig,
-            push_map_figure_path=out / "roa_on_push_map.png",
-            max_workers=args.workers,
+            push_map_figure_path=map_fig,
+            max_workers=workers,
             progress=bar.update,
         )
-    summary["figure"] = str(fig)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    summary["figure"] = str(out / "roa.png")
+    with scratch, staged_outputs(out) as stage:
+        for made in (fig, map_fig):
+            if made.exists():
+                shutil.move(made, stage.path(made.name))
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -104,5 +166,5 @@ def run(args) -> int:
                 f"{name:>20}: area {c['certified_area']:.4f} rad²/s, tightness "
                 f"{100 * c['tightness']:.1f}%, unsound {c['unsound']}/{c['samples']}"
             )
-        print(f"wrote {fig}")
+        print(f"wrote {out / 'roa.png'}")
     return 0

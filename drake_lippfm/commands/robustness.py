@@ -3,9 +3,19 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-__all__ = ["register", "run"]
+from drake_lippfm.commands._parsing import (
+    check_count,
+    check_number,
+    check_out_dir,
+    resolve_workers,
+    staged_outputs,
+)
+
+__all__ = ["MAX_SAMPLES", "register", "run"]
+
+#: Largest --samples without --force: each is a 3 s Drake simulation (~0.1-0.5 s).
+MAX_SAMPLES = 10_000
 
 
 def register(sub) -> None:
@@ -35,6 +45,12 @@ def register(sub) -> None:
         "stepping to cover the 1-step region)",
     )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument(
+        "--force-workers", action="store_true", help="allow more --workers than cores"
+    )
+    p.add_argument(
+        "--force", action="store_true", help=f"allow --samples above {MAX_SAMPLES}"
+    )
     p.add_argument("--out", default="out/robustness", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -47,29 +63,43 @@ def run(args) -> int:
     from drake_lippfm.model.params import load_params
     from drake_lippfm.plotting.robustness import plot_robustness
 
-    params = load_params(args.params)
+    out = check_out_dir(args.out)
+    workers = resolve_workers(args.workers, args.force_workers)
+    check_count(
+        "--samples",
+        args.samples,
+        1,
+        10**7 if args.force else MAX_SAMPLES,
+        "" if args.force else f" (each a Drake simulation, about {args.samples * 0.3 / 3600:.3g}"
+        " h on one core for this many; pass --force)",
+    )
+    check_count("--seed", args.seed, 0, 2**63 - 1)
     opts = RobustnessOptions()
     if args.push_range is not None:
+        check_number("--push-range", args.push_range, 0.0, 1e5, "N")
         opts = RobustnessOptions(push_range=args.push_range)
+    opts.validate()
+    params = load_params(args.params)
     with tqdm(total=args.samples, desc="robustness", unit="push", disable=args.json) as bar:
         result = run_robustness(
             params,
             args.samples,
             args.seed,
             opts,
-            max_workers=args.workers,
+            max_workers=workers,
             progress=bar.update,
             controller=args.controller,
         )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig = out / "robustness.png"
-    plot_robustness(
-        result, fig, region="one_step" if args.controller == "stepping" else "zero_step"
-    )
-    summary = result.summary()
-    summary["figure"] = str(fig)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with staged_outputs(out) as stage:
+        fig = stage.final("robustness.png")
+        plot_robustness(
+            result,
+            stage.path("robustness.png"),
+            region="one_step" if args.controller == "stepping" else "zero_step",
+        )
+        summary = result.summary()
+        summary["figure"] = str(fig)
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from drake_lippfm.commands._parsing import parse_floats, parse_push
+from drake_lippfm.commands._parsing import (
+    check_number,
+    check_out_dir,
+    parse_floats,
+    parse_push,
+    staged_outputs,
+)
+from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["register", "run"]
+__all__ = ["MAX_DURATION", "register", "run"]
+
+#: Longest simulated time without --force [s]: a balance settles in seconds; the
+#: default robot runs ~60x faster than real time, a stiff one (Iw at the bottom of
+#: its range) ~8x, and the logs hold every step (~50 kB per simulated second).
+MAX_DURATION = 600.0
 
 
 def register(sub) -> None:
@@ -33,6 +44,11 @@ def register(sub) -> None:
         metavar="FORCE,DURATION[,START]",
         help="horizontal push [N],[s],[s] at the robot's push height",
     )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"allow --duration above {MAX_DURATION:g} s (slow, large logs)",
+    )
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -43,19 +59,32 @@ def run(args) -> int:
     from drake_lippfm.model.params import load_params
     from drake_lippfm.plotting.balance import plot_balance_result
 
-    params = load_params(args.params)
+    out = check_out_dir(args.out)
+    high = 1e7 if args.force else MAX_DURATION
+    why = (
+        ""
+        if args.force
+        else f" (a longer run: about {args.duration / 8.0:.3g} s of wall time at worst and "
+        f"{args.duration * 50e3 / 1e6:.3g} MB of logs; pass --force)"
+    )
+    duration = check_number("--duration", args.duration, 0.0, high, "s", why)
     x0 = parse_floats(
         args.initial_state, "--initial-state", (2, 4), "THETA_A,THETA_A_DOT (or 4 values)"
     )
     push = parse_push(args.push) if args.push else None
-    result = simulate_balance(params, x0, args.duration, design=args.design, push=push)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig_path = out / "balance.png"
-    plot_balance_result(result, fig_path)
-    summary = result.summary()
-    summary["figure"] = str(fig_path)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if push is not None and push.start >= duration:
+        raise ParameterError(
+            "--push", args.push, f"a push that starts before the end, START < --duration = "
+            f"{duration:g} s"
+        )
+    params = load_params(args.params)
+    result = simulate_balance(params, x0, duration, design=args.design, push=push)
+    with staged_outputs(out) as stage:
+        fig_path = stage.final("balance.png")
+        plot_balance_result(result, stage.path("balance.png"))
+        summary = result.summary()
+        summary["figure"] = str(fig_path)
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

@@ -32,6 +32,17 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.ranges import (
+    INT_RANGES,
+    MAX_STOP_FREQUENCY,
+    check_bool,
+    check_field,
+    check_int,
+    check_name,
+    check_range,
+    stop_frequency,
+)
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "CAPTURE_REGIONS",
@@ -54,23 +65,13 @@ __all__ = [
 _NAN = math.nan
 
 
-def check_field(
-    name: str, value, ok, allowed: str, source: str | None = None, required: bool = False
-) -> None:
-    """Raise :class:`ParameterError` unless ``value`` is a number with ``ok(value)``.
-
-    NaN always fails; with ``required`` its message says the field is required
-    (physical fields default to NaN so that a missing one is reported).
-    """
-    if not isinstance(value, (int, float)) or math.isnan(value) or not ok(value):
-        if required and isinstance(value, float) and math.isnan(value):
-            allowed = f"{allowed} (the field is required)"
-        raise ParameterError(name, value, allowed, source)
-
-
 def check_choice(name: str, value, allowed, source: str | None = None) -> None:
     """Raise :class:`ParameterError` unless ``value`` is one of ``allowed``."""
-    if isinstance(value, bool) or value not in allowed:
+    try:
+        ok = not isinstance(value, bool) and value in tuple(allowed)
+    except (TypeError, ValueError):  # e.g. an array, whose == is element-wise
+        ok = False
+    if not ok:
         raise ParameterError(name, value, f"one of {list(allowed)}", source)
 
 
@@ -361,105 +362,143 @@ class RobotParams:
 
     # ----- validation -----
     def validate(self, source: str | None = None) -> "RobotParams":
-        """Raise :class:`ParameterError` for the first invalid field; return self."""
+        """Raise :class:`ParameterError` for the first invalid field; return self.
 
-        def check(name, value, ok, allowed):
-            check_field(name, value, ok, allowed, source, required=True)
-
-        nonneg = (lambda v: 0.0 <= v < math.inf), "a finite value >= 0"
-        pos = (lambda v: 0.0 < v < math.inf), "a finite value > 0"
-        check("m", self.m, *nonneg)
-        check("h", self.h, *nonneg)
-        check("Ip", self.Ip, *nonneg)
-        check("M", self.M, *nonneg)
-        check("H", self.H, *pos)
-        check("Iw", self.Iw, *pos)
-        check("g", self.g, *pos)
-        if self.total_mass <= 0.0:
-            raise ParameterError("M", self.M, "m + M > 0 (the robot needs mass)", source)
-        if self.gamma <= 0.0:
-            raise ParameterError("Ip", self.Ip, "gamma = M·H² + Ip > 0 (M > 0 or Ip > 0)", source)
-        if self.mu <= 0.0:
-            raise ParameterError("M", self.M, "mu = m·h + M·H > 0", source)
-        for edge in ("toe", "heel", "inner", "outer"):
-            check(f"foot.{edge}", getattr(self.foot, edge), *nonneg)
-        if self.foot.toe + self.foot.heel <= 0.0:
+        Every field has a range (:mod:`drake_lippfm.model.ranges`,
+        docs/robot_file.md) and a few fields are bounded by others: m + M >=
+        0.1 kg, Ip >= m·h², h <= H, push_height <= 2·H, toe + heel >= 1 cm, the
+        hip stop holds the hip torque and its frequency is at most
+        :data:`~drake_lippfm.model.ranges.MAX_STOP_FREQUENCY`.
+        """
+        for name, kind in (
+            ("foot", FootParams),
+            ("hip", HipParams),
+            ("controller", ControllerParams),
+            ("stepping", SteppingParams),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(name, getattr(self, name), f"a {kind.__name__}", source)
+        check_name("name", self.name, source)
+        for name in ("m", "h", "Ip", "M", "H", "Iw", "g"):
+            check_range(name, getattr(self, name), source)
+        if self.total_mass < 0.1:
             raise ParameterError(
-                "foot.toe", self.foot.toe, "toe + heel > 0 (a foot with length)", source
+                "M", self.M, f"m + M >= 0.1 kg (the robot needs mass; m = {self.m:g})", source
             )
-        check("hip.torque_limit", self.hip.torque_limit, *pos)
-        check(
-            "hip.angle_limit",
-            self.hip.angle_limit,
-            lambda v: 0.0 < v < math.pi,
-            "0 < value < pi",
-        )
-        check("hip.stop_stiffness", self.hip.stop_stiffness, *pos)
-        check("hip.stop_damping", self.hip.stop_damping, *nonneg)
+        if self.M * self.H <= 0.0 and self.m * self.h <= 0.0:
+            raise ParameterError("M", self.M, "mu = m·h + M·H > 0 (a mass above the ankle)", source)
+        if self.h > self.H:
+            raise ParameterError(
+                "h", self.h, f"h <= H = {self.H:g} m (the legs' COM is below the torso's)", source
+            )
+        if self.Ip < self.m * self.h**2 * (1.0 - 1e-9):
+            raise ParameterError(
+                "Ip",
+                self.Ip,
+                f"Ip >= m·h² = {self.m * self.h**2:.6g} kg·m² (Ip is the inertia about the "
+                "ankle: Ip = I_com + m·h² by the parallel-axis theorem)",
+                source,
+            )
+        for edge in ("toe", "heel", "inner", "outer"):
+            check_range(f"foot.{edge}", getattr(self.foot, edge), source)
+        if self.foot.toe + self.foot.heel < 0.01:
+            raise ParameterError(
+                "foot.toe", self.foot.toe, "toe + heel >= 0.01 m (a foot with length)", source
+            )
+        for name in ("torque_limit", "angle_limit", "stop_stiffness", "stop_damping"):
+            check_range(f"hip.{name}", getattr(self.hip, name), source)
+        k, tau, lim = self.hip.stop_stiffness, self.hip.torque_limit, self.hip.angle_limit
+        if k < tau / lim:
+            raise ParameterError(
+                "hip.stop_stiffness",
+                k,
+                f">= torque_limit/angle_limit = {tau / lim:.6g} N·m/rad (the full hip torque "
+                "presses the stop by at most one more hip range)",
+                source,
+            )
+        omega = stop_frequency(self.gamma, self.Iw, k)
+        if omega > MAX_STOP_FREQUENCY:
+            # Iw_eff = gamma Iw/(gamma + Iw) >= k/omega_max²  <=>  Iw >= gamma a/(gamma - a).
+            a = k / MAX_STOP_FREQUENCY**2
+            iw_min = self.gamma * a / (self.gamma - a) if self.gamma > a else math.inf
+            k_max = MAX_STOP_FREQUENCY**2 * self.gamma * self.Iw / (self.gamma + self.Iw)
+            field_name, value = ("Iw", self.Iw) if k == HipParams.stop_stiffness else (
+                "hip.stop_stiffness", k
+            )
+            iw_text = f"Iw >= {iw_min:.4g} kg·m²" if math.isfinite(iw_min) else "no Iw suffices"
+            raise ParameterError(
+                field_name,
+                value,
+                f"a hip stop frequency sqrt(k·(gamma+Iw)/(gamma·Iw)) <= {MAX_STOP_FREQUENCY:g} "
+                f"rad/s (got {omega:.4g}): {iw_text} for hip.stop_stiffness = "
+                f"{k:g}, or hip.stop_stiffness <= {k_max:.4g} N·m/rad for Iw = {self.Iw:g} "
+                "(a stiffer stop is not resolved by the integrators; see docs/robot_file.md)",
+                source,
+            )
         if not math.isnan(self.push_height):
-            check("push_height", self.push_height, *nonneg)
-        check(
-            "fall_angle",
-            self.fall_angle,
-            lambda v: 0.0 < v < math.pi / 2,
-            "0 < value < pi/2",
-        )
+            check_range("push_height", self.push_height, source)
+            if self.push_height > 2.0 * self.H:
+                raise ParameterError(
+                    "push_height",
+                    self.push_height,
+                    f"0 <= value <= 2·H = {2.0 * self.H:g} m (a push on the robot's body)",
+                    source,
+                )
+        check_range("fall_angle", self.fall_angle, source)
         validate_controller(self.controller, source)
         validate_stepping(self.stepping, source)
         return self
 
 
 def validate_stepping(st: SteppingParams, source: str | None) -> None:
-    def check(name, value, ok, allowed):
-        check_field(f"stepping.{name}", value, ok, allowed, source)
-
-    if st.trigger not in STEP_TRIGGERS:
-        raise ParameterError(
-            "stepping.trigger", st.trigger, f"one of {list(STEP_TRIGGERS)}", source
-        )
-    if st.capture_region not in CAPTURE_REGIONS:
-        raise ParameterError(
-            "stepping.capture_region", st.capture_region, f"one of {list(CAPTURE_REGIONS)}", source
-        )
-    pos = (lambda v: 0.0 < v < math.inf), "a finite value > 0"
-    nonneg = (lambda v: 0.0 <= v < math.inf), "a finite value >= 0"
-    check("update_period", st.update_period, *pos)
-    check(
+    """Raise :class:`ParameterError` for the first invalid stepping field."""
+    if not isinstance(st, SteppingParams):
+        raise ParameterError("stepping", st, "a SteppingParams", source)
+    check_choice("stepping.trigger", st.trigger, STEP_TRIGGERS, source)
+    check_choice("stepping.capture_region", st.capture_region, CAPTURE_REGIONS, source)
+    for name in (
+        "update_period",
         "saturation_time",
-        st.saturation_time,
-        lambda v: 0.0 <= v < math.inf,
-        "a finite value >= 0 [s]",
-    )
-    check("kp", st.kp, *nonneg)
-    check("kd", st.kd, *nonneg)
-    check(
+        "kp",
+        "kd",
         "swing_time",
-        st.swing_time,
-        lambda v: st.update_period <= v < math.inf,
-        f"a finite value >= stepping.update_period = {st.update_period} [s]",
-    )
-    check("max_step_length", st.max_step_length, *pos)
-    check("capture_horizon", st.capture_horizon, *nonneg)
-    check("min_step_width", st.min_step_width, *nonneg)
-    check(
+        "max_step_length",
+        "capture_horizon",
+        "min_step_width",
         "max_step_width",
-        st.max_step_width,
-        lambda v: st.min_step_width < v < math.inf,
-        f"a finite value > stepping.min_step_width = {st.min_step_width} [m]",
-    )
-    if isinstance(st.max_steps, bool) or not isinstance(st.max_steps, int) or st.max_steps < 0:
-        raise ParameterError("stepping.max_steps", st.max_steps, "an integer >= 0", source)
-    if not isinstance(st.abort_swing, bool):
-        raise ParameterError("stepping.abort_swing", st.abort_swing, "true or false", source)
-    if not isinstance(st.dcm_edge_ankle, bool):
-        raise ParameterError("stepping.dcm_edge_ankle", st.dcm_edge_ankle, "true or false", source)
+    ):
+        check_range(f"stepping.{name}", getattr(st, name), source, required=False)
+    if st.swing_time < st.update_period:
+        raise ParameterError(
+            "stepping.swing_time",
+            st.swing_time,
+            f">= stepping.update_period = {st.update_period} s",
+            source,
+        )
+    if st.max_step_width <= st.min_step_width:
+        raise ParameterError(
+            "stepping.max_step_width",
+            st.max_step_width,
+            f"> stepping.min_step_width = {st.min_step_width} m",
+            source,
+        )
+    lo, hi, _ = INT_RANGES["stepping.max_steps"]
+    check_int("stepping.max_steps", st.max_steps, lo, hi, source)
+    check_bool("stepping.abort_swing", st.abort_swing, source)
+    check_bool("stepping.dcm_edge_ankle", st.dcm_edge_ankle, source)
+
+
+#: Largest magnitude of an LQR weight entry (Q, R, Q_short_side).
+MAX_WEIGHT = 1.0e12
+#: Smallest eigenvalue of R [1/(N·m)²]: a torque of 10⁶ N·m costs at least 1.
+MIN_R_EIGENVALUE = 1.0e-12
 
 
 def validate_controller(c: ControllerParams, source: str | None) -> None:
-    if c.design not in CONTROLLER_DESIGNS:
-        raise ParameterError(
-            "controller.design", c.design, f"one of {list(CONTROLLER_DESIGNS)}", source
-        )
+    """Raise :class:`ParameterError` for an invalid design or weight matrix."""
+    if not isinstance(c, ControllerParams):
+        raise ParameterError("controller", c, "a ControllerParams", source)
+    check_choice("controller.design", c.design, CONTROLLER_DESIGNS, source)
     mats = [("controller.Q", c.Q, (4, 4)), ("controller.R", c.R, (2, 2))]
     if len(c.Q_short_side) > 0:
         mats.append(("controller.Q_short_side", c.Q_short_side, (4, 4)))
@@ -472,8 +511,10 @@ def validate_controller(c: ControllerParams, source: str | None) -> None:
             raise ParameterError(
                 name, mat, f"a {shape[0]}×{shape[1]} matrix (got shape {a.shape})", source
             )
-        if not np.all(np.isfinite(a)):
-            raise ParameterError(name, mat, "finite entries", source)
+        if not np.all(np.isfinite(a)) or np.abs(a).max() > MAX_WEIGHT:
+            raise ParameterError(
+                name, mat, f"finite entries of magnitude <= {MAX_WEIGHT:g}", source
+            )
         if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(a).max())):
             raise ParameterError(name, mat, "a symmetric matrix", source)
         eig = np.linalg.eigvalsh(a)
@@ -481,26 +522,43 @@ def validate_controller(c: ControllerParams, source: str | None) -> None:
             raise ParameterError(
                 name, mat, f"positive semi-definite (min eigenvalue {eig.min():.3g})", source
             )
-        if name.endswith("R") and eig.min() <= 0.0:
+        if name.endswith("R") and eig.min() < MIN_R_EIGENVALUE:
             raise ParameterError(
-                name, mat, f"positive definite (min eigenvalue {eig.min():.3g})", source
+                name,
+                mat,
+                f"positive definite, eigenvalues >= {MIN_R_EIGENVALUE:g} (min eigenvalue "
+                f"{eig.min():.3g})",
+                source,
             )
 
 
 def load_params(name_or_path: str | Path = "default") -> "RobotParams":
     """Load and validate a robot from a shipped name or a YAML path.
 
+    The file is first read strictly (:func:`~drake_lippfm.model.yaml_strict.read_robot_yaml`:
+    syntax errors with their line, duplicate keys, YAML 1.1 surprises such as
+    ``1:20`` or ``yes``, and tags are refused), then by Drake's
+    ``yaml_load_typed`` into :class:`RobotParams`, which rejects unknown keys,
+    then validated; a field out of range is reported with its line.
+
     Raises:
         ModelFileError: the file is missing, is not YAML, or has unknown keys.
         ParameterError: a field is outside its allowed range.
     """
     path = model_path(name_or_path)
+    text, lines = read_robot_yaml(path)
     try:
-        params = yaml_load_typed(schema=RobotParams, filename=str(path))
-    except FileNotFoundError as e:
-        raise ModelFileError(path, "no such file") from e
-    except RuntimeError as e:  # unknown keys, wrong structure
+        params = yaml_load_typed(schema=RobotParams, data=text)
+    except RuntimeError as e:  # unknown keys, wrong structure or type
         raise ModelFileError(path, str(e)) from e
-    except (ValueError, TypeError) as e:  # a value of the wrong type
+    except (ValueError, TypeError, OverflowError) as e:  # a value of the wrong type
         raise ModelFileError(path, f"bad value: {e}") from e
-    return params.validate(source=str(path))
+    except Exception as e:  # noqa: BLE001 - the YAML parser's own errors
+        raise ModelFileError(path, f"could not read the file: {e}") from e
+    try:
+        return params.validate(source=str(path))
+    except ParameterError as e:
+        line = lines.get(e.field)
+        if line is None:
+            raise
+        raise ParameterError(e.field, e.value, e.allowed, f"{path}, line {line}") from None

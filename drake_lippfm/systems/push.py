@@ -31,12 +31,33 @@ class Push:
     start: float = 0.0
 
     def __post_init__(self):
+        for name in ("force", "duration", "start"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ParameterError(f"push.{name}", v, "a real number (not a bool or a string)")
         if not math.isfinite(self.force):
             raise ParameterError("push.force", self.force, "a finite value [N]")
         if not (0.0 < self.duration < math.inf):
             raise ParameterError("push.duration", self.duration, "a finite value > 0 [s]")
         if not (0.0 <= self.start < math.inf):
             raise ParameterError("push.start", self.start, "a finite value >= 0 [s]")
+
+    def check_within(self, duration: float) -> None:
+        """Raise :class:`ParameterError` unless the push starts before ``duration`` [s]
+        (a push after the end of a run would be ignored without a word)."""
+        if not self.start < duration:
+            raise ParameterError(
+                "push.start", self.start, f"< the run's duration = {duration:g} s"
+            )
+
+    @staticmethod
+    def check(push) -> Push | None:
+        """``push`` if it is None or a :class:`Push`, else ParameterError (e.g. a tuple)."""
+        if push is not None and not isinstance(push, Push):
+            raise ParameterError(
+                "push", push, "None or a Push(force [N], duration [s], start [s])"
+            )
+        return push
 
     @property
     def impulse(self) -> float:

@@ -1,0 +1,181 @@
+"""Strict reading of YAML model files, before Drake's ``yaml_load_typed`` loads them.
+
+``yaml_load_typed`` (the loader of record) parses YAML 1.1 with PyYAML and
+keeps the last of duplicate keys, so a file can silently mean something else
+than it says: ``m: 1:20`` is the base-60 number 80, ``abort_swing: no`` is
+false, ``n: 010`` is octal 8, and ``a: 1`` twice is ``a: 2``. This module
+composes the file with PyYAML's ``SafeLoader`` (no object is constructed, so no
+tag runs code) and refuses, with the file and the line:
+
+* syntax errors (a tab in the indentation, a NUL byte, unbalanced brackets),
+  bytes that are not UTF-8, more than one document, a file over 1 MB;
+* a top level that is not a mapping;
+* duplicate keys in any mapping;
+* plain scalars whose YAML 1.1 reading differs from what is written:
+  sexagesimal numbers (``1:20``), the booleans ``yes``/``no``/``on``/``off``
+  (write ``true``/``false``), integers with a leading zero (``010``);
+* tags other than YAML's standard scalar, sequence and mapping tags (e.g.
+  ``!!python/object``).
+
+It returns the text (for ``yaml_load_typed(data=...)``) and the line of each
+key, by dotted name, so that a later range error can name its line.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import yaml
+
+from drake_lippfm.exceptions import ModelFileError
+
+__all__ = ["MAX_FILE_BYTES", "field_lines", "read_robot_yaml", "strict_compose"]
+
+#: Largest model file read [bytes]; a robot file is a few kB.
+MAX_FILE_BYTES = 1_000_000
+
+_STANDARD_TAGS = {
+    f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "map", "seq")
+}
+_SEXAGESIMAL = re.compile(r"[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?")
+_YAML11_BOOLS = {"yes", "no", "on", "off"}
+_LEADING_ZERO = re.compile(r"[-+]?0[0-9_]+")
+
+
+def _line(node) -> int:
+    return node.start_mark.line + 1
+
+
+def _check_scalar(node, path, where: str) -> None:
+    if node.tag not in _STANDARD_TAGS:
+        raise ModelFileError(
+            path,
+            f"{where}: the tag {node.tag!r} is not allowed (only plain YAML values)",
+            line=_line(node),
+        )
+    if node.style is not None:  # quoted: a string, as written
+        return
+    v = node.value
+    if _SEXAGESIMAL.fullmatch(v):
+        raise ModelFileError(
+            path,
+            f"{where}: {v!r} is a base-60 number in YAML 1.1 (the loader would read "
+            f"{yaml.safe_load(v)!r}); write the number itself, or quote it for a string",
+            line=_line(node),
+        )
+    if v.lower() in _YAML11_BOOLS:
+        raise ModelFileError(
+            path,
+            f"{where}: {v!r} is a YAML 1.1 boolean; write true or false (or quote it for a "
+            "string)",
+            line=_line(node),
+        )
+    if _LEADING_ZERO.fullmatch(v):
+        raise ModelFileError(
+            path,
+            f"{where}: {v!r} is an octal number in YAML 1.1 (the loader would read "
+            f"{yaml.safe_load(v)!r}); write it without the leading zero",
+            line=_line(node),
+        )
+
+
+def _walk(node, path, prefix: str, lines: dict[str, int]) -> None:
+    where = prefix or "the top level"
+    if node.tag not in _STANDARD_TAGS:
+        raise ModelFileError(
+            path, f"{where}: the tag {node.tag!r} is not allowed", line=_line(node)
+        )
+    if isinstance(node, yaml.ScalarNode):
+        _check_scalar(node, path, where)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _walk(item, path, f"{prefix}[{i}]", lines)
+    elif isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for key, value in node.value:
+            if not isinstance(key, yaml.ScalarNode):
+                raise ModelFileError(path, f"{where}: a key must be a name", line=_line(key))
+            _check_scalar(key, path, where)
+            name = key.value
+            if name == "<<":
+                raise ModelFileError(
+                    path, f"{where}: merge keys (<<) are not allowed", line=_line(key)
+                )
+            dotted = f"{prefix}.{name}" if prefix else name
+            if name in seen:
+                raise ModelFileError(
+                    path,
+                    f"duplicate key {dotted!r} (first on line {seen[name]}); YAML keeps only "
+                    "the last, so remove one",
+                    line=_line(key),
+                )
+            seen[name] = _line(key)
+            lines[dotted] = _line(key)
+            _walk(value, path, dotted, lines)
+
+
+def strict_compose(text: str, path) -> tuple[yaml.Node | None, dict[str, int]]:
+    """The node tree of ``text`` and the line of each key; ModelFileError if refused."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        what = " ".join(str(p) for p in (e.context, e.problem) if p)
+        raise ModelFileError(
+            path,
+            f"YAML syntax error: {what}" + (f" (column {mark.column + 1})" if mark else ""),
+            line=mark.line + 1 if mark else None,
+        ) from None
+    except yaml.reader.ReaderError as e:
+        line = text[: e.position].count("\n") + 1
+        raise ModelFileError(
+            path, f"unacceptable character #x{e.character:04x} in a YAML file", line=line
+        ) from None
+    except yaml.YAMLError as e:
+        raise ModelFileError(path, f"YAML error: {e}") from None
+    lines: dict[str, int] = {}
+    if node is not None:
+        _walk(node, path, "", lines)
+    return node, lines
+
+
+def field_lines(text: str, path="<string>") -> dict[str, int]:
+    """Line of each key of ``text`` by dotted name (``"foot.toe"``)."""
+    return strict_compose(text, path)[1]
+
+
+def read_robot_yaml(path) -> tuple[str, dict[str, int]]:
+    """The text of a model file read strictly (module docstring) and its key lines.
+
+    Raises:
+        ModelFileError: the file is missing, unreadable, too large, not UTF-8,
+            not a YAML mapping, or has a refused construct (with its line).
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ModelFileError(
+                path, f"the file has {size} bytes; a model file is at most {MAX_FILE_BYTES}"
+            )
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ModelFileError(path, "no such file") from None
+    except IsADirectoryError:
+        raise ModelFileError(path, "is a directory, not a YAML file") from None
+    except OSError as e:
+        raise ModelFileError(path, f"cannot be read: {e.strerror or e}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = raw[: e.start].count(b"\n") + 1
+        raise ModelFileError(path, "the file is not UTF-8 text", line=line) from None
+    node, lines = strict_compose(text, path)
+    if node is None:
+        raise ModelFileError(path, "the file is empty (a robot file is a mapping of fields)")
+    if not isinstance(node, yaml.MappingNode):
+        raise ModelFileError(
+            path, "the top level must be a mapping of fields (name: value)", line=_line(node)
+        )
+    return text, lines
