@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.symbolic import Expression, ExpressionKind, Variable
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 
@@ -58,8 +59,8 @@ def taylor_cos(t, order: int):
 
 
 def _check_order(order):
-    if not isinstance(order, int | np.integer) or order < 1:
-        raise ValueError(f"taylor_order = {order!r} is invalid: allowed an integer >= 1")
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= 15:
+        raise ParameterError("taylor_order", order, "an integer 1 <= value <= 15")
 
 
 def _as_expression(v) -> Expression:
@@ -172,6 +173,6 @@ def closed_loop_field(
             subs[dyn.u[i]] = Expression(hi[i])
             region.append(v - hi[i])
         else:
-            raise ValueError(f"mode = {m!r} is invalid: allowed 'low', 'linear' or 'high'")
+            raise ParameterError("mode", m, "'low', 'linear' or 'high'")
     f = np.array([fi.Substitute(subs).Expand() for fi in dyn.f])
     return f, [_as_expression(g) for g in region]

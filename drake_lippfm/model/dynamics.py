@@ -60,6 +60,8 @@ from typing import NamedTuple
 import numpy as np
 import pydrake.math as drake_math
 
+from drake_lippfm.exceptions import ParameterError
+
 __all__ = [
     "PARAMETER_NAMES",
     "LippfmConstants",
@@ -319,7 +321,7 @@ def natural_frequency(c: LippfmConstants, lever, zdd=0.0, model: str = "lipm"):
         return _sqrt(c.mu * (c.g + zdd) / c.gamma)
     if model == "rigid":
         return _sqrt(c.mu * (c.g + zdd) / (c.gamma + c.Iw))
-    raise ValueError(f"omega model = {model!r} is invalid: allowed 'lipm', 'pendulum' or 'rigid'")
+    raise ParameterError("omega_model", model, "'lipm', 'pendulum' or 'rigid'")
 
 
 def dcm(lever, omega, theta_a, theta_a_dot, linear: bool = False):

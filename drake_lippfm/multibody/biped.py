@@ -25,11 +25,18 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Body, JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_lippfm.exceptions import ModelFileError
-from drake_lippfm.model.params import models_dir
+from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.params import RobotParams, models_dir
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
 
-__all__ = ["LEG_JOINTS", "AddBipedPlant", "BipedPlant", "LegHandles"]
+__all__ = [
+    "LEG_JOINTS",
+    "AddBipedPlant",
+    "BipedPlant",
+    "LegHandles",
+    "biped_lippfm_values",
+    "check_biped_matches",
+]
 
 #: Joints of one leg, from the torso down (prefixed ``left_`` / ``right_``).
 LEG_JOINTS = ("hip", "knee", "ankle")
@@ -150,6 +157,10 @@ def AddBipedPlant(
         builder,
     )
     parser = Parser(plant)
+    # Drake's warnings (a negative mass, principal moments that violate the
+    # triangle inequality, ...) become errors: Drake would otherwise substitute
+    # placeholder inertias and simulate another robot than the file describes.
+    parser.SetStrictParsing()
     parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
     url, path = _resolve_url(config.model_url)
     if path is not None and not Path(path).is_file():
@@ -205,6 +216,8 @@ def AddBipedPlant(
                 )
     base = [joint(n) for n in _BASE_JOINTS]
     plant.Finalize()
+    for name in ("torso", *(f"{s}_{k}" for s in STANCE_FEET for k in ("thigh", "shank", "foot"))):
+        _check_inertia(plant.GetBodyByName(name, instance), config.model_url)
 
     legs = {}
     for side in STANCE_FEET:
@@ -235,6 +248,92 @@ def AddBipedPlant(
         foot_heel=geometry[2],
         config=config,
     )
+
+
+def _check_inertia(body: Body, url) -> None:
+    """A link of the biped has a finite mass > 0 and a physically valid inertia."""
+    mass = body.default_mass()
+    if not (math.isfinite(mass) and mass > 0.0):
+        raise ModelFileError(url, f"link {body.name()!r} has mass {mass!r}: allowed > 0 kg")
+    inertia = body.default_spatial_inertia()
+    if not inertia.IsPhysicallyValid():
+        raise ModelFileError(
+            url,
+            f"link {body.name()!r}: its inertia is not physically valid (principal moments "
+            "must be >= 0 and satisfy the triangle inequality)",
+        )
+
+
+def biped_lippfm_values(biped: BipedPlant) -> dict[str, float]:
+    """The LIPPFM constants of the URDF, computed by MultibodyPlant (upright, knees at 0).
+
+    Keys: ``M`` (torso mass), ``Iw`` (torso inertia about its COM, pitch),
+    ``m`` (both legs), ``m_h`` (their first moment about the stance ankle, m·h),
+    ``Ip`` (legs and swing foot about the stance ankle, pitch), ``H`` (hip axis
+    above the ankle), ``toe``, ``heel`` (contact points from the ankle) [SI].
+    The mapping is the URDF header's (the torso COM on the hip axis).
+    """
+    plant = biped.plant
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, biped.StandingState("left", swing_clearance=0.0))
+    stance = biped.legs["left"].foot
+    legs = [
+        plant.GetBodyByName(f"{side}_{link}", biped.model_instance).index()
+        for side in STANCE_FEET
+        for link in ("thigh", "shank")
+    ]
+    swing_foot = biped.legs["right"].foot.index()
+    ankle = stance.body_frame()
+    pend = plant.CalcSpatialInertia(ctx, ankle, [*legs, swing_foot])
+    pend_mass = plant.CalcSpatialInertia(ctx, ankle, [*legs, swing_foot, stance.index()])
+    torso = plant.CalcSpatialInertia(ctx, biped.torso.body_frame(), [biped.torso.index()])
+    torso_central = torso.Shift(torso.get_com())
+    return {
+        "M": float(torso.get_mass()),
+        "Iw": float(torso_central.CalcRotationalInertia().get_moments()[1]),
+        "m": float(pend_mass.get_mass()),
+        "m_h": float(pend_mass.get_mass() * pend_mass.get_com()[2]),
+        "Ip": float(pend.CalcRotationalInertia().get_moments()[1]),
+        "H": float(biped.leg_length),
+        "toe": float(biped.foot_toe),
+        "heel": float(biped.foot_heel),
+    }
+
+
+def check_biped_matches(biped: BipedPlant, params: RobotParams, rtol: float = 0.01) -> None:
+    """Raise :class:`ParameterError` unless the URDF is the robot ``params`` describes.
+
+    Every value of :func:`biped_lippfm_values` must be within ``rtol`` (relative)
+    of the YAML's (M, Iw, m, m·h, Ip, H, foot.toe, foot.heel); the controller is
+    designed from the YAML, so a mismatch would simulate one robot and control
+    another. ``rtol = inf`` skips the check (``BipedConfig.model_match_tolerance``).
+    """
+    if math.isinf(rtol):
+        return
+    urdf = biped_lippfm_values(biped)
+    yaml_values = {
+        "M": params.M,
+        "Iw": params.Iw,
+        "m": params.m,
+        "m_h": params.m * params.h,
+        "Ip": params.Ip,
+        "H": params.H,
+        "toe": params.foot.toe,
+        "heel": params.foot.heel,
+    }
+    names = {"m_h": "m·h", "toe": "foot.toe", "heel": "foot.heel"}
+    for key, want in yaml_values.items():
+        got = urdf[key]
+        if abs(got - want) > rtol * max(abs(want), abs(got), 1e-9):
+            raise ParameterError(
+                names.get(key, key),
+                want,
+                f"the URDF's value {got:.6g} (from {biped.config.model_url}) within "
+                f"{100 * rtol:g} %: the robot YAML and the URDF must describe the same robot "
+                "(or set BipedConfig.model_match_tolerance: .inf to simulate a deliberate "
+                "model error)",
+                params.name,
+            )
 
 
 def _foot_geometry(plant, scene_graph, foot, url) -> tuple[float, float, float]:

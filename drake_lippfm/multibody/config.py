@@ -18,6 +18,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.params import check_field
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "CONTACT_APPROXIMATIONS",
@@ -77,6 +78,12 @@ class BipedConfig:
         fall_com_height: COM height above the ground under which the robot
             has fallen [m].
         fall_check_period: how often the fall detector looks [s].
+        model_match_tolerance: largest relative difference allowed between the
+            URDF's LIPPFM values (M, Iw, m, m·h, Ip, H, toe, heel, computed by
+            MultibodyPlant) and the robot YAML's, whose controller drives the
+            URDF [-]. ``.inf`` turns the check off: an explicit override for a
+            deliberate model error (the controller is then designed for another
+            robot than the simulated one).
     """
 
     model_url: str = "package://drake_lippfm/biped.urdf"
@@ -104,6 +111,7 @@ class BipedConfig:
     min_swing_fraction: float = 0.5
     fall_com_height: float = 0.55
     fall_check_period: float = 0.01
+    model_match_tolerance: float = 0.01
 
     def validate(self, source: str | None = None) -> "BipedConfig":
         """Raise :class:`ParameterError` for the first invalid field; return self."""
@@ -162,6 +170,7 @@ class BipedConfig:
             check(name, *nonneg)
         check("ankle_torque_margin", lambda v: 0.0 < v <= 1.0, "0 < value <= 1")
         check("min_swing_fraction", lambda v: 0.0 <= v < 1.0, "0 <= value < 1")
+        check("model_match_tolerance", lambda v: v >= 0.0, "a value >= 0 (.inf: no check)")
         return self
 
 
@@ -173,10 +182,9 @@ def load_biped_config(path: str | Path) -> BipedConfig:
         ParameterError: a field is outside its allowed range.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(path, "no such file")
+    text, _ = read_robot_yaml(path)  # strict: duplicates, YAML 1.1 surprises, syntax lines
     try:
-        cfg = yaml_load_typed(schema=BipedConfig, filename=str(path))
+        cfg = yaml_load_typed(schema=BipedConfig, data=text)
     except (RuntimeError, ValueError, TypeError) as e:
         raise ModelFileError(path, str(e)) from e
     return cfg.validate(source=str(path))

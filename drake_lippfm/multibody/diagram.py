@@ -22,7 +22,7 @@ from pydrake.systems.primitives import VectorLogSink
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
-from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant
+from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush
@@ -154,6 +154,7 @@ def MakeMultibodyBalanceDiagram(
     own = builder is None
     b = DiagramBuilder() if own else builder
     biped = AddBipedPlant(b, config)
+    check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
     est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
     act = b.AddNamedSystem("actuation_adapter", LippfmActuationAdapter(params, biped))

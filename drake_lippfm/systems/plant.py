@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
@@ -89,7 +90,7 @@ def LippfmPlant_(T):
         ):
             LeafSystem_[T].__init__(self, converter=converter)
             if not isinstance(params, RobotParams):
-                raise TypeError(f"params must be a RobotParams, got {type(params).__name__}")
+                raise ParameterError("params", type(params).__name__, "a RobotParams")
             params.validate()
             self._params = params
             self._hip_stop = bool(hip_stop)
@@ -103,9 +104,8 @@ def LippfmPlant_(T):
             self._touchdown_period = touchdown_period
             if touchdown_period is not None:
                 if not (0.0 < float(touchdown_period) < float("inf")):
-                    raise ValueError(
-                        f"touchdown_period = {touchdown_period!r} is invalid: "
-                        "allowed a finite value > 0 [s]"
+                    raise ParameterError(
+                        "touchdown_period", touchdown_period, "a finite value > 0 [s]"
                     )
                 self._touchdown = self.DeclareVectorInputPort("touchdown", 3)
                 self.DeclarePeriodicUnrestrictedUpdateEvent(
