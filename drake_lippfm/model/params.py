@@ -546,7 +546,7 @@ def load_params(name_or_path: str | Path = "default") -> "RobotParams":
         ParameterError: a field is outside its allowed range.
     """
     path = model_path(name_or_path)
-    text, lines = read_robot_yaml(path)
+    text, lines = read_robot_yaml(path, RobotParams)
     try:
         params = yaml_load_typed(schema=RobotParams, data=text)
     except RuntimeError as e:  # unknown keys, wrong structure or type

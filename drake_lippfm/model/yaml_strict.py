@@ -23,14 +23,16 @@ key, by dotted name, so that a later range error can name its line.
 
 from __future__ import annotations
 
+import dataclasses
 import re
+import typing
 from pathlib import Path
 
 import yaml
 
 from drake_lippfm.exceptions import ModelFileError
 
-__all__ = ["MAX_FILE_BYTES", "field_lines", "read_robot_yaml", "strict_compose"]
+__all__ = ["MAX_FILE_BYTES", "check_schema", "field_lines", "read_robot_yaml", "strict_compose"]
 
 #: Largest model file read [bytes]; a robot file is a few kB.
 MAX_FILE_BYTES = 1_000_000
@@ -140,13 +142,78 @@ def strict_compose(text: str, path) -> tuple[yaml.Node | None, dict[str, int]]:
     return node, lines
 
 
+def _kind(tp) -> str:
+    if dataclasses.is_dataclass(tp):
+        return "mapping"
+    if tp in (float, int, bool, str):
+        return tp.__name__
+    if typing.get_origin(tp) is list:
+        return "matrix"
+    return "any"
+
+
+def _number(node) -> float | None:
+    if not isinstance(node, yaml.ScalarNode) or node.tag.endswith((":bool", ":null")):
+        return None
+    try:
+        return float(node.value.replace("_", ""))
+    except ValueError:
+        return None
+
+
+def check_schema(node, schema, path, prefix: str = "") -> None:
+    """Refuse, naming the field and its line, a value whose kind does not fit ``schema``
+    (a dataclass): a number field that is not a number, an integer field with a
+    fraction, a boolean that is not true/false, a matrix that is not a list of lists
+    of numbers, a group that is not a mapping. Unknown keys are left to the loader."""
+    hints = typing.get_type_hints(schema)
+    for key, value in node.value:
+        name = key.value
+        if name not in hints:
+            continue
+        dotted = f"{prefix}.{name}" if prefix else name
+        kind = _kind(hints[name])
+        shown = value.value if isinstance(value, yaml.ScalarNode) else f"a {value.id}"
+
+        def refuse(allowed, dotted=dotted, value=value, shown=shown):
+            raise ModelFileError(
+                path, f"{dotted} = {shown!r} is invalid: allowed {allowed}", line=_line(value)
+            )
+
+        if kind == "mapping":
+            if not isinstance(value, yaml.MappingNode):
+                refuse(f"a mapping of the {hints[name].__name__} fields")
+            check_schema(value, hints[name], path, dotted)
+        elif kind == "float":
+            if _number(value) is None:
+                refuse("a number")
+        elif kind == "int":
+            v = _number(value)
+            if v is None or not re.fullmatch(r"[-+]?[0-9_]+", value.value):
+                refuse("an integer")
+        elif kind == "bool":
+            if not (isinstance(value, yaml.ScalarNode) and value.tag.endswith(":bool")):
+                refuse("true or false")
+        elif kind == "str":
+            if not (isinstance(value, yaml.ScalarNode) and value.tag.endswith(":str")):
+                refuse("text (quote it if it looks like a number)")
+        elif kind == "matrix":
+            rows = value.value if isinstance(value, yaml.SequenceNode) else None
+            if rows is None or not all(
+                isinstance(r, yaml.SequenceNode) and all(_number(c) is not None for c in r.value)
+                for r in rows
+            ):
+                refuse("a list of rows of numbers, e.g. [[1, 0], [0, 1]] (or [])")
+
+
 def field_lines(text: str, path="<string>") -> dict[str, int]:
     """Line of each key of ``text`` by dotted name (``"foot.toe"``)."""
     return strict_compose(text, path)[1]
 
 
-def read_robot_yaml(path) -> tuple[str, dict[str, int]]:
-    """The text of a model file read strictly (module docstring) and its key lines.
+def read_robot_yaml(path, schema=None) -> tuple[str, dict[str, int]]:
+    """The text of a model file read strictly (module docstring) and its key lines;
+    with ``schema`` (a dataclass) each value's kind is checked (:func:`check_schema`).
 
     Raises:
         ModelFileError: the file is missing, unreadable, too large, not UTF-8,
@@ -178,4 +245,6 @@ def read_robot_yaml(path) -> tuple[str, dict[str, int]]:
         raise ModelFileError(
             path, "the top level must be a mapping of fields (name: value)", line=_line(node)
         )
+    if schema is not None:
+        check_schema(node, schema, path)
     return text, lines

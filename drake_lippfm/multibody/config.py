@@ -182,7 +182,7 @@ def load_biped_config(path: str | Path) -> BipedConfig:
         ParameterError: a field is outside its allowed range.
     """
     path = Path(path)
-    text, _ = read_robot_yaml(path)  # strict: duplicates, YAML 1.1 surprises, syntax lines
+    text, _ = read_robot_yaml(path, BipedConfig)  # strict: duplicates, YAML 1.1, lines
     try:
         cfg = yaml_load_typed(schema=BipedConfig, data=text)
     except (RuntimeError, ValueError, TypeError) as e:

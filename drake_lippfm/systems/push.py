@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,8 +12,16 @@ from drake_lippfm.exceptions import ParameterError
 
 __all__ = [
     "AddPushSource",
+    "MAX_FORCE",
+    "MAX_TIME",
     "Push",
 ]
+
+#: Largest push magnitude [N]: ten times a 1000 kg robot's weight.
+MAX_FORCE = 1.0e5
+#: Longest push duration and latest start [s].
+MAX_TIME = 1.0e4
+
 
 @dataclass(frozen=True)
 class Push:
@@ -35,12 +42,14 @@ class Push:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 raise ParameterError(f"push.{name}", v, "a real number (not a bool or a string)")
-        if not math.isfinite(self.force):
-            raise ParameterError("push.force", self.force, "a finite value [N]")
-        if not (0.0 < self.duration < math.inf):
-            raise ParameterError("push.duration", self.duration, "a finite value > 0 [s]")
-        if not (0.0 <= self.start < math.inf):
-            raise ParameterError("push.start", self.start, "a finite value >= 0 [s]")
+        if not abs(self.force) <= MAX_FORCE:
+            raise ParameterError(
+                "push.force", self.force, f"|value| <= {MAX_FORCE:g} N (a push, not a crash)"
+            )
+        if not (0.0 < self.duration <= MAX_TIME):
+            raise ParameterError("push.duration", self.duration, f"0 < value <= {MAX_TIME:g} s")
+        if not (0.0 <= self.start <= MAX_TIME):
+            raise ParameterError("push.start", self.start, f"0 <= value <= {MAX_TIME:g} s")
 
     def check_within(self, duration: float) -> None:
         """Raise :class:`ParameterError` unless the push starts before ``duration`` [s]
