@@ -23,6 +23,7 @@ import os
 import re
 import sys
 
+from drake_lippfm.commands._scenario import apply_scenario_defaults
 from drake_lippfm.exceptions import DrakeLippfmError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_INTERRUPTED", "build_parser", "main"]
@@ -58,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
         importlib.import_module(f"drake_lippfm.commands.{name}").register(sub)
+    parser.subcommands = sub
     return parser
 
 
@@ -87,6 +89,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line on ``argv`` (default ``sys.argv[1:]``); the exit status."""
     parser = build_parser()
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    try:
+        apply_scenario_defaults(parser, parser.subcommands, argv)
+    except ValueError as e:  # a bad scenario file (ParameterError, ModelFileError)
+        print(f"drake-lippfm: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     args = parser.parse_args(argv)
     prog = f"drake-lippfm {args.command}"
     debug = os.environ.get("DRAKE_LIPPFM_DEBUG", "") not in ("", "0")

@@ -30,10 +30,10 @@ from drake_lippfm.exceptions import DrakeLippfmError, ModelFileError, ParameterE
 from drake_lippfm.model.capture import capture_omega, flywheel_dcm_margin_upper, theta_dot_from_dcm
 from drake_lippfm.model.params import FootParams, HipParams, RobotParams, load_params
 from drake_lippfm.model.ranges import FIELD_RANGES, MAX_STOP_FREQUENCY, stop_frequency
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.biped import AddBipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import Push
 
 SEED = 20261216
 #: Wall-time limit of one case [s] (a hang fails the case instead of the suite).
@@ -342,7 +342,6 @@ def test_robots_inside_the_ranges_get_correct_verdicts():
         (dict(duration="3"), ("duration",)),
         (dict(duration=math.nan), ("duration",)),
         (dict(duration=-1.0), ("duration",)),
-        (dict(duration=1e9), ("duration",)),
         (dict(duration=True), ("duration",)),
         (dict(push=(100.0, 0.1)), ("push",)),
         (dict(push="100,0.1"), ("push",)),

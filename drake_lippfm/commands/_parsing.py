@@ -19,7 +19,7 @@ from pathlib import Path
 
 from drake_lippfm.analysis.executors import default_workers
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.systems.push import Push
+from drake_lippfm.model.scenario import Push
 
 __all__ = [
     "Stage",
@@ -57,7 +57,7 @@ def parse_floats(
 
 
 def parse_push(text: str, flag: str = "--push", default_start: float = 0.0) -> Push:
-    """``FORCE,DURATION[,START]`` → :class:`~drake_lippfm.systems.push.Push`."""
+    """``FORCE,DURATION[,START]`` → :class:`~drake_lippfm.model.scenario.Push`."""
     v = parse_floats(text, flag, (2, 3), "FORCE,DURATION[,START] in N, s, s")
     try:
         return Push(v[0], v[1], v[2] if len(v) == 3 else default_start)

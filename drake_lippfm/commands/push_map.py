@@ -14,6 +14,7 @@ from drake_lippfm.commands._parsing import (
     resolve_workers,
     staged_outputs,
 )
+from drake_lippfm.commands._scenario import add_scenario_argument
 from drake_lippfm.exceptions import ParameterError
 
 __all__ = ["MAX_DURATION", "MAX_GRID", "SECONDS_PER_CASE", "register", "run"]
@@ -98,6 +99,7 @@ def register(sub) -> None:
     )
     p.add_argument("--out", default="out/push_map", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 

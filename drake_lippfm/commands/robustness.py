@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 from drake_lippfm.commands._parsing import (
@@ -11,6 +12,7 @@ from drake_lippfm.commands._parsing import (
     resolve_workers,
     staged_outputs,
 )
+from drake_lippfm.commands._scenario import add_scenario_argument
 
 __all__ = ["MAX_SAMPLES", "register", "run"]
 
@@ -53,14 +55,16 @@ def register(sub) -> None:
     )
     p.add_argument("--out", default="out/robustness", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from tqdm import tqdm
 
-    from drake_lippfm.analysis.robustness import RobustnessOptions, run_robustness
+    from drake_lippfm.analysis.robustness import run_robustness
     from drake_lippfm.model.params import load_params
+    from drake_lippfm.model.scenario import RobustnessOptions
     from drake_lippfm.plotting.robustness import plot_robustness
 
     out = check_out_dir(args.out)
@@ -74,10 +78,10 @@ def run(args) -> int:
         " h on one core for this many; pass --force)",
     )
     check_count("--seed", args.seed, 0, 2**63 - 1)
-    opts = RobustnessOptions()
+    opts = getattr(args, "robustness_options", None) or RobustnessOptions()
     if args.push_range is not None:
         check_number("--push-range", args.push_range, 0.0, 1e5, "N")
-        opts = RobustnessOptions(push_range=args.push_range)
+        opts = dataclasses.replace(opts, push_range=args.push_range)
     opts.validate()
     params = load_params(args.params)
     with tqdm(total=args.samples, desc="robustness", unit="push", disable=args.json) as bar:

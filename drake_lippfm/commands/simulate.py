@@ -11,6 +11,7 @@ from drake_lippfm.commands._parsing import (
     parse_push,
     staged_outputs,
 )
+from drake_lippfm.commands._scenario import add_scenario_argument
 from drake_lippfm.exceptions import ParameterError
 
 __all__ = ["MAX_DURATION", "register", "run"]
@@ -51,6 +52,7 @@ def register(sub) -> None:
     )
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_scenario_argument(p)
     p.set_defaults(func=run)
 
 
@@ -78,7 +80,10 @@ def run(args) -> int:
             f"{duration:g} s"
         )
     params = load_params(args.params)
-    result = simulate_balance(params, x0, duration, design=args.design, push=push)
+    scenario = getattr(args, "scenario_value", None)
+    result = simulate_balance(
+        params, x0, duration, design=args.design, push=push, scenario=scenario
+    )
     with staged_outputs(out) as stage:
         fig_path = stage.final("balance.png")
         plot_balance_result(result, stage.path("balance.png"))

@@ -42,8 +42,6 @@ import math
 import re
 from dataclasses import dataclass
 
-import numpy as np
-
 from drake_lippfm.exceptions import ParameterError
 
 __all__ = [
@@ -52,9 +50,7 @@ __all__ = [
     "MAX_STOP_FREQUENCY",
     "NAME_PATTERN",
     "FieldRange",
-    "as_state",
     "check_bool",
-    "check_duration",
     "check_field",
     "check_int",
     "check_name",
@@ -101,34 +97,6 @@ def check_bool(name: str, value, source: str | None = None) -> None:
     """Raise :class:`ParameterError` unless ``value`` is True or False."""
     if not isinstance(value, bool):
         raise ParameterError(name, value, "true or false", source)
-
-
-def as_state(value, name: str = "initial_state"):
-    """A LIPPFM state [theta_a, theta_w, theta_a_dot, theta_w_dot] as a float array (4,)
-    from 4 values or 2 (theta_a, theta_a_dot; hip at rest) [rad, rad/s]; a flat
-    sequence of finite numbers (a nested one is refused, not flattened)."""
-    allowed = "4 finite values (or 2: theta_a, theta_a_dot) [rad, rad/s]"
-    if isinstance(value, (str, bytes, dict)):
-        raise ParameterError(name, value, allowed)
-    try:
-        x = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, allowed) from None
-    if x.shape == (2,):
-        x = np.array([x[0], 0.0, x[1], 0.0])
-    if x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise ParameterError(name, value, allowed)
-    return x
-
-
-def check_duration(name: str, value, high: float = 1.0e6) -> float:
-    """``value`` as a float if it is a real number with 0 < value <= ``high`` [s]."""
-    if not is_number(value) and not hasattr(value, "__float__") or isinstance(value, (bool, str)):
-        raise ParameterError(name, value, f"a number 0 < value <= {high:g} [s]")
-    v = float(value)
-    if not (0.0 < v <= high):
-        raise ParameterError(name, value, f"0 < value <= {high:g} [s]")
-    return v
 
 
 def check_name(name: str, value, source: str | None = None) -> None:
