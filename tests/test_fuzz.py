@@ -185,6 +185,9 @@ def test_every_field_refuses_hostile_values_by_name(tmp_path, field):
         got = p
         for part in field.split("."):
             got = getattr(got, part)
+        if field == "push_height" and math.isnan(got):  # documented: "at the flywheel, H"
+            assert p.effective_push_height == p.H
+            continue
         if field in FIELD_RANGES:
             assert FIELD_RANGES[field].contains(got), (field, value, got)
         assert not (isinstance(got, float) and math.isnan(got)), (field, value)

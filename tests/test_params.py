@@ -120,9 +120,13 @@ def test_missing_file_is_a_value_error(tmp_path):
 
 
 def test_wrong_type_is_reported(tmp_path):
-    """A non-numeric value is a ModelFileError, not a crash."""
-    with pytest.raises(ModelFileError, match="bad value"):
+    """A non-numeric value is a ModelFileError naming the field, its line and the kind
+    allowed, not a crash (and not the loader's bare "could not convert")."""
+    with pytest.raises(ModelFileError) as e:
         load_params(write(tmp_path, GOOD.replace("H: 0.95", "H: tall")))
+    line = next(i + 1 for i, t in enumerate(GOOD.splitlines()) if t.startswith("H:"))
+    assert e.value.line == line
+    assert "H = 'tall'" in str(e.value) and "allowed a number" in str(e.value)
 
 
 @pytest.mark.parametrize(

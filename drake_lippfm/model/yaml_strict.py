@@ -24,6 +24,7 @@ key, by dotted name, so that a later range error can name its line.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import typing
 from pathlib import Path
@@ -155,6 +156,9 @@ def _kind(tp) -> str:
 def _number(node) -> float | None:
     if not isinstance(node, yaml.ScalarNode) or node.tag.endswith((":bool", ":null")):
         return None
+    special = {".nan": math.nan, ".inf": math.inf, "+.inf": math.inf, "-.inf": -math.inf}
+    if node.value.lower() in special:
+        return special[node.value.lower()]
     try:
         return float(node.value.replace("_", ""))
     except ValueError:
