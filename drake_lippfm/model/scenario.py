@@ -31,6 +31,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 from drake_lippfm.model.params import (
     CONTROLLER_DESIGNS,
     RobotParams,
@@ -455,10 +456,9 @@ def load_options(schema, path: str | Path):
     """Load a dataclass ``schema`` (e.g. ``RoaOptions``, :class:`Scenario`)
     from a YAML file with ``yaml_load_typed``; then ``validate()`` it."""
     p = Path(path)
-    if not p.is_file():
-        raise ModelFileError(p, "no such file")
+    text, _ = read_robot_yaml(p, schema)  # strict: duplicates, YAML 1.1 surprises, lines
     try:
-        value = yaml_load_typed(schema=schema, filename=str(p))
+        value = yaml_load_typed(schema=schema, data=text)
     except RuntimeError as e:  # unknown keys, wrong structure
         raise ModelFileError(p, str(e)) from e
     except (ValueError, TypeError) as e:

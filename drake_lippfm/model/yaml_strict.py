@@ -149,7 +149,13 @@ def _kind(tp) -> str:
     if tp in (float, int, bool, str):
         return tp.__name__
     if typing.get_origin(tp) is list:
-        return "matrix"
+        (inner,) = typing.get_args(tp) or (None,)
+        if inner in (float, int):
+            return "vector"
+        if typing.get_origin(inner) is list and typing.get_args(inner)[:1] in ((float,), (int,)):
+            return "matrix"
+        if dataclasses.is_dataclass(inner):
+            return "records"
     return "any"
 
 
@@ -201,6 +207,17 @@ def check_schema(node, schema, path, prefix: str = "") -> None:
         elif kind == "str":
             if not (isinstance(value, yaml.ScalarNode) and value.tag.endswith(":str")):
                 refuse("text (quote it if it looks like a number)")
+        elif kind == "vector":
+            items = value.value if isinstance(value, yaml.SequenceNode) else None
+            if items is None or not all(_number(c) is not None for c in items):
+                refuse("a list of numbers, e.g. [0.05, 0.0]")
+        elif kind == "records":
+            items = value.value if isinstance(value, yaml.SequenceNode) else None
+            if items is None or not all(isinstance(r, yaml.MappingNode) for r in items):
+                refuse("a list of mappings")
+            inner = typing.get_args(hints[name])[0]
+            for i, r in enumerate(items):
+                check_schema(r, inner, path, f"{dotted}[{i}]")
         elif kind == "matrix":
             rows = value.value if isinstance(value, yaml.SequenceNode) else None
             if rows is None or not all(
