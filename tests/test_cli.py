@@ -83,3 +83,100 @@ def test_bad_initial_state_is_a_clear_error(tmp_path, capsys):
     """A malformed --initial-state names itself."""
     assert main(["simulate", "--initial-state", "a,b", "--out", str(tmp_path)]) == 2
     assert "comma-separated" in capsys.readouterr().err
+
+
+def _run(args, timeout=60, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "drake_lippfm.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        **kw,
+    )
+
+
+def test_ctrl_c_exits_130_without_traceback_or_partial_outputs(tmp_path):
+    """SIGINT during a push-map sweep on a 2-process pool: exit status 130, one line on
+    stderr (no traceback from the parent or the workers), and nothing written to --out."""
+    import signal
+    import time
+
+    out = tmp_path / "pm"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "drake_lippfm.cli", "push-map", "--grid", "301",
+         "--workers", "2", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(6.0)  # imports and the start of the sweep
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1].endswith("interrupted; no output written")
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_keyboard_interrupt_in_process_is_exit_130(tmp_path, capsys, monkeypatch):
+    """Ctrl-C inside a command's computation is exit 130 with one line; --out untouched."""
+    import drake_lippfm.builders.balance as balance
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(balance, "simulate_balance", interrupted)
+    out = tmp_path / "o"
+    assert main(["simulate", "--out", str(out)]) == 130
+    assert capsys.readouterr().err.count("\n") == 1 and not out.exists()
+
+
+def test_negative_numbers_are_flag_values(tmp_path, capsys):
+    """`--push -200,0.1` and `--initial-state -0.1,0` parse without '=' (the README's
+    backward pushes), and mean the same as with '='."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["simulate", "--push", "-200,0.1", "--initial-state", "-0.05,0",
+                 "--duration", "0.5", "--out", str(a), "--json"]) == 0
+    assert main(["simulate", "--push=-200,0.1", "--initial-state=-0.05,0",
+                 "--duration", "0.5", "--out", str(b), "--json"]) == 0
+    sa = json.loads((a / "summary.json").read_text())
+    sb = json.loads((b / "summary.json").read_text())
+    assert sa["final_state"] == sb["final_state"] and sa["final_state"]["theta_a"] != 0.0
+
+
+@pytest.mark.parametrize(
+    "argv,fragment",
+    [
+        (["push-map", "--grid", "10000"], "GB"),  # > 5 GB before: refused with the estimate
+        (["push-map", "--grid", "100000"], "GB"),
+        (["push-map", "--workers", "1000"], "--force-workers"),
+        (["roa", "--workers", "0"], "--workers"),
+        (["roa", "--taylor-order", "99"], "taylor_order"),
+        (["simulate", "--duration", "1e9"], "--force"),
+        (["animate", "--duration", "1e9"], "--force"),
+        (["simulate", "--push", "100,0.1,5"], "START < --duration"),
+    ],
+)
+def test_guards_answer_at_once_with_the_reason(tmp_path, capsys, argv, fragment):
+    """Oversized grids, too many workers, bad orders, unbounded durations and pushes
+    after the end are refused within seconds (before any sweep), exit 2, one line
+    that says why (a memory estimate, the flag that goes past the cap)."""
+    import time
+
+    t0 = time.perf_counter()
+    code = main([*argv, "--out", str(tmp_path / "o")])
+    assert time.perf_counter() - t0 < 5.0
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and fragment in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_existing_file_as_out_fails_before_computing(tmp_path):
+    """`--out` naming an existing file is refused before the simulation (it used to be
+    FileExistsError after the whole run): exit 2, nothing written."""
+    f = tmp_path / "taken"
+    f.write_text("keep")
+    proc = _run(["simulate", "--out", str(f)])
+    assert proc.returncode == 2 and "--out" in proc.stderr and "existing file" in proc.stderr
+    assert f.read_text() == "keep"

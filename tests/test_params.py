@@ -1,7 +1,9 @@
 """Robot parameter files: loading, derived quantities, and named errors."""
 
 import math
+import re
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -10,6 +12,12 @@ from drake_lippfm import (
     ParameterError,
     load_params,
     models_dir,
+)
+from drake_lippfm.model.ranges import (
+    FIELD_RANGES,
+    MAX_STOP_FREQUENCY,
+    ranges_markdown,
+    stop_frequency,
 )
 
 GOOD = textwrap.dedent(
@@ -170,3 +178,93 @@ def test_replace_validates():
     with pytest.raises(ParameterError, match="H"):
         p.replace(H=-1.0)
     assert math.isnan(p.push_height) and p.effective_push_height == p.H
+
+
+@pytest.mark.parametrize("iw", ["1.0e-4", "1.0e-5", "1.0e-9"])
+def test_torso_inertia_below_the_stop_bound_is_refused_with_both_ways_out(tmp_path, iw):
+    """Iw = 1e-4 (and smaller) against the default hip stop, which made simulate run for
+    ever, is refused: the message names Iw, the stop frequency bound, the smallest Iw
+    for this stop (k/omega_max², about 0.02 kg·m²) and the largest stop for this Iw."""
+    with pytest.raises(ParameterError) as e:
+        load_params(write(tmp_path, GOOD.replace("Iw: 8.0", f"Iw: {iw}")))
+    msg = str(e.value)
+    assert e.value.field == "Iw" and "1000 rad/s" in msg
+    iw_min = float(re.search(r"Iw >= ([0-9.e+-]+) kg", msg).group(1))
+    p = load_params("default")
+    a = p.hip.stop_stiffness / MAX_STOP_FREQUENCY**2
+    assert iw_min == pytest.approx(p.gamma * a / (p.gamma - a), rel=1e-3)
+    k_max = float(re.search(r"hip.stop_stiffness <= ([0-9.e+-]+) N", msg).group(1))
+    assert stop_frequency(p.gamma, float(iw), k_max) == pytest.approx(MAX_STOP_FREQUENCY, rel=1e-3)
+
+
+def test_torso_inertia_at_the_bottom_of_its_range_simulates_in_bounded_time(tmp_path):
+    """Just above the bound (Iw = 1.01·k/omega_max²) the robot loads, and Drake's
+    Simulator answers a 3 s balance run quickly with the verdict of the equilibrium
+    (upright rest: recovered) and of a small lean (recovered)."""
+    import time
+
+    from drake_lippfm.builders.balance import simulate_balance
+
+    p = load_params("default")
+    a = p.hip.stop_stiffness / MAX_STOP_FREQUENCY**2
+    low = p.replace(Iw=1.01 * p.gamma * a / (p.gamma - a))
+    t0 = time.perf_counter()
+    assert simulate_balance(low, [0.0, 0.0], 3.0).verdict == "recovered"
+    assert simulate_balance(low, [0.05, 0.0], 3.0).verdict == "recovered"
+    assert time.perf_counter() - t0 < 30.0
+
+
+@pytest.mark.parametrize(
+    "old,new,field",
+    [
+        ("H: 0.95", "H: 1.0e308", "H"),  # was OverflowError
+        ("m: 20.0", "m: 1.0e308", "m"),  # was Drake's "not an equilibrium point"
+        ("Iw: 8.0", "Iw: 1.0e308", "Iw"),  # was a hang
+        ("toe: 0.2", "toe: 1.0e308", "foot.toe"),  # was "Axis limits cannot be NaN or Inf"
+        ("torque_limit: 100.0", "torque_limit: 1.0e308", "hip.torque_limit"),  # was arange
+        ("Ip: 5.0", "Ip: 1.0", "Ip"),  # below m·h² = 4.05: impossible about the ankle
+        ("h: 0.45", "h: 1.2", "h"),  # the legs' COM above the torso's
+        ("name: test", "name: a/b", "name"),  # would become part of an output path
+    ],
+)
+def test_huge_and_impossible_values_are_refused_before_any_work(tmp_path, old, new, field):
+    """Values that used to overflow, hang or fail deep inside Drake or matplotlib are
+    ParameterErrors naming the field, its range and why."""
+    with pytest.raises(ParameterError) as e:
+        load_params(write(tmp_path, GOOD.replace(old, new)))
+    assert e.value.field == field and "allowed" in str(e.value)
+
+
+def test_push_height_on_the_body(tmp_path):
+    """push_height 1e308 (which hung a push simulation) and above 2·H are refused."""
+    for value in ("1.0e308", "2.0"):
+        with pytest.raises(ParameterError, match="push_height"):
+            load_params(write(tmp_path, GOOD + f"push_height: {value}\n"))
+    assert load_params(write(tmp_path, GOOD + "push_height: 1.5\n")).push_height == 1.5
+
+
+@pytest.mark.parametrize(
+    "text,fragment",
+    [
+        (GOOD + "m: 30.0\n", "duplicate key 'm'"),
+        (GOOD.replace("m: 20.0", "m: 1:20"), "base-60"),
+        (GOOD + "stepping: {abort_swing: no}\n", "YAML 1.1 boolean"),
+        (GOOD.replace("m: 20.0", "m: !!python/object:os.system 1"), "tag"),
+        (GOOD.replace("m: 20.0", "\tm: 20.0"), "syntax"),
+    ],
+)
+def test_yaml_surprises_are_refused_with_the_line(tmp_path, text, fragment):
+    """A duplicate key (last used to win), a base-60 number (1:20 was read as 80), a
+    YAML 1.1 boolean, a python tag and a tab indent are ModelFileErrors with the line."""
+    with pytest.raises(ModelFileError) as e:
+        load_params(write(tmp_path, text))
+    assert fragment in str(e.value) and e.value.line is not None
+
+
+def test_robot_file_reference_lists_every_range():
+    """docs/robot_file.md carries the range table of drake_lippfm.model.ranges verbatim
+    and names every field of the table."""
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "robot_file.md").read_text()
+    assert ranges_markdown() in doc
+    for name in FIELD_RANGES:
+        assert f"`{name}`" in doc
