@@ -66,3 +66,24 @@ def test_dask_local_cluster_matches_local_run():
         via_executor = simulate_recovery(params, states, executor=client.get_executor())
     np.testing.assert_array_equal(via_client, local)
     np.testing.assert_array_equal(via_executor, local)
+
+
+def _pids(chunk):
+    import os
+
+    return [os.getpid()] * len(chunk)
+
+
+def test_pool_never_forks_more_processes_than_work():
+    """`max_workers=1000` is refused at once (it used to fork 1000 processes for 4
+    samples); a pool of 2 for 3 items in 2 chunks uses at most 2 processes, none of
+    them this one."""
+    import os
+
+    with pytest.raises(ParameterError, match="max_workers"):
+        map_chunks(_pids, list(range(4)), max_workers=1000)
+    for bad in (0, -1, 2.5, True, "2"):
+        with pytest.raises(ParameterError, match="max_workers"):
+            map_chunks(_pids, [1], max_workers=bad)
+    pids = map_chunks(_pids, [1, 2, 3], max_workers=2, chunks=2)
+    assert 1 <= len(set(pids)) <= 2 and os.getpid() not in pids

@@ -64,7 +64,7 @@ __all__ = [
 MAX_STOP_FREQUENCY = 1000.0
 
 #: A robot name: it becomes part of output file names.
-NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.() -]{0,63}")
 
 
 def is_number(value) -> bool:
@@ -100,13 +100,14 @@ def check_bool(name: str, value, source: str | None = None) -> None:
 
 
 def check_name(name: str, value, source: str | None = None) -> None:
-    """A robot name: 1-64 letters, digits, '_', '.', '-', not starting with '.'."""
+    """A robot name: 1-64 letters, digits, '_', '.', '-', '(', ')' and spaces, starting
+    with a letter, digit or '_' (no '/', so it stays one file name)."""
     if not isinstance(value, str) or NAME_PATTERN.fullmatch(value) is None:
         raise ParameterError(
             name,
             value,
-            "1-64 characters of letters, digits, '_', '.', '-', not starting with '.' or '-' "
-            "(the name becomes part of output file names)",
+            "1-64 letters, digits, '_', '.', '-', '(', ')' or spaces, starting with a letter, "
+            "digit or '_' (the name becomes part of output file names)",
             source,
         )
 
