@@ -47,6 +47,7 @@ COMMANDS = (
     "animate",
     "roa",
     "robustness",
+    "layout",
 )
 
 

@@ -31,7 +31,6 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.dcm import DcmOptions
-from drake_lippfm.model.yaml_strict import read_robot_yaml
 from drake_lippfm.model.params import (
     CONTROLLER_DESIGNS,
     RobotParams,
@@ -39,6 +38,7 @@ from drake_lippfm.model.params import (
     check_field,
     load_params,
 )
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "Imperfections",
