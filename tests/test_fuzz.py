@@ -24,7 +24,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.cli import main
 from drake_lippfm.exceptions import DrakeLippfmError, ModelFileError, ParameterError
 from drake_lippfm.model.capture import capture_omega, flywheel_dcm_margin_upper, theta_dot_from_dcm
