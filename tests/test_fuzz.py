@@ -588,6 +588,45 @@ def test_every_flag_fails_fast_by_name_or_runs(tmp_path, command, base, flags):
             assert not any(p.name.startswith(".partial") for p in out.iterdir())
 
 
+def _subcommands() -> dict[str, set[str]]:
+    """Every registered subcommand and its option strings (read from the parser)."""
+    from drake_lippfm.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    return {name: set(p._option_string_actions) for name, p in sub.choices.items()}
+
+
+SUBCOMMANDS = _subcommands()
+
+
+@pytest.mark.parametrize("command", sorted(SUBCOMMANDS))
+def test_every_subcommand_refuses_unknown_flags_and_bad_paths(tmp_path, command):
+    """Every subcommand (read from the parser, so new ones are covered): an unknown
+    flag is a usage error (exit 2); where it has --out, --params or --dir, a path it
+    cannot use is refused at once with exit 2 and one line naming the path."""
+    code, _, err = run_cli([command, "--no-such-flag"], seconds=10.0)
+    assert code == 2 and "no-such-flag" in err and "Traceback" not in err
+    afile = tmp_path / "file.txt"
+    afile.write_text("x")
+    options = SUBCOMMANDS[command]
+    cases = []
+    if "--out" in options:
+        cases += [("--out", str(afile / "sub")), ("--out", "/proc/drake-lippfm-out")]
+    if "--params" in options:
+        cases += [("--params", str(tmp_path / "nope.yaml"))]
+    if "--dir" in options:
+        cases += [("--dir", str(tmp_path / "nope")), ("--dir", str(afile))]
+    for flag, value in cases:
+        argv = [command, flag, value]
+        if flag != "--out" and "--out" in options:
+            argv += ["--out", str(tmp_path / "o")]
+        code, _, err = run_cli(argv, seconds=15.0)
+        assert code == 2, (argv, err)
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert value in err or flag in err or "nope" in err, (argv, err)
+
+
 @pytest.mark.parametrize("command", ["simulate", "push-map", "roa", "robustness", "animate"])
 def test_unusable_params_and_out_fail_before_work(tmp_path, command):
     """A missing, empty, malformed or duplicate-key robot file, and an --out that is an
