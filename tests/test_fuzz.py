@@ -233,7 +233,8 @@ MALFORMED = {
     "a scalar": "hello\n",
     "empty": "",
     "unknown key": BASE + "flywheel_mass: 3\n",
-    "merge key": BASE + "base: &b {toe: 1}\n",
+    "recursive alias": BASE + "base: &b [*b]\n",
+    "aliased unknown key": BASE + "base: &b {toe: 1}\n",
 }
 
 
@@ -680,3 +681,22 @@ def test_nan_is_never_a_class(tmp_path):
     assert sum(summary["counts"].values()) == 9
     data = _no_nan((out / "push_map_default_push.json").read_text())
     assert data
+
+
+@pytest.mark.parametrize(
+    "text,fragment",
+    [
+        ("robot: default\nrobot: point_mass_flywheel\n", "duplicate key 'robot'"),
+        ("duration: 1:20\n", "base-60"),
+        ("initial_state: [0.1, abc]\n", "initial_state"),
+        ("pushes: [{force: 100, duration: 0.1}, 3]\n", "pushes"),
+        ("push_map: {grid: 2.5}\n", "push_map.grid"),
+    ],
+)
+def test_scenario_files_are_read_strictly(tmp_path, text, fragment):
+    """A scenario file (--scenario) is read like a robot file: duplicate keys, YAML 1.1
+    surprises and values of the wrong kind exit 2 with one line naming the key."""
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    code, _, err = run_cli(["simulate", "--scenario", str(path), "--out", str(tmp_path / "o")])
+    assert code == 2 and fragment in err and len(err.strip().splitlines()) == 1, err

@@ -15,7 +15,8 @@ tag runs code) and refuses, with the file and the line:
   sexagesimal numbers (``1:20``), the booleans ``yes``/``no``/``on``/``off``
   (write ``true``/``false``), integers with a leading zero (``010``);
 * tags other than YAML's standard scalar, sequence and mapping tags (e.g.
-  ``!!python/object``).
+  ``!!python/object``). Anchors, aliases and merge keys (``<<: *base``, whose
+  keys the mapping may override) are allowed.
 
 It returns the text (for ``yaml_load_typed(data=...)``) and the line of each
 key, by dotted name, so that a later range error can name its line.
@@ -39,7 +40,8 @@ __all__ = ["MAX_FILE_BYTES", "check_schema", "field_lines", "read_robot_yaml", "
 MAX_FILE_BYTES = 1_000_000
 
 _STANDARD_TAGS = {
-    f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "map", "seq")
+    f"tag:yaml.org,2002:{t}"
+    for t in ("str", "int", "float", "bool", "null", "map", "seq", "merge")
 }
 _SEXAGESIMAL = re.compile(r"[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?")
 _YAML11_BOOLS = {"yes", "no", "on", "off"}
@@ -83,7 +85,11 @@ def _check_scalar(node, path, where: str) -> None:
         )
 
 
-def _walk(node, path, prefix: str, lines: dict[str, int]) -> None:
+def _walk(node, path, prefix: str, lines: dict[str, int], seen_nodes=None) -> None:
+    seen_nodes = set() if seen_nodes is None else seen_nodes
+    if id(node) in seen_nodes:  # an alias (*name) of a node already checked
+        return
+    seen_nodes.add(id(node))
     where = prefix or "the top level"
     if node.tag not in _STANDARD_TAGS:
         raise ModelFileError(
@@ -93,7 +99,7 @@ def _walk(node, path, prefix: str, lines: dict[str, int]) -> None:
         _check_scalar(node, path, where)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _walk(item, path, f"{prefix}[{i}]", lines)
+            _walk(item, path, f"{prefix}[{i}]", lines, seen_nodes)
     elif isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
         for key, value in node.value:
@@ -101,10 +107,9 @@ def _walk(node, path, prefix: str, lines: dict[str, int]) -> None:
                 raise ModelFileError(path, f"{where}: a key must be a name", line=_line(key))
             _check_scalar(key, path, where)
             name = key.value
-            if name == "<<":
-                raise ModelFileError(
-                    path, f"{where}: merge keys (<<) are not allowed", line=_line(key)
-                )
+            if name == "<<":  # a merge key (<<: *anchor): its keys may be overridden here
+                _walk(value, path, prefix, {}, seen_nodes)
+                continue
             dotted = f"{prefix}.{name}" if prefix else name
             if name in seen:
                 raise ModelFileError(
@@ -115,7 +120,7 @@ def _walk(node, path, prefix: str, lines: dict[str, int]) -> None:
                 )
             seen[name] = _line(key)
             lines[dotted] = _line(key)
-            _walk(value, path, dotted, lines)
+            _walk(value, path, dotted, lines, seen_nodes)
 
 
 def strict_compose(text: str, path) -> tuple[yaml.Node | None, dict[str, int]]:
