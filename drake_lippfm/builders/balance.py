@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
@@ -227,6 +227,7 @@ def simulate_balance(
     push: Push | None = None,
     reference=None,
     scenario: Scenario | None = None,
+    progress=None,
 ) -> BalanceResult:
     """Simulate the balance diagram; return a :class:`BalanceResult` with a verdict.
 
@@ -238,6 +239,8 @@ def simulate_balance(
         design, push, reference: as in :func:`MakeBalanceDiagram`.
         scenario: everything else (:class:`Scenario`: pushes, DCM options,
             integrator ``accuracy``, ``recovery_tolerance``, ``log_period``).
+        progress: None, or a function called with the simulated time [s] after
+            every integrator step (a Simulator monitor; e.g. to drive a progress bar).
     """
     scenario = Scenario() if scenario is None else scenario
     x0 = as_state(scenario.initial_state if initial_state is None else initial_state)
@@ -255,6 +258,13 @@ def simulate_balance(
     ctx = sim.get_mutable_context()
     ctx.SetAccuracy(scenario.accuracy)
     handles.set_initial_state(ctx, x0)
+    if progress is not None:
+
+        def monitor(context):
+            progress(context.get_time())
+            return EventStatus.Succeeded()
+
+        sim.set_monitor(monitor)
     status = sim.AdvanceTo(duration)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
     logs = {k: v.FindLog(ctx) for k, v in handles.loggers.items()}

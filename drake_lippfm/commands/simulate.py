@@ -57,6 +57,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from tqdm import tqdm
+
     from drake_lippfm.builders.balance import simulate_balance
     from drake_lippfm.model.params import load_params
     from drake_lippfm.plotting.balance import plot_balance_result
@@ -81,9 +83,23 @@ def run(args) -> int:
         )
     params = load_params(args.params)
     scenario = getattr(args, "scenario_value", None)
-    result = simulate_balance(
-        params, x0, duration, design=args.design, push=push, scenario=scenario
-    )
+    with tqdm(
+        total=duration, unit="s", desc=f"{params.name} simulate", disable=args.json,
+        bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]",
+    ) as bar:
+
+        def progress(t):
+            bar.update(t - bar.n)
+
+        result = simulate_balance(
+            params,
+            x0,
+            duration,
+            design=args.design,
+            push=push,
+            scenario=scenario,
+            progress=progress,
+        )
     with staged_outputs(out) as stage:
         fig_path = stage.final("balance.png")
         plot_balance_result(result, stage.path("balance.png"))
