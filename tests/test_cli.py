@@ -127,8 +127,9 @@ def test_keyboard_interrupt_in_process_is_exit_130(tmp_path, capsys, monkeypatch
 
     monkeypatch.setattr(balance, "simulate_balance", interrupted)
     out = tmp_path / "o"
-    assert main(["simulate", "--out", str(out)]) == 130
-    assert capsys.readouterr().err.count("\n") == 1 and not out.exists()
+    assert main(["simulate", "--out", str(out), "--json"]) == 130  # --json: no bar
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted" in err and not out.exists()
 
 
 def test_negative_numbers_are_flag_values(tmp_path, capsys):
