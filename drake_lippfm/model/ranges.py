@@ -29,7 +29,7 @@ The bounds (SI units):
   given stop (``Iw >= k/omega_max²`` for Iw << gamma: 0.02 kg·m² for the default
   k = 2·10⁴ N·m/rad; a smaller torso needs a softer stop, scaled with the
   robot's torque) — the "hang" of ``Iw: 1e-4`` was a period of 0.4 ms
-  against this stop and a 0.1 ms hip mode of the LQR loop.
+  against this stop and a 3 µs hip mode of the LQR loop (30/Iw 1/s).
 * The stop must hold the hip: the full hip torque presses it by
   torque_limit/k, at most one more hip range (k >= torque_limit/angle_limit).
 * Times [s] of the stepping law: update period 0.1 ms–0.1 s (sweeps take
