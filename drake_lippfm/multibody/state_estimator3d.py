@@ -1,0 +1,133 @@
+"""From the 3D biped's multibody state to the LIPPFM state of each plane."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.systems.framework import LeafSystem
+
+from drake_lippfm.multibody._cache import vector_value_producer
+from drake_lippfm.multibody.biped3d import Biped3dPlant
+from drake_lippfm.multibody.config import STANCE_FEET
+
+__all__ = ["Lippfm3dStateEstimator", "lateral_sign", "plane_states"]
+
+
+def lateral_sign(stance_index: int) -> float:
+    """sigma: the lateral plane's +x (towards the swing side) is sigma·(world +y);
+    -1 standing on the left foot (index 0), +1 on the right."""
+    return -1.0 if int(stance_index) == 0 else 1.0
+
+
+def plane_states(
+    p_com, v_com, p_ankle, v_ankle, rpy, rpy_dot, stance_index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(sagittal, lateral) LIPPFM states [theta_a, theta_w, theta_a_dot, theta_w_dot].
+
+    Per plane the pendulum is the line from the stance ankle A to the
+    whole-body COM C projected on the plane, the flywheel the torso:
+
+    * sagittal (x-z): ``theta_a = atan2(x_C - x_A, z_C - z_A)``; the torso's
+      absolute angle is its pitch (rotation about +y leans it forward, +x).
+    * lateral (stance frame, s = sigma·y towards the swing side):
+      ``theta_a = atan2(sigma (y_C - y_A), z_C - z_A)``; a roll r about +x
+      leans the torso towards -y, so its angle in that frame is -sigma·r.
+
+    ``theta_w`` = torso angle - theta_a; rates are the exact derivatives
+    d/dt atan2(u, w) = (u_dot w - u w_dot)/(u² + w²) [rad/s].
+    """
+    sigma = lateral_sign(stance_index)
+    d = np.asarray(p_com) - np.asarray(p_ankle)
+    dv = np.asarray(v_com) - np.asarray(v_ankle)
+    out = []
+    for u, w, ud, wd, phi, phid in (
+        (d[0], d[2], dv[0], dv[2], rpy[1], rpy_dot[1]),
+        (sigma * d[1], d[2], sigma * dv[1], dv[2], -sigma * rpy[0], -sigma * rpy_dot[0]),
+    ):
+        theta = math.atan2(u, w)
+        theta_dot = (ud * w - u * wd) / (u * u + w * w)
+        out.append(np.array([theta, phi - theta, theta_dot, phid - theta_dot]))
+    return out[0], out[1]
+
+
+class Lippfm3dStateEstimator(LeafSystem):
+    """Reads the 3D biped's multibody state as one LIPPFM state per plane.
+
+    .. pydrake_system::
+
+        name: Lippfm3dStateEstimator
+        input_ports:
+        - multibody_state
+        - stance_foot (optional)
+        output_ports:
+        - sagittal_state
+        - lateral_state
+        - com
+        - feet
+
+    See :func:`plane_states` for the two planes' angles. The torso angles are
+    the roll-pitch-yaw (extrinsic x-y-z) angles of the torso in the world.
+
+    Ports:
+        multibody_state: the plant's [q, v].
+        stance_foot: [0] left, [1] right (unconnected: the config's initial stance).
+        sagittal_state, lateral_state: [theta_a, theta_w, theta_a_dot,
+            theta_w_dot] [rad, rad/s] (lateral in the stance frame).
+        com: world COM relative to the stance ankle and its velocity relative to
+            the ankle's [m, m/s] (6).
+        feet: world positions of the left and right ankle points [m] (6).
+    """
+
+    def __init__(self, biped: Biped3dPlant):
+        LeafSystem.__init__(self)
+        self._biped = biped
+        self._plant = biped.plant
+        self._ctx = biped.plant.CreateDefaultContext()
+        self._default_stance = STANCE_FEET.index(biped.config.initial_stance)
+        self._x = self.DeclareVectorInputPort("multibody_state", biped.plant.num_multibody_states())
+        self._stance = self.DeclareVectorInputPort("stance_foot", 1)
+        self._cache = self.DeclareCacheEntry(
+            "kinematics",
+            vector_value_producer(20, self._calc),
+            prerequisites_of_calc={self._x.ticket(), self._stance.ticket()},
+        )
+        for name, lo, hi in (
+            ("sagittal_state", 0, 4),
+            ("lateral_state", 4, 8),
+            ("com", 8, 14),
+            ("feet", 14, 20),
+        ):
+            self.DeclareVectorOutputPort(
+                name,
+                hi - lo,
+                lambda c, o, lo=lo, hi=hi: o.SetFromVector(self._cache.Eval(c)[lo:hi]),
+                prerequisites_of_calc={self._cache.ticket()},
+            )
+
+    def stance_index(self, context) -> int:
+        if not self._stance.HasValue(context):
+            return self._default_stance
+        return int(round(self._stance.Eval(context)[0]))
+
+    def _calc(self, context, value):
+        plant, ctx, biped = self._plant, self._ctx, self._biped
+        plant.SetPositionsAndVelocities(ctx, self._x.Eval(context))
+        stance = self.stance_index(context)
+        feet = [plant.EvalBodyPoseInWorld(ctx, biped.legs[s].foot) for s in STANCE_FEET]
+        foot = biped.leg(stance).foot
+        p_a = feet[stance].translation()
+        v_a = plant.EvalBodySpatialVelocityInWorld(ctx, foot).translational()
+        p_c = plant.CalcCenterOfMassPositionInWorld(ctx)
+        v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
+        X_WT = plant.EvalBodyPoseInWorld(ctx, biped.torso)
+        w_WT = plant.EvalBodySpatialVelocityInWorld(ctx, biped.torso).rotational()
+        rpy = RollPitchYaw(X_WT.rotation())
+        rpy_dot = rpy.CalcRpyDtFromAngularVelocityInParent(w_WT)
+        sag, lat = plane_states(p_c, v_c, p_a, v_a, rpy.vector(), rpy_dot, stance)
+        value.set_value(
+            np.concatenate(
+                [sag, lat, p_c - p_a, v_c - v_a, feet[0].translation(), feet[1].translation()]
+            )
+        )

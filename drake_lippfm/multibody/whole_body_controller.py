@@ -1,0 +1,323 @@
+"""Whole-body inverse-dynamics QP: the two planes' LIPPFM torques become joint torques."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from drake_lippfm.dynamics import accelerations, constants_from_params
+from drake_lippfm.multibody.biped3d import Biped3dPlant
+from drake_lippfm.multibody.biped3d_config import Biped3dParams
+from drake_lippfm.multibody.config import STANCE_FEET
+from drake_lippfm.multibody.state_estimator3d import lateral_sign
+from drake_lippfm.stepping import lateral_params
+
+__all__ = ["QP_STATS", "WholeBodyController"]
+
+#: Entries of the ``qp_stats`` output.
+QP_STATS = ("ticks", "failures", "solve_time_total", "solve_time_max", "tick_time_total")
+
+_KV = JacobianWrtVariable.kV
+
+
+class WholeBodyController(LeafSystem):
+    """An inverse-dynamics QP on MathematicalProgram, solved with OSQP each tick.
+
+    .. pydrake_system::
+
+        name: WholeBodyController
+        input_ports:
+        - multibody_state
+        - sagittal_state
+        - lateral_state
+        - sagittal_actuation
+        - lateral_actuation
+        - stance_foot (optional)
+        - swing_target (optional)
+        output_ports:
+        - actuation
+        - desired_cop
+        - qp_stats
+
+    Every ``config.control_period`` [s] it solves, for x = [vdot, f, tau]
+    (generalized accelerations, a 3D force at each of the 8 sole corners, the
+    12 joint torques),
+
+        min  sum_k w_k ||A_k x - r_k||²
+        s.t. M vdot + C v = tau_g + B tau + sum_i J_i^T f_i      (dynamics)
+             J_st vdot + Jdot_st v = -stance_kd V_st             (stance foot fixed)
+             |f_x|, |f_y| <= mu f_z,  f_z >= min_normal_force     (stance corners)
+             f = 0                                                (swing corners)
+             |tau| <= URDF effort limits,
+
+    and holds the torques until the next tick (so it has no direct
+    feedthrough). A CoP outside the sole is impossible: the CoP is the
+    f_z-weighted mean of the corners. The tasks, from the two planes'
+    ``BalanceController`` torques (tau_a, tau_w) and LIPPFM states:
+
+    * COM: the template's own forward dynamics (``dynamics.accelerations``,
+      no push, no hip stop) gives theta_a_ddot; the COM acceleration along the
+      plane is l (theta_a_ddot cos theta_a - theta_a_dot² sin theta_a), l the
+      ankle-COM distance; vertically a PD holds the standing COM height.
+    * torso: the flywheel's angular acceleration theta_a_ddot + theta_w_ddot
+      (= tau_w / Iw) about y (sagittal) and about x (lateral, sign -sigma, see
+      :func:`~drake_lippfm.multibody.state_estimator3d.plane_states`); a PD
+      holds the yaw at 0.
+    * CoP: sum_i (p_i - p_des) f_z,i = 0, p_des = ankle - tau_a / ((m + M) g)
+      per plane (the LIPPFM's CoP).
+    * swing foot: a PD to ``swing_target`` (unconnected: under the body at its
+      standing offset from the COM, ``swing_clearance`` up), flat, yaw 0.
+    * posture: a weak PD of the joints to the standing posture; a small
+      regulariser on f.
+
+    The program is built once; each tick only updates the coefficients of its
+    equality constraint, normal-force bounds and quadratic cost. A tick whose
+    QP fails keeps the previous torques and counts a failure (never NaN).
+
+    Ports:
+        multibody_state: plant [q, v].
+        sagittal_state, lateral_state: LIPPFM states (see the estimator).
+        sagittal_actuation, lateral_actuation: [tau_a, tau_w] [N·m].
+        stance_foot: [0] left / [1] right (unconnected: the config's stance).
+        swing_target: world position of the swing ankle point [m].
+        actuation: joint torques in plant actuation order [N·m].
+        desired_cop: world [x, y] of the CoP asked for [m].
+        qp_stats: :data:`QP_STATS` (times in s).
+    """
+
+    def __init__(self, biped: Biped3dPlant, params: Biped3dParams):
+        LeafSystem.__init__(self)
+        params.validate()
+        self._biped = biped
+        cfg = biped.config
+        self._w = cfg.weights
+        plant = biped.plant
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self._c = {
+            "sagittal": constants_from_params(params.sagittal),
+            "lateral": constants_from_params(lateral_params(params.lateral)),
+        }
+        self._fz_nominal = params.sagittal.total_mass * params.sagittal.g
+        self._default_stance = STANCE_FEET.index(cfg.initial_stance)
+        nv, nu = plant.num_velocities(), plant.num_actuators()
+        self._nv, self._nu, self._nf = nv, nu, 24
+        self._B = plant.MakeActuationMatrix()
+        standing = biped.StandingState(cfg.initial_stance)
+        self._q_nominal = standing[: plant.num_positions()].copy()
+        plant.SetPositionsAndVelocities(self._ctx, standing)
+        com = plant.CalcCenterOfMassPositionInWorld(self._ctx)
+        st = biped.legs[cfg.initial_stance].foot
+        sw = biped.leg(1 - self._default_stance).foot
+        p_st = plant.EvalBodyPoseInWorld(self._ctx, st).translation()
+        p_sw = plant.EvalBodyPoseInWorld(self._ctx, sw).translation()
+        self._com_height = float(com[2] - p_st[2])
+        #: swing ankle - COM, horizontal, for the initial stance [m].
+        self._swing_offset = (p_sw - com)[:2].copy()
+        self._swing_height = float(p_sw[2])
+        self._stance_sign0 = lateral_sign(self._default_stance)
+        self._joint_q = np.concatenate([biped.legs[s].q for s in STANCE_FEET])
+        self._joint_v = np.concatenate([biped.legs[s].v for s in STANCE_FEET])
+        self._build_program()
+
+        self._x = self.DeclareVectorInputPort("multibody_state", plant.num_multibody_states())
+        self._sag = self.DeclareVectorInputPort("sagittal_state", 4)
+        self._lat = self.DeclareVectorInputPort("lateral_state", 4)
+        self._u_sag = self.DeclareVectorInputPort("sagittal_actuation", 2)
+        self._u_lat = self.DeclareVectorInputPort("lateral_actuation", 2)
+        self._stance = self.DeclareVectorInputPort("stance_foot", 1)
+        self._swing = self.DeclareVectorInputPort("swing_target", 3)
+        self._tau = self.DeclareDiscreteState(nu)
+        self._cop = self.DeclareDiscreteState(2)
+        self._stats = self.DeclareDiscreteState(BasicVector(np.zeros(len(QP_STATS))))
+        self.DeclarePeriodicDiscreteUpdateEvent(cfg.control_period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+        self.DeclareStateOutputPort("actuation", self._tau)
+        self.DeclareStateOutputPort("desired_cop", self._cop)
+        self.DeclareStateOutputPort("qp_stats", self._stats)
+
+    # ----- program -----
+    def _build_program(self):
+        nv, nu, nf = self._nv, self._nu, self._nf
+        prog = MathematicalProgram()
+        vd = prog.NewContinuousVariables(nv, "vdot")
+        f = prog.NewContinuousVariables(nf, "f")
+        tau = prog.NewContinuousVariables(nu, "tau")
+        x = np.concatenate([vd, f, tau])
+        self._n = n = nv + nf + nu
+        self._rows_eq = nv + 12
+        self._eq = prog.AddLinearEqualityConstraint(
+            np.zeros((self._rows_eq, n)), np.zeros(self._rows_eq), x
+        )
+        mu = self._w.friction
+        A = np.zeros((4 * 8, n))
+        for i in range(8):
+            fx, fy, fz = nv + 3 * i, nv + 3 * i + 1, nv + 3 * i + 2
+            for r, (col, s) in enumerate(((fx, 1), (fx, -1), (fy, 1), (fy, -1))):
+                A[4 * i + r, col] = s
+                A[4 * i + r, fz] = -mu
+        prog.AddLinearConstraint(A, np.full(32, -np.inf), np.zeros(32), x)
+        self._fz = prog.AddBoundingBoxConstraint(np.zeros(8), np.zeros(8), f[2::3])
+        lim = self._biped.effort_limits
+        prog.AddBoundingBoxConstraint(-lim, lim, tau)
+        self._cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
+        self._prog = prog
+        self._solver = OsqpSolver()
+        self._options = SolverOptions()
+        self._options.SetOption(OsqpSolver.id(), "eps_abs", 1e-5)
+        self._options.SetOption(OsqpSolver.id(), "eps_rel", 1e-5)
+        self._options.SetOption(OsqpSolver.id(), "max_iter", 20000)
+
+    def stance_index(self, context) -> int:
+        if not self._stance.HasValue(context):
+            return self._default_stance
+        return int(round(self._stance.Eval(context)[0]))
+
+    def _swing_target(self, context, stance, com) -> np.ndarray:
+        if self._swing.HasValue(context):
+            return np.asarray(self._swing.Eval(context), dtype=float)
+        flip = 1.0 if lateral_sign(stance) == self._stance_sign0 else -1.0
+        off = self._swing_offset * np.array([1.0, flip])
+        return np.array([com[0] + off[0], com[1] + off[1], self._swing_height])
+
+    def _plane_command(self, plane, state, u, l_plane):
+        """(COM acceleration along the plane, flywheel angular acceleration)."""
+        th, thw, thd, thwd = state
+        add, wdd = accelerations(self._c[plane], th, thw, thd, thwd, u[0], u[1], hip_stop=False)
+        acc = l_plane * (add * math.cos(th) - thd * thd * math.sin(th))
+        return acc, add + wdd
+
+    def _update(self, context, discrete_state):
+        t0 = time.perf_counter()
+        plant, ctx, biped, w = self._plant, self._ctx, self._biped, self._w
+        nv, n = self._nv, self._n
+        x_mb = self._x.Eval(context)
+        plant.SetPositionsAndVelocities(ctx, x_mb)
+        q, v = x_mb[: plant.num_positions()], x_mb[plant.num_positions() :]
+        stance = self.stance_index(context)
+        sigma = lateral_sign(stance)
+        W = plant.world_frame()
+        st_leg, sw_leg = biped.leg(stance), biped.leg(1 - stance)
+
+        M = plant.CalcMassMatrix(ctx)
+        Cv = plant.CalcBiasTerm(ctx)
+        tau_g = plant.CalcGravityGeneralizedForces(ctx)
+        Jc = {
+            s: plant.CalcJacobianTranslationalVelocity(
+                ctx, _KV, biped.legs[s].foot.body_frame(), biped.legs[s].corners, W, W
+            )
+            for s in STANCE_FEET
+        }
+        Jc_all = np.vstack([Jc["left"], Jc["right"]])  # 24 x nv
+        A_eq = np.zeros((self._rows_eq, n))
+        b_eq = np.zeros(self._rows_eq)
+        A_eq[:nv, :nv] = M
+        A_eq[:nv, nv : nv + 24] = -Jc_all.T
+        A_eq[:nv, nv + 24 :] = -self._B
+        b_eq[:nv] = tau_g - Cv
+        st_frame = st_leg.foot.body_frame()
+        J_st = plant.CalcJacobianSpatialVelocity(ctx, _KV, st_frame, np.zeros(3), W, W)
+        a_st = plant.CalcBiasSpatialAcceleration(ctx, _KV, st_frame, np.zeros(3), W, W)
+        V_st = J_st @ v
+        A_eq[nv : nv + 6, :nv] = J_st
+        b_eq[nv : nv + 6] = -a_st.get_coeffs() - w.stance_kd * V_st
+        self._eq.evaluator().UpdateCoefficients(A_eq, b_eq)
+        lo, hi = np.zeros(8), np.zeros(8)
+        k = 4 * stance
+        lo[k : k + 4], hi[k : k + 4] = w.min_normal_force, np.inf
+        self._fz.evaluator().set_bounds(lo, hi)
+
+        # ----- tasks -----
+        p_com = plant.CalcCenterOfMassPositionInWorld(ctx)
+        v_com = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
+        X_st = plant.EvalBodyPoseInWorld(ctx, st_leg.foot)
+        p_a = X_st.translation()
+        d = p_com - p_a
+        sag, lat = self._sag.Eval(context), self._lat.Eval(context)
+        u_sag, u_lat = self._u_sag.Eval(context), self._u_lat.Eval(context)
+        ax, alpha_y = self._plane_command("sagittal", sag, u_sag, math.hypot(d[0], d[2]))
+        ay, alpha_lat = self._plane_command("lateral", lat, u_lat, math.hypot(d[1], d[2]))
+        az = w.com_height_kp * (self._com_height - d[2]) - w.com_height_kd * v_com[2]
+        tasks = []
+        J_com = plant.CalcJacobianCenterOfMassTranslationalVelocity(ctx, _KV, W, W)
+        a_com = plant.CalcBiasCenterOfMassTranslationalAcceleration(ctx, _KV, W, W)
+        A = np.zeros((3, n))
+        A[:, :nv] = J_com
+        tasks.append((A, np.array([ax, sigma * ay, az]) - a_com, w.com))
+
+        torso = biped.torso.body_frame()
+        J_t = plant.CalcJacobianSpatialVelocity(ctx, _KV, torso, np.zeros(3), W, W)[:3]
+        a_t = plant.CalcBiasSpatialAcceleration(ctx, _KV, torso, np.zeros(3), W, W).rotational()
+        rpy = RollPitchYaw(plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation())
+        w_t = J_t @ v
+        alpha = np.array(
+            [
+                -sigma * alpha_lat,
+                alpha_y,
+                -w.torso_yaw_kp * rpy.yaw_angle() - w.torso_yaw_kd * w_t[2],
+            ]
+        )
+        A = np.zeros((3, n))
+        A[:, :nv] = J_t
+        tasks.append((A, alpha - a_t, w.torso))
+
+        cop = p_a[:2] + np.array([-u_sag[0], -sigma * u_lat[0]]) / self._fz_nominal
+        corners_W = X_st.multiply(st_leg.corners)  # 3 x 4
+        A = np.zeros((2, n))
+        for i in range(4):
+            col = nv + 3 * (k + i) + 2
+            A[0, col] = corners_W[0, i] - cop[0]
+            A[1, col] = corners_W[1, i] - cop[1]
+        tasks.append((A, np.zeros(2), w.cop))
+
+        sw_frame = sw_leg.foot.body_frame()
+        X_sw = plant.EvalBodyPoseInWorld(ctx, sw_leg.foot)
+        J_sw = plant.CalcJacobianSpatialVelocity(ctx, _KV, sw_frame, np.zeros(3), W, W)
+        a_sw = plant.CalcBiasSpatialAcceleration(ctx, _KV, sw_frame, np.zeros(3), W, W)
+        aa = RotationMatrix(X_sw.rotation()).ToAngleAxis()
+        err = np.concatenate(
+            [-aa.angle() * aa.axis(), self._swing_target(context, stance, p_com) - X_sw.translation()]
+        )
+        A = np.zeros((6, n))
+        A[:, :nv] = J_sw
+        tasks.append((A, w.swing_kp * err - w.swing_kd * (J_sw @ v) - a_sw.get_coeffs(), w.swing))
+
+        A = np.zeros((12, n))
+        A[np.arange(12), self._joint_v] = 1.0
+        r = w.posture_kp * (self._q_nominal[self._joint_q] - q[self._joint_q]) - w.posture_kd * v[
+            self._joint_v
+        ]
+        tasks.append((A, r, w.posture))
+
+        Q = np.zeros((n, n))
+        b = np.zeros(n)
+        for A, r, wk in tasks:
+            Q += 2.0 * wk * A.T @ A
+            b -= 2.0 * wk * A.T @ r
+        reg = np.full(n, 1e-8)
+        reg[nv : nv + 24] = w.force
+        Q[np.diag_indices(n)] += 2.0 * reg
+        self._cost.evaluator().UpdateCoefficients(Q, b, 0.0, True)
+
+        t1 = time.perf_counter()
+        result = self._solver.Solve(self._prog, None, self._options)
+        solve = time.perf_counter() - t1
+        stats = context.get_discrete_state(self._stats).get_value().copy()
+        sol = result.GetSolution() if result.is_success() else None
+        if sol is not None and np.all(np.isfinite(sol)):
+            discrete_state.set_value(self._tau, sol[nv + 24 :])
+            discrete_state.set_value(self._cop, cop)
+        else:
+            stats[1] += 1
+        stats[0] += 1
+        stats[2] += solve
+        stats[3] = max(stats[3], solve)
+        stats[4] += time.perf_counter() - t0
+        discrete_state.set_value(self._stats, stats)
+        return EventStatus.Succeeded()
