@@ -46,14 +46,13 @@ class WholeBodyController(LeafSystem):
         - qp_stats
 
     Every ``config.control_period`` [s] it solves, for x = [vdot, f, tau]
-    (generalized accelerations, a 3D force at each of the 8 sole corners, the
-    12 joint torques),
+    (generalized accelerations, a 3D force at each of the stance sole's 4
+    corners, the 12 joint torques),
 
         min  sum_k w_k ||A_k x - r_k||²
         s.t. M vdot + C v = tau_g + B tau + sum_i J_i^T f_i      (dynamics)
              J_st vdot + Jdot_st v = -stance_kd V_st             (stance foot fixed)
              |f_x|, |f_y| <= mu f_z,  f_z >= min_normal_force     (stance corners)
-             f = 0                                                (swing corners)
              |tau| <= URDF effort limits,
 
     and holds the torques until the next tick (so it has no direct
@@ -107,7 +106,7 @@ class WholeBodyController(LeafSystem):
         self._fz_nominal = params.sagittal.total_mass * params.sagittal.g
         self._default_stance = STANCE_FEET.index(cfg.initial_stance)
         nv, nu = plant.num_velocities(), plant.num_actuators()
-        self._nv, self._nu, self._nf = nv, nu, 24
+        self._nv, self._nu, self._nf = nv, nu, 12
         self._B = plant.MakeActuationMatrix()
         standing = biped.StandingState(cfg.initial_stance)
         self._q_nominal = standing[: plant.num_positions()].copy()
@@ -151,28 +150,27 @@ class WholeBodyController(LeafSystem):
         tau = prog.NewContinuousVariables(nu, "tau")
         x = np.concatenate([vd, f, tau])
         self._n = n = nv + nf + nu
-        self._rows_eq = nv + 12
+        self._rows_eq = nv + 6
         self._eq = prog.AddLinearEqualityConstraint(
             np.zeros((self._rows_eq, n)), np.zeros(self._rows_eq), x
         )
         mu = self._w.friction
-        A = np.zeros((4 * 8, n))
-        for i in range(8):
+        A = np.zeros((4 * 4, n))
+        for i in range(4):
             fx, fy, fz = nv + 3 * i, nv + 3 * i + 1, nv + 3 * i + 2
             for r, (col, s) in enumerate(((fx, 1), (fx, -1), (fy, 1), (fy, -1))):
                 A[4 * i + r, col] = s
                 A[4 * i + r, fz] = -mu
-        prog.AddLinearConstraint(A, np.full(32, -np.inf), np.zeros(32), x)
-        self._fz = prog.AddBoundingBoxConstraint(np.zeros(8), np.zeros(8), f[2::3])
+        prog.AddLinearConstraint(A, np.full(16, -np.inf), np.zeros(16), x)
+        self._fz = prog.AddBoundingBoxConstraint(np.zeros(4), np.full(4, np.inf), f[2::3])
         lim = self._biped.effort_limits
         prog.AddBoundingBoxConstraint(-lim, lim, tau)
         self._cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
         self._prog = prog
         self._solver = OsqpSolver()
         self._options = SolverOptions()
-        self._options.SetOption(OsqpSolver.id(), "eps_abs", 1e-5)
-        self._options.SetOption(OsqpSolver.id(), "eps_rel", 1e-5)
-        self._options.SetOption(OsqpSolver.id(), "max_iter", 20000)
+        for name, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("polishing", 0)):
+            self._options.SetOption(OsqpSolver.id(), name, value)
 
     def stance_index(self, context) -> int:
         if not self._stance.HasValue(context):
@@ -208,18 +206,14 @@ class WholeBodyController(LeafSystem):
         M = plant.CalcMassMatrix(ctx)
         Cv = plant.CalcBiasTerm(ctx)
         tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        Jc = {
-            s: plant.CalcJacobianTranslationalVelocity(
-                ctx, _KV, biped.legs[s].foot.body_frame(), biped.legs[s].corners, W, W
-            )
-            for s in STANCE_FEET
-        }
-        Jc_all = np.vstack([Jc["left"], Jc["right"]])  # 24 x nv
+        Jc = plant.CalcJacobianTranslationalVelocity(
+            ctx, _KV, st_leg.foot.body_frame(), st_leg.corners, W, W
+        )  # 12 x nv, corner by corner
         A_eq = np.zeros((self._rows_eq, n))
         b_eq = np.zeros(self._rows_eq)
         A_eq[:nv, :nv] = M
-        A_eq[:nv, nv : nv + 24] = -Jc_all.T
-        A_eq[:nv, nv + 24 :] = -self._B
+        A_eq[:nv, nv : nv + 12] = -Jc.T
+        A_eq[:nv, nv + 12 :] = -self._B
         b_eq[:nv] = tau_g - Cv
         st_frame = st_leg.foot.body_frame()
         J_st = plant.CalcJacobianSpatialVelocity(ctx, _KV, st_frame, np.zeros(3), W, W)
@@ -228,10 +222,7 @@ class WholeBodyController(LeafSystem):
         A_eq[nv : nv + 6, :nv] = J_st
         b_eq[nv : nv + 6] = -a_st.get_coeffs() - w.stance_kd * V_st
         self._eq.evaluator().UpdateCoefficients(A_eq, b_eq)
-        lo, hi = np.zeros(8), np.zeros(8)
-        k = 4 * stance
-        lo[k : k + 4], hi[k : k + 4] = w.min_normal_force, np.inf
-        self._fz.evaluator().set_bounds(lo, hi)
+        self._fz.evaluator().set_bounds(np.full(4, w.min_normal_force), np.full(4, np.inf))
 
         # ----- tasks -----
         p_com = plant.CalcCenterOfMassPositionInWorld(ctx)
@@ -271,7 +262,7 @@ class WholeBodyController(LeafSystem):
         corners_W = X_st.multiply(st_leg.corners)  # 3 x 4
         A = np.zeros((2, n))
         for i in range(4):
-            col = nv + 3 * (k + i) + 2
+            col = nv + 3 * i + 2
             A[0, col] = corners_W[0, i] - cop[0]
             A[1, col] = corners_W[1, i] - cop[1]
         tasks.append((A, np.zeros(2), w.cop))
@@ -301,7 +292,7 @@ class WholeBodyController(LeafSystem):
             Q += 2.0 * wk * A.T @ A
             b -= 2.0 * wk * A.T @ r
         reg = np.full(n, 1e-8)
-        reg[nv : nv + 24] = w.force
+        reg[nv : nv + 12] = w.force
         Q[np.diag_indices(n)] += 2.0 * reg
         self._cost.evaluator().UpdateCoefficients(Q, b, 0.0, True)
 
@@ -311,7 +302,7 @@ class WholeBodyController(LeafSystem):
         stats = context.get_discrete_state(self._stats).get_value().copy()
         sol = result.GetSolution() if result.is_success() else None
         if sol is not None and np.all(np.isfinite(sol)):
-            discrete_state.set_value(self._tau, sol[nv + 24 :])
+            discrete_state.set_value(self._tau, sol[nv + 12 :])
             discrete_state.set_value(self._cop, cop)
         else:
             stats[1] += 1
