@@ -9,6 +9,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.params import models_dir
 from drake_lippfm.multibody.biped3d import LEG_JOINTS_3D, AddBiped3dPlant
 from drake_lippfm.multibody.biped3d_config import (
     Biped3dConfig,
@@ -16,7 +17,6 @@ from drake_lippfm.multibody.biped3d_config import (
     load_biped3d_params,
 )
 from drake_lippfm.multibody.biped3d_mapping import check_biped3d_params, implied_lippfm_params
-from drake_lippfm.params import models_dir
 
 URDF = models_dir() / "biped3d.urdf"
 

@@ -20,9 +20,9 @@ from pydrake.multibody.tree import Body, JointActuatorIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.exceptions import ModelFileError
+from drake_lippfm.model.params import models_dir
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig
 from drake_lippfm.multibody.config import STANCE_FEET
-from drake_lippfm.params import models_dir
 
 __all__ = ["LEG_JOINTS_3D", "AddBiped3dPlant", "Biped3dPlant", "Leg3d"]
 

@@ -20,16 +20,17 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_lippfm.control import AddBalanceController, BalanceController
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.multibody.biped3d import AddBiped3dPlant, Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import PLANES, Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push3d import TorsoPush3d
 from drake_lippfm.multibody.state_estimator3d import Lippfm3dStateEstimator
+from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.multibody.whole_body_controller import QP_STATS, WholeBodyController
-from drake_lippfm.push import Push
-from drake_lippfm.stepping import lateral_params
+from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.push import Push
 
 __all__ = [
     "BIPED3D_VERDICTS",
@@ -147,11 +148,7 @@ def MakeBiped3dBalanceDiagram(
         loggers[name] = sink
     visualizer = None
     if meshcat is not None:
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
-
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            b, biped.scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1 / meshcat_fps)
-        )
+        visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)
     b.ExportOutput(wbc.GetOutputPort("qp_stats"), "qp_stats")
     diagram = b.Build()
     diagram.set_name("biped3d_balance_diagram")

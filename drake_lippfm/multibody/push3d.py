@@ -10,9 +10,9 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import BasicVector
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.push import TorsoPush
-from drake_lippfm.params import RobotParams
-from drake_lippfm.push import Push
+from drake_lippfm.systems.push import Push
 
 __all__ = ["TorsoPush3d"]
 

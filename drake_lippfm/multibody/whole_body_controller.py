@@ -11,12 +11,12 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_lippfm.dynamics import accelerations, constants_from_params
+from drake_lippfm.model.dynamics import accelerations, constants_from_params
+from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.multibody.biped3d import Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.state_estimator3d import lateral_sign
-from drake_lippfm.stepping import lateral_params
 
 __all__ = ["QP_STATS", "WholeBodyController"]
 
@@ -273,7 +273,10 @@ class WholeBodyController(LeafSystem):
         a_sw = plant.CalcBiasSpatialAcceleration(ctx, _KV, sw_frame, np.zeros(3), W, W)
         aa = RotationMatrix(X_sw.rotation()).ToAngleAxis()
         err = np.concatenate(
-            [-aa.angle() * aa.axis(), self._swing_target(context, stance, p_com) - X_sw.translation()]
+            [
+                -aa.angle() * aa.axis(),
+                self._swing_target(context, stance, p_com) - X_sw.translation(),
+            ]
         )
         A = np.zeros((6, n))
         A[:, :nv] = J_sw
@@ -281,9 +284,10 @@ class WholeBodyController(LeafSystem):
 
         A = np.zeros((12, n))
         A[np.arange(12), self._joint_v] = 1.0
-        r = w.posture_kp * (self._q_nominal[self._joint_q] - q[self._joint_q]) - w.posture_kd * v[
-            self._joint_v
-        ]
+        r = (
+            w.posture_kp * (self._q_nominal[self._joint_q] - q[self._joint_q])
+            - w.posture_kd * v[self._joint_v]
+        )
         tasks.append((A, r, w.posture))
 
         Q = np.zeros((n, n))
