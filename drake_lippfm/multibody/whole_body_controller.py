@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
@@ -18,12 +19,38 @@ from drake_lippfm.multibody.biped3d_config import Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.state_estimator3d import lateral_sign
 
-__all__ = ["QP_STATS", "WholeBodyController"]
+__all__ = ["QP_STATS", "WholeBodyController", "WholeBodySolution"]
 
 #: Entries of the ``qp_stats`` output.
 QP_STATS = ("ticks", "failures", "solve_time_total", "solve_time_max", "tick_time_total")
 
 _KV = JacobianWrtVariable.kV
+
+
+@dataclass(frozen=True)
+class WholeBodySolution:
+    """One tick's QP solution.
+
+    Attributes:
+        success: the solver succeeded and every entry is finite.
+        vdot: generalized accelerations [rad/s², m/s²].
+        forces: 3×4 world contact forces at the stance sole's corners
+            (toe-inner, toe-outer, heel-inner, heel-outer) [N].
+        tau: joint torques in actuation order [N·m].
+        desired_cop: world [x, y] CoP asked for [m].
+        stance: 0 (left) or 1 (right).
+        solve_time, setup_time: OSQP time and the time to compute the
+            coefficients [s].
+    """
+
+    success: bool
+    vdot: np.ndarray
+    forces: np.ndarray
+    tau: np.ndarray
+    desired_cop: np.ndarray
+    stance: int
+    solve_time: float
+    setup_time: float
 
 
 class WholeBodyController(LeafSystem):
@@ -191,7 +218,8 @@ class WholeBodyController(LeafSystem):
         acc = l_plane * (add * math.cos(th) - thd * thd * math.sin(th))
         return acc, add + wdd
 
-    def _update(self, context, discrete_state):
+    def Solve(self, context) -> WholeBodySolution:
+        """Set up and solve this tick's QP for the inputs in ``context``."""
         t0 = time.perf_counter()
         plant, ctx, biped, w = self._plant, self._ctx, self._biped, self._w
         nv, n = self._nv, self._n
@@ -302,17 +330,31 @@ class WholeBodyController(LeafSystem):
 
         t1 = time.perf_counter()
         result = self._solver.Solve(self._prog, None, self._options)
-        solve = time.perf_counter() - t1
+        t2 = time.perf_counter()
+        sol = result.GetSolution()
+        ok = bool(result.is_success() and np.all(np.isfinite(sol)))
+        return WholeBodySolution(
+            success=ok,
+            vdot=sol[:nv],
+            forces=sol[nv : nv + 12].reshape(4, 3).T,
+            tau=sol[nv + 12 :],
+            desired_cop=cop,
+            stance=stance,
+            solve_time=t2 - t1,
+            setup_time=t1 - t0,
+        )
+
+    def _update(self, context, discrete_state):
+        solution = self.Solve(context)
         stats = context.get_discrete_state(self._stats).get_value().copy()
-        sol = result.GetSolution() if result.is_success() else None
-        if sol is not None and np.all(np.isfinite(sol)):
-            discrete_state.set_value(self._tau, sol[nv + 12 :])
-            discrete_state.set_value(self._cop, cop)
+        if solution.success:
+            discrete_state.set_value(self._tau, solution.tau)
+            discrete_state.set_value(self._cop, solution.desired_cop)
         else:
             stats[1] += 1
         stats[0] += 1
-        stats[2] += solve
-        stats[3] = max(stats[3], solve)
-        stats[4] += time.perf_counter() - t0
+        stats[2] += solution.solve_time
+        stats[3] = max(stats[3], solution.solve_time)
+        stats[4] += solution.solve_time + solution.setup_time
         discrete_state.set_value(self._stats, stats)
         return EventStatus.Succeeded()
