@@ -1,6 +1,7 @@
 """The 3D biped's controller: the per-plane LIPPFM state estimate, the whole-body
 QP (checked against MultibodyPlant's own inverse dynamics) and balance verdicts."""
 
+import json
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_lippfm.cli import main
 from drake_lippfm.multibody.biped3d_config import load_biped3d_params
 from drake_lippfm.multibody.diagram3d import MakeBiped3dBalanceDiagram, run_biped3d
 from drake_lippfm.systems.push import Push
@@ -207,3 +209,18 @@ def test_push_direction_is_the_world_heading(handles):
         np.testing.assert_allclose(f.F_Bq_W.rotational(), 0.0)
         ctx.SetTime(0.65)
         assert push.GetOutputPort("spatial_forces").Eval(ctx) == []
+
+
+def test_animate_biped3d_json_summary(tmp_path, capsys):
+    """`animate --model biped3d --json` for a small push to the right (270 deg):
+    'recovered', no steps, the lateral plane's largest |theta_a| larger than the
+    sagittal one's, a QP time per tick, and the replay page written."""
+    argv = ["animate", "--model", "biped3d", "--push", "100,0.1,0.2", "--direction", "270"]
+    assert main([*argv, "--duration", "1.0", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["verdict"] == "recovered" and summary["steps"] == 0
+    theta = summary["max_abs_theta"]
+    assert theta["lateral"] > 10 * theta["sagittal"] > 0
+    assert 0 < summary["qp"]["mean_solve_time"] < 0.05
+    assert (tmp_path / "replay.html").stat().st_size > 100_000
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary

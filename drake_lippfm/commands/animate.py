@@ -19,7 +19,27 @@ def register(sub) -> None:
         "balance controller, push it on the torso, and write a Meshcat replay "
         "(replay.html, plays offline) and summary.json.",
     )
-    p.add_argument("--params", default="default", help="robot YAML path or shipped name")
+    p.add_argument(
+        "--model",
+        choices=["planar", "biped3d"],
+        default="planar",
+        help="planar: models/biped.urdf (sagittal plane); biped3d: models/biped3d.urdf "
+        "(floating base, 6-joint legs, whole-body QP driven by both planes' LIPPFM "
+        "controllers; no steps)",
+    )
+    p.add_argument(
+        "--params",
+        default=None,
+        help="robot YAML path or shipped name (default: 'default', or 'biped3d' with "
+        "--model biped3d)",
+    )
+    p.add_argument(
+        "--direction",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="push heading for --model biped3d [deg]: 0 forward, 90 left, 180 back, 270 right",
+    )
     p.add_argument(
         "--push",
         default="650,0.1",
@@ -27,7 +47,9 @@ def register(sub) -> None:
         help="horizontal push on the torso [N],[s],[s]; default 650,0.1 (start 0.3 s)",
     )
     p.add_argument("--duration", type=float, default=2.5, help="simulated time [s]")
-    p.add_argument("--config", default=None, help="BipedConfig YAML (simulation settings)")
+    p.add_argument(
+        "--config", default=None, help="BipedConfig / Biped3dConfig YAML (simulation settings)"
+    )
     p.add_argument("--fps", type=float, default=30.0, help="replay frames per second")
     p.add_argument(
         "--step-decider",
@@ -42,17 +64,55 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _run_biped3d(args, push, out: Path) -> int:
+    from drake_lippfm.multibody.biped3d_config import load_biped3d_config, load_biped3d_params
+    from drake_lippfm.multibody.replay3d import record_biped3d_replay
+
+    params = load_biped3d_params(args.params or "biped3d")
+    config = load_biped3d_config(args.config) if args.config else None
+    replay = record_biped3d_replay(
+        params,
+        args.duration,
+        push=push,
+        direction=args.direction,
+        config=config,
+        out=out / "replay.html",
+        fps=args.fps,
+    )
+    summary = {"model": "biped3d", **replay.result.summary()}
+    summary["push"] = {
+        "force": push.force,
+        "duration": push.duration,
+        "start": push.start,
+        "direction_deg": args.direction,
+    }
+    summary["replay"] = str(replay.path)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        th = summary["max_abs_theta"]
+        print(
+            f"{params.name}: {summary['verdict']} after a {push.force:g} N x {push.duration:g} s "
+            f"push from {args.direction:g} deg; largest |theta_a| sagittal {th['sagittal']:.3f}, "
+            f"lateral {th['lateral']:.3f} rad; wrote {replay.path}"
+        )
+    return 0
+
+
 def run(args) -> int:
     from drake_lippfm.model.params import load_params
     from drake_lippfm.multibody.config import load_biped_config
     from drake_lippfm.multibody.replay import record_replay
 
-    params = load_params(args.params)
-    config = load_biped_config(args.config) if args.config else None
     push = parse_push(args.push, default_start=0.3)
     if not (0.0 < args.fps <= 240.0):
         raise ValueError(f"--fps = {args.fps} is invalid: allowed 0 < value <= 240")
     out = Path(args.out)
+    if args.model == "biped3d":
+        return _run_biped3d(args, push, out)
+    params = load_params(args.params or "default")
+    config = load_biped_config(args.config) if args.config else None
     replay = record_replay(
         params,
         args.duration,

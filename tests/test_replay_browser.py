@@ -1,0 +1,90 @@
+"""The replay pages render in a real browser: headless Chromium draws the robot and
+the animation plays (both the planar and the 3D biped's `animate` output).
+
+Needs a Chromium or Chrome executable (Debian/Ubuntu: ``apt-get install -y
+chromium``); the test skips, saying so, only when none is installed. WebGL runs
+on Chromium's software rasteriser (SwiftShader), so no GPU or display is needed.
+"""
+
+import shutil
+import subprocess
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from drake_lippfm.cli import main
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+FLAGS = (
+    "--headless=new",
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--hide-scrollbars",
+    "--window-size=640,480",
+)
+
+
+def _browser() -> str:
+    for name in BROWSERS:
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.skip(
+        "no headless browser: none of " + ", ".join(BROWSERS) + " is on PATH "
+        "(install the distribution's 'chromium' package)"
+    )
+
+
+def _screenshot(browser, page, out, virtual_ms) -> np.ndarray:
+    """RGB [0, 255] screenshot of ``page`` after ``virtual_ms`` of virtual time."""
+    subprocess.run(
+        [
+            browser,
+            *FLAGS,
+            f"--virtual-time-budget={virtual_ms}",
+            f"--screenshot={out}",
+            page.as_uri(),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
+    return np.rint(matplotlib.image.imread(out)[..., :3] * 255).astype(int)
+
+
+def _torso_pixels(img) -> np.ndarray:
+    """Mask of the torso's blue (URDF rgba 0.25 0.40 0.75, shaded): blue well
+    above red and green; the background and ground are grey."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b - r > 80) & (b - g > 50)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--push", "650,0.1", "--duration", "1.2"],
+        ["--model", "biped3d", "--push", "1500,0.1,0.2", "--direction", "180", "--duration", "1.0"],
+    ],
+    ids=["planar", "biped3d"],
+)
+def test_replay_renders_the_robot_and_plays(tmp_path, argv):
+    """The page is not blank (hundreds of colours), shows the robot's torso (its
+    blue covers >= 300 pixels at both times), and the animation advances: the
+    torso's image centroid moves by > 5 pixels between 0.3 s and 2.5 s of
+    (virtual) page time — the planar robot steps forward, the 3D one is knocked
+    backwards."""
+    browser = _browser()
+    assert main(["animate", *argv, "--out", str(tmp_path)]) == 0
+    page = tmp_path / "replay.html"
+    early = _screenshot(browser, page, tmp_path / "early.png", 300)
+    late = _screenshot(browser, page, tmp_path / "late.png", 2500)
+    centroids = []
+    for img in (early, late):
+        assert len(np.unique(img.reshape(-1, 3), axis=0)) > 200  # not a blank page
+        mask = _torso_pixels(img)
+        assert mask.sum() >= 300
+        ys, xs = np.nonzero(mask)
+        centroids.append(np.array([xs.mean(), ys.mean()]))
+    assert np.linalg.norm(centroids[1] - centroids[0]) > 5.0
