@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import LeafSystem
 
 from drake_lippfm.multibody._cache import vector_value_producer
@@ -21,34 +20,40 @@ def lateral_sign(stance_index: int) -> float:
     return -1.0 if int(stance_index) == 0 else 1.0
 
 
+def _angle_and_rate(u, w, u_dot, w_dot) -> tuple[float, float]:
+    """atan2(u, w) and its derivative (u_dot w - u w_dot)/(u² + w²), guarded
+    against u = w = 0 [rad, rad/s]."""
+    return math.atan2(u, w), (u_dot * w - u * w_dot) / max(u * u + w * w, 1e-12)
+
+
 def plane_states(
-    p_com, v_com, p_ankle, v_ankle, rpy, rpy_dot, stance_index: int
+    p_com, v_com, p_ankle, v_ankle, torso_z, torso_z_dot, stance_index: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """(sagittal, lateral) LIPPFM states [theta_a, theta_w, theta_a_dot, theta_w_dot].
 
     Per plane the pendulum is the line from the stance ankle A to the
-    whole-body COM C projected on the plane, the flywheel the torso:
+    whole-body COM C projected on the plane, and the flywheel is the torso,
+    whose angle is its z axis (``torso_z``, world) projected on the plane:
 
-    * sagittal (x-z): ``theta_a = atan2(x_C - x_A, z_C - z_A)``; the torso's
-      absolute angle is its pitch (rotation about +y leans it forward, +x).
+    * sagittal (x-z): ``theta_a = atan2(x_C - x_A, z_C - z_A)``, torso angle
+      ``atan2(z_x, z_z)`` (positive leaning forward, +x);
     * lateral (stance frame, s = sigma·y towards the swing side):
-      ``theta_a = atan2(sigma (y_C - y_A), z_C - z_A)``; a roll r about +x
-      leans the torso towards -y, so its angle in that frame is -sigma·r.
+      ``theta_a = atan2(sigma (y_C - y_A), z_C - z_A)``, torso angle
+      ``atan2(sigma z_y, z_z)``.
 
     ``theta_w`` = torso angle - theta_a; rates are the exact derivatives
-    d/dt atan2(u, w) = (u_dot w - u w_dot)/(u² + w²) [rad/s].
+    d/dt atan2(u, w) = (u_dot w - u w_dot)/(u² + w²) [rad/s] (no Euler-angle
+    singularity: a fallen robot still gives finite numbers).
     """
     sigma = lateral_sign(stance_index)
     d = np.asarray(p_com) - np.asarray(p_ankle)
     dv = np.asarray(v_com) - np.asarray(v_ankle)
+    z, zd = np.asarray(torso_z), np.asarray(torso_z_dot)
     out = []
-    for u, w, ud, wd, phi, phid in (
-        (d[0], d[2], dv[0], dv[2], rpy[1], rpy_dot[1]),
-        (sigma * d[1], d[2], sigma * dv[1], dv[2], -sigma * rpy[0], -sigma * rpy_dot[0]),
-    ):
-        theta = math.atan2(u, w)
-        theta_dot = (ud * w - u * wd) / (u * u + w * w)
-        out.append(np.array([theta, phi - theta, theta_dot, phid - theta_dot]))
+    for k, s in ((0, 1.0), (1, sigma)):
+        theta, theta_dot = _angle_and_rate(s * d[k], d[2], s * dv[k], dv[2])
+        phi, phi_dot = _angle_and_rate(s * z[k], z[2], s * zd[k], zd[2])
+        out.append(np.array([theta, phi - theta, theta_dot, phi_dot - theta_dot]))
     return out[0], out[1]
 
 
@@ -67,8 +72,7 @@ class Lippfm3dStateEstimator(LeafSystem):
         - com
         - feet
 
-    See :func:`plane_states` for the two planes' angles. The torso angles are
-    the roll-pitch-yaw (extrinsic x-y-z) angles of the torso in the world.
+    See :func:`plane_states` for the two planes' angles.
 
     Ports:
         multibody_state: the plant's [q, v].
@@ -121,11 +125,9 @@ class Lippfm3dStateEstimator(LeafSystem):
         v_a = plant.EvalBodySpatialVelocityInWorld(ctx, foot).translational()
         p_c = plant.CalcCenterOfMassPositionInWorld(ctx)
         v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
-        X_WT = plant.EvalBodyPoseInWorld(ctx, biped.torso)
+        z_T = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()[:, 2]
         w_WT = plant.EvalBodySpatialVelocityInWorld(ctx, biped.torso).rotational()
-        rpy = RollPitchYaw(X_WT.rotation())
-        rpy_dot = rpy.CalcRpyDtFromAngularVelocityInParent(w_WT)
-        sag, lat = plane_states(p_c, v_c, p_a, v_a, rpy.vector(), rpy_dot, stance)
+        sag, lat = plane_states(p_c, v_c, p_a, v_a, z_T, np.cross(w_WT, z_T), stance)
         value.set_value(
             np.concatenate(
                 [sag, lat, p_c - p_a, v_c - v_a, feet[0].translation(), feet[1].translation()]

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
@@ -273,13 +273,14 @@ class WholeBodyController(LeafSystem):
         torso = biped.torso.body_frame()
         J_t = plant.CalcJacobianSpatialVelocity(ctx, _KV, torso, np.zeros(3), W, W)[:3]
         a_t = plant.CalcBiasSpatialAcceleration(ctx, _KV, torso, np.zeros(3), W, W).rotational()
-        rpy = RollPitchYaw(plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation())
+        R_WT = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()
+        yaw = math.atan2(R_WT[1, 0], R_WT[0, 0])
         w_t = J_t @ v
         alpha = np.array(
             [
                 -sigma * alpha_lat,
                 alpha_y,
-                -w.torso_yaw_kp * rpy.yaw_angle() - w.torso_yaw_kd * w_t[2],
+                -w.torso_yaw_kp * yaw - w.torso_yaw_kd * w_t[2],
             ]
         )
         A = np.zeros((3, n))

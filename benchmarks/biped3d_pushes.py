@@ -1,0 +1,69 @@
+"""Largest no-step 0.1 s push per direction: the 3D URDF biped vs its two-plane LIPPFM.
+
+    PYTHONPATH=. nice -n 10 python benchmarks/biped3d_pushes.py [--json]
+
+Standing on the left foot, pushed on the torso (LIPPFM: the flywheel) at
+t = 0.2 s from 8 headings (0 forward, 90 left = outward, 270 right = towards the
+swing foot). Bisection on the force (LIPPFM 12 halvings of [0, 2000] N, 3D biped
+7 halvings of [0, 1.5 x LIPPFM]). Also prints the 3D runs' realtime factor and
+the whole-body QP's time per tick, and a 5 s standing run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from tqdm import tqdm
+
+from drake_lippfm.multibody.biped3d_config import load_biped3d_params
+from drake_lippfm.multibody.diagram3d import simulate_biped3d
+from drake_lippfm.multibody.push_limits3d import push_limits3d
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    params = load_biped3d_params("biped3d")
+    start = time.perf_counter()
+    stand = simulate_biped3d(params, 5.0)
+    limits = push_limits3d(params, progress=tqdm)
+    out = {
+        "standing_5s": {
+            "verdict": stand.verdict,
+            "max_abs_theta": stand.max_abs_theta,
+            "realtime_factor": stand.realtime_factor,
+            "qp_mean_solve_time": stand.qp["mean_solve_time"],
+            "qp_max_solve_time": stand.qp["solve_time_max"],
+            "qp_mean_tick_time": stand.qp["mean_tick_time"],
+        },
+        "no_step_limits": limits.summary(),
+        "wall_time": time.perf_counter() - start,
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return
+    s = out["standing_5s"]
+    print(
+        f"standing 5 s: {s['verdict']}, max |theta_a| sag {s['max_abs_theta']['sagittal']:.1e} "
+        f"lat {s['max_abs_theta']['lateral']:.1e} rad; realtime x{s['realtime_factor']:.2f}; "
+        f"QP solve {1e3 * s['qp_mean_solve_time']:.2f} ms (max {1e3 * s['qp_max_solve_time']:.2f}),"
+        f" tick {1e3 * s['qp_mean_tick_time']:.2f} ms"
+    )
+    print("largest no-step 0.1 s push [N] (impulse N·s):")
+    print(f"  {'heading':>8} {'LIPPFM':>14} {'3D biped':>14} {'3D / LIPPFM':>12}")
+    for d, a, b, r in zip(
+        limits.directions, limits.lippfm, limits.biped3d, limits.ratio, strict=True
+    ):
+        print(f"  {d:>7.0f}° {a:>8.0f} ({0.1 * a:4.1f}) {b:>8.0f} ({0.1 * b:4.1f}) {r:>11.0%}")
+    print(
+        f"3D push runs: realtime x{limits.realtime_factor:.2f}, QP solve "
+        f"{1e3 * limits.qp_solve_time:.2f} ms, tick {1e3 * limits.qp_tick_time:.2f} ms; "
+        f"wall {out['wall_time']:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
