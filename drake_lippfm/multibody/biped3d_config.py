@@ -143,6 +143,13 @@ class Biped3dConfig:
             one leg [m].
         control_period: period of the whole-body QP (a multiple of
             ``time_step``) [s]; the torques are held in between.
+        step_height: apex of the swing foot above its straight path [m].
+        touchdown_force: swing-foot normal contact force that counts as
+            touchdown [N].
+        touchdown_depth: how far below the ground the swing target ends, so
+            the foot is pressed down [m].
+        min_swing_fraction: touchdown only after this fraction of the swing
+            time [-].
         fall_com_height: COM height under which the robot has fallen [m].
         fall_check_period: how often the fall detector looks [s].
         weights: the whole-body QP's task weights and gains.
@@ -156,6 +163,10 @@ class Biped3dConfig:
     crouch: float = 0.2
     swing_clearance: float = 0.05
     control_period: float = 0.002
+    step_height: float = 0.05
+    touchdown_force: float = 100.0
+    touchdown_depth: float = 0.005
+    min_swing_fraction: float = 0.6
     fall_com_height: float = 0.5
     fall_check_period: float = 0.01
     weights: WholeBodyWeights = field(default_factory=WholeBodyWeights)
@@ -183,6 +194,10 @@ class Biped3dConfig:
         check("crouch", lambda v: 0.0 < v < 0.8, "0 < value < 0.8 rad (a bent, not folded knee)")
         check("swing_clearance", lambda v: 0.0 <= v < 0.3, "0 <= value < 0.3 m")
         check("fall_com_height", *pos)
+        check("touchdown_force", *pos)
+        check("step_height", lambda v: 0.0 <= v < 0.3, "0 <= value < 0.3 m")
+        check("touchdown_depth", lambda v: 0.0 <= v < 0.05, "0 <= value < 0.05 m")
+        check("min_swing_fraction", lambda v: 0.0 <= v < 1.0, "0 <= value < 1")
         for name in ("control_period", "fall_check_period"):
             check(name, lambda v: 0.0 < v <= 0.05, "0 < value <= 0.05 s")
             ratio = getattr(self, name) / self.time_step

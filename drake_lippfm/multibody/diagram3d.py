@@ -18,19 +18,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import VectorLogSink
+from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.multibody.biped3d import AddBiped3dPlant, Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import PLANES, Biped3dConfig, Biped3dParams
+from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push3d import TorsoPush3d
 from drake_lippfm.multibody.state_estimator3d import Lippfm3dStateEstimator
+from drake_lippfm.multibody.step_executor3d import StepExecutor3d
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.multibody.whole_body_controller import QP_STATS, WholeBodyController
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.push import Push
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
     "BIPED3D_VERDICTS",
@@ -41,8 +45,8 @@ __all__ = [
     "simulate_biped3d",
 ]
 
-#: Verdicts of a 3D push without steps.
-BIPED3D_VERDICTS = ("recovered", "fell")
+#: Verdicts of a 3D push: up without a step, up after steps, fell.
+BIPED3D_VERDICTS = ("recovered", "stepped", "fell")
 
 
 @dataclass
@@ -60,6 +64,8 @@ class Biped3dDiagram:
     fall_detectors: dict[str, MultibodyFallDetector]
     loggers: dict[str, VectorLogSink]
     visualizer: object | None = None
+    swing_foot_adjuster: SwingFootAdjuster | None = None
+    step_executor: StepExecutor3d | None = None
 
     @property
     def plant(self):
@@ -78,16 +84,24 @@ def MakeBiped3dBalanceDiagram(
     *,
     push: Push | None = None,
     direction: float = 0.0,
+    stepping: bool = False,
     log_period: float = 0.01,
     meshcat=None,
     meshcat_fps: float = 30.0,
 ) -> Biped3dDiagram:
-    """Build the 3D balance diagram (no stepping: the stance foot is fixed).
+    """Build the 3D balance diagram.
 
     Args:
         params: the robot's two LIPPFMs (``models/biped3d.yaml``).
         config: simulation and QP settings.
         push: a torso push; ``direction`` its heading [deg] (0 forward, 90 left).
+        stepping: False: the stance foot never leaves the ground (ankle and
+            hip only). True: one :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`
+            per plane (rigid-hip omega, momentum angle, as in the two-plane
+            LIPPFM stepping diagram) feeds the LIPPFM's own two-plane
+            :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`
+            (``params.sagittal.stepping``), whose steps
+            :class:`StepExecutor3d` carries out.
         log_period: a multiple of the plant step [s].
         meshcat: a ``Meshcat`` to visualise in (adds a MeshcatVisualizer).
     """
@@ -128,6 +142,9 @@ def MakeBiped3dBalanceDiagram(
         b.Connect(state, fall.GetInputPort("state"))
         ctrls[plane], falls[plane] = ctrl, fall
     b.Connect(wbc.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    adjuster = executor = None
+    if stepping:
+        adjuster, executor = _add_stepping(b, params, biped, est, wbc, ctrls, plane_params)
     pusher = b.AddNamedSystem("push", TorsoPush3d(params.sagittal, biped, push, direction))
     b.Connect(pusher.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     logged = {
@@ -141,6 +158,10 @@ def MakeBiped3dBalanceDiagram(
         "external_force": pusher.GetOutputPort("external_force"),
         "joint_torques": wbc.GetOutputPort("actuation"),
     }
+    if executor is not None:
+        logged["steps"] = executor.GetOutputPort("steps")
+        logged["stance_foot"] = executor.GetOutputPort("stance_foot")
+        logged["swing_target"] = executor.GetOutputPort("swing_target")
     loggers = {}
     for name, port in logged.items():
         sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
@@ -153,8 +174,62 @@ def MakeBiped3dBalanceDiagram(
     diagram = b.Build()
     diagram.set_name("biped3d_balance_diagram")
     return Biped3dDiagram(
-        diagram, biped, params, plane_params, est, ctrls, wbc, pusher, falls, loggers, visualizer
+        diagram,
+        biped,
+        params,
+        plane_params,
+        est,
+        ctrls,
+        wbc,
+        pusher,
+        falls,
+        loggers,
+        visualizer,
+        adjuster,
+        executor,
     )
+
+
+def _add_stepping(b, params, biped, est, wbc, ctrls, plane_params):
+    """DcmEstimator per plane -> SwingFootAdjuster (both planes) -> StepExecutor3d."""
+    plant = biped.plant
+    stance0 = STANCE_FEET.index(biped.config.initial_stance)
+    sag = params.sagittal
+    adjuster = b.AddNamedSystem(
+        "swing_foot_adjuster",
+        SwingFootAdjuster(sag, planes=PLANES, initial_sign=[1.0, 1.0 if stance0 == 1 else -1.0]),
+    )
+    mux = {
+        name: b.AddNamedSystem(f"{name}_mux", Multiplexer([size, size]))
+        for name, size in (("dcm", 2), ("com", 4), ("actuation", 2), ("unsaturated_actuation", 2))
+    }
+    for i, plane in enumerate(PLANES):
+        dcm = b.AddNamedSystem(
+            f"{plane}_dcm_estimator",
+            DcmEstimator(
+                plane_params[plane], omega_model="rigid", angle="momentum", hip_stop=False
+            ),
+        )
+        b.Connect(est.GetOutputPort(f"{plane}_state"), dcm.GetInputPort("state"))
+        b.Connect(ctrls[plane].GetOutputPort("actuation"), dcm.GetInputPort("actuation"))
+        b.Connect(dcm.GetOutputPort("dcm"), mux["dcm"].get_input_port(i))
+        b.Connect(est.GetOutputPort(f"{plane}_com"), mux["com"].get_input_port(i))
+        for name in ("actuation", "unsaturated_actuation"):
+            b.Connect(ctrls[plane].GetOutputPort(name), mux[name].get_input_port(i))
+    for name, m in mux.items():
+        b.Connect(m.get_output_port(), adjuster.GetInputPort(name))
+    executor = b.AddNamedSystem(
+        "step_executor",
+        StepExecutor3d(biped, sag.stepping.swing_time, sag.stepping.max_steps),
+    )
+    b.Connect(adjuster.GetOutputPort("step_request"), executor.GetInputPort("step_request"))
+    b.Connect(adjuster.GetOutputPort("landing_position"), executor.GetInputPort("landing_position"))
+    b.Connect(plant.get_state_output_port(), executor.GetInputPort("multibody_state"))
+    b.Connect(plant.get_contact_results_output_port(), executor.GetInputPort("contact_results"))
+    for sys in (est, wbc):
+        b.Connect(executor.GetOutputPort("stance_foot"), sys.GetInputPort("stance_foot"))
+    b.Connect(executor.GetOutputPort("swing_target"), wbc.GetInputPort("swing_target"))
+    return adjuster, executor
 
 
 @dataclass
@@ -162,9 +237,11 @@ class Biped3dResult:
     """Outcome of :func:`run_biped3d`.
 
     Attributes:
-        verdict: ``"recovered"`` or ``"fell"``.
+        verdict: one of :data:`BIPED3D_VERDICTS`.
         message: why it fell (empty otherwise).
         t_end: when the simulation stopped [s].
+        steps: touchdowns.
+        footsteps: [(time [s], foot, world x [m], world y [m])] of each touchdown.
         max_abs_theta: largest |theta_a| per plane over the run [rad].
         qp: {entry of :data:`QP_STATS`: value} plus ``mean_solve_time`` and
             ``mean_tick_time`` [s].
@@ -175,6 +252,8 @@ class Biped3dResult:
     verdict: str
     message: str
     t_end: float
+    steps: int
+    footsteps: list
     max_abs_theta: dict[str, float]
     qp: dict[str, float]
     realtime_factor: float
@@ -187,7 +266,10 @@ class Biped3dResult:
             "verdict": self.verdict,
             "message": self.message,
             "t_end": self.t_end,
-            "steps": 0,
+            "steps": self.steps,
+            "footsteps": [
+                {"time": t, "foot": f, "position": [x, y]} for t, f, x, y in self.footsteps
+            ],
             "max_abs_theta": self.max_abs_theta,
             "qp": self.qp,
             "realtime_factor": self.realtime_factor,
@@ -223,11 +305,30 @@ def run_biped3d(h: Biped3dDiagram, duration: float, context=None) -> Biped3dResu
     ticks = max(qp["ticks"], 1.0)
     qp["mean_solve_time"] = qp["solve_time_total"] / ticks
     qp["mean_tick_time"] = qp["tick_time_total"] / ticks
+    steps, footsteps = 0, []
+    if "steps" in logs:
+        stance = logs["stance_foot"][:, 0]
+        for k in np.nonzero(np.diff(stance) != 0)[0] + 1:
+            side = STANCE_FEET[int(stance[k])]
+            p = logs["feet"][k, 3 * int(stance[k]) : 3 * int(stance[k]) + 2]
+            footsteps.append((float(times[k]), side, float(p[0]), float(p[1])))
+        steps = len(footsteps)
+        if verdict == "recovered" and steps > 0:
+            verdict = "stepped"
     max_theta = {
         p: float(np.max(np.abs(logs[f"{p}_state"][:, 0]))) if len(times) else 0.0 for p in PLANES
     }
     return Biped3dResult(
-        verdict, message, t_end, max_theta, qp, t_end / max(wall, 1e-12), times, logs
+        verdict,
+        message,
+        t_end,
+        steps,
+        footsteps,
+        max_theta,
+        qp,
+        t_end / max(wall, 1e-12),
+        times,
+        logs,
     )
 
 
@@ -237,8 +338,9 @@ def simulate_biped3d(
     *,
     push: Push | None = None,
     direction: float = 0.0,
+    stepping: bool = False,
     config: Biped3dConfig | None = None,
 ) -> Biped3dResult:
     """Build and run the 3D balance diagram once."""
-    h = MakeBiped3dBalanceDiagram(params, config, push=push, direction=direction)
+    h = MakeBiped3dBalanceDiagram(params, config, push=push, direction=direction, stepping=stepping)
     return run_biped3d(h, duration)

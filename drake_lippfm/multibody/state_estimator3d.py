@@ -71,6 +71,8 @@ class Lippfm3dStateEstimator(LeafSystem):
         - lateral_state
         - com
         - feet
+        - sagittal_com
+        - lateral_com
 
     See :func:`plane_states` for the two planes' angles.
 
@@ -82,6 +84,9 @@ class Lippfm3dStateEstimator(LeafSystem):
         com: world COM relative to the stance ankle and its velocity relative to
             the ankle's [m, m/s] (6).
         feet: world positions of the left and right ankle points [m] (6).
+        sagittal_com, lateral_com: [u, z, u_dot, z_dot] of the COM relative to
+            the stance ankle in the plane's frame (u = x, or sigma·y) [m, m/s],
+            the LIPPFM plant's ``com`` output (for the SwingFootAdjuster).
     """
 
     def __init__(self, biped: Biped3dPlant):
@@ -94,7 +99,7 @@ class Lippfm3dStateEstimator(LeafSystem):
         self._stance = self.DeclareVectorInputPort("stance_foot", 1)
         self._cache = self.DeclareCacheEntry(
             "kinematics",
-            vector_value_producer(20, self._calc),
+            vector_value_producer(28, self._calc),
             prerequisites_of_calc={self._x.ticket(), self._stance.ticket()},
         )
         for name, lo, hi in (
@@ -102,6 +107,8 @@ class Lippfm3dStateEstimator(LeafSystem):
             ("lateral_state", 4, 8),
             ("com", 8, 14),
             ("feet", 14, 20),
+            ("sagittal_com", 20, 24),
+            ("lateral_com", 24, 28),
         ):
             self.DeclareVectorOutputPort(
                 name,
@@ -128,8 +135,11 @@ class Lippfm3dStateEstimator(LeafSystem):
         z_T = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()[:, 2]
         w_WT = plant.EvalBodySpatialVelocityInWorld(ctx, biped.torso).rotational()
         sag, lat = plane_states(p_c, v_c, p_a, v_a, z_T, np.cross(w_WT, z_T), stance)
+        d, dv = p_c - p_a, v_c - v_a
+        sigma = lateral_sign(stance)
         value.set_value(
             np.concatenate(
-                [sag, lat, p_c - p_a, v_c - v_a, feet[0].translation(), feet[1].translation()]
+                [sag, lat, d, dv, feet[0].translation(), feet[1].translation()]
+                + [[d[0], d[2], dv[0], dv[2]], [sigma * d[1], d[2], sigma * dv[1], dv[2]]]
             )
         )

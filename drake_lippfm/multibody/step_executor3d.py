@@ -1,0 +1,199 @@
+"""Executes the SwingFootAdjuster's steps on the 3D biped: swing trajectory,
+touchdown by contact, support switch."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from drake_lippfm.multibody.biped3d import Biped3dPlant
+from drake_lippfm.multibody.config import STANCE_FEET
+
+__all__ = ["STEP_PHASES", "StepExecutor3d", "swing_point"]
+
+#: Phases of the executor: the swing foot held beside the stance foot, or swinging.
+STEP_PHASES = ("hold", "swing")
+
+# Discrete state layout.
+_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _LAND = 0, 1, 2, slice(3, 6), 6, 7, slice(8, 10)
+_SIZE = 10
+
+
+def swing_point(p0, p1, s: float, ground: float, height: float, depth: float) -> np.ndarray:
+    """Swing-foot ankle target at phase s in [0, 1] [m].
+
+    Horizontally a smoothstep 3s² - 2s³ from ``p0`` to ``p1`` (zero velocity at
+    both ends); vertically from p0's height down to ``ground - depth`` (pressing
+    the foot on the ground at the end), plus ``height``·sin(pi s).
+    """
+    s = min(max(float(s), 0.0), 1.0)
+    blend = s * s * (3.0 - 2.0 * s)
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    xy = p0[:2] + blend * (p1[:2] - p0[:2])
+    z = p0[2] + blend * (ground - depth - p0[2]) + height * math.sin(math.pi * s)
+    return np.array([xy[0], xy[1], z])
+
+
+class StepExecutor3d(LeafSystem):
+    """Turns the adjuster's step request and landing position into a swing.
+
+    .. pydrake_system::
+
+        name: StepExecutor3d
+        input_ports:
+        - step_request
+        - landing_position
+        - multibody_state
+        - contact_results
+        output_ports:
+        - stance_foot
+        - swing_target
+        - steps
+
+    * hold: the swing ankle's target is beside the stance ankle at the
+      standing state's offset (mirrored for the right foot), ``swing_clearance``
+      up. A rising ``step_request`` starts a swing from where the foot is.
+    * swing: the target follows :func:`swing_point` to ``landing_position``
+      over ``swing_time``; the landing is read at every tick while
+      ``step_request`` is up (so it follows the adjuster's law through the
+      swing) and kept once it falls (the adjuster has then moved on to its
+      next stance); touchdown is the first tick after
+      ``min_swing_fraction``·swing_time at which the swing foot's normal
+      contact force exceeds ``touchdown_force``: the stance switches to that
+      foot and the old stance foot goes to hold (lifts off beside it).
+
+    The adjuster's lateral step limits (``min_step_width`` <= offset towards
+    the swing side <= ``max_step_width``) keep the landing away from, and never
+    across, the stance leg.
+
+    Ports:
+        step_request: the adjuster's [1 while a swing is requested].
+        landing_position: world [x, y] of the landing relative to the initial
+            stance ankle (the adjuster's world frame) [m].
+        multibody_state, contact_results: the plant's.
+        stance_foot: [0] left, [1] right.
+        swing_target: world position of the swing ankle target [m].
+        steps: [touchdowns, time of the last one (NaN before)].
+    """
+
+    def __init__(self, biped: Biped3dPlant, swing_time: float, max_steps: int):
+        LeafSystem.__init__(self)
+        cfg = biped.config
+        self._biped = biped
+        self._plant = biped.plant
+        self._ctx = biped.plant.CreateDefaultContext()
+        self._swing_time = float(swing_time)
+        self._max_steps = int(max_steps)
+        stance0 = STANCE_FEET.index(cfg.initial_stance)
+        x0 = biped.StandingState(cfg.initial_stance)
+        self._plant.SetPositionsAndVelocities(self._ctx, x0)
+        p_st = self._plant.EvalBodyPoseInWorld(self._ctx, biped.leg(stance0).foot).translation()
+        p_sw = self._plant.EvalBodyPoseInWorld(self._ctx, biped.leg(1 - stance0).foot).translation()
+        self._origin = p_st.copy()
+        #: swing - stance ankle when standing on the initial foot [m].
+        self._offset = p_sw - p_st
+        self._stance0 = stance0
+        self._ground = biped.ankle_height
+        self._foot_index = [biped.leg(i).foot.index() for i in range(2)]
+        self._request = self.DeclareVectorInputPort("step_request", 1)
+        self._landing = self.DeclareVectorInputPort("landing_position", 2)
+        self._x = self.DeclareVectorInputPort("multibody_state", self._plant.num_multibody_states())
+        self._contact = self.DeclareAbstractInputPort(
+            "contact_results", AbstractValue.Make(ContactResults())
+        )
+        init = np.zeros(_SIZE)
+        init[_STANCE], init[_T_TD] = stance0, np.nan
+        self._state = self.DeclareDiscreteState(BasicVector(init))
+        period = cfg.control_period
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        state_only = {self.discrete_state_ticket(self._state)}
+        self.DeclareVectorOutputPort(
+            "stance_foot",
+            1,
+            lambda c, o: o.SetFromVector([self._s(c)[_STANCE]]),
+            prerequisites_of_calc=state_only,
+        )
+        self.DeclareVectorOutputPort(
+            "steps",
+            2,
+            lambda c, o: o.SetFromVector([self._s(c)[_STEPS], self._s(c)[_T_TD]]),
+            prerequisites_of_calc=state_only,
+        )
+        self.DeclareVectorOutputPort("swing_target", 3, self._calc_target)
+
+    def _s(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def hold_target(self, stance: int, p_stance) -> np.ndarray:
+        """Swing ankle target beside a stance ankle at ``p_stance`` [m]."""
+        off = self._offset.copy()
+        if stance != self._stance0:
+            off[1] = -off[1]
+        return np.asarray(p_stance, float) + off
+
+    def _feet(self, context):
+        self._plant.SetPositionsAndVelocities(self._ctx, self._x.Eval(context))
+        return [
+            self._plant.EvalBodyPoseInWorld(self._ctx, self._biped.leg(i).foot).translation()
+            for i in range(2)
+        ]
+
+    def _landing_world(self, context) -> np.ndarray:
+        """The latched landing point (world ankle position on the ground) [m]."""
+        xy = self._origin[:2] + self._s(context)[_LAND]
+        return np.array([xy[0], xy[1], self._ground])
+
+    def _calc_target(self, context, output):
+        s = self._s(context)
+        stance = int(s[_STANCE])
+        feet = self._feet(context)
+        if int(s[_PHASE]) == 0:
+            output.SetFromVector(self.hold_target(stance, feet[stance]))
+            return
+        cfg = self._biped.config
+        phase = (context.get_time() - s[_T0]) / self._swing_time
+        output.SetFromVector(
+            swing_point(
+                s[_P0],
+                self._landing_world(context),
+                phase,
+                self._ground,
+                cfg.step_height,
+                cfg.touchdown_depth,
+            )
+        )
+
+    def _normal_force(self, context, foot_index) -> float:
+        results = self._contact.Eval(context)
+        total = 0.0
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            if foot_index in (info.bodyA_index(), info.bodyB_index()):
+                total += abs(info.contact_force()[2])
+        return total
+
+    def _update(self, context, discrete_state):
+        s = self._s(context).copy()
+        t = context.get_time()
+        stance = int(s[_STANCE])
+        cfg = self._biped.config
+        if int(s[_PHASE]) == 0:
+            if self._request.Eval(context)[0] > 0.5 and s[_STEPS] < self._max_steps:
+                s[_PHASE], s[_T0] = 1, t
+                s[_P0] = self._feet(context)[1 - stance]
+                s[_LAND] = self._landing.Eval(context)
+        else:
+            if self._request.Eval(context)[0] > 0.5:
+                s[_LAND] = self._landing.Eval(context)
+            elapsed = (t - s[_T0]) / self._swing_time
+            force = self._normal_force(context, self._foot_index[1 - stance])
+            if elapsed >= cfg.min_swing_fraction and force > cfg.touchdown_force:
+                s[_STANCE], s[_PHASE] = 1 - stance, 0
+                s[_STEPS] += 1
+                s[_T_TD] = t
+        discrete_state.set_value(self._state, s)
+        return EventStatus.Succeeded()
