@@ -25,7 +25,7 @@ def register(sub) -> None:
         default="planar",
         help="planar: models/biped.urdf (sagittal plane); biped3d: models/biped3d.urdf "
         "(floating base, 6-joint legs, whole-body QP driven by both planes' LIPPFM "
-        "controllers; no steps)",
+        "controllers and the two-plane SwingFootAdjuster)",
     )
     p.add_argument(
         "--params",
@@ -39,6 +39,11 @@ def register(sub) -> None:
         default=0.0,
         metavar="DEG",
         help="push heading for --model biped3d [deg]: 0 forward, 90 left, 180 back, 270 right",
+    )
+    p.add_argument(
+        "--no-step",
+        action="store_true",
+        help="--model biped3d: ankle and hip only (no SwingFootAdjuster steps)",
     )
     p.add_argument(
         "--push",
@@ -75,6 +80,7 @@ def _run_biped3d(args, push, out: Path) -> int:
         args.duration,
         push=push,
         direction=args.direction,
+        stepping=not args.no_step,
         config=config,
         out=out / "replay.html",
         fps=args.fps,
@@ -94,7 +100,8 @@ def _run_biped3d(args, push, out: Path) -> int:
         th = summary["max_abs_theta"]
         print(
             f"{params.name}: {summary['verdict']} after a {push.force:g} N x {push.duration:g} s "
-            f"push from {args.direction:g} deg; largest |theta_a| sagittal {th['sagittal']:.3f}, "
+            f"push from {args.direction:g} deg, {summary['steps']} step(s); "
+            f"largest |theta_a| sagittal {th['sagittal']:.3f}, "
             f"lateral {th['lateral']:.3f} rad; wrote {replay.path}"
         )
     return 0

@@ -112,15 +112,15 @@ class WholeBodyWeights:
     com: float = 100.0
     torso: float = 10.0
     cop: float = 1.0e-3
-    swing: float = 10.0
+    swing: float = 100.0
     posture: float = 0.1
     force: float = 1.0e-6
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
     torso_yaw_kp: float = 100.0
     torso_yaw_kd: float = 20.0
-    swing_kp: float = 400.0
-    swing_kd: float = 40.0
+    swing_kp: float = 1600.0
+    swing_kd: float = 80.0
     posture_kp: float = 50.0
     posture_kd: float = 10.0
     stance_kd: float = 10.0
@@ -166,7 +166,7 @@ class Biped3dConfig:
     step_height: float = 0.05
     touchdown_force: float = 100.0
     touchdown_depth: float = 0.005
-    min_swing_fraction: float = 0.6
+    min_swing_fraction: float = 0.8
     fall_com_height: float = 0.5
     fall_check_period: float = 0.01
     weights: WholeBodyWeights = field(default_factory=WholeBodyWeights)

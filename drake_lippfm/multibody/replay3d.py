@@ -35,7 +35,8 @@ class Replay3d:
 
 def _add_markers(meshcat, animation, fps, result: Biped3dResult, push, direction, height):
     """Ground plate; a red arrow pointing along the push at the torso, visible
-    while it acts; one plate per foot where it stood at the start."""
+    while it acts; one plate per foot where it stood at the start and one per
+    touchdown (visible from then on)."""
     meshcat.SetObject(f"{MARKERS}/ground", Box(3.0, 3.0, 0.002), Rgba(0.9, 0.9, 0.9, 1.0))
     meshcat.SetTransform(f"{MARKERS}/ground", RigidTransform([0.0, 0.0, -0.001]))
     feet = result.logs["feet"][0]
@@ -46,6 +47,13 @@ def _add_markers(meshcat, animation, fps, result: Biped3dResult, push, direction
         meshcat.SetTransform(
             path, RigidTransform([feet[3 * i] + 0.05, feet[3 * i + 1] + y_centre, 0.002])
         )
+    for i, (t, side, x, y) in enumerate(result.footsteps):
+        path = f"{MARKERS}/footstep_{i + 1}"
+        meshcat.SetObject(path, Box(0.30, 0.13, 0.004), _FOOT_COLORS[side])
+        y_centre = 0.015 if side == "left" else -0.015
+        meshcat.SetTransform(path, RigidTransform([x + 0.05, y + y_centre, 0.003]))
+        animation.SetProperty(animation.frame(0.0), path, "visible", False)
+        animation.SetProperty(animation.frame(float(t)), path, "visible", True)
     if push is None or push.force == 0.0:
         return
     length = min(0.6, 0.6 * abs(push.force) / 1000.0 + 0.15)
@@ -60,7 +68,7 @@ def _add_markers(meshcat, animation, fps, result: Biped3dResult, push, direction
     rot = RotationMatrix.MakeZRotation(psi) @ RotationMatrix.MakeYRotation(math.pi / 2)
     for t in np.arange(push.start, push.start + push.duration + 1e-9, 1.0 / fps):
         k = min(int(np.searchsorted(result.times, t)), len(result.times) - 1)
-        stance = 0  # the 3D balance diagram stands on its initial foot
+        stance = int(result.logs["stance_foot"][k, 0]) if "stance_foot" in result.logs else 0
         com = result.logs["feet"][k, 3 * stance : 3 * stance + 3] + result.logs["com"][k, :3]
         p = com - heading * (length / 2 + 0.2)
         p[2] = height
@@ -75,12 +83,14 @@ def record_biped3d_replay(
     *,
     push: Push | None = None,
     direction: float = 0.0,
+    stepping: bool = True,
     config: Biped3dConfig | None = None,
     out: str | Path | None = None,
     meshcat: Meshcat | None = None,
     fps: float = 30.0,
 ) -> Replay3d:
-    """Simulate a push from ``direction`` [deg] on the 3D biped and record it.
+    """Simulate a push from ``direction`` [deg] on the 3D biped and record it
+    (with the LIPPFM's step strategy unless ``stepping`` is False).
 
     ``out``: an ``.html`` path or a folder (gets ``replay.html``). A ``Meshcat``
     is created when none is given (it serves on a local port while it lives).
@@ -88,7 +98,13 @@ def record_biped3d_replay(
     meshcat = Meshcat() if meshcat is None else meshcat
     meshcat.Delete()
     h = MakeBiped3dBalanceDiagram(
-        params, config, push=push, direction=direction, meshcat=meshcat, meshcat_fps=fps
+        params,
+        config,
+        push=push,
+        direction=direction,
+        stepping=stepping,
+        meshcat=meshcat,
+        meshcat_fps=fps,
     )
     animation = h.visualizer.StartRecording(set_transforms_while_recording=False)
     result = run_biped3d(h, duration)

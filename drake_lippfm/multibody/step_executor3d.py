@@ -19,8 +19,17 @@ __all__ = ["STEP_PHASES", "StepExecutor3d", "swing_point"]
 STEP_PHASES = ("hold", "swing")
 
 # Discrete state layout.
-_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _LAND = 0, 1, 2, slice(3, 6), 6, 7, slice(8, 10)
-_SIZE = 10
+_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _LAND, _LATCHED = (
+    0,
+    1,
+    2,
+    slice(3, 6),
+    6,
+    7,
+    slice(8, 10),
+    10,
+)
+_SIZE = 11
 
 
 def swing_point(p0, p1, s: float, ground: float, height: float, depth: float) -> np.ndarray:
@@ -60,8 +69,8 @@ class StepExecutor3d(LeafSystem):
     * swing: the target follows :func:`swing_point` to ``landing_position``
       over ``swing_time``; the landing is read at every tick while
       ``step_request`` is up (so it follows the adjuster's law through the
-      swing) and kept once it falls (the adjuster has then moved on to its
-      next stance); touchdown is the first tick after
+      swing) and kept from the first tick it is down (the adjuster has then
+      landed in its own model and moved on to its next stance); touchdown is the first tick after
       ``min_swing_fraction``·swing_time at which the swing foot's normal
       contact force exceeds ``touchdown_force``: the stance switches to that
       foot and the old stance foot goes to hold (lifts off beside it).
@@ -186,9 +195,14 @@ class StepExecutor3d(LeafSystem):
                 s[_PHASE], s[_T0] = 1, t
                 s[_P0] = self._feet(context)[1 - stance]
                 s[_LAND] = self._landing.Eval(context)
+                s[_LATCHED] = 0.0
         else:
-            if self._request.Eval(context)[0] > 0.5:
+            # Follow the law until the adjuster's own touchdown (its request
+            # falls); a later request is the next step's.
+            if s[_LATCHED] < 0.5 and self._request.Eval(context)[0] > 0.5:
                 s[_LAND] = self._landing.Eval(context)
+            else:
+                s[_LATCHED] = 1.0
             elapsed = (t - s[_T0]) / self._swing_time
             force = self._normal_force(context, self._foot_index[1 - stance])
             if elapsed >= cfg.min_swing_fraction and force > cfg.touchdown_force:

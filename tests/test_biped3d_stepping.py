@@ -1,0 +1,57 @@
+"""Stepping on the 3D biped: the swing trajectory, and a lateral push answered by
+the LIPPFM's own SwingFootAdjuster with one step that respects the step width."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_lippfm.cli import main
+from drake_lippfm.multibody.biped3d_config import load_biped3d_params
+from drake_lippfm.multibody.step_executor3d import swing_point
+
+
+def test_swing_point_closed_form():
+    """The swing target starts at p0, ends ``depth`` below the ground at p1's
+    horizontal position, peaks ``height`` above the straight path at mid-swing,
+    and has zero horizontal velocity at both ends (smoothstep)."""
+    p0, p1 = np.array([0.0, -0.09, 0.10]), np.array([0.2, -0.3, 0.05])
+    ground, height, depth = 0.05, 0.06, 0.005
+    np.testing.assert_allclose(swing_point(p0, p1, 0.0, ground, height, depth), p0)
+    np.testing.assert_allclose(
+        swing_point(p0, p1, 1.0, ground, height, depth), [0.2, -0.3, ground - depth]
+    )
+    mid = swing_point(p0, p1, 0.5, ground, height, depth)
+    np.testing.assert_allclose(mid[:2], 0.5 * (p0[:2] + p1[:2]))
+    assert mid[2] == pytest.approx(0.5 * (p0[2] + ground - depth) + height)
+    h = 1e-6
+    for s in (0.0, 1.0 - h):
+        v = (
+            swing_point(p0, p1, s + h, ground, height, depth)
+            - swing_point(p0, p1, s, ground, height, depth)
+        ) / h
+        assert np.all(np.abs(v[:2]) < 1e-4)
+    # Outside [0, 1] the phase is clamped.
+    np.testing.assert_allclose(
+        swing_point(p0, p1, 1.7, ground, height, depth),
+        swing_point(p0, p1, 1.0, ground, height, depth),
+    )
+
+
+def test_lateral_push_is_answered_by_one_step_within_the_width_limits(tmp_path, capsys):
+    """`animate --model biped3d --push 300,0.1,0.2 --direction 270 --json` (towards
+    the swing foot, beyond the no-step limit): 'stepped' with one touchdown of the
+    right foot, landing between min_step_width and max_step_width to the right of
+    the left (stance) ankle, never across it; the robot is upright at the end."""
+    stepping = load_biped3d_params("biped3d").sagittal.stepping
+    argv = ["animate", "--model", "biped3d", "--push", "300,0.1,0.2", "--direction", "270"]
+    assert main([*argv, "--duration", "2.0", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["verdict"] == "stepped" and summary["steps"] == 1
+    (step,) = summary["footsteps"]
+    assert step["foot"] == "right"
+    left_y = 0.1  # the standing state's left ankle (world y)
+    width = left_y - step["position"][1]
+    assert stepping.min_step_width - 0.01 <= width <= stepping.max_step_width + 0.01
+    assert abs(step["position"][0]) < 0.05  # a sideways push: a sideways step
+    assert summary["max_abs_theta"]["lateral"] < 0.3
