@@ -1,12 +1,13 @@
-"""Largest no-step 0.1 s push per direction: the 3D URDF biped vs its two-plane LIPPFM.
+"""Largest 0.1 s push per direction, no step and one step: the 3D biped vs its LIPPFM.
 
     PYTHONPATH=. nice -n 10 python benchmarks/biped3d_pushes.py [--json]
 
 Standing on the left foot, pushed on the torso (LIPPFM: the flywheel) at
 t = 0.2 s from 8 headings (0 forward, 90 left = outward, 270 right = towards the
-swing foot). Bisection on the force (LIPPFM 12 halvings of [0, 2000] N, 3D biped
-7 halvings of [0, 1.5 x LIPPFM]). Also prints the 3D runs' realtime factor and
-the whole-body QP's time per tick, and a 5 s standing run.
+swing foot). Bisection on the force (LIPPFM 11 halvings of [0, 2000] N, 3D biped
+6 halvings of [0, 1.5 x LIPPFM]), first without steps, then with at most one.
+Also prints the 3D runs' realtime factor, the whole-body QP's time per tick and
+a 5 s standing run.
 """
 
 from __future__ import annotations
@@ -25,11 +26,17 @@ from drake_lippfm.multibody.push_limits3d import push_limits3d
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--no-one-step", action="store_true", help="skip the one-step limits")
     args = ap.parse_args()
     params = load_biped3d_params("biped3d")
     start = time.perf_counter()
     stand = simulate_biped3d(params, 5.0)
-    limits = push_limits3d(params, progress=tqdm)
+    limits = push_limits3d(params, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6)
+    one = None
+    if not args.no_one_step:
+        one = push_limits3d(
+            params, max_steps=1, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6
+        )
     out = {
         "standing_5s": {
             "verdict": stand.verdict,
@@ -40,6 +47,7 @@ def main() -> None:
             "qp_mean_tick_time": stand.qp["mean_tick_time"],
         },
         "no_step_limits": limits.summary(),
+        "one_step_limits": None if one is None else one.summary(),
         "wall_time": time.perf_counter() - start,
     }
     if args.json:

@@ -1,12 +1,13 @@
-"""Largest no-step push per direction: the 3D biped vs its two-plane LIPPFM template.
+"""Largest push per direction, without or with one step: the 3D biped vs its
+two-plane LIPPFM template.
 
 Both are pushed on the torso / flywheel for ``duration`` [s] at ``start`` [s]
 from a heading psi [deg] (0 forward, 90 left, 180 back, 270 right), standing on
 the left foot. The LIPPFM is :func:`~drake_lippfm.builders.stepping.simulate_push_recovery`
-with both planes and ``stepping.max_steps = 0`` (ankle and hip only); the 3D
-biped is :func:`~drake_lippfm.multibody.diagram3d.run_biped3d` (its stance foot
-never leaves the ground). The largest surviving force is found by bisection,
-survival being monotone in the force.
+with both planes and ``stepping.max_steps`` = 0 (ankle and hip only) or 1; the
+3D biped is :func:`~drake_lippfm.multibody.diagram3d.run_biped3d` without
+stepping (its stance foot never leaves the ground) or with it. The largest
+surviving force is found by bisection (survival taken as monotone in the force).
 """
 
 from __future__ import annotations
@@ -49,13 +50,21 @@ def bisect_largest(ok: Callable[[float], bool], upper: float, iterations: int) -
 
 
 def lippfm_survives(
-    params: RobotParams, force: float, direction: float, *, duration=0.1, start=0.2, horizon=3.0
+    params: RobotParams,
+    force: float,
+    direction: float,
+    *,
+    max_steps: int = 0,
+    duration=0.1,
+    start=0.2,
+    horizon=3.0,
 ) -> bool:
-    """The two-plane LIPPFM (left stance, no steps) does not fall after the push."""
+    """The two-plane LIPPFM (left stance, at most ``max_steps`` steps) does not
+    fall after the push."""
     psi = math.radians(direction)
-    no_step = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=0))
+    robot = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=max_steps))
     r = simulate_push_recovery(
-        no_step,
+        robot,
         push=Push(force, duration, start),
         push_direction=[math.cos(psi), math.sin(psi)],
         planes=("sagittal", "lateral"),
@@ -77,15 +86,17 @@ def biped3d_survives(h, force: float, direction: float, *, duration=0.1, start=0
 
 @dataclass
 class PushLimits3d:
-    """Largest survived no-step push [N] per direction [deg], and the 3D runs' cost.
+    """Largest survived push [N] per direction [deg], and the 3D runs' cost.
 
     Attributes:
+        max_steps: 0 (ankle and hip only) or 1 (one step allowed).
         directions: headings [deg].
         lippfm, biped3d: largest force per heading [N].
         realtime_factor: mean simulated / wall time of the 3D runs.
         qp_solve_time, qp_tick_time: mean OSQP time / whole QP tick [s].
     """
 
+    max_steps: int
     directions: list[float]
     lippfm: list[float]
     biped3d: list[float]
@@ -107,23 +118,36 @@ def push_limits3d(
     params: Biped3dParams,
     directions=(0, 45, 90, 135, 180, 225, 270, 315),
     *,
+    max_steps: int = 0,
     config: Biped3dConfig | None = None,
     lippfm_iterations: int = 12,
     biped3d_iterations: int = 7,
     upper: float = 2000.0,
     progress=None,
 ) -> PushLimits3d:
-    """Bisect the largest no-step push per heading for both models.
+    """Bisect the largest push per heading for both models.
 
-    The 3D search is bracketed by [0, 1.5 x the LIPPFM's limit] (``upper`` for
-    the LIPPFM). ``progress`` wraps the direction loop (e.g. ``tqdm``).
+    ``max_steps`` 0: no steps; 1: the LIPPFM with at most one step and the 3D
+    biped with stepping on (``params.sagittal.stepping``, which must then allow
+    exactly one step). The 3D search is bracketed by [0, 1.5 x the LIPPFM's
+    limit] (``upper`` for the LIPPFM). ``progress`` wraps the direction loop.
     """
-    h = MakeBiped3dBalanceDiagram(params, config, push=Push(1.0, 0.1, 0.2), log_period=0.01)
+    if max_steps not in (0, 1):
+        raise ParameterError("max_steps", max_steps, "0 or 1")
+    if max_steps == 1 and params.sagittal.stepping.max_steps != 1:
+        raise ParameterError(
+            "stepping.max_steps", params.sagittal.stepping.max_steps, "1 for a one-step limit"
+        )
+    h = MakeBiped3dBalanceDiagram(
+        params, config, push=Push(1.0, 0.1, 0.2), stepping=max_steps == 1, log_period=0.01
+    )
     lippfm, biped, rtf, solve, tick = [], [], [], [], []
     loop = directions if progress is None else progress(directions)
     for d in loop:
         limit = bisect_largest(
-            lambda f, d=d: lippfm_survives(params.sagittal, f, d), upper, lippfm_iterations
+            lambda f, d=d: lippfm_survives(params.sagittal, f, d, max_steps=max_steps),
+            upper,
+            lippfm_iterations,
         )
         lippfm.append(limit)
 
@@ -136,6 +160,7 @@ def push_limits3d(
 
         biped.append(bisect_largest(ok, 1.5 * max(limit, 1.0), biped3d_iterations))
     return PushLimits3d(
+        max_steps,
         [float(d) for d in directions],
         lippfm,
         biped,
