@@ -11,8 +11,10 @@ from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_lippfm.cli import main
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.multibody.biped3d_config import load_biped3d_params
 from drake_lippfm.multibody.diagram3d import MakeBiped3dBalanceDiagram, run_biped3d
+from drake_lippfm.multibody.push_limits3d import bisect_largest
 from drake_lippfm.systems.push import Push
 
 
@@ -224,3 +226,21 @@ def test_animate_biped3d_json_summary(tmp_path, capsys):
     assert 0 < summary["qp"]["mean_solve_time"] < 0.05
     assert (tmp_path / "replay.html").stat().st_size > 100_000
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
+
+
+def test_bisect_largest_brackets_a_threshold():
+    """For a monotone survival test f <= 123.4 the bisection returns a force no
+    larger than the threshold and within upper / 2**iterations of it, counts its
+    calls, returns ``upper`` when even that survives and refuses a bad bracket."""
+    calls = []
+
+    def ok(f):
+        calls.append(f)
+        return f <= 123.4
+
+    found = bisect_largest(ok, 2000.0, 10)
+    assert 123.4 - 2000.0 / 2**10 <= found <= 123.4
+    assert len(calls) == 11
+    assert bisect_largest(lambda f: True, 50.0, 5) == 50.0
+    with pytest.raises(ParameterError, match="upper"):
+        bisect_largest(ok, float("inf"), 3)
