@@ -21,6 +21,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.multibody.biped3d import AddBiped3dPlant, Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import PLANES, Biped3dConfig, Biped3dParams
@@ -33,7 +35,6 @@ from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.multibody.whole_body_controller import QP_STATS, WholeBodyController
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.push import Push
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -206,9 +207,7 @@ def _add_stepping(b, params, biped, est, wbc, ctrls, plane_params):
     for i, plane in enumerate(PLANES):
         dcm = b.AddNamedSystem(
             f"{plane}_dcm_estimator",
-            DcmEstimator(
-                plane_params[plane], omega_model="rigid", angle="momentum", hip_stop=False
-            ),
+            DcmEstimator(plane_params[plane], DcmOptions(), hip_stop=False),
         )
         b.Connect(est.GetOutputPort(f"{plane}_state"), dcm.GetInputPort("state"))
         b.Connect(ctrls[plane].GetOutputPort("actuation"), dcm.GetInputPort("actuation"))

@@ -11,8 +11,8 @@ from pydrake.systems.framework import BasicVector
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.multibody.push import TorsoPush
-from drake_lippfm.systems.push import Push
 
 __all__ = ["TorsoPush3d"]
 

@@ -22,9 +22,9 @@ import numpy as np
 from drake_lippfm.builders.stepping import simulate_push_recovery
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.diagram3d import MakeBiped3dBalanceDiagram, run_biped3d
-from drake_lippfm.systems.push import Push
 
 __all__ = [
     "PushLimits3d",
@@ -63,14 +63,13 @@ def lippfm_survives(
     fall after the push."""
     psi = math.radians(direction)
     robot = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=max_steps))
-    r = simulate_push_recovery(
-        robot,
-        push=Push(force, duration, start),
-        push_direction=[math.cos(psi), math.sin(psi)],
-        planes=("sagittal", "lateral"),
+    scenario = Scenario(
+        planes=["sagittal", "lateral"],
         lateral_swing_side=-1,
+        push_direction=[math.cos(psi), math.sin(psi)],
         duration=horizon,
     )
+    r = simulate_push_recovery(robot, push=Push(force, duration, start), scenario=scenario)
     return r.verdict != "fell"
 
 
