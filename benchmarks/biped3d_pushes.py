@@ -42,6 +42,7 @@ def main() -> None:
             "verdict": stand.verdict,
             "max_abs_theta": stand.max_abs_theta,
             "realtime_factor": stand.realtime_factor,
+            "cpu_realtime_factor": stand.cpu_realtime_factor,
             "qp_mean_solve_time": stand.qp["mean_solve_time"],
             "qp_max_solve_time": stand.qp["solve_time_max"],
             "qp_mean_tick_time": stand.qp["mean_tick_time"],
@@ -56,7 +57,8 @@ def main() -> None:
     s = out["standing_5s"]
     print(
         f"standing 5 s: {s['verdict']}, max |theta_a| sag {s['max_abs_theta']['sagittal']:.1e} "
-        f"lat {s['max_abs_theta']['lateral']:.1e} rad; realtime x{s['realtime_factor']:.2f}; "
+        f"lat {s['max_abs_theta']['lateral']:.1e} rad; realtime x{s['realtime_factor']:.2f} "
+        f"(CPU x{s['cpu_realtime_factor']:.2f}); "
         f"QP solve {1e3 * s['qp_mean_solve_time']:.2f} ms (max {1e3 * s['qp_max_solve_time']:.2f}),"
         f" tick {1e3 * s['qp_mean_tick_time']:.2f} ms"
     )

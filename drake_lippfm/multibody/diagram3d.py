@@ -245,6 +245,8 @@ class Biped3dResult:
         qp: {entry of :data:`QP_STATS`: value} plus ``mean_solve_time`` and
             ``mean_tick_time`` [s].
         realtime_factor: simulated / wall-clock time of the AdvanceTo call.
+        cpu_realtime_factor: simulated / CPU time of this process in that call
+            (less sensitive to other processes on a shared machine).
         times, logs: logged samples.
     """
 
@@ -256,6 +258,7 @@ class Biped3dResult:
     max_abs_theta: dict[str, float]
     qp: dict[str, float]
     realtime_factor: float
+    cpu_realtime_factor: float
     times: np.ndarray = field(repr=False)
     logs: dict[str, np.ndarray] = field(repr=False)
 
@@ -272,6 +275,7 @@ class Biped3dResult:
             "max_abs_theta": self.max_abs_theta,
             "qp": self.qp,
             "realtime_factor": self.realtime_factor,
+            "cpu_realtime_factor": self.cpu_realtime_factor,
         }
 
 
@@ -282,10 +286,11 @@ def run_biped3d(h: Biped3dDiagram, duration: float, context=None) -> Biped3dResu
     ctx = h.diagram.CreateDefaultContext() if context is None else context
     h.set_initial_state(ctx)
     sim = Simulator(h.diagram, ctx)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     sim.Initialize()
     status = sim.AdvanceTo(duration)
     wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu_start
     t_end = ctx.get_time()
     message = ""
     verdict = "recovered"
@@ -326,6 +331,7 @@ def run_biped3d(h: Biped3dDiagram, duration: float, context=None) -> Biped3dResu
         max_theta,
         qp,
         t_end / max(wall, 1e-12),
+        t_end / max(cpu, 1e-12),
         times,
         logs,
     )

@@ -92,6 +92,7 @@ class PushLimits3d:
         directions: headings [deg].
         lippfm, biped3d: largest force per heading [N].
         realtime_factor: mean simulated / wall time of the 3D runs.
+        cpu_realtime_factor: mean simulated / CPU time of the 3D runs.
         qp_solve_time, qp_tick_time: mean OSQP time / whole QP tick [s].
     """
 
@@ -100,6 +101,7 @@ class PushLimits3d:
     lippfm: list[float]
     biped3d: list[float]
     realtime_factor: float
+    cpu_realtime_factor: float
     qp_solve_time: float
     qp_tick_time: float
 
@@ -140,7 +142,7 @@ def push_limits3d(
     h = MakeBiped3dBalanceDiagram(
         params, config, push=Push(1.0, 0.1, 0.2), stepping=max_steps == 1, log_period=0.01
     )
-    lippfm, biped, rtf, solve, tick = [], [], [], [], []
+    lippfm, biped, rtf, cpu, solve, tick = [], [], [], [], [], []
     loop = directions if progress is None else progress(directions)
     for d in loop:
         limit = bisect_largest(
@@ -153,6 +155,7 @@ def push_limits3d(
         def ok(f, d=d):
             survived, r = biped3d_survives(h, f, d)
             rtf.append(r.realtime_factor)
+            cpu.append(r.cpu_realtime_factor)
             solve.append(r.qp["mean_solve_time"])
             tick.append(r.qp["mean_tick_time"])
             return survived
@@ -164,6 +167,7 @@ def push_limits3d(
         lippfm,
         biped,
         float(np.mean(rtf)),
+        float(np.mean(cpu)),
         float(np.mean(solve)),
         float(np.mean(tick)),
     )
