@@ -156,7 +156,7 @@ class Biped3dConfig:
     """
 
     model_url: str = "package://drake_lippfm/biped3d.urdf"
-    time_step: float = 1.0e-3
+    time_step: float = 2.0e-3
     discrete_contact_approximation: str = "lagged"
     ground_friction: float = 1.0
     initial_stance: str = "left"
