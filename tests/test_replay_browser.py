@@ -37,19 +37,34 @@ def _browser() -> str:
     )
 
 
-def _screenshot(browser, page, out, virtual_ms) -> np.ndarray:
-    """RGB [0, 255] screenshot of ``page`` after ``virtual_ms`` of virtual time."""
+#: Appended to a copy of the page: once Meshcat has loaded the animation, pause
+#: it and seek to REPLAY_TIME (the Animator's own controls), so the shot shows
+#: that replay time however slowly the page loaded.
+SEEK = """<script>
+const seekTimer = setInterval(() => {
+  const a = viewer.animator;
+  if (a && a.actions.length > 0) {
+    clearInterval(seekTimer);
+    a.pause();
+    a.seek(REPLAY_TIME);
+    viewer.set_dirty();
+  }
+}, 20);
+</script>
+</body>"""
+
+
+def _screenshot(browser, page, out, replay_time) -> np.ndarray:
+    """RGB [0, 255] screenshot of ``page`` showing its animation at ``replay_time`` [s]."""
+    html = page.read_text()
+    assert html.count("</body>") == 1
+    seeking = out.with_suffix(".html")
+    seeking.write_text(html.replace("</body>", SEEK.replace("REPLAY_TIME", repr(replay_time))))
     subprocess.run(
-        [
-            browser,
-            *FLAGS,
-            f"--virtual-time-budget={virtual_ms}",
-            f"--screenshot={out}",
-            page.as_uri(),
-        ],
+        [browser, *FLAGS, "--virtual-time-budget=3000", f"--screenshot={out}", seeking.as_uri()],
         check=True,
         capture_output=True,
-        timeout=120,
+        timeout=180,
     )
     return np.rint(matplotlib.image.imread(out)[..., :3] * 255).astype(int)
 
@@ -62,24 +77,27 @@ def _torso_pixels(img) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    "argv",
+    ("argv", "times"),
     [
-        ["--push", "650,0.1", "--duration", "1.2"],
-        ["--model", "biped3d", "--push", "1500,0.1,0.2", "--direction", "180", "--duration", "1.0"],
+        (["--push", "650,0.1", "--duration", "1.2"], (0.0, 1.1)),
+        (
+            ["--model", "biped3d", "--push", "1500,0.1,0.2", "--direction", "180"],
+            (0.0, 0.45),
+        ),
     ],
     ids=["planar", "biped3d"],
 )
-def test_replay_renders_the_robot_and_plays(tmp_path, argv):
+def test_replay_renders_the_robot_and_plays(tmp_path, argv, times):
     """The page is not blank (hundreds of colours), shows the robot's torso (its
     blue covers >= 300 pixels at both times), and the animation advances: the
-    torso's image centroid moves by > 5 pixels between 0.3 s and 2.5 s of
-    (virtual) page time — the planar robot steps forward, the 3D one is knocked
-    backwards."""
+    torso's image centroid moves by > 5 pixels between two replay times — the
+    planar robot steps forward, the 3D one is knocked backwards (its run ends
+    at the fall, ~0.5 s)."""
     browser = _browser()
-    assert main(["animate", *argv, "--out", str(tmp_path)]) == 0
+    assert main(["animate", *argv, "--duration", "1.2", "--out", str(tmp_path)]) == 0
     page = tmp_path / "replay.html"
-    early = _screenshot(browser, page, tmp_path / "early.png", 300)
-    late = _screenshot(browser, page, tmp_path / "late.png", 2500)
+    early = _screenshot(browser, page, tmp_path / "early.png", times[0])
+    late = _screenshot(browser, page, tmp_path / "late.png", times[1])
     centroids = []
     for img in (early, late):
         assert len(np.unique(img.reshape(-1, 3), axis=0)) > 200  # not a blank page
