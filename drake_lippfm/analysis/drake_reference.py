@@ -9,7 +9,7 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.analysis.fast_sweep import case_array
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.outcome import classify_recovery
 from drake_lippfm.model.params import RobotParams
@@ -56,7 +56,7 @@ def drake_push_recovery(
     progress=None,
 ) -> np.ndarray:
     """The same cases as :func:`fast_push_recovery`, each simulated with Drake's
-    Simulator (:func:`~drake_lippfm.push_recovery.simulate_push_recovery`);
+    Simulator (:func:`~drake_lippfm.builders.stepping.simulate_push_recovery`);
     returns the class codes."""
     cases = case_array(initial_states, push_force, push_duration, push_start)
     fn = functools.partial(
