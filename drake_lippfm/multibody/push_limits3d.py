@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.scenario import Push, Scenario
