@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -27,11 +28,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-one-step", action="store_true", help="skip the one-step limits")
+    ap.add_argument("--no-zero-step", action="store_true", help="skip the no-step limits")
+    ap.add_argument(
+        "--out", default="out/biped3d_pushes.json", help="where the JSON results are written"
+    )
     args = ap.parse_args()
     params = load_biped3d_params("biped3d")
     start = time.perf_counter()
     stand = simulate_biped3d(params, 5.0)
-    limits = push_limits3d(params, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6)
+    limits = None
+    if not args.no_zero_step:
+        limits = push_limits3d(params, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6)
     one = None
     if not args.no_one_step:
         one = push_limits3d(
@@ -47,10 +54,12 @@ def main() -> None:
             "qp_max_solve_time": stand.qp["solve_time_max"],
             "qp_mean_tick_time": stand.qp["mean_tick_time"],
         },
-        "no_step_limits": limits.summary(),
+        "no_step_limits": None if limits is None else limits.summary(),
         "one_step_limits": None if one is None else one.summary(),
         "wall_time": time.perf_counter() - start,
     }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=2))
     if args.json:
         print(json.dumps(out, indent=2))
         return
@@ -62,17 +71,18 @@ def main() -> None:
         f"QP solve {1e3 * s['qp_mean_solve_time']:.2f} ms (max {1e3 * s['qp_max_solve_time']:.2f}),"
         f" tick {1e3 * s['qp_mean_tick_time']:.2f} ms"
     )
-    print("largest no-step 0.1 s push [N] (impulse N·s):")
-    print(f"  {'heading':>8} {'LIPPFM':>14} {'3D biped':>14} {'3D / LIPPFM':>12}")
-    for d, a, b, r in zip(
-        limits.directions, limits.lippfm, limits.biped3d, limits.ratio, strict=True
-    ):
-        print(f"  {d:>7.0f}° {a:>8.0f} ({0.1 * a:4.1f}) {b:>8.0f} ({0.1 * b:4.1f}) {r:>11.0%}")
-    print(
-        f"3D push runs: realtime x{limits.realtime_factor:.2f}, QP solve "
-        f"{1e3 * limits.qp_solve_time:.2f} ms, tick {1e3 * limits.qp_tick_time:.2f} ms; "
-        f"wall {out['wall_time']:.0f} s"
-    )
+    for name, lim in (("no-step", limits), ("one-step", one)):
+        if lim is None:
+            continue
+        print(f"largest {name} 0.1 s push [N] (impulse N·s):")
+        print(f"  {'heading':>8} {'LIPPFM':>14} {'3D biped':>14} {'3D / LIPPFM':>12}")
+        for d, a, b, r in zip(lim.directions, lim.lippfm, lim.biped3d, lim.ratio, strict=True):
+            print(f"  {d:>7.0f}° {a:>8.0f} ({0.1 * a:4.1f}) {b:>8.0f} ({0.1 * b:4.1f}) {r:>11.0%}")
+        print(
+            f"  3D runs: realtime x{lim.realtime_factor:.2f} (CPU x{lim.cpu_realtime_factor:.2f}),"
+            f" QP solve {1e3 * lim.qp_solve_time:.2f} ms, tick {1e3 * lim.qp_tick_time:.2f} ms"
+        )
+    print(f"wall {out['wall_time']:.0f} s; all numbers in {args.out}")
 
 
 if __name__ == "__main__":
