@@ -60,7 +60,9 @@ def lippfm_survives(
     horizon=3.0,
 ) -> bool:
     """The two-plane LIPPFM (left stance, at most ``max_steps`` steps) does not
-    fall after the push."""
+    fall after the push: not ``"fell"`` and every plane's final |theta_a| below
+    ``fall_angle`` (a support switch can move theta_a past fall_angle in one
+    jump, which the LIPPFM's fall detector, watching for a crossing, misses)."""
     psi = math.radians(direction)
     robot = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=max_steps))
     scenario = Scenario(
@@ -70,7 +72,8 @@ def lippfm_survives(
         duration=horizon,
     )
     r = simulate_push_recovery(robot, push=Push(force, duration, start), scenario=scenario)
-    return r.verdict != "fell"
+    upright = all(abs(x[0]) < params.fall_angle for x in r.final_state.values())
+    return r.verdict != "fell" and upright
 
 
 def biped3d_survives(h, force: float, direction: float, *, duration=0.1, start=0.2, horizon=2.5):
