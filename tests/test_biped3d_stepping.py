@@ -1,13 +1,17 @@
 """Stepping on the 3D biped: the swing trajectory, and a lateral push answered by
 the LIPPFM's own SwingFootAdjuster with one step that respects the step width."""
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.cli import main
+from drake_lippfm.model.scenario import Push, Scenario
 from drake_lippfm.multibody.biped3d_config import load_biped3d_params
+from drake_lippfm.multibody.push_limits3d import lippfm_survives
 from drake_lippfm.multibody.step_executor3d import swing_point
 
 
@@ -55,3 +59,20 @@ def test_lateral_push_is_answered_by_one_step_within_the_width_limits(tmp_path, 
     assert stepping.min_step_width - 0.01 <= width <= stepping.max_step_width + 0.01
     assert abs(step["position"][0]) < 0.05  # a sideways push: a sideways step
     assert summary["max_abs_theta"]["lateral"] < 0.3
+
+
+def test_lippfm_comparison_counts_a_switch_past_the_fall_angle_as_a_fall():
+    """A 1100 N outward (90 deg) push with one step allowed ends with the
+    two-plane LIPPFM fallen — its verdict 'fell' or (as measured in drake 1.51:
+    the support switch jumps theta_a over fall_angle, which the fall detector's
+    crossing test misses) a final lateral |theta_a| past fall_angle — and the
+    comparison's survival test says it fell. A 100 N push survives."""
+    params = load_biped3d_params("biped3d").sagittal
+    one = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=1))
+    scenario = Scenario(
+        planes=["sagittal", "lateral"], lateral_swing_side=-1, push_direction=[0.0, 1.0]
+    )
+    r = simulate_push_recovery(one, push=Push(1100.0, 0.1, 0.2), scenario=scenario)
+    assert r.verdict == "fell" or abs(r.final_state["lateral"][0]) > params.fall_angle
+    assert not lippfm_survives(params, 1100.0, 90.0, max_steps=1)
+    assert lippfm_survives(params, 100.0, 90.0, max_steps=1)
