@@ -19,7 +19,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Body, JointActuatorIndex
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_lippfm.exceptions import ModelFileError
+from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.params import models_dir
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig
 from drake_lippfm.multibody.config import STANCE_FEET
@@ -115,7 +115,7 @@ class Biped3dPlant:
         """
         stance = self.config.initial_stance if stance is None else stance
         if stance not in STANCE_FEET:
-            raise ModelFileError(self.config.model_url, f"no foot named {stance!r}")
+            raise ParameterError("stance", stance, f"one of {list(STANCE_FEET)}")
         clearance = self.config.swing_clearance if swing_clearance is None else swing_clearance
         a = self.config.crouch
         st, sw = self.legs[stance], self.legs[STANCE_FEET[1 - STANCE_FEET.index(stance)]]
