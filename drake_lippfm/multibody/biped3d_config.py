@@ -107,6 +107,8 @@ class WholeBodyWeights:
         friction: friction coefficient of the QP's linearised cones [-]
             (below the ground's, for margin).
         min_normal_force: smallest normal force of a stance corner [N].
+        qp_tolerance: OSQP's absolute and relative tolerance (eps_abs,
+            eps_rel) [-].
     """
 
     com: float = 100.0
@@ -126,6 +128,7 @@ class WholeBodyWeights:
     stance_kd: float = 10.0
     friction: float = 0.7
     min_normal_force: float = 0.0
+    qp_tolerance: float = 1.0e-4
 
 
 @dataclass
@@ -209,7 +212,7 @@ class Biped3dConfig:
                     source,
                 )
         w = self.weights
-        for name in ("com", "torso", "swing", "posture", "friction"):
+        for name in ("com", "torso", "swing", "posture", "friction", "qp_tolerance"):
             check_field(f"weights.{name}", getattr(w, name), *pos, source)
         for name in (
             "cop",

@@ -103,7 +103,8 @@ class WholeBodyController(LeafSystem):
       regulariser on f.
 
     The program is built once; each tick only updates the coefficients of its
-    equality constraint, normal-force bounds and quadratic cost. A tick whose
+    equality constraint, normal-force bounds and quadratic cost. OSQP runs
+    without polishing to ``weights.qp_tolerance``. A tick whose
     QP fails keeps the previous torques and counts a failure (never NaN).
 
     Ports:
@@ -196,7 +197,8 @@ class WholeBodyController(LeafSystem):
         self._prog = prog
         self._solver = OsqpSolver()
         self._options = SolverOptions()
-        for name, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("polishing", 0)):
+        eps = self._w.qp_tolerance
+        for name, value in (("eps_abs", eps), ("eps_rel", eps), ("polishing", 0)):
             self._options.SetOption(OsqpSolver.id(), name, value)
 
     def stance_index(self, context) -> int:
