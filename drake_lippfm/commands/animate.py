@@ -28,7 +28,32 @@ def register(sub) -> None:
         "balance controller, push it on the torso, and write a Meshcat replay "
         "(replay.html, plays offline) and summary.json.",
     )
-    p.add_argument("--params", default="default", help="robot YAML path or shipped name")
+    p.add_argument(
+        "--model",
+        choices=["planar", "biped3d"],
+        default="planar",
+        help="planar: models/biped.urdf (sagittal plane); biped3d: models/biped3d.urdf "
+        "(floating base, 6-joint legs, whole-body QP driven by both planes' LIPPFM "
+        "controllers and the two-plane SwingFootAdjuster)",
+    )
+    p.add_argument(
+        "--params",
+        default=None,
+        help="robot YAML path or shipped name (default: 'default', or 'biped3d' with "
+        "--model biped3d)",
+    )
+    p.add_argument(
+        "--direction",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="push heading for --model biped3d [deg]: 0 forward, 90 left, 180 back, 270 right",
+    )
+    p.add_argument(
+        "--no-step",
+        action="store_true",
+        help="--model biped3d: ankle and hip only (no SwingFootAdjuster steps)",
+    )
     p.add_argument(
         "--push",
         default="650,0.1",
@@ -36,7 +61,9 @@ def register(sub) -> None:
         help="horizontal push on the torso [N],[s],[s]; default 650,0.1 (start 0.3 s)",
     )
     p.add_argument("--duration", type=float, default=2.5, help="simulated time [s]")
-    p.add_argument("--config", default=None, help="BipedConfig YAML (simulation settings)")
+    p.add_argument(
+        "--config", default=None, help="BipedConfig / Biped3dConfig YAML (simulation settings)"
+    )
     p.add_argument("--fps", type=float, default=30.0, help="replay frames per second")
     p.add_argument(
         "--step-decider",
@@ -52,6 +79,46 @@ def register(sub) -> None:
     p.add_argument("--out", default="out/animate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
+
+
+def _run_biped3d(args, push, duration: float, out) -> int:
+    from drake_lippfm.multibody.biped3d_config import load_biped3d_config, load_biped3d_params
+    from drake_lippfm.multibody.replay3d import record_biped3d_replay
+
+    direction = check_number("--direction", args.direction, -360.0, 360.0, "deg")
+    params = load_biped3d_params(args.params or "biped3d")
+    config = load_biped3d_config(args.config) if args.config else None
+    with staged_outputs(out) as stage:
+        replay = record_biped3d_replay(
+            params,
+            duration,
+            push=push,
+            direction=direction,
+            stepping=not args.no_step,
+            config=config,
+            out=stage.path("replay.html"),
+            fps=args.fps,
+        )
+        summary = {"model": "biped3d", **replay.result.summary()}
+        summary["push"] = {
+            "force": push.force,
+            "duration": push.duration,
+            "start": push.start,
+            "direction_deg": direction,
+        }
+        summary["replay"] = str(stage.final("replay.html"))
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        th = summary["max_abs_theta"]
+        print(
+            f"{params.name}: {summary['verdict']} after a {push.force:g} N x {push.duration:g} s "
+            f"push from {direction:g} deg, {summary['steps']} step(s); "
+            f"largest |theta_a| sagittal {th['sagittal']:.3f}, "
+            f"lateral {th['lateral']:.3f} rad; wrote {summary['replay']}"
+        )
+    return 0
 
 
 def run(args) -> int:
@@ -74,7 +141,9 @@ def run(args) -> int:
             f"{duration:g} s"
         )
     check_number("--fps", args.fps, 0.0, 240.0, "frames/s")
-    params = load_params(args.params)
+    if args.model == "biped3d":
+        return _run_biped3d(args, push, duration, out)
+    params = load_params(args.params or "default")
     config = load_biped_config(args.config) if args.config else None
     with staged_outputs(out) as stage:
         replay = record_replay(
