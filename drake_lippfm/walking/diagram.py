@@ -1,0 +1,191 @@
+"""The walking diagram: plants, LQR tracking the gait, DCM estimators, the footstep adjuster.
+
+:func:`MakeWalkingDiagram` composes, per plane (sagittal, and by default
+lateral), the :class:`~drake_lippfm.plant.LippfmPlant` with its support switch,
+an :class:`~drake_lippfm.control.BalanceController` tracking the
+:class:`~drake_lippfm.walking.gait_reference.GaitReference`, a
+:class:`~drake_lippfm.dcm.DcmEstimator` and a
+:class:`~drake_lippfm.verdict.FallDetector`, and one
+:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster` for
+both planes (a step is one foot landing at (x, y)).
+
+The DCM estimators use the rigid-hip omega and the momentum angle (the DCM of
+the capture bounds, ``omega_model="rigid"``, ``angle="momentum"``), the same
+omega as the gait's reference, so the reference's DCM is exactly what the
+estimator measures on a perfectly tracked gait.
+
+The stepping diagram's DCM-edge ankle rule is not used: while walking the DCM
+is ahead of the toe at the end of every step by design (it is the next
+foothold that catches it), so that rule would fire at every step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, VectorLogSink
+
+from drake_lippfm.control import AddBalanceController, BalanceController
+from drake_lippfm.dcm import DcmEstimator
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import RobotParams
+from drake_lippfm.plant import LippfmPlant
+from drake_lippfm.push import AddPushSource, Push
+from drake_lippfm.stepping import StanceFrameForce, lateral_params
+from drake_lippfm.verdict import FallDetector
+from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
+from drake_lippfm.walking.footsteps import FootstepPlan
+from drake_lippfm.walking.gait_reference import GaitReference
+
+__all__ = ["WalkingDiagram", "MakeWalkingDiagram"]
+
+
+@dataclass
+class WalkingDiagram:
+    """Named handles into a built walking diagram (dicts keyed by plane).
+
+    The diagram exports input ``external_force`` (world [Fx(, Fy)] [N]) unless
+    a push source drives it, and outputs ``state``, ``dcm``, ``dcm_reference``,
+    ``stance_position``, ``landing_position``, ``steps_taken``.
+    """
+
+    diagram: Diagram
+    planes: tuple[str, ...]
+    plan: FootstepPlan
+    plants: dict[str, LippfmPlant]
+    controllers: dict[str, BalanceController]
+    dcm_estimators: dict[str, DcmEstimator]
+    fall_detectors: dict[str, FallDetector]
+    reference: GaitReference
+    adjuster: WalkingFootstepAdjuster
+    loggers: dict[str, VectorLogSink]
+    plane_params: dict[str, RobotParams]
+
+
+def MakeWalkingDiagram(
+    params: RobotParams,
+    plan: FootstepPlan,
+    *,
+    planes=("sagittal", "lateral"),
+    push: Push | None = None,
+    push_direction=None,
+    timing=None,
+    design: str | None = None,
+    log_period: float = 0.01,
+) -> WalkingDiagram:
+    """Build the walking diagram of ``plan`` for ``params``.
+
+    Args:
+        plan: :func:`~drake_lippfm.walking.footsteps.plan_footsteps`.
+        planes: ``("sagittal",)`` or ``("sagittal", "lateral")``.
+        push: a world :class:`~drake_lippfm.push.Push`; ``push_direction`` a
+            horizontal vector [dx(, dy)] (default +x).
+        timing: None (the plan's step times) or a step-timing policy for the
+            adjuster (:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`).
+        design: LQR design (default from params).
+        log_period: logger period [s] (> 0).
+    """
+    planes = tuple(planes)
+    if planes not in (("sagittal",), ("sagittal", "lateral")):
+        raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+    if not (0.0 < log_period < math.inf):
+        raise ParameterError("log_period", log_period, "a finite value > 0 [s]")
+    k = len(planes)
+    period = params.stepping.update_period
+    b = DiagramBuilder()
+    plane_params = {p: params if p == "sagittal" else lateral_params(params) for p in planes}
+    ref = b.AddNamedSystem("gait_reference", GaitReference(params, plan, planes=planes))
+    adjuster = b.AddNamedSystem(
+        "walking_footstep_adjuster",
+        WalkingFootstepAdjuster(params, plan, planes=planes, timing=timing),
+    )
+    b.Connect(adjuster.GetOutputPort("step_clock"), ref.GetInputPort("step_clock"))
+    b.Connect(ref.GetOutputPort("dcm_reference"), adjuster.GetInputPort("dcm_reference"))
+    mux = {
+        name: b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
+        for name, size in (("state", 4), ("dcm", 2), ("com", 4), ("actuation", 2))
+    }
+    force_frame = b.AddNamedSystem("stance_frame_force", StanceFrameForce(k))
+    force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
+    b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
+    b.Connect(force_frame.GetOutputPort("stance_force"), force_demux.get_input_port())
+    plants, ctrls, ests, falls = {}, {}, {}, {}
+    for i, plane in enumerate(planes):
+        pp = plane_params[plane]
+        plant = b.AddNamedSystem(f"{plane}_plant", LippfmPlant(pp, touchdown_period=period))
+        ctrl = AddBalanceController(
+            b,
+            plant,
+            pp,
+            design=design,
+            desired_state=ref.GetOutputPort(f"{plane}_desired_state"),
+            feedforward_actuation=ref.GetOutputPort(f"{plane}_feedforward_actuation"),
+            prefix=f"{plane}_",
+        )
+        ctrl.set_name(f"{plane}_balance_controller")
+        est = b.AddNamedSystem(
+            f"{plane}_dcm_estimator",
+            DcmEstimator(pp, lever="com", omega_model="rigid", angle="momentum"),
+        )
+        b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
+        b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
+        fall = b.AddNamedSystem(f"{plane}_fall_detector", FallDetector(pp))
+        b.Connect(plant.GetOutputPort("state"), fall.GetInputPort("state"))
+        b.Connect(adjuster.GetOutputPort(f"{plane}_touchdown"), plant.GetInputPort("touchdown"))
+        b.Connect(force_demux.get_output_port(i), plant.GetInputPort("external_force"))
+        for name, port in (
+            ("state", plant.GetOutputPort("state")),
+            ("dcm", est.GetOutputPort("dcm")),
+            ("com", plant.GetOutputPort("com")),
+            ("actuation", ctrl.GetOutputPort("actuation")),
+        ):
+            b.Connect(port, mux[name].get_input_port(i))
+        plants[plane], ctrls[plane], ests[plane], falls[plane] = plant, ctrl, est, fall
+    b.Connect(mux["dcm"].get_output_port(), adjuster.GetInputPort("dcm"))
+    b.Connect(mux["com"].get_output_port(), adjuster.GetInputPort("com"))
+    if push is not None:
+        direction = np.zeros(k)
+        if push_direction is None:
+            direction[0] = 1.0
+        else:
+            d = np.asarray(push_direction, dtype=float).ravel()
+            if d.shape != (k,) or not np.all(np.isfinite(d)):
+                raise ParameterError("push_direction", push_direction, f"{k} finite values")
+            direction[:] = d
+        AddPushSource(b, push, force_frame.GetInputPort("world_force"), direction=direction)
+    else:
+        b.ExportInput(force_frame.GetInputPort("world_force"), "external_force")
+    outputs = {
+        "state": mux["state"].get_output_port(),
+        "dcm": mux["dcm"].get_output_port(),
+        "com": mux["com"].get_output_port(),
+        "actuation": mux["actuation"].get_output_port(),
+        "dcm_reference": ref.GetOutputPort("dcm_reference"),
+        "stance_position": adjuster.GetOutputPort("stance_position"),
+        "stance_sign": adjuster.GetOutputPort("stance_sign"),
+        "landing_position": adjuster.GetOutputPort("landing_position"),
+        "steps_taken": adjuster.GetOutputPort("steps_taken"),
+        "stance_force": force_frame.GetOutputPort("stance_force"),
+    }
+    loggers = {}
+    for name, port in outputs.items():
+        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
+        b.Connect(port, sink.get_input_port())
+        loggers[name] = sink
+        if name in (
+            "state",
+            "dcm",
+            "dcm_reference",
+            "stance_position",
+            "landing_position",
+            "steps_taken",
+        ):
+            b.ExportOutput(port, name)
+    diagram = b.Build()
+    diagram.set_name("walking_diagram")
+    return WalkingDiagram(
+        diagram, planes, plan, plants, ctrls, ests, falls, ref, adjuster, loggers, plane_params
+    )

@@ -1,0 +1,198 @@
+"""The walking footstep adjuster as a Drake system."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import RobotParams
+from drake_lippfm.walking.footsteps import FootstepPlan
+from drake_lippfm.walking.step_law import (
+    ADJUST_TOLERANCE,
+    WalkingAdjusterState,
+    walking_offsets,
+    walking_touchdown,
+)
+
+__all__ = ["WalkingFootstepAdjuster"]
+
+
+class WalkingFootstepAdjuster(LeafSystem):
+    """Steps on the plan's schedule and lands each foot where the paper's DCM PD
+    says (:func:`~drake_lippfm.walking.step_law.walking_offsets`).
+
+    .. pydrake_system::
+
+        name: WalkingFootstepAdjuster
+        input_ports:
+        - dcm
+        - dcm_reference (optional)
+        - com
+        output_ports:
+        - sagittal_touchdown
+        - lateral_touchdown (two planes)
+        - landing_position
+        - stance_position
+        - stance_sign
+        - step_clock
+        - steps_taken
+
+    Inputs stack the planes: ``dcm`` and ``dcm_reference`` [zeta, zeta_dot]
+    per plane [m, m/s] about the stance ankle (``dcm_reference`` zero when
+    unconnected), ``com`` the plants' ``com`` per plane.
+
+    Every ``stepping.update_period`` (the plants' touchdown period) a periodic
+    unrestricted update: at the scheduled touchdown of step i+1 (phase start +
+    the plan's duration, or the time ``timing`` chose) the stance ankle moves by
+    sign · offset, the lateral frame flips, the phase advances. Outputs:
+    ``<plane>_touchdown`` [switch, landing_offset, mirror] for each
+    :class:`~drake_lippfm.plant.LippfmPlant`'s ``touchdown``;
+    ``landing_position`` (k) where the swing foot would land now, in the world
+    [m]; ``stance_position`` (k) [m]; ``stance_sign`` (k); ``step_clock``
+    [phase, phase start [s]] for the :class:`~drake_lippfm.walking.gait_reference.GaitReference`;
+    ``steps_taken`` [touchdowns, time of the last [s], adjusted steps].
+
+    Args:
+        timing: None (the plan's step times) or a step-timing policy with
+            ``decide(adjuster, context, state) -> (touchdown_time, offsets)``
+            called every tick of a swing (the adaptive timing QP).
+    """
+
+    def __init__(
+        self,
+        params: RobotParams,
+        plan: FootstepPlan,
+        *,
+        planes=("sagittal", "lateral"),
+        timing=None,
+    ):
+        LeafSystem.__init__(self)
+        planes = tuple(planes)
+        if planes not in (("sagittal",), ("sagittal", "lateral")):
+            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        params.validate()
+        self._params = params
+        self._plan = plan
+        self._planes = planes
+        self._timing = timing
+        k = self._k = len(planes)
+        self._stepping = params.stepping
+        self._reach = params.com_height * math.sin(params.fall_angle)
+        self._mirror = np.array([p == "lateral" for p in planes])
+        first = plan.durations[0] if plan.num_steps > 0 else math.inf
+        s0 = WalkingAdjusterState(
+            0.0,
+            0.0,
+            float(first),
+            0.0,
+            math.nan,
+            np.array([plan.plane_footholds(p)[0] for p in planes]),
+            np.array([plan.plane_signs(p)[0] for p in planes]),
+        )
+        self._index = self.DeclareDiscreteState(BasicVector(s0.to_vector()))
+        self._dcm = self.DeclareVectorInputPort("dcm", 2 * k)
+        self._dcm_ref = self.DeclareVectorInputPort("dcm_reference", 2 * k)
+        self._com = self.DeclareVectorInputPort("com", 4 * k)
+        state_only = {self.discrete_state_ticket(self._index)}
+        for i, plane in enumerate(planes):
+            self.DeclareVectorOutputPort(
+                f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
+            )
+        self.DeclareVectorOutputPort("landing_position", k, self._calc_landing)
+        for name, size, calc in (
+            ("stance_position", k, lambda s: s.stance),
+            ("stance_sign", k, lambda s: s.sign),
+            ("step_clock", 2, lambda s: [s.phase, s.phase_start]),
+            ("steps_taken", 3, lambda s: [s.phase, s.last_touchdown, s.adjusted]),
+        ):
+            self.DeclareVectorOutputPort(
+                name,
+                size,
+                lambda c, o, f=calc: o.SetFromVector(np.asarray(f(self.get_state(c)), float)),
+                prerequisites_of_calc=state_only,
+            )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._stepping.update_period, 0.0, self._update)
+
+    # ----- accessors -----
+    @property
+    def plan(self) -> FootstepPlan:
+        return self._plan
+
+    @property
+    def planes(self) -> tuple[str, ...]:
+        return self._planes
+
+    @property
+    def reach(self) -> float:
+        """Leg reach around the COM, L·sin(fall_angle) [m]."""
+        return self._reach
+
+    def get_state(self, context) -> WalkingAdjusterState:
+        return WalkingAdjusterState.from_vector(
+            context.get_discrete_state(self._index).CopyToVector(), self._k
+        )
+
+    def nominal(self, phase: int) -> np.ndarray:
+        """Planned landing of step phase+1 from the stance ankle, per plane [m]."""
+        if phase >= self._plan.num_steps:
+            return np.zeros(self._k)
+        return self._plan.nominal_offsets(phase, self._planes)
+
+    def inputs(self, context):
+        """(dcm, dcm_reference, com) at ``context``."""
+        ref = (
+            self._dcm_ref.Eval(context)
+            if self._dcm_ref.HasValue(context)
+            else np.zeros(2 * self._k)
+        )
+        return self._dcm.Eval(context), ref, self._com.Eval(context)
+
+    def pd_offsets(self, context, state=None) -> np.ndarray:
+        """The PD law's landing offsets now (plant frames) [m]."""
+        s = self.get_state(context) if state is None else state
+        dcm, ref, com = self.inputs(context)
+        return walking_offsets(
+            self._stepping, self._planes, self.nominal(int(s.phase)), dcm, ref, com, self._reach
+        )
+
+    def _decide(self, context, s):
+        """(touchdown_time, offsets) for the current tick."""
+        if self._timing is None or s.phase >= self._plan.num_steps:
+            return s.touchdown_time, self.pd_offsets(context, s)
+        return self._timing.decide(self, context, s)
+
+    # ----- events and outputs -----
+    def _update(self, context, state):
+        s = self.get_state(context)
+        t = context.get_time()
+        td, offsets = self._decide(context, s)
+        s.touchdown_time = float(td)
+        if walking_touchdown(s, t, self._plan.num_steps):
+            i = int(s.phase)
+            if np.any(np.abs(offsets - self.nominal(i)) > ADJUST_TOLERANCE):
+                s.adjusted += 1
+            s.stance = s.stance + s.sign * offsets
+            s.sign = np.where(self._mirror, -s.sign, s.sign)
+            s.phase = i + 1
+            s.phase_start = t
+            s.last_touchdown = t
+            nxt = i + 1
+            s.touchdown_time = (
+                t + float(self._plan.durations[nxt]) if nxt < self._plan.num_steps else math.inf
+            )
+        state.get_mutable_discrete_state(self._index).SetFromVector(s.to_vector())
+
+    def _calc_touchdown(self, context, output, i):
+        s = self.get_state(context)
+        td, offsets = self._decide(context, s)
+        s.touchdown_time = td
+        now = walking_touchdown(s, context.get_time(), self._plan.num_steps)
+        output.SetFromVector([1.0 if now else 0.0, offsets[i] if now else 0.0, self._mirror[i]])
+
+    def _calc_landing(self, context, output):
+        s = self.get_state(context)
+        _, offsets = self._decide(context, s)
+        output.SetFromVector(s.stance + s.sign * offsets)

@@ -1,0 +1,118 @@
+"""The walking gait reference as a Drake system."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_lippfm import dynamics
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import RobotParams
+from drake_lippfm.walking.footsteps import FootstepPlan
+from drake_lippfm.walking.lippfm_reference import lippfm_reference
+
+__all__ = ["GaitReference"]
+
+
+class GaitReference(LeafSystem):
+    """The DCM walking reference of a :class:`~drake_lippfm.walking.footsteps.FootstepPlan`,
+    about the current stance ankle in each plane's plant frame.
+
+    .. pydrake_system::
+
+        name: GaitReference
+        input_ports:
+        - step_clock (optional)
+        output_ports:
+        - sagittal_desired_state
+        - sagittal_feedforward_actuation
+        - lateral_desired_state (two planes)
+        - lateral_feedforward_actuation (two planes)
+        - dcm_reference
+
+    ``step_clock`` = [phase index i, phase start time t_i] from the footstep
+    adjuster (so the reference switches stance exactly when the plants do, and
+    follows the adjuster's touchdown times); unconnected, the plan's own
+    schedule is used. At time t the reference is that of the plan's phase i,
+    t - t_i into it (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`),
+    about the *actual* stance ankle: the plan ahead is re-anchored on where the
+    foot landed.
+
+    Outputs per plane: ``<plane>_desired_state`` [theta_a, 0, theta_a_dot, 0]
+    [rad, rad/s] and ``<plane>_feedforward_actuation`` [tau_a, tau_w] [N·m]
+    (:func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference`) for a
+    :class:`~drake_lippfm.control.BalanceController`; ``dcm_reference``
+    [xi, xi_dot] per plane [m, m/s], stacked, for the footstep adjuster.
+    The robot's constants (for the inverse dynamics) are a numeric parameter.
+    """
+
+    def __init__(self, params: RobotParams, plan: FootstepPlan, *, planes=("sagittal", "lateral")):
+        LeafSystem.__init__(self)
+        planes = tuple(planes)
+        if planes not in (("sagittal",), ("sagittal", "lateral")):
+            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        params.validate()
+        self._plan = plan
+        self._planes = planes
+        self._c_index = self.DeclareNumericParameter(
+            BasicVector(dynamics.constants_from_params(params).to_vector())
+        )
+        self._clock = self.DeclareVectorInputPort("step_clock", 2)
+        for plane in planes:
+            self.DeclareVectorOutputPort(
+                f"{plane}_desired_state",
+                4,
+                lambda ctx, out, p=plane: out.SetFromVector(self._lippfm(ctx, p)[0]),
+                prerequisites_of_calc=self._deps(),
+            )
+            self.DeclareVectorOutputPort(
+                f"{plane}_feedforward_actuation",
+                2,
+                lambda ctx, out, p=plane: out.SetFromVector(self._lippfm(ctx, p)[1]),
+                prerequisites_of_calc=self._deps(),
+            )
+        self.DeclareVectorOutputPort(
+            "dcm_reference", 2 * len(planes), self._calc_dcm, prerequisites_of_calc=self._deps()
+        )
+
+    def _deps(self):
+        return {self.time_ticket(), self._clock.ticket(), self.all_parameters_ticket()}
+
+    @property
+    def plan(self) -> FootstepPlan:
+        return self._plan
+
+    @property
+    def planes(self) -> tuple[str, ...]:
+        return self._planes
+
+    def phase(self, context) -> tuple[int, float]:
+        """(phase index, time into it [s]) at ``context``."""
+        t = context.get_time()
+        if self._clock.HasValue(context):
+            i, t0 = self._clock.Eval(context)
+            i = int(round(i))
+        else:
+            i = int(self._plan.dcm_plans["sagittal"].phase_at(t))
+            t0 = self._plan.start_times[i]
+        return i, t - t0
+
+    def plane_reference(self, context, plane: str):
+        """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``."""
+        i, s = self.phase(context)
+        return self._plan.dcm_plans[plane].evaluate(i, s)
+
+    def _lippfm(self, context, plane):
+        ref = self.plane_reference(context, plane)
+        c = dynamics.LippfmConstants.from_vector(
+            context.get_numeric_parameter(self._c_index).CopyToVector()
+        )
+        x, u = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot)
+        return x.ravel(), u.ravel()
+
+    def _calc_dcm(self, context, output):
+        out = []
+        for plane in self._planes:
+            ref = self.plane_reference(context, plane)
+            out += [float(ref.xi), float(ref.xi_dot)]
+        output.SetFromVector(np.array(out))

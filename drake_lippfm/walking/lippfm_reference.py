@@ -1,0 +1,40 @@
+r"""A COM reference turned into the LIPPFM's desired state and feed-forward (pure numpy).
+
+The plant's COM is x = L sin(theta_a) (L = mu/(m + M), :func:`~drake_lippfm.dynamics.com_state`),
+so a COM reference (x, x', x'') about the stance ankle gives, with the hip held
+at its centre (theta_w = theta_w' = 0),
+
+.. math::  \theta_a = \arcsin(x/L),\quad
+           \dot\theta_a = \frac{\dot x}{L\cos\theta_a},\quad
+           \ddot\theta_a = \frac{\ddot x/L + \sin\theta_a\,\dot\theta_a^2}{\cos\theta_a},
+
+(differentiate x = L sin theta_a twice), and the feed-forward torques are the
+inverse dynamics of the nonlinear Eq. 1 for theta_a'' and theta_w'' = 0
+(:func:`~drake_lippfm.dynamics.inverse_dynamics`). A perfect plant driven by
+them follows the reference exactly, and its DCM x + x'/omega is the
+reference's. For the LIPM reference (x'' = omega_a² (x - p)) the ankle torque
+is -Fz·p up to the terms of third order in theta_a that the nonlinear pendulum adds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_lippfm import dynamics
+from drake_lippfm.dynamics import LippfmConstants
+
+__all__ = ["lippfm_reference"]
+
+
+def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot):
+    """(desired_state (4, ...), feedforward_actuation (2, ...)) for the COM
+    reference x, x_dot, x_ddot [m, m/s, m/s²] about the stance ankle."""
+    lever = c.com_height
+    ratio = np.clip(np.asarray(x, dtype=float) / lever, -1.0, 1.0)
+    th = np.arcsin(ratio)
+    co = np.maximum(np.cos(th), 1e-9)
+    thd = np.asarray(x_dot, dtype=float) / (lever * co)
+    thdd = (np.asarray(x_ddot, dtype=float) / lever + ratio * thd**2) / co
+    tau_a, tau_w = dynamics.inverse_dynamics(c, th, thdd, 0.0)
+    zero = np.zeros_like(th)
+    return np.array([th, zero, thd, zero]), np.array([tau_a, tau_w])

@@ -1,0 +1,182 @@
+"""Walking command: speed, step time, step width and number of steps (YAML group ``walking:``).
+
+A walking file holds one group::
+
+    walking:
+      speed_forward: 0.5    # [m/s]
+      speed_sideways: 0.0   # [m/s], +y to the robot's left
+      step_time: 0.5        # single-support duration of one step [s]
+      step_width: 0.25      # lateral distance between the feet [m]
+      steps: 20             # touchdowns, the last one bringing the feet together
+
+Every field may be left out; a missing (NaN) field takes a default derived
+from the robot (:meth:`WalkingParams.resolved`):
+
+* ``step_time`` = max(stepping.swing_time, 1.5/omega_a), omega_a =
+  sqrt(mu g/(gamma + Iw)) the rigid-hip LIPM frequency: the DCM grows by
+  e^1.5 ≈ 4.5 during a step, about human cadence for this leg length
+  (0.49 s for the default robot);
+* ``step_width`` = the middle of the lateral reach [min_step_width,
+  max_step_width] of ``stepping`` (0.25 m for the default robot), so the
+  adjuster has equal room inwards and outwards;
+* ``speed_forward`` = half the reachable step length per step,
+  max_step_length / (2 step_time), leaving the other half for adjustment.
+
+The walking step times are rounded to a whole number of
+``stepping.update_period`` ticks (the plants switch support on those ticks).
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads the
+field types at run time.)
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+
+from drake_lippfm import dynamics
+from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.params import RobotParams, check_field
+
+__all__ = ["WalkingParams", "load_walking_params", "walking_omega"]
+
+_NAN = math.nan
+
+
+def walking_omega(params: RobotParams) -> float:
+    """omega_a = sqrt(mu g/(gamma + Iw)) [rad/s], the omega of the walking DCM.
+
+    It is the LIPPFM's unstable eigenvalue with the hip held rigid: the gait
+    keeps the hip at its centre (theta_w = 0), where the pendulum and flywheel
+    turn as one body of inertia gamma + Iw about the ankle, so the linearised
+    COM obeys x'' = omega_a² (x - p) exactly. It is the omega of the capture
+    bounds and of the stepping diagram's DCM estimator (``omega_model="rigid"``).
+    """
+    c = dynamics.constants_from_params(params)
+    return float(dynamics.natural_frequency(c, c.com_height, model="rigid"))
+
+
+@dataclass
+class WalkingParams:
+    """A walking command (SI units); NaN fields take robot-derived defaults.
+
+    Attributes:
+        speed_forward: mean forward speed [m/s] (negative walks backward).
+        speed_sideways: mean sideways speed [m/s], +y to the left.
+        step_time: duration of one step's single support [s].
+        step_width: lateral distance between the feet [m].
+        steps: number of touchdowns (>= 2); the first starts from standing,
+            the last brings the feet side by side.
+        start_cop_fraction: the first step starts from rest by moving the
+            centre of pressure towards the heel (outer edge); it may use at
+            most this fraction of that edge's distance, and the first step is
+            made longer if needed (:func:`~drake_lippfm.walking.footsteps.plan_footsteps`).
+        final_hold: time the plan lasts after the last touchdown [s] (NaN:
+            4/omega_a, the COM then within 2 % of its rest).
+    """
+
+    speed_forward: float = _NAN
+    speed_sideways: float = 0.0
+    step_time: float = _NAN
+    step_width: float = _NAN
+    steps: int = 10
+    start_cop_fraction: float = 0.5
+    final_hold: float = _NAN
+
+    def resolved(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
+        """A validated copy with every NaN field replaced by its robot default."""
+        st = params.stepping
+        omega = walking_omega(params)
+        out = dataclasses.replace(self)
+        if math.isnan(out.step_time):
+            out.step_time = max(st.swing_time, 1.5 / omega)
+        if math.isnan(out.step_width):
+            out.step_width = 0.5 * (st.min_step_width + st.max_step_width)
+        if math.isnan(out.speed_forward):
+            out.speed_forward = st.max_step_length / (2.0 * out.step_time)
+        if math.isnan(out.final_hold):
+            out.final_hold = 4.0 / omega
+        return out.validate(params, source)
+
+    def validate(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
+        """Raise :class:`ParameterError` for the first invalid field; return self.
+
+        The ranges come from ``params.stepping``: one step's forward length
+        |speed_forward|·step_time <= max_step_length, and both lateral step
+        offsets step_width ± speed_sideways·step_time within [min_step_width,
+        max_step_width] (the swing foot never crosses the stance leg).
+        """
+        st = params.stepping
+
+        def check(name, value, ok, allowed):
+            check_field(f"walking.{name}", value, ok, allowed, source)
+
+        check(
+            "step_time",
+            self.step_time,
+            lambda v: st.swing_time <= v <= 5.0,
+            f"stepping.swing_time = {st.swing_time} <= value <= 5 [s]",
+        )
+        check(
+            "step_width",
+            self.step_width,
+            lambda v: st.min_step_width <= v <= st.max_step_width,
+            f"stepping.min_step_width = {st.min_step_width} <= value <= "
+            f"stepping.max_step_width = {st.max_step_width} [m]",
+        )
+        vmax = st.max_step_length / self.step_time
+        check(
+            "speed_forward",
+            self.speed_forward,
+            lambda v: abs(v) <= vmax,
+            f"|value| <= stepping.max_step_length / step_time = {vmax:.4g} [m/s]",
+        )
+        side = min(self.step_width - st.min_step_width, st.max_step_width - self.step_width)
+        vy = side / self.step_time
+        check(
+            "speed_sideways",
+            self.speed_sideways,
+            lambda v: abs(v) <= vy,
+            f"|value| <= {vy:.4g} [m/s] (step_width ± speed·step_time within "
+            f"[{st.min_step_width}, {st.max_step_width}] m)",
+        )
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 2:
+            raise ParameterError("walking.steps", self.steps, "an integer >= 2", source)
+        check(
+            "start_cop_fraction",
+            self.start_cop_fraction,
+            lambda v: 0.0 < v <= 1.0,
+            "0 < value <= 1",
+        )
+        if not math.isnan(self.final_hold):
+            check("final_hold", self.final_hold, lambda v: 0.0 <= v <= 60.0, "0 <= value <= 60 [s]")
+        return self
+
+    @property
+    def step_length(self) -> float:
+        """Forward distance per step, speed_forward·step_time [m]."""
+        return self.speed_forward * self.step_time
+
+
+def load_walking_params(path: str | Path, params: RobotParams, **overrides) -> WalkingParams:
+    """Read the ``walking:`` group of a YAML file (Drake's ``yaml_load_typed``,
+    unknown keys rejected), apply ``overrides`` (fields that are not None) and
+    resolve the robot defaults.
+
+    Raises:
+        ModelFileError: missing file, no ``walking:`` group, unknown keys.
+        ParameterError: a field outside its range.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelFileError(path, "no such file")
+    try:
+        walking = yaml_load_typed(schema=WalkingParams, filename=str(path), child_name="walking")
+    except RuntimeError as e:
+        raise ModelFileError(path, str(e)) from e
+    except (ValueError, TypeError) as e:
+        raise ModelFileError(path, f"bad value: {e}") from e
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(walking, **changes).resolved(params, source=str(path))
