@@ -1,0 +1,113 @@
+"""``drake-lippfm walk``: walk a footstep plan (optionally pushed), figures and a JSON summary."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from drake_lippfm.commands._parsing import parse_floats
+
+__all__ = ["register", "run"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "walk",
+        help="walk with the DCM gait, LQR tracking and the PD footstep adjuster",
+        description="Plan footsteps for a walking command, track the closed-form DCM "
+        "reference with the LQR (both planes), adjust every landing with the paper's DCM "
+        "PD, optionally push the robot mid-swing, and simulate with Drake's Simulator. "
+        "Writes a top-view figure, time series with limits and summary.json.",
+    )
+    p.add_argument("--params", default="default", help="robot YAML path or shipped name")
+    p.add_argument(
+        "--walking", default=None, metavar="FILE", help="YAML file with a 'walking:' group"
+    )
+    p.add_argument("--speed", type=float, default=None, help="forward speed [m/s]")
+    p.add_argument("--sideways", type=float, default=None, help="sideways speed [m/s], +left")
+    p.add_argument("--steps", type=int, default=None, help="number of steps (>= 2)")
+    p.add_argument("--step-time", type=float, default=None, help="step duration [s]")
+    p.add_argument("--step-width", type=float, default=None, help="step width [m]")
+    p.add_argument(
+        "--push",
+        default=None,
+        metavar="F,T,PHASE,ANGLE_DEG",
+        help="push of F [N] for T [s] starting at PHASE (0..1) of the single support of "
+        "the middle step, towards ANGLE_DEG (0 forward, 90 left)",
+    )
+    p.add_argument("--push-step", type=int, default=None, help="step index of the push")
+    p.add_argument(
+        "--timing",
+        choices=["fixed", "adaptive"],
+        default="fixed",
+        help="fixed: the plan's step times; adaptive: the step timing and location QP",
+    )
+    p.add_argument(
+        "--planes",
+        choices=["both", "sagittal"],
+        default="both",
+        help="simulate both planes (default) or the sagittal plane only",
+    )
+    p.add_argument("--out", default="out/walk", help="output folder")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import dataclasses
+
+    from drake_lippfm.params import load_params
+    from drake_lippfm.walking.footsteps import plan_footsteps
+    from drake_lippfm.walking.params import WalkingParams, load_walking_params
+    from drake_lippfm.walking.plotting import plot_walking_time_series, plot_walking_top_view
+    from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
+
+    params = load_params(args.params)
+    overrides = {
+        "speed_forward": args.speed,
+        "speed_sideways": args.sideways,
+        "steps": args.steps,
+        "step_time": args.step_time,
+        "step_width": args.step_width,
+    }
+    if args.walking is not None:
+        walking = load_walking_params(args.walking, params, **overrides)
+    else:
+        changes = {k: v for k, v in overrides.items() if v is not None}
+        walking = dataclasses.replace(WalkingParams(), **changes).resolved(params)
+    push = None
+    if args.push:
+        f, t, phase, angle = parse_floats(args.push, "--push", (4,), "F,T,PHASE,ANGLE_DEG")
+        push = WalkingPush(f, t, phase, angle, step=args.push_step)
+    planes = ("sagittal", "lateral") if args.planes == "both" else ("sagittal",)
+    plan = plan_footsteps(params, walking)
+    timing = None
+    if args.timing == "adaptive":
+        from drake_lippfm.walking.timing import StepTimingAdaptation
+
+        timing = StepTimingAdaptation(params, plan, planes=planes)
+    result = simulate_walking(params, plan, push=push, planes=planes, timing=timing)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    top, series = out / "walk_top_view.png", out / "walk_time_series.png"
+    plot_walking_top_view(result, top)
+    plot_walking_time_series(result, params, series)
+    summary = result.summary()
+    summary["timing"] = args.timing
+    if timing is not None:
+        summary["timing_solve_time_median_ms"] = 1e3 * timing.median_solve_time()
+    if push is not None:
+        summary["push"]["delta_v"] = push.delta_v(params)
+        summary["push"]["percent_body_weight"] = 100.0 * push.force / params.vertical_force
+    summary["figures"] = [str(top), str(series)]
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{params.name}: {summary['verdict']}, {summary['steps']}/{summary['planned_steps']} "
+            f"steps ({summary['adjusted_steps']} adjusted), {summary['distance']:.3f} m at "
+            f"{summary['mean_speed']:.3f} m/s, DCM tracking RMS "
+            f"{1e3 * summary['dcm_tracking_rms']:.2f} mm; wrote {top}, {series}"
+        )
+    return 0
