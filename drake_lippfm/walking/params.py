@@ -31,7 +31,7 @@ field types at run time.)
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
@@ -40,7 +40,7 @@ from drake_lippfm import dynamics
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.params import RobotParams, check_field
 
-__all__ = ["WalkingParams", "load_walking_params", "walking_omega"]
+__all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
 
 _NAN = math.nan
 
@@ -56,6 +56,26 @@ def walking_omega(params: RobotParams) -> float:
     """
     c = dynamics.constants_from_params(params)
     return float(dynamics.natural_frequency(c, c.com_height, model="rigid"))
+
+
+@dataclass
+class StepTimingParams:
+    """Settings of the step timing and location QP (``--timing adaptive``,
+    :mod:`drake_lippfm.walking.timing_qp`).
+
+    Attributes:
+        min_step_time: shortest step [s] (NaN: ``stepping.swing_time``).
+        max_step_time: longest step [s] (NaN: twice ``step_time``).
+        weight_step: alpha_u on the footstep's distance from the plan [1/m²].
+        weight_time: alpha_tau on (tau - tau_nom)², tau = e^{omega T} [1].
+        weight_offset: alpha_b on the DCM offset's distance from the plan [1/m²].
+    """
+
+    min_step_time: float = _NAN
+    max_step_time: float = _NAN
+    weight_step: float = 1.0
+    weight_time: float = 0.1
+    weight_offset: float = 10.0
 
 
 @dataclass
@@ -75,6 +95,7 @@ class WalkingParams:
             made longer if needed (:func:`~drake_lippfm.walking.footsteps.plan_footsteps`).
         final_hold: time the plan lasts after the last touchdown [s] (NaN:
             4/omega_a, the COM then within 2 % of its rest).
+        timing: the step timing QP's settings.
     """
 
     speed_forward: float = _NAN
@@ -84,12 +105,13 @@ class WalkingParams:
     steps: int = 10
     start_cop_fraction: float = 0.5
     final_hold: float = _NAN
+    timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def resolved(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
         """A validated copy with every NaN field replaced by its robot default."""
         st = params.stepping
         omega = walking_omega(params)
-        out = dataclasses.replace(self)
+        out = dataclasses.replace(self, timing=dataclasses.replace(self.timing))
         if math.isnan(out.step_time):
             out.step_time = max(st.swing_time, 1.5 / omega)
         if math.isnan(out.step_width):
@@ -98,6 +120,10 @@ class WalkingParams:
             out.speed_forward = st.max_step_length / (2.0 * out.step_time)
         if math.isnan(out.final_hold):
             out.final_hold = 4.0 / omega
+        if math.isnan(out.timing.min_step_time):
+            out.timing.min_step_time = st.swing_time
+        if math.isnan(out.timing.max_step_time):
+            out.timing.max_step_time = 2.0 * out.step_time
         return out.validate(params, source)
 
     def validate(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
@@ -152,6 +178,24 @@ class WalkingParams:
         )
         if not math.isnan(self.final_hold):
             check("final_hold", self.final_hold, lambda v: 0.0 <= v <= 60.0, "0 <= value <= 60 [s]")
+        tm = self.timing
+        if not math.isnan(tm.min_step_time):
+            check(
+                "timing.min_step_time",
+                tm.min_step_time,
+                lambda v: st.update_period <= v <= self.step_time,
+                f"stepping.update_period = {st.update_period} <= value <= step_time = "
+                f"{self.step_time:.4g} [s]",
+            )
+        if not math.isnan(tm.max_step_time):
+            check(
+                "timing.max_step_time",
+                tm.max_step_time,
+                lambda v: self.step_time <= v <= 5.0,
+                f"step_time = {self.step_time:.4g} <= value <= 5 [s]",
+            )
+        for name in ("weight_step", "weight_time", "weight_offset"):
+            check(f"timing.{name}", getattr(tm, name), lambda v: 0.0 < v < math.inf, "a value > 0")
         return self
 
     @property
