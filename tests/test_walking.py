@@ -9,8 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from drake_lippfm import ModelFileError, ParameterError, dynamics
-from drake_lippfm.dcm import dcm_position
+from drake_lippfm import ModelFileError, ParameterError
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dcm import dcm_position
 from drake_lippfm.walking.dcm_plan import dcm_backward_recursion
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference

@@ -56,10 +56,10 @@ def register(sub) -> None:
 def run(args) -> int:
     import dataclasses
 
-    from drake_lippfm.params import load_params
+    from drake_lippfm.model.params import load_params
+    from drake_lippfm.plotting.walking import plot_walking_time_series, plot_walking_top_view
     from drake_lippfm.walking.footsteps import plan_footsteps
     from drake_lippfm.walking.params import WalkingParams, load_walking_params
-    from drake_lippfm.walking.plotting import plot_walking_time_series, plot_walking_top_view
     from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 
     params = load_params(args.params)

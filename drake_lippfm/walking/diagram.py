@@ -1,11 +1,11 @@
 """The walking diagram: plants, LQR tracking the gait, DCM estimators, the footstep adjuster.
 
 :func:`MakeWalkingDiagram` composes, per plane (sagittal, and by default
-lateral), the :class:`~drake_lippfm.plant.LippfmPlant` with its support switch,
-an :class:`~drake_lippfm.control.BalanceController` tracking the
+lateral), the :class:`~drake_lippfm.systems.plant.LippfmPlant` with its support switch,
+an :class:`~drake_lippfm.systems.controller.BalanceController` tracking the
 :class:`~drake_lippfm.walking.gait_reference.GaitReference`, a
-:class:`~drake_lippfm.dcm.DcmEstimator` and a
-:class:`~drake_lippfm.verdict.FallDetector`, and one
+:class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` and a
+:class:`~drake_lippfm.systems.fall_detector.FallDetector`, and one
 :class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster` for
 both planes (a step is one foot landing at (x, y)).
 
@@ -28,14 +28,15 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, VectorLogSink
 
-from drake_lippfm.control import AddBalanceController, BalanceController
-from drake_lippfm.dcm import DcmEstimator
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
-from drake_lippfm.plant import LippfmPlant
-from drake_lippfm.push import AddPushSource, Push
-from drake_lippfm.stepping import StanceFrameForce, lateral_params
-from drake_lippfm.verdict import FallDetector
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_law import lateral_params
+from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.plant import LippfmPlant
+from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.gait_reference import GaitReference
@@ -81,7 +82,7 @@ def MakeWalkingDiagram(
     Args:
         plan: :func:`~drake_lippfm.walking.footsteps.plan_footsteps`.
         planes: ``("sagittal",)`` or ``("sagittal", "lateral")``.
-        push: a world :class:`~drake_lippfm.push.Push`; ``push_direction`` a
+        push: a world :class:`~drake_lippfm.systems.push.Push`; ``push_direction`` a
             horizontal vector [dx(, dy)] (default +x).
         timing: None (the plan's step times) or a step-timing policy for the
             adjuster (:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`).

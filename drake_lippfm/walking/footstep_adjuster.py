@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.step_law import (
     ADJUST_TOLERANCE,
@@ -49,7 +49,7 @@ class WalkingFootstepAdjuster(LeafSystem):
     the plan's duration, or the time ``timing`` chose) the stance ankle moves by
     sign · offset, the lateral frame flips, the phase advances. Outputs:
     ``<plane>_touchdown`` [switch, landing_offset, mirror] for each
-    :class:`~drake_lippfm.plant.LippfmPlant`'s ``touchdown``;
+    :class:`~drake_lippfm.systems.plant.LippfmPlant`'s ``touchdown``;
     ``landing_position`` (k) where the swing foot would land now, in the world
     [m]; ``stance_position`` (k) [m]; ``stance_sign`` (k); ``step_clock``
     [phase, phase start [s]] for the :class:`~drake_lippfm.walking.gait_reference.GaitReference`;

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.params import RobotParams
-from drake_lippfm.stepping import STEPPING_PLANES
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_law import STEPPING_PLANES
 from drake_lippfm.walking.dcm_plan import DcmPlan
 from drake_lippfm.walking.params import WalkingParams, walking_omega
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm import dynamics
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import lippfm_reference
 
@@ -41,7 +41,7 @@ class GaitReference(LeafSystem):
     Outputs per plane: ``<plane>_desired_state`` [theta_a, 0, theta_a_dot, 0]
     [rad, rad/s] and ``<plane>_feedforward_actuation`` [tau_a, tau_w] [N·m]
     (:func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference`) for a
-    :class:`~drake_lippfm.control.BalanceController`; ``dcm_reference``
+    :class:`~drake_lippfm.systems.controller.BalanceController`; ``dcm_reference``
     [xi, xi_dot] per plane [m, m/s], stacked, for the footstep adjuster.
     The robot's constants (for the inverse dynamics) are a numeric parameter.
     """

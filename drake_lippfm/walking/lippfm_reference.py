@@ -1,6 +1,7 @@
 r"""A COM reference turned into the LIPPFM's desired state and feed-forward (pure numpy).
 
-The plant's COM is x = L sin(theta_a) (L = mu/(m + M), :func:`~drake_lippfm.dynamics.com_state`),
+The plant's COM is x = L sin(theta_a) (L = mu/(m + M),
+:func:`~drake_lippfm.model.dynamics.com_state`),
 so a COM reference (x, x', x'') about the stance ankle gives, with the hip held
 at its centre (theta_w = theta_w' = 0),
 
@@ -10,7 +11,7 @@ at its centre (theta_w = theta_w' = 0),
 
 (differentiate x = L sin theta_a twice), and the feed-forward torques are the
 inverse dynamics of the nonlinear Eq. 1 for theta_a'' and theta_w'' = 0
-(:func:`~drake_lippfm.dynamics.inverse_dynamics`). A perfect plant driven by
+(:func:`~drake_lippfm.model.dynamics.inverse_dynamics`). A perfect plant driven by
 them follows the reference exactly, and its DCM x + x'/omega is the
 reference's. For the LIPM reference (x'' = omega_a² (x - p)) the ankle torque
 is -Fz·p up to the terms of third order in theta_a that the nonlinear pendulum adds.
@@ -20,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_lippfm import dynamics
-from drake_lippfm.dynamics import LippfmConstants
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.dynamics import LippfmConstants
 
 __all__ = ["lippfm_reference"]
 

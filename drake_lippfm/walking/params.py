@@ -36,9 +36,9 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_lippfm import dynamics
 from drake_lippfm.exceptions import ModelFileError, ParameterError
-from drake_lippfm.params import RobotParams, check_field
+from drake_lippfm.model.capture import capture_omega
+from drake_lippfm.model.params import RobotParams, check_field
 
 __all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
 
@@ -54,8 +54,7 @@ def walking_omega(params: RobotParams) -> float:
     COM obeys x'' = omega_a² (x - p) exactly. It is the omega of the capture
     bounds and of the stepping diagram's DCM estimator (``omega_model="rigid"``).
     """
-    c = dynamics.constants_from_params(params)
-    return float(dynamics.natural_frequency(c, c.com_height, model="rigid"))
+    return capture_omega(params)
 
 
 @dataclass

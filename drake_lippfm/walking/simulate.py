@@ -3,7 +3,7 @@
 :func:`simulate_walking` builds :func:`~drake_lippfm.walking.diagram.MakeWalkingDiagram`
 for a walking command, optionally pushes the robot at a chosen phase of a
 chosen step (:class:`WalkingPush`), runs it to the end of the plan and reports
-``"walked"`` or ``"fell"`` (the :class:`~drake_lippfm.verdict.FallDetector`
+``"walked"`` or ``"fell"`` (the :class:`~drake_lippfm.systems.fall_detector.FallDetector`
 witness), the footholds against the plan, the DCM tracking error, distance and
 mean speed.
 """
@@ -17,8 +17,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import RobotParams
-from drake_lippfm.push import Push
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.push import Push
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams

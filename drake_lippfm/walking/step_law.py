@@ -2,13 +2,13 @@
 
 During every swing the landing is the plan's next step plus the paper's PD on
 the DCM error, clipped to what the leg can reach
-(:func:`~drake_lippfm.stepping.landing_offset`, the one definition of the law):
+(:func:`~drake_lippfm.model.step_law.landing_offset`, the one definition of the law):
 
     offset = clip(nominal_i + kp (zeta - zeta_ref) + kd (zeta_dot - zeta_ref_dot)),
 
 per plane, in the stance ankle's plant frame, with nominal_i the planned step
 from foothold i to i+1 (:meth:`~drake_lippfm.walking.footsteps.FootstepPlan.nominal_offsets`),
-the window of :func:`~drake_lippfm.stepping.plane_step_limits` (step length;
+the window of :func:`~drake_lippfm.model.step_law.plane_step_limits` (step length;
 lateral width in [min_step_width, max_step_width], so the swing foot never
 crosses the stance leg) and the leg reach L·sin(fall_angle) around the COM.
 Because the plan ahead is expressed relative to the stance ankle, a step that
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.params import SteppingParams
-from drake_lippfm.stepping import landing_offset, plane_step_limits
+from drake_lippfm.model.params import SteppingParams
+from drake_lippfm.model.step_law import landing_offset, plane_step_limits
 
 __all__ = ["ADJUST_TOLERANCE", "WalkingAdjusterState", "walking_offsets", "walking_touchdown"]
 

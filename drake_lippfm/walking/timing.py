@@ -8,7 +8,7 @@ every tick of a swing; it returns the touchdown time and the landing offsets
 * nominal step, duration and DCM offset from the plan (step i+1 from
   foothold i; b_nom = xi_ref(T_i) - u_nom, the planned DCM at touchdown
   about the next foothold), and the stance CoP of the plan,
-* the footstep box of :func:`~drake_lippfm.stepping.plane_step_limits`
+* the footstep box of :func:`~drake_lippfm.model.step_law.plane_step_limits`
   intersected with the leg-reach window L·sin(fall_angle) around the current
   COM (the window the PD law is clipped to),
 * the duration in [max(min_step_time, s), max(max_step_time, ...)], s the time
@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_lippfm.params import RobotParams
-from drake_lippfm.stepping import plane_step_limits
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_law import plane_step_limits
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.timing_qp import StepTimingQp
 

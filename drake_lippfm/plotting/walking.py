@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from drake_lippfm.model.step_law import lateral_params  # noqa: E402
+
 __all__ = ["plot_walking_time_series", "plot_walking_top_view", "world_paths"]
 
 
@@ -87,8 +89,6 @@ def plot_walking_top_view(result, path: str | Path | None = None, title: str | N
 def plot_walking_time_series(result, params, path: str | Path | None = None):
     """Per plane: theta_a (fall angle), theta_w (hip stop), DCM vs reference,
     tau_a (the foot's limits) and tau_w (the hip's), against time."""
-    from drake_lippfm.stepping import lateral_params
-
     k = len(result.planes)
     t = result.times
     x = result.logs["state"].reshape(-1, k, 4)
