@@ -1,0 +1,177 @@
+"""Walking with push recovery: the no-push figures and the largest survived
+mid-swing pushes in 8 directions, fixed vs adaptive step timing, against the
+N-step walking LP limit, side by side in one run.
+
+Prints, for the default robot walking at 0.5 m/s:
+  * no push, 20 steps: verdict, DCM tracking RMS, largest foothold error,
+    wall time, for fixed and adaptive timing; the timing QP's median time per
+    solve (coefficient update + OSQP) and OSQP's own solve time;
+  * per direction (0 = forward, 90 = left) for a push of --duration s at
+    --phase of the single support of step --push-step: the numerical limit of
+    the walking LP for N = 1, 2, 3 steps at the gait's times, and with free
+    timing (the pushed step's duration on a grid in [min_step_time,
+    max_step_time]); the largest push the Drake Simulator survives (bisection,
+    verdict "walked") with fixed timing and with the timing QP, in N, % of body
+    weight and dv = F T / m, and as % of the limits.
+
+    PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from drake_lippfm.analysis.executors import default_workers
+from drake_lippfm.analysis.walking_lp import walking_push_limit_by_direction
+from drake_lippfm.model.params import load_params
+from drake_lippfm.walking.footsteps import plan_footsteps
+from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
+from drake_lippfm.walking.timing import StepTimingAdaptation
+
+ANGLES = (0, 45, 90, 135, 180, 225, 270, 315)
+
+
+def _walk(params, plan, timing, push=None):
+    policy = StepTimingAdaptation(params, plan) if timing == "adaptive" else None
+    t0 = time.perf_counter()
+    r = simulate_walking(params, plan, push=push, timing=policy)
+    return r, time.perf_counter() - t0, policy
+
+
+def _survives(params, plan, timing, force, angle, args):
+    push = WalkingPush(force, args.duration, args.phase, angle, step=args.push_step)
+    return _walk(params, plan, timing, push)[0].verdict == "walked"
+
+
+def _largest(task):
+    """Bisection on the force for one (direction, timing); returns (angle, timing, F, sims)."""
+    params, plan, angle, timing, hi, args = task
+    lo, sims = 0.0, 0
+    while _survives(params, plan, timing, hi, angle, args):
+        lo, hi = hi, 2.0 * hi
+        sims += 1
+    sims += 1
+    while hi - lo > args.tolerance:
+        mid = 0.5 * (lo + hi)
+        sims += 1
+        if _survives(params, plan, timing, mid, angle, args):
+            lo = mid
+        else:
+            hi = mid
+    return angle, timing, lo, sims
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default="default")
+    ap.add_argument("--speed", type=float, default=0.5)
+    ap.add_argument("--steps", type=int, default=10, help="steps of the pushed walks")
+    ap.add_argument("--push-step", type=int, default=5)
+    ap.add_argument("--phase", type=float, default=0.5)
+    ap.add_argument("--duration", type=float, default=0.1)
+    ap.add_argument("--tolerance", type=float, default=5.0, help="bisection resolution [N]")
+    ap.add_argument("--workers", type=int, default=default_workers())
+    args = ap.parse_args()
+    params = load_params(args.params)
+    mg = params.vertical_force
+
+    print(
+        f"robot {params.name}: m = {params.total_mass} kg, mg = {mg:.1f} N; {args.workers} workers"
+    )
+    plan20 = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=20))
+    print(
+        f"\nno push, 20 steps at {args.speed} m/s (T = {plan20.durations[-1]:.3f} s, "
+        f"first step {plan20.durations[0]:.3f} s, width {plan20.walking.step_width} m):"
+    )
+    print(
+        f"{'timing':>9} {'verdict':>8} {'steps':>5} {'adjusted':>8} {'RMS [mm]':>9} "
+        f"{'foothold [mm]':>13} {'distance':>8} {'speed':>6} {'wall [s]':>8}"
+    )
+    for timing in ("fixed", "adaptive"):
+        r, wall, policy = _walk(params, plan20, timing)
+        print(
+            f"{timing:>9} {r.verdict:>8} {r.steps:>5} {r.adjusted_steps:>8} "
+            f"{1e3 * r.dcm_tracking_rms:>9.4f} {1e3 * r.foothold_error:>13.4f} "
+            f"{r.distance:>8.3f} {r.mean_speed:>6.3f} {wall:>8.2f}"
+        )
+        if policy is not None:
+            print(
+                f"          timing QP: {len(policy.wall_times)} solves, median "
+                f"{1e3 * np.median(policy.wall_times):.3f} ms per solve (update + OSQP), "
+                f"OSQP solve_time median {1e3 * np.median(policy.solve_times):.4f} ms, "
+                f"max {1e3 * policy.wall_times.max():.3f} ms"
+            )
+
+    plan = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=args.steps))
+    tm = plan.walking.timing
+    kw = dict(step=args.push_step, phase=args.phase, duration=args.duration)
+    t0 = time.perf_counter()
+    lp = {
+        n: walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, **kw) for n in (1, 2, 3)
+    }
+    fixed_limit = np.max([lp[n] for n in (1, 2, 3)], axis=0)
+    grid = np.linspace(tm.min_step_time, tm.max_step_time, 9)
+    T = plan.durations[args.push_step]
+    free = np.zeros(len(ANGLES))
+    for n in (1, 2, 3):
+        for t1 in grid:
+            if plan.start_times[args.push_step] + t1 <= (
+                plan.start_times[args.push_step] + args.phase * T
+            ):
+                continue
+            d = [t1] + [T] * (n - 1)
+            free = np.maximum(
+                free,
+                walking_push_limit_by_direction(
+                    params, plan, ANGLES, n_steps=n, step_durations=d, **kw
+                ),
+            )
+    t_lp = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    tasks = []
+    for j, a in enumerate(ANGLES):
+        tasks.append((params, plan, a, "fixed", 1.2 * fixed_limit[j], args))
+        tasks.append((params, plan, a, "adaptive", 1.2 * free[j], args))
+    with ProcessPoolExecutor(args.workers) as ex:
+        found = {(a, t): (f, s) for a, t, f, s in ex.map(_largest, tasks)}
+    t_sim = time.perf_counter() - t0
+    sims = sum(s for _, s in found.values())
+
+    print(
+        f"\npush {args.duration} s at {100 * args.phase:.0f} % of single support of step "
+        f"{args.push_step} of {args.steps} ({plan.stance_sides[args.push_step]} stance), "
+        f"walking at {args.speed} m/s; limits: walking LP (linearised LIPPFM, steps at the "
+        f"gait's times; free timing: pushed step's duration on {len(grid)} values in "
+        f"[{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
+    )
+    print(
+        f"LPs: {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s (bisection to {args.tolerance} N)"
+    )
+    hdr = (
+        f"{'dir':>4} {'LP N=1':>7} {'N=2':>6} {'N=3':>6} {'free T':>7} | "
+        f"{'fixed [N]':>9} {'%BW':>5} {'dv':>5} {'%LP':>5} | "
+        f"{'adapt [N]':>9} {'%BW':>5} {'dv':>5} {'%LP':>5} {'%LPfree':>7} {'gain':>6}"
+    )
+    print(hdr)
+    for j, a in enumerate(ANGLES):
+        ff = found[(a, "fixed")][0]
+        fa = found[(a, "adaptive")][0]
+        dv = args.duration / params.total_mass
+        print(
+            f"{a:>4} {lp[1][j]:>7.0f} {lp[2][j]:>6.0f} {lp[3][j]:>6.0f} {free[j]:>7.0f} | "
+            f"{ff:>9.0f} {100 * ff / mg:>5.1f} {ff * dv:>5.2f} "
+            f"{100 * ff / fixed_limit[j]:>5.1f} | "
+            f"{fa:>9.0f} {100 * fa / mg:>5.1f} {fa * dv:>5.2f} "
+            f"{100 * fa / fixed_limit[j]:>5.1f} {100 * fa / free[j]:>7.1f} "
+            f"{100 * (fa / ff - 1):>+5.0f}%"
+        )
+
+
+if __name__ == "__main__":
+    main()
