@@ -4,7 +4,8 @@
 for a walking command, optionally pushes the robot at a chosen phase of a
 chosen step (:class:`WalkingPush`), runs it to the end of the plan and reports
 ``"walked"`` or ``"fell"`` (the :class:`~drake_lippfm.systems.fall_detector.FallDetector`
-witness), the footholds against the plan, the DCM tracking error, distance and
+witness, or a DCM the last stance cannot capture when the plan ends), the
+footholds against the plan, the DCM tracking error, distance and
 mean speed.
 """
 
@@ -18,6 +19,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_law import capture_region
 from drake_lippfm.systems.push import Push
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
@@ -85,7 +87,10 @@ class WalkingResult:
     """Outcome of :func:`simulate_walking`.
 
     Attributes:
-        verdict: ``"walked"`` (every planned step taken, no fall) or ``"fell"``.
+        verdict: ``"walked"`` (every planned step taken, no fall, and at the
+            end the DCM inside the last stance's 0-step capture region,
+            :func:`~drake_lippfm.model.step_law.capture_region`, in every
+            plane) or ``"fell"``.
         message: the Simulator's termination message for a fall.
         t_end: when the simulation stopped [s].
         plan: the footstep plan.
@@ -221,10 +226,23 @@ def simulate_walking(
     rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
     planned = plan.positions[: len(footholds), :k]
     fh_err = float(np.max(np.linalg.norm(footholds - planned, axis=1)))
-    walked = not fell and len(tds) == plan.num_steps
+    message = status.message() if fell else ""
+    if not fell and len(tds) < plan.num_steps:
+        message = "not every step was taken"
+    if not fell and not message:
+        final = handles.diagram.GetOutputPort("dcm").Eval(ctx).reshape(k, 2)[:, 0]
+        for plane, z in zip(planes, final, strict=True):
+            lo, hi = capture_region(handles.plane_params[plane])
+            if not lo <= z <= hi:
+                message = (
+                    f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
+                    f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at "
+                    f"t = {ctx.get_time():.4f} s"
+                )
+    walked = not message
     return WalkingResult(
         verdict="walked" if walked else "fell",
-        message=status.message() if fell else ("" if walked else "not every step was taken"),
+        message=message,
         t_end=float(ctx.get_time()),
         plan=plan,
         planes=planes,
