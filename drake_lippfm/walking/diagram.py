@@ -29,13 +29,15 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.plant import LippfmPlant
-from drake_lippfm.systems.push import AddPushSource, Push
+from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan
@@ -82,7 +84,7 @@ def MakeWalkingDiagram(
     Args:
         plan: :func:`~drake_lippfm.walking.footsteps.plan_footsteps`.
         planes: ``("sagittal",)`` or ``("sagittal", "lateral")``.
-        push: a world :class:`~drake_lippfm.systems.push.Push`; ``push_direction`` a
+        push: a world :class:`~drake_lippfm.model.scenario.Push`; ``push_direction`` a
             horizontal vector [dx(, dy)] (default +x).
         timing: None (the plan's step times) or a step-timing policy for the
             adjuster (:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`).
@@ -129,7 +131,7 @@ def MakeWalkingDiagram(
         ctrl.set_name(f"{plane}_balance_controller")
         est = b.AddNamedSystem(
             f"{plane}_dcm_estimator",
-            DcmEstimator(pp, lever="com", omega_model="rigid", angle="momentum"),
+            DcmEstimator(pp, DcmOptions(lever="com", omega_model="rigid", angle="momentum")),
         )
         b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
         b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
