@@ -5,3 +5,40 @@ Pure numpy parts (:mod:`.params`, :mod:`.footsteps`, :mod:`.dcm_plan`,
 :mod:`.step_law`) are separate from the Drake systems (:mod:`.gait_reference`,
 :mod:`.footstep_adjuster`) and the builder (:mod:`.diagram`).
 """
+
+from drake_lippfm.walking.dcm_plan import DcmPlan, PlaneReference, dcm_backward_recursion
+from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
+from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
+from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
+from drake_lippfm.walking.gait_reference import GaitReference
+from drake_lippfm.walking.params import (
+    StepTimingParams,
+    WalkingParams,
+    load_walking_params,
+    walking_omega,
+)
+from drake_lippfm.walking.simulate import WalkingPush, WalkingResult, simulate_walking
+from drake_lippfm.walking.timing import StepTimingAdaptation
+from drake_lippfm.walking.timing_qp import StepTimingQp, StepTimingSolution
+
+__all__ = [
+    "DcmPlan",
+    "FootstepPlan",
+    "GaitReference",
+    "MakeWalkingDiagram",
+    "PlaneReference",
+    "StepTimingAdaptation",
+    "StepTimingParams",
+    "StepTimingQp",
+    "StepTimingSolution",
+    "WalkingDiagram",
+    "WalkingFootstepAdjuster",
+    "WalkingParams",
+    "WalkingPush",
+    "WalkingResult",
+    "dcm_backward_recursion",
+    "load_walking_params",
+    "plan_footsteps",
+    "simulate_walking",
+    "walking_omega",
+]
