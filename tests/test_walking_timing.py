@@ -1,6 +1,7 @@
 """Step timing adaptation: the Khadiv et al. QP against its closed-form KKT
 solution, its bounds, the nominal plan as its solution without a disturbance,
-and an undisturbed adaptive walk in Drake's Simulator that keeps the plan."""
+an undisturbed adaptive walk in Drake's Simulator that keeps the plan, and an
+earlier touchdown after an outward push."""
 
 import math
 
@@ -9,7 +10,7 @@ import pytest
 
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
-from drake_lippfm.walking.simulate import simulate_walking
+from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 from drake_lippfm.walking.timing import StepTimingAdaptation
 from drake_lippfm.walking.timing_qp import StepTimingQp
 
@@ -73,7 +74,21 @@ def test_adaptive_walk_without_push_keeps_plan(default_params):
     plan = plan_footsteps(default_params, WalkingParams(speed_forward=0.5, steps=8))
     timing = StepTimingAdaptation(default_params, plan)
     r = simulate_walking(default_params, plan, timing=timing)
-    assert r.verdict == "walked" and r.adjusted_steps == 0
+    assert r.verdict == "walked" and r.adjusted_steps == 0 and r.retimed_steps == 0
     assert r.foothold_error <= 1e-3
     np.testing.assert_allclose(r.touchdown_times, plan.touchdown_times, atol=1e-9)
     assert len(timing.wall_times) > 100 and np.all(timing.wall_times > 0)
+
+
+def test_adaptive_timing_steps_early_after_an_outward_push(default_params):
+    """A sideways push towards the swing side mid-swing: the QP shortens the
+    pushed step (lands earlier than planned) and the walk goes on."""
+    plan = plan_footsteps(default_params, WalkingParams(speed_forward=0.5, steps=8))
+    step = 4
+    angle = 90.0 if plan.stance_signs[step] > 0 else 270.0  # towards the swing side
+    push = WalkingPush(400.0, 0.1, 0.5, angle, step=step)
+    timing = StepTimingAdaptation(default_params, plan)
+    r = simulate_walking(default_params, plan, push=push, timing=timing)
+    assert r.verdict == "walked" and r.retimed_steps >= 1
+    actual = np.diff(np.concatenate([[0.0], r.touchdown_times]))
+    assert actual[step] < plan.durations[step] - 0.004

@@ -124,6 +124,14 @@ class WalkingResult:
         return len(self.touchdown_times)
 
     @property
+    def retimed_steps(self) -> int:
+        """Steps whose duration differs from the plan's by more than half a millisecond."""
+        if self.steps == 0:
+            return 0
+        actual = np.diff(np.concatenate([[0.0], self.touchdown_times]))
+        return int(np.sum(np.abs(actual - self.plan.durations[: self.steps]) > 5e-4))
+
+    @property
     def distance(self) -> float:
         return float(self.footholds[-1, 0] - self.footholds[0, 0])
 
@@ -144,6 +152,7 @@ class WalkingResult:
             "steps": self.steps,
             "planned_steps": self.plan.num_steps,
             "adjusted_steps": self.adjusted_steps,
+            "retimed_steps": self.retimed_steps,
             "distance": self.distance,
             "mean_speed": self.mean_speed,
             "dcm_tracking_rms": self.dcm_tracking_rms,
