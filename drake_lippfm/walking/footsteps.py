@@ -48,7 +48,7 @@ class FootstepPlan:
     stance_signs: np.ndarray
     initial_swing_position: np.ndarray
     omega: float
-    dcm_plans: dict
+    dcm_plans: dict[str, DcmPlan]
     walking: WalkingParams
 
     @property
@@ -122,8 +122,7 @@ def plan_footsteps(params: RobotParams, walking: WalkingParams) -> FootstepPlan:
     for k, plane in enumerate(STEPPING_PLANES):
         sg = np.ones(n + 1) if plane == "sagittal" else signs
         provisional = DcmPlan.build(pos[:, k], sg, starts, omega)
-        e = sg[0] * (provisional.xi_ini[1] - pos[0, k]) if n > 1 else 0.0
-        e = sg[0] * (pos[1, k] - pos[0, k]) if n == 1 else e
+        e = sg[0] * (provisional.xi_ini[1] - pos[0, k])  # steps >= 2 (validated)
         if abs(e) > 0.0:
             rho = w.start_cop_fraction * (edges[plane][0] if e > 0 else edges[plane][1])
             t0 = max(t0, math.log((abs(e) + rho) / rho) / omega)
