@@ -9,8 +9,8 @@ Prints, for the default robot walking at 0.5 m/s:
   * per direction (0 = forward, 90 = left) for a push of --duration s at
     --phase of the single support of step --push-step: the numerical limit of
     the walking LP for N = 1, 2, 3 steps at the gait's times, and with free
-    timing (the pushed step's duration on a grid in [min_step_time,
-    max_step_time]); the largest push the Drake Simulator survives (bisection,
+    timing (the best over a grid of the first one or two step durations in
+    [min_step_time, max_step_time]); the largest push the Drake Simulator survives (bisection,
     verdict "walked") with fixed timing and with the timing QP, in N, % of body
     weight and dv = F T / m, and as % of the limits.
 
@@ -76,6 +76,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=0.1)
     ap.add_argument("--tolerance", type=float, default=5.0, help="bisection resolution [N]")
     ap.add_argument("--workers", type=int, default=default_workers())
+    ap.add_argument("--grid2", type=int, default=5, help="free-timing grid per duration (N>=2)")
+    ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
     args = ap.parse_args()
     params = load_params(args.params)
     mg = params.vertical_force
@@ -115,23 +117,29 @@ def main() -> None:
         n: walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, **kw) for n in (1, 2, 3)
     }
     fixed_limit = np.max([lp[n] for n in (1, 2, 3)], axis=0)
-    grid = np.linspace(tm.min_step_time, tm.max_step_time, 9)
     T = plan.durations[args.push_step]
+    grid = np.linspace(tm.min_step_time, tm.max_step_time, 9)
+    grid = grid[grid > args.phase * T]  # the pushed step ends after the push starts
+    grid2 = np.linspace(tm.min_step_time, tm.max_step_time, args.grid2)
+    combos = [[t1] for t1 in grid]  # N = 1
+    for n in (2, 3):  # the first two durations on a grid, the third the plan's
+        t1s = grid2[grid2 > args.phase * T]
+        combos += [[t1, t2] + [T] * (n - 2) for t1 in t1s for t2 in grid2]
     free = np.zeros(len(ANGLES))
-    for n in (1, 2, 3):
-        for t1 in grid:
-            if plan.start_times[args.push_step] + t1 <= (
-                plan.start_times[args.push_step] + args.phase * T
-            ):
-                continue
-            d = [t1] + [T] * (n - 1)
-            free = np.maximum(
-                free,
-                walking_push_limit_by_direction(
-                    params, plan, ANGLES, n_steps=n, step_durations=d, **kw
-                ),
-            )
+    for d in combos:
+        free = np.maximum(
+            free,
+            walking_push_limit_by_direction(
+                params, plan, ANGLES, n_steps=len(d), step_durations=d, **kw
+            ),
+        )
     t_lp = time.perf_counter() - t0
+    if args.lp_only:
+        print(f"LPs ({len(combos)} timing combinations x 4 LPs): {t_lp:.1f} s")
+        print(f"{'dir':>4} {'LP N=1':>7} {'N=2':>6} {'N=3':>6} {'free T':>7}")
+        for j, a in enumerate(ANGLES):
+            print(f"{a:>4} {lp[1][j]:>7.0f} {lp[2][j]:>6.0f} {lp[3][j]:>6.0f} {free[j]:>7.0f}")
+        return
 
     t0 = time.perf_counter()
     tasks = []
@@ -147,8 +155,8 @@ def main() -> None:
         f"\npush {args.duration} s at {100 * args.phase:.0f} % of single support of step "
         f"{args.push_step} of {args.steps} ({plan.stance_sides[args.push_step]} stance), "
         f"walking at {args.speed} m/s; limits: walking LP (linearised LIPPFM, steps at the "
-        f"gait's times; free timing: pushed step's duration on {len(grid)} values in "
-        f"[{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
+        f"gait's times; free timing: the best over {len(combos)} combinations of the first "
+        f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
     )
     print(
         f"LPs: {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s (bisection to {args.tolerance} N)"
