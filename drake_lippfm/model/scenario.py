@@ -38,6 +38,7 @@ from drake_lippfm.model.params import (
     check_field,
     load_params,
 )
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "Imperfections",
@@ -77,12 +78,12 @@ class Push:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
                 raise ParameterError(f"push.{name}", v, "a number")
-        if not math.isfinite(self.force):
-            raise ParameterError("push.force", self.force, "a finite value [N]")
-        if not (0.0 < self.duration < math.inf):
-            raise ParameterError("push.duration", self.duration, "a finite value > 0 [s]")
-        if not (0.0 <= self.start < math.inf):
-            raise ParameterError("push.start", self.start, "a finite value >= 0 [s]")
+        if not abs(self.force) <= 1.0e5:
+            raise ParameterError("push.force", self.force, "|value| <= 1e5 N (a push, not a crash)")
+        if not (0.0 < self.duration <= 1.0e4):
+            raise ParameterError("push.duration", self.duration, "0 < value <= 1e4 s")
+        if not (0.0 <= self.start <= 1.0e4):
+            raise ParameterError("push.start", self.start, "0 <= value <= 1e4 s")
 
     @property
     def impulse(self) -> float:
@@ -311,6 +312,8 @@ def check_pushes_within(pushes, duration: float) -> None:
     """Raise :class:`ParameterError` if a push starts at or after ``duration`` [s]
     (it would never act, and the run would say nothing of it)."""
     for push in pushes:
+        if not isinstance(push, Push):
+            raise ParameterError("push", push, "a Push(force [N], duration [s], start [s])")
         if push.start >= duration:
             raise ParameterError(
                 "push.start",
@@ -323,7 +326,7 @@ def as_state(x0, name: str = "initial_state") -> np.ndarray:
     """[theta_a, theta_w, theta_a_dot, theta_w_dot] from 4 values, or from 2
     (theta_a, theta_a_dot; hip at rest); a :class:`ParameterError` otherwise."""
     try:
-        x = np.asarray(x0, dtype=float).ravel()
+        x = np.asarray(x0, dtype=float)  # not flattened: a nested list is refused
     except (TypeError, ValueError) as e:
         raise ParameterError(name, x0, "4 finite numbers (or 2: theta_a, theta_a_dot)") from e
     if x.shape == (2,):
@@ -453,10 +456,9 @@ def load_options(schema, path: str | Path):
     """Load a dataclass ``schema`` (e.g. ``RoaOptions``, :class:`Scenario`)
     from a YAML file with ``yaml_load_typed``; then ``validate()`` it."""
     p = Path(path)
-    if not p.is_file():
-        raise ModelFileError(p, "no such file")
+    text, _ = read_robot_yaml(p, schema)  # strict: duplicates, YAML 1.1 surprises, lines
     try:
-        value = yaml_load_typed(schema=schema, filename=str(p))
+        value = yaml_load_typed(schema=schema, data=text)
     except RuntimeError as e:  # unknown keys, wrong structure
         raise ModelFileError(p, str(e)) from e
     except (ValueError, TypeError) as e:
