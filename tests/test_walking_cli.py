@@ -28,9 +28,22 @@ def test_walk_json_no_push_and_far_push(tmp_path, capsys):
 
 
 def test_walk_bad_input(tmp_path, capsys):
-    """A too-fast command and a malformed push exit with code 2 and a message
-    naming the field/flag."""
-    assert main(["walk", "--speed", "9", "--out", str(tmp_path)]) == 2
-    assert "walking.speed_forward" in capsys.readouterr().err
-    assert main(["walk", "--push", "100,0.1", "--out", str(tmp_path)]) == 2
-    assert "--push" in capsys.readouterr().err
+    """A too-fast or NaN speed, a malformed push, a push step past the plan and a
+    walking file with a duplicate key exit with code 2 and one line naming the
+    field/flag, before any simulation, writing nothing."""
+    out = tmp_path / "o"
+    cases = [
+        (["--speed", "9"], "walking.speed_forward"),
+        (["--speed", "nan"], "--speed"),
+        (["--push", "100,0.1"], "--push"),
+        (["--push", "100,0.1,1.5,0"], "--push"),
+        (["--steps", "4", "--push", "100,0.1,0.5,0", "--push-step", "7"], "--push-step"),
+    ]
+    bad = tmp_path / "walk.yaml"
+    bad.write_text("walking:\n  steps: 4\n  steps: 5\n")
+    cases.append((["--walking", str(bad)], str(bad)))
+    for argv, name in cases:
+        assert main(["walk", *argv, "--out", str(out)]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and name in err[0], (argv, err)
+        assert not out.exists()

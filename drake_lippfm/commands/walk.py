@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from drake_lippfm.commands._parsing import parse_floats
+from drake_lippfm.commands._parsing import (
+    check_count,
+    check_number,
+    check_out_dir,
+    parse_floats,
+    staged_outputs,
+)
+from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["register", "run"]
+__all__ = ["MAX_STEPS", "register", "run"]
+
+#: Most steps of one walk (a step takes about 0.1 s of wall time).
+MAX_STEPS = 1000
 
 
 def register(sub) -> None:
@@ -62,6 +71,18 @@ def run(args) -> int:
     from drake_lippfm.walking.params import WalkingParams, load_walking_params
     from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 
+    out = check_out_dir(args.out)
+    inf = float("inf")
+    for flag, value in (
+        ("--speed", args.speed),
+        ("--sideways", args.sideways),
+        ("--step-time", args.step_time),
+        ("--step-width", args.step_width),
+    ):
+        if value is not None:  # finite here; the walking command checks the range
+            check_number(flag, value, -inf, inf)
+    if args.steps is not None:
+        check_count("--steps", args.steps, 2, MAX_STEPS, " (pass fewer steps)")
     params = load_params(args.params)
     overrides = {
         "speed_forward": args.speed,
@@ -78,20 +99,23 @@ def run(args) -> int:
     push = None
     if args.push:
         f, t, phase, angle = parse_floats(args.push, "--push", (4,), "F,T,PHASE,ANGLE_DEG")
-        push = WalkingPush(f, t, phase, angle, step=args.push_step)
+        try:
+            push = WalkingPush(f, t, phase, angle, step=args.push_step)
+        except ParameterError as e:
+            raise ParameterError("--push", args.push, f"F,T,PHASE,ANGLE_DEG with {e}") from None
     planes = ("sagittal", "lateral") if args.planes == "both" else ("sagittal",)
     plan = plan_footsteps(params, walking)
+    if push is not None:
+        try:
+            push.start_time(plan)
+        except ParameterError as e:
+            raise ParameterError("--push-step", args.push_step, e.allowed) from None
     timing = None
     if args.timing == "adaptive":
         from drake_lippfm.walking.timing import StepTimingAdaptation
 
         timing = StepTimingAdaptation(params, plan, planes=planes)
     result = simulate_walking(params, plan, push=push, planes=planes, timing=timing)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    top, series = out / "walk_top_view.png", out / "walk_time_series.png"
-    plot_walking_top_view(result, top)
-    plot_walking_time_series(result, params, series)
     summary = result.summary()
     summary["timing"] = args.timing
     if timing is not None:
@@ -99,8 +123,12 @@ def run(args) -> int:
     if push is not None:
         summary["push"]["delta_v"] = push.delta_v(params)
         summary["push"]["percent_body_weight"] = 100.0 * push.force / params.vertical_force
-    summary["figures"] = [str(top), str(series)]
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with staged_outputs(out) as stage:
+        top, series = stage.final("walk_top_view.png"), stage.final("walk_time_series.png")
+        plot_walking_top_view(result, stage.path("walk_top_view.png"))
+        plot_walking_time_series(result, params, stage.path("walk_time_series.png"))
+        summary["figures"] = [str(top), str(series)]
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

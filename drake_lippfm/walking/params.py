@@ -39,6 +39,7 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.capture import capture_omega
 from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
 
@@ -204,8 +205,9 @@ class WalkingParams:
 
 
 def load_walking_params(path: str | Path, params: RobotParams, **overrides) -> WalkingParams:
-    """Read the ``walking:`` group of a YAML file (Drake's ``yaml_load_typed``,
-    unknown keys rejected), apply ``overrides`` (fields that are not None) and
+    """Read the ``walking:`` group of a YAML file (read strictly by
+    :func:`~drake_lippfm.model.yaml_strict.read_robot_yaml`, then Drake's
+    ``yaml_load_typed``, unknown keys rejected), apply ``overrides`` (fields that are not None) and
     resolve the robot defaults.
 
     Raises:
@@ -213,10 +215,9 @@ def load_walking_params(path: str | Path, params: RobotParams, **overrides) -> W
         ParameterError: a field outside its range.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(path, "no such file")
+    text, _ = read_robot_yaml(path)  # strict: duplicates, YAML 1.1 surprises, lines
     try:
-        walking = yaml_load_typed(schema=WalkingParams, filename=str(path), child_name="walking")
+        walking = yaml_load_typed(schema=WalkingParams, data=text, child_name="walking")
     except RuntimeError as e:
         raise ModelFileError(path, str(e)) from e
     except (ValueError, TypeError) as e:
