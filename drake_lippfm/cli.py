@@ -48,6 +48,7 @@ COMMANDS = (
     "roa",
     "robustness",
     "layout",
+    "walk",
 )
 
 
