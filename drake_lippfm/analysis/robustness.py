@@ -57,6 +57,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import RandomSimulation, Simulator
 
 from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
@@ -240,16 +241,16 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
         lqr_design=lqr,
     )
     sim = Simulator(handles.diagram)
-    sim.get_mutable_context().SetAccuracy(BALANCE_ACCURACY)
+    configure_accuracy(sim, BALANCE_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 
 #: Integrator accuracy of the balance samples.
-BALANCE_ACCURACY = 1e-5
+BALANCE_ACCURACY = DEFAULT_ACCURACY
 
 
 #: Integrator accuracy of the stepping samples (that of simulate_push_recovery).
-STEPPING_ACCURACY = 1e-6
+STEPPING_ACCURACY = DEFAULT_ACCURACY
 
 
 def _imperfect_scenario(opts: RobustnessOptions) -> Scenario:
@@ -277,7 +278,7 @@ def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, re
         plant_params=perturbed,
     )
     sim = Simulator(handles.diagram)
-    sim.get_mutable_context().SetAccuracy(STEPPING_ACCURACY)
+    configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 

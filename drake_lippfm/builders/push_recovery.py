@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
+from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, SteppingDiagram
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.outcome import class_name, classify_recovery, verdict
@@ -139,8 +140,9 @@ def simulate_push_recovery(
                 f"initial_state[{p}].theta_a", x[0], f"|theta_a| < fall_angle = {params.fall_angle}"
             )
     sim = Simulator(handles.diagram)
+    pushes = scenario.push_list() if push is None else [push]
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(scenario.accuracy)
     for p, x in x0s.items():
         handles.set_initial_state(ctx, p, x)
     status = sim.AdvanceTo(duration)
@@ -151,7 +153,9 @@ def simulate_push_recovery(
     adj_state = handles.adjuster.get_state(handles.adjuster.GetMyContextFromRoot(ctx))
     steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
     finals = {
-        p: handles.plants[p].GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
+        p: handles.plants[p].GetOutputPort("state").Eval(
+            handles.plants[p].GetMyContextFromRoot(ctx)
+        ).copy()
         for p in planes
     }
     outcome = verdict(fell, finals.values(), scenario.recovery_tolerance)

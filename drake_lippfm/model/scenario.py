@@ -30,6 +30,7 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.accuracy import DEFAULT_ACCURACY
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import (
     CONTROLLER_DESIGNS,
@@ -354,7 +355,10 @@ class Scenario:
         dcm: how the DCM is formed (:class:`~drake_lippfm.model.dcm.DcmOptions`).
         imperfections: a real robot's errors (stepping diagram).
         duration: simulated time [s].
-        accuracy: integrator target accuracy (Drake's error-controlled RK3).
+        accuracy: target accuracy of Drake's error-controlled RK3, set on the
+            integrator and the context by the runners
+            (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`; default
+            1e-4, the integrator's own default).
         recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the
             end for the verdict ``"recovered"``.
         log_period: logger period [s]; 0 logs every integrator step.
@@ -373,7 +377,7 @@ class Scenario:
     dcm: DcmOptions = field(default_factory=DcmOptions)
     imperfections: Imperfections = field(default_factory=Imperfections)
     duration: float = 3.0
-    accuracy: float = 1e-6
+    accuracy: float = DEFAULT_ACCURACY
     recovery_tolerance: list[float] = field(default_factory=lambda: [0.01, 0.05])
     log_period: float = 0.0
     push_map: MapOptions = field(default_factory=MapOptions)
