@@ -63,16 +63,16 @@ def test_lateral_push_is_answered_by_one_step_within_the_width_limits(tmp_path, 
 
 def test_lippfm_comparison_counts_a_switch_past_the_fall_angle_as_a_fall():
     """A 1100 N outward (90 deg) push with one step allowed ends with the
-    two-plane LIPPFM fallen — its verdict 'fell' or (as measured in drake 1.51:
-    the support switch jumps theta_a over fall_angle, which the fall detector's
-    crossing test misses) a final lateral |theta_a| past fall_angle — and the
-    comparison's survival test says it fell. A 100 N push survives."""
+    two-plane LIPPFM fallen: the support switch jumps the lateral theta_a past
+    fall_angle, and the fall detector's per-step check (not only its witness,
+    which needs a zero crossing) gives the verdict 'fell'. The comparison's
+    survival test agrees, and a 100 N push survives."""
     params = load_biped3d_params("biped3d").sagittal
     one = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=1))
     scenario = Scenario(
         planes=["sagittal", "lateral"], lateral_swing_side=-1, push_direction=[0.0, 1.0]
     )
     r = simulate_push_recovery(one, push=Push(1100.0, 0.1, 0.2), scenario=scenario)
-    assert r.verdict == "fell" or abs(r.final_state["lateral"][0]) > params.fall_angle
+    assert r.verdict == "fell" and "fell" in r.message
     assert not lippfm_survives(params, 1100.0, 90.0, max_steps=1)
     assert lippfm_survives(params, 100.0, 90.0, max_steps=1)

@@ -33,7 +33,9 @@ class FallDetector(LeafSystem):
     reaches ``params.fall_angle``; the Simulator localises the crossing and the
     event returns ``EventStatus.ReachedTermination``, so ``AdvanceTo`` returns
     early with ``SimulatorStatus.ReturnReason.kReachedTerminationCondition`` and
-    a message starting with ``"fell"``. With the default error-controlled
+    a message starting with ``"fell"``. A per-step check catches a lean that
+    jumps past the fall angle (a touchdown re-expresses the state about the new
+    ankle) and ends the run the same way. With the default error-controlled
     integrator the context needs ``SetAccuracy`` (the diagram builders do it).
     """
 
@@ -47,6 +49,9 @@ class FallDetector(LeafSystem):
             self._margin,
             UnrestrictedUpdateEvent(self._on_fall),
         )
+        # A discrete jump (a touchdown's support switch) can carry the lean past
+        # the fall angle without a zero crossing for the witness to find.
+        self.DeclarePerStepPublishEvent(self._after_step)
 
     @property
     def fall_angle(self) -> float:
@@ -62,6 +67,17 @@ class FallDetector(LeafSystem):
             self,
             f"{FELL_MESSAGE_PREFIX} at t = {context.get_time():.4f} s: "
             f"|theta_a| = {abs(theta):.4f} rad reached fall_angle = {self._fall_angle} rad",
+        )
+
+    def _after_step(self, context):
+        theta = self._state.Eval(context)[0]
+        if abs(theta) < self._fall_angle:
+            return EventStatus.Succeeded()
+        return EventStatus.ReachedTermination(
+            self,
+            f"{FELL_MESSAGE_PREFIX} at t = {context.get_time():.4f} s: "
+            f"|theta_a| = {abs(theta):.4f} rad is past fall_angle = {self._fall_angle} rad "
+            "(reached by a jump, e.g. a support switch)",
         )
 
     def DoGetWitnessFunctions(self, context):
