@@ -34,7 +34,7 @@ from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model import capture
 from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 
 ROBOTS = ("default", "point_mass_flywheel")
 

@@ -21,7 +21,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_lippfm import load_params
 from drake_lippfm.builders.balance import MakeBalanceDiagram
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody import simulate_multibody_balance
 
 TARGETS = {"multibody": 5.0, "lippfm": 200.0}

@@ -34,7 +34,7 @@ from drake_lippfm import load_params
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
 #: ratio targets (symbolic / python realtime factor)

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from drake_lippfm import load_params
 from drake_lippfm.builders.balance import simulate_balance
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.multibody import simulate_multibody_balance
 from drake_lippfm.multibody.replay import record_replay
 from drake_lippfm.plotting.multibody import plot_step_recovery, plot_template_comparison

@@ -23,7 +23,7 @@ from drake_lippfm import Scenario, load_params
 from drake_lippfm.analysis import map_bounds
 from drake_lippfm.analysis.push_map import initial_state_map, push_map
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.plotting.push_map import plot_push_map
 
 

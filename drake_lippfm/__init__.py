@@ -27,10 +27,10 @@ from drake_lippfm.model.params import (
     model_path,
     models_dir,
 )
+from drake_lippfm.model.push import Push
 from drake_lippfm.model.scenario import (
     Imperfections,
     MapOptions,
-    Push,
     RobustnessOptions,
     Scenario,
     load_options,

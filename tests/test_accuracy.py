@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator
 from drake_lippfm import ParameterError
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 
 PUSH = Push(150.0, 0.1, 0.3)
 

@@ -12,7 +12,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_lippfm.cli import main
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.biped3d_config import load_biped3d_params
 from drake_lippfm.multibody.diagram3d import MakeBiped3dBalanceDiagram, run_biped3d
 from drake_lippfm.multibody.push_limits3d import bisect_largest

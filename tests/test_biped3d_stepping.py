@@ -9,7 +9,8 @@ import pytest
 
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.cli import main
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.multibody.biped3d_config import load_biped3d_params
 from drake_lippfm.multibody.push_limits3d import lippfm_survives
 from drake_lippfm.multibody.step_executor3d import swing_point

@@ -13,7 +13,8 @@ from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 

@@ -9,7 +9,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm import ModelFileError, ParameterError
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.multibody import (
     AddBipedPlant,
     BipedConfig,

@@ -10,7 +10,7 @@ from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot, recove
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.model import capture
 from drake_lippfm.model.dynamics import constants_from_params, hip_locked_model, linearized_matrices
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.systems.controller import design_balance_controller, solve_lqr
 
 

@@ -17,7 +17,8 @@ from drake_lippfm import (
 )
 from drake_lippfm.cli import main
 from drake_lippfm.exceptions import ModelFileError
-from drake_lippfm.model.scenario import PushSpec, push_trajectory
+from drake_lippfm.model.push import push_trajectory
+from drake_lippfm.model.scenario import PushSpec
 
 
 def _run_json(argv, capsys) -> dict:

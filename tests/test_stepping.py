@@ -23,7 +23,8 @@ from drake_lippfm.model.dynamics import (
     switch_support,
 )
 from drake_lippfm.model.outcome import class_name, classify_recovery
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.model.step_law import (
     AdjusterState,
     adjuster_update,

@@ -12,7 +12,7 @@ from drake_lippfm import ParameterError, load_params
 from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.systems.controller import linearize_plant
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator

@@ -13,7 +13,8 @@ from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.outcome import classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 
 __all__ = [
     "drake_push_recovery",

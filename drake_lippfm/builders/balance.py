@@ -22,7 +22,8 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.outcome import saturated_time, verdict
 from drake_lippfm.model.params import RobotParams, check_field
-from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
+from drake_lippfm.model.push import Push, check_pushes_within
+from drake_lippfm.model.scenario import Scenario, as_state
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector

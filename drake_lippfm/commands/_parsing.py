@@ -19,7 +19,7 @@ from pathlib import Path
 
 from drake_lippfm.analysis.executors import default_workers
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 
 __all__ = [
     "Stage",

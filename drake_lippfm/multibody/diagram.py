@@ -22,7 +22,7 @@ from pydrake.systems.primitives import VectorLogSink
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig

@@ -11,7 +11,7 @@ from pydrake.systems.framework import BasicVector
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.push import TorsoPush
 
 __all__ = ["TorsoPush3d"]

@@ -22,7 +22,8 @@ import numpy as np
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.diagram3d import MakeBiped3dBalanceDiagram, run_biped3d
 

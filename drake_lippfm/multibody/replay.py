@@ -17,7 +17,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.multibody.diagram import (
     MakeMultibodyBalanceDiagram,

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Meshcat, Rgba
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.diagram3d import Biped3dResult, MakeBiped3dBalanceDiagram, run_biped3d

@@ -15,7 +15,7 @@ import numpy as np
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.multibody.diagram import simulate_multibody_balance
 

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 from pydrake.systems.primitives import TrajectorySource
 
-from drake_lippfm.model.scenario import Push, push_trajectory
+from drake_lippfm.model.push import Push, push_trajectory
 
 __all__ = ["AddPushSource"]
 
