@@ -7,6 +7,7 @@ foot's centre-of-pressure range (tau_a) and the hip torque limit (tau_w).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +22,14 @@ from pydrake.systems.primitives import (
     Saturation,
 )
 
+from drake_lippfm.controller_weights import calibrate_weights
 from drake_lippfm.exceptions import ControllerDesignError
-from drake_lippfm.params import CONTROLLER_DESIGNS, RobotParams, _validate_controller
+from drake_lippfm.params import (
+    CONTROLLER_DESIGNS,
+    ControllerParams,
+    RobotParams,
+    _validate_controller,
+)
 from drake_lippfm.plant import LippfmPlant
 
 __all__ = [
@@ -221,6 +228,8 @@ def DesignBalanceController(
     ``B``, ``Q`` are the rigid pendulum's.
     """
     _validate_controller(params.controller, None)
+    if len(params.controller.Q) == 0:  # no weights in the file: derive them from the robot
+        params = params.replace(controller=derived_controller(params))
     design = params.controller.design if design is None else design
     if design not in CONTROLLER_DESIGNS:
         raise ControllerDesignError(
@@ -265,6 +274,37 @@ def DesignBalanceController(
     eig = np.linalg.eigvals(A_d - B_d @ K)
     out = LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig)
     return _with_short_side(params, out, design, plant)
+
+
+def _weights_key(params: RobotParams) -> tuple:
+    f, h = params.foot, params.hip
+    return (
+        params.m, params.h, params.Ip, params.M, params.H, params.Iw, params.g,
+        f.toe, f.heel, f.inner, f.outer,
+        h.torque_limit, h.angle_limit, h.stop_stiffness, h.stop_damping,
+        params.fall_angle, params.controller.design,
+    )  # fmt: skip
+
+
+_DERIVED: dict[tuple, ControllerParams] = {}
+
+
+def derived_controller(params: RobotParams) -> ControllerParams:
+    """The controller weights derived from the robot
+    (:func:`drake_lippfm.controller_weights.calibrate_weights`), cached per robot."""
+    key = _weights_key(params)
+    if key not in _DERIVED:
+        ctl = params.controller
+
+        def design(q, r, qs):
+            c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+            return DesignBalanceController(params.replace(controller=c))
+
+        w = calibrate_weights(params, design, unsaturated_command)
+        _DERIVED[key] = dataclasses.replace(
+            ctl, Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
+        )
+    return _DERIVED[key]
 
 
 def _with_short_side(params, lqr, design, plant):

@@ -122,14 +122,6 @@ class HipParams:
     stop_damping: float = 0.5
 
 
-def _default_q() -> list[list[float]]:
-    return np.diag([1.0 / 0.02**2, 1.0 / 0.1**2, 1.0 / 0.5**2, 1.0 / 5.0**2]).tolist()
-
-
-def _default_r() -> list[list[float]]:
-    return np.diag([1.0 / 60.0**2, 1.0 / 150.0**2]).tolist()
-
-
 CONTROLLER_DESIGNS = ("four_state", "three_state", "hip_locked")
 
 
@@ -144,8 +136,11 @@ class ControllerParams:
             theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
             ankle strategy: the hip held rigid, see
             :func:`drake_lippfm.control.DesignBalanceController`).
-        Q: 4×4 symmetric positive semi-definite state weight [1/unit²].
-        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²].
+        Q: 4×4 symmetric positive semi-definite state weight [1/unit²]; empty
+            (the default, together with R) means "derive Q, R and
+            Q_short_side from the robot" (:mod:`drake_lippfm.controller_weights`).
+        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²];
+            empty together with Q.
         Q_short_side: empty (default: one linear gain both ways), or a 4×4
             state weight for leans towards the *shorter* foot edge (the heel on
             both shipped robots). The ``four_state`` and ``three_state`` designs
@@ -156,8 +151,8 @@ class ControllerParams:
     """
 
     design: str = "four_state"
-    Q: list[list[float]] = field(default_factory=_default_q)
-    R: list[list[float]] = field(default_factory=_default_r)
+    Q: list[list[float]] = field(default_factory=list)
+    R: list[list[float]] = field(default_factory=list)
     Q_short_side: list[list[float]] = field(default_factory=list)
 
     @property
@@ -447,9 +442,15 @@ def _validate_controller(c: ControllerParams, source: str | None) -> None:
         raise ParameterError(
             "controller.design", c.design, f"one of {list(CONTROLLER_DESIGNS)}", source
         )
-    mats = [("controller.Q", c.Q, (4, 4)), ("controller.R", c.R, (2, 2))]
-    if len(c.Q_short_side) > 0:
-        mats.append(("controller.Q_short_side", c.Q_short_side, (4, 4)))
+    mats = [
+        (f"controller.{name}", mat, shape)
+        for name, mat, shape in (
+            ("Q", c.Q, (4, 4)),
+            ("R", c.R, (2, 2)),
+            ("Q_short_side", c.Q_short_side, (4, 4)),
+        )
+        if len(mat) > 0
+    ]
     for name, mat, shape in mats:
         try:
             a = np.asarray(mat, dtype=float)
@@ -472,6 +473,18 @@ def _validate_controller(c: ControllerParams, source: str | None) -> None:
             raise ParameterError(
                 name, mat, f"positive definite (min eigenvalue {eig.min():.3g})", source
             )
+    if len(c.Q) == 0 and len(c.R) == 0 and len(c.Q_short_side) > 0:
+        raise ParameterError(
+            "controller.Q_short_side",
+            c.Q_short_side,
+            "empty when Q and R are left out (all three are then derived from the robot)",
+            source,
+        )
+    if (len(c.Q) == 0) != (len(c.R) == 0):
+        name = "controller.Q" if len(c.Q) == 0 else "controller.R"
+        raise ParameterError(
+            name, [], "a matrix when the other weight is given (or leave out both)", source
+        )
 
 
 def load_params(name_or_path: str | Path = "default") -> "RobotParams":

@@ -1,0 +1,260 @@
+r"""LQR weights derived from the robot itself, so an untuned robot file balances near its limit.
+
+A robot file without weights (no ``controller:`` block, or only ``design:``) gets Q, R and
+``Q_short_side`` from :func:`calibrate_weights`; a file that gives ``Q`` and ``R`` keeps them.
+The rule has two parts (docs/robot_file.md gives the derivation and the measurements).
+
+1. **Bryson's rule on the robot's own scales** (:func:`bryson_weights`): every weight is
+   1/(acceptable value)², and each acceptable value is a fixed fraction of a scale of the
+   robot: with the two-mass COM lever L = mu/(m+M), the rigid-hip frequency
+   omega_a = sqrt(mu g/(gamma + Iw)), the longer foot edge e and its lean theta_e = e/L,
+   the hip's bang-bang acceleration alpha = T (gamma + Iw)/(gamma Iw) (T the hip torque
+   limit, theta_max its range) and Fz = (m+M) g,
+
+   ========================  =================================================
+   theta_a                   a · theta_e
+   theta_w                   s_w · theta_max
+   theta_a_dot               0.653 · omega_a · theta_e
+   theta_w_dot               1.86 · sqrt(alpha · theta_max)
+   tau_a                     0.437 · Fz · e
+   tau_w                     1.5 · T
+   theta_a (short side)      s_s · a · theta_e
+   ========================  =================================================
+
+   The constants are the shipped adult's hand-tuned weights written in its own scales
+   (0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m with a = 0.0807, s_w = 0.2),
+   so a geometrically similar robot gets the same dimensionless gain.
+2. **Three knobs set from the robot's own closed loop** (:func:`calibrate_weights`):
+   a, s_w and s_s are picked on grids by the largest theta_a_dot(0) from upright that the
+   saturated law recovers, simulated in numpy (RK4 of the nonlinear plant with its hip
+   stop, :mod:`drake_lippfm.dynamics`) for every candidate at once. The time-optimal
+   recovery (the capture LP) puts the CoP on the edge and the hip against its stop; the
+   hip-angle weight decides how far the linear law swings the hip for a given DCM
+   error, too tight and the hip's margin goes unused, too loose and the hip hits its stop
+   before the limit. The chosen weights put the hip at its stop (at most
+   ``stop_tolerance`` past it) just at the limit. a and s_w are chosen for the longer
+   edge's direction, s_s (the direction-aware term of ``Q_short_side``) for the other;
+   among the (a, s_w) within 2 % of the best on the long side, the pair with the best
+   worst direction (each as a fraction of the upper bound edge + kappa theta_max) wins.
+
+Everything is a deterministic function of the robot; ``drake-lippfm design`` prints it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from types import SimpleNamespace
+
+import numpy as np
+
+from drake_lippfm import dynamics
+from drake_lippfm.params import RobotParams
+
+__all__ = ["CalibratedWeights", "WeightRule", "bryson_weights", "calibrate_weights", "robot_scales"]
+
+
+@dataclass(frozen=True)
+class WeightRule:
+    """Coefficients of the rule (module docstring) and of its calibration.
+
+    Attributes:
+        theta_a, theta_a_dot, tau_a, tau_w, theta_w, theta_w_dot: the acceptable
+            values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
+        short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
+        theta_w_grid: (first, last, count) of the geometric grid of s_w.
+        keep: long-side candidates kept for the short-side search.
+        speeds: initial rates per candidate in the calibration's simulations.
+        stop_tolerance: how far past its stop the hip may go in them [rad].
+        duration: simulated time of each run [s].
+    """
+
+    theta_a: float = 0.0807
+    theta_a_dot: float = 0.653
+    tau_a: float = 0.437
+    tau_w: float = 1.5
+    theta_w: float = 0.2
+    theta_w_dot: float = 1.86
+    short_theta_a: float = 0.775
+    theta_w_grid: tuple = (0.08, 0.9, 23)
+    keep: int = 8
+    speeds: int = 32
+    stop_tolerance: float = 0.015
+    duration: float = 6.0
+
+
+def robot_scales(params: RobotParams) -> dict:
+    """The scales of the rule: ``lever`` L [m], ``omega`` omega_a [rad/s], ``long_edge``,
+    ``short_edge`` [m], ``long_sign`` (+1 if the toe is the longer edge), ``alpha``
+    [rad/s²] and ``kappa`` = Iw omega_a²/Fz [m/rad] (the hip angle's CoP offset)."""
+    c = dynamics.constants_from_params(params)
+    lever = params.com_height
+    omega = float(dynamics.natural_frequency(c, lever, model="rigid"))
+    toe, heel = params.foot.toe, params.foot.heel
+    alpha = params.hip.torque_limit * (params.gamma + params.Iw) / (params.gamma * params.Iw)
+    return {
+        "lever": lever,
+        "omega": omega,
+        "long_edge": max(toe, heel),
+        "short_edge": min(toe, heel),
+        "long_sign": 1.0 if toe >= heel else -1.0,
+        "alpha": alpha,
+        "kappa": params.Iw * omega**2 / params.vertical_force,
+    }
+
+
+def bryson_weights(
+    params: RobotParams,
+    theta_w_scale: float | None = None,
+    short_scale: float | None = None,
+    rule: WeightRule | None = None,
+):
+    """(Q 4×4, R 2×2, Q_short_side 4×4, acceptable values) of part 1 of the rule, with
+    s_w = ``theta_w_scale`` and s_s = ``short_scale`` (None: the rule's)."""
+    r = WeightRule() if rule is None else rule
+    s = robot_scales(params)
+    theta_edge = s["long_edge"] / s["lever"]
+    T, th_max = params.hip.torque_limit, params.hip.angle_limit
+    tw = r.theta_w if theta_w_scale is None else theta_w_scale
+    acc = {
+        "theta_a": r.theta_a * theta_edge,
+        "theta_w": tw * th_max,
+        "theta_a_dot": r.theta_a_dot * s["omega"] * theta_edge,
+        "theta_w_dot": r.theta_w_dot * math.sqrt(s["alpha"] * th_max),
+        "tau_a": r.tau_a * params.vertical_force * s["long_edge"],
+        "tau_w": r.tau_w * T,
+    }
+    q = np.diag([1.0 / acc[k] ** 2 for k in ("theta_a", "theta_w", "theta_a_dot", "theta_w_dot")])
+    rr = np.diag([1.0 / acc["tau_a"] ** 2, 1.0 / acc["tau_w"] ** 2])
+    ss = r.short_theta_a if short_scale is None else short_scale
+    qs = q.copy()
+    qs[0, 0] = 1.0 / (ss * acc["theta_a"]) ** 2
+    return q, rr, qs, acc
+
+
+@dataclass(frozen=True)
+class CalibratedWeights:
+    """Result of :func:`calibrate_weights`: the weights, the chosen s_w and s_s, and the
+    largest |theta_a_dot(0)| [rad/s] the calibration saw recovered on the long and short
+    sides (numpy simulation, to the resolution of its grid of rates)."""
+
+    Q: np.ndarray
+    R: np.ndarray
+    Q_short_side: np.ndarray
+    theta_w_scale: float
+    short_scale: float
+    long_limit: float
+    short_limit: float
+
+
+def _stack(lqrs):
+    """One object whose entries carry a leading candidate axis (D, 1) so that
+    ``command(stacked, e)`` evaluates every candidate's law on e (4, D, V)."""
+    k = np.stack([d.K for d in lqrs], axis=-1)[..., None]  # (2, 4, D, 1)
+    has = [d.short_side_gain is not None for d in lqrs]
+    if not any(has):
+        return SimpleNamespace(K=k, short_side_gain=None)
+    g = np.stack(
+        [d.short_side_gain if h else np.zeros(2) for d, h in zip(lqrs, has, strict=True)], -1
+    )
+    c = np.stack(
+        [d.short_side_row if h else np.zeros(4) for d, h in zip(lqrs, has, strict=True)], -1
+    )
+    sign = next(d.short_side_sign for d, h in zip(lqrs, has, strict=True) if h)
+    return SimpleNamespace(
+        K=k, short_side_gain=g[..., None], short_side_row=c[..., None], short_side_sign=sign
+    )
+
+
+def _largest_recovered(params, lqrs, command, speeds, rule):
+    """Largest speed of ``speeds`` (signed, increasing in magnitude) below which every
+    speed is recovered, for each candidate design (numpy RK4 of the nonlinear plant)."""
+    c = dynamics.constants_from_params(params)
+    law = _stack(lqrs)
+    d, v = len(lqrs), len(speeds)
+    x = np.zeros((4, d, v))
+    x[2] = speeds[None, :]
+    lo, hi = params.actuation_limits
+    lim = params.hip.angle_limit
+    fa = params.fall_angle
+    fastest = max(float(np.abs(lq.closed_loop_eigenvalues).max()) for lq in lqrs)
+    i_red = params.gamma * params.Iw / (params.gamma + params.Iw)
+    stop = math.sqrt(params.hip.stop_stiffness / i_red)
+    dt = min(0.005, 1.0 / max(fastest, stop, 1e-9))
+    alive = np.ones((d, v), bool)
+    peak = np.zeros((d, v))
+
+    def f(x):
+        u = command(law, x)
+        u = [np.clip(u[0], lo[0], hi[0]), np.clip(u[1], lo[1], hi[1])]
+        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=True))
+
+    n = int(math.ceil(rule.duration / dt))
+    for _ in range(n):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = np.where(alive, x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), x)
+        peak = np.maximum(peak, np.abs(x[1]))
+        alive &= (np.abs(x[0]) < fa) & (peak - lim <= rule.stop_tolerance)
+        settled = (np.abs(x[0]) < 1e-3) & (np.abs(x[2]) < 1e-2)
+        if not np.any(alive & ~settled):
+            break
+    ok = alive & (np.abs(x[0]) <= 0.01) & (np.abs(x[2]) <= 0.05)
+    first_bad = np.where(ok.all(axis=1), v, np.argmin(ok, axis=1))
+    return np.array([speeds[i - 1] if i > 0 else 0.0 for i in first_bad])
+
+
+def calibrate_weights(params: RobotParams, design, command, rule=None) -> CalibratedWeights:
+    """Part 2 of the rule (module docstring): the weights for ``params``.
+
+    Args:
+        design: ``design(Q, R, Q_short_side)`` returns the LQR design
+            (:class:`~drake_lippfm.control.LqrDesign`) of those weights.
+        command: the control law ``command(lqr, error)``
+            (:func:`~drake_lippfm.control.unsaturated_command`); it is called with every
+            candidate's gains stacked on a leading axis.
+    """
+    r = WeightRule() if rule is None else rule
+    s = robot_scales(params)
+    long_sign = s["long_sign"]
+
+    def speeds_for(edge, sign):
+        lo = s["omega"] * edge / s["lever"]
+        hi = s["omega"] * (edge + s["kappa"] * params.hip.angle_limit) / s["lever"]
+        return sign * np.linspace(0.9 * lo, hi, r.speeds), hi
+
+    def limits(cands, speeds, short):
+        lqrs = []
+        for tw, ta, sc in cands:
+            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta))
+            lqrs.append(design(q, rr, qs if short else []))
+        return np.abs(_largest_recovered(params, lqrs, command, speeds, r))
+
+    tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
+    ta_grid = r.theta_a * np.array([1.0, 1.5, 2.25, 3.4, 5.0])
+    long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
+    cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
+    j = limits(cands, long_speeds, False)
+    order = np.argsort(-j, kind="stable")[: r.keep]
+    order = [i for i in order if j[i] >= 0.98 * j[order[0]]]
+    if params.foot.toe == params.foot.heel:
+        tw, ta, _ = cands[order[0]]
+        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
+        return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[order[0]], j[order[0]])
+    sh = np.geomspace(0.5, 1.6, 13)
+    sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
+    short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
+    both = [(cands[i][0], cands[i][1], x) for i in order for x in sh]
+    js = limits(both, short_speeds, True).reshape(len(order), len(sh))
+    score = np.minimum(j[order] / long_top, js.max(axis=1) / short_top)
+    k = int(np.argmax(score))
+    tw, ta, _ = cands[order[k]]
+    b = int(np.argmax(js[k]))
+    fine = sh[b] * np.geomspace(1 / 1.12, 1.12, 9)
+    fine = fine[np.argsort(np.abs(np.log(fine / sh[b])))]
+    jf = limits([(tw, ta, x) for x in fine], short_speeds, True)
+    b = int(np.argmax(jf))
+    q, rr, qs, _ = bryson_weights(params, tw, fine[b], replace(r, theta_a=ta))
+    return CalibratedWeights(q, rr, qs, tw, float(fine[b]), float(j[order[k]]), float(jf[b]))

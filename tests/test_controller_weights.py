@@ -1,0 +1,118 @@
+"""Controller weights derived from the robot (Bryson's rule on the robot's scales and its
+calibration on the robot's own closed loop)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from drake_lippfm import load_params
+from drake_lippfm.analysis.recovery import recovers
+from drake_lippfm.control import DesignBalanceController, derived_controller, unsaturated_command
+from drake_lippfm.controller_weights import bryson_weights, calibrate_weights, robot_scales
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.params import ControllerParams
+from drake_lippfm.robot_family import robot_family
+
+
+def _untuned(p):
+    return p.replace(controller=ControllerParams(design=p.controller.design))
+
+
+def test_bryson_part_by_hand_for_the_default_robot(default_params):
+    """Hand calculation for the default robot (m 20, h 0.45, Ip 5, M 50, H 0.95, Iw 8,
+    toe 0.2, hip 100 N·m / 0.5 rad): L = 56.5/70 = 0.80714 m, theta_e = 0.2/L =
+    0.24779 rad, omega_a = sqrt(554.265/58.125) = 3.08798 rad/s, alpha = 100·58.125/
+    (50.125·8) = 14.4950 rad/s². The rule's acceptable values are then 0.0807·0.24779
+    = 0.019997 rad, 0.2·0.5 = 0.1 rad, 0.653·3.08798·0.24779 = 0.49966 rad/s,
+    1.86·sqrt(14.495·0.5) = 5.0073 rad/s, 0.437·686.7·0.2 = 60.018 N·m and 150 N·m:
+    the shipped file's hand-tuned Q and R to 0.3 %."""
+    p = default_params
+    q, r, qs, acc = bryson_weights(p, 0.2)
+    hand = {
+        "theta_a": 0.019997,
+        "theta_w": 0.1,
+        "theta_a_dot": 0.49966,
+        "theta_w_dot": 5.0073,
+        "tau_a": 60.018,
+        "tau_w": 150.0,
+    }
+    for k, v in hand.items():
+        assert acc[k] == pytest.approx(v, rel=2e-4), k
+    assert np.allclose(q, p.controller.Q_matrix, rtol=3e-3, atol=0)
+    assert np.allclose(r, p.controller.R_matrix, rtol=3e-3, atol=0)
+    # short side: theta_a 0.775 x 0.019997 = 0.015498 rad, the file's 0.0155
+    assert qs[0, 0] == pytest.approx(np.asarray(p.controller.Q_short_side)[0, 0], rel=3e-3)
+
+
+def test_bryson_part_is_scale_free():
+    """A robot scaled by lambda in length and lambda³ in mass (lambda⁵ in inertia, its
+    torques by lambda⁴) has closed-loop eigenvalues of the Bryson weights scaled by
+    1/sqrt(lambda), the pendulum's time scale: the rule depends on no absolute unit."""
+    p = _untuned(load_params("default"))
+    lam = 0.3
+    s = p.replace(
+        m=p.m * lam**3,
+        h=p.h * lam,
+        Ip=p.Ip * lam**5,
+        M=p.M * lam**3,
+        H=p.H * lam,
+        Iw=p.Iw * lam**5,
+        foot=dataclasses.replace(
+            p.foot, **{k: getattr(p.foot, k) * lam for k in ("toe", "heel", "inner", "outer")}
+        ),
+        hip=dataclasses.replace(p.hip, torque_limit=p.hip.torque_limit * lam**4),
+    )
+
+    def eig(robot):
+        q, r, _, _ = bryson_weights(robot, 0.2)
+        c = ControllerParams(Q=q.tolist(), R=r.tolist())
+        return np.sort_complex(
+            DesignBalanceController(robot.replace(controller=c)).closed_loop_eigenvalues
+        )
+
+    assert np.allclose(eig(s), eig(p) / math.sqrt(lam), rtol=1e-6)
+
+
+def test_file_weights_are_kept_and_missing_ones_derived(default_params):
+    """A file with Q and R keeps them (the shipped gain); without them the design uses
+    the derived weights; one weight without the other is refused, naming it."""
+    p = default_params
+    assert np.array_equal(
+        DesignBalanceController(p).K,
+        DesignBalanceController(p.replace(controller=dataclasses.replace(p.controller))).K,
+    )
+    untuned = _untuned(p)
+    derived = derived_controller(untuned)
+    k = DesignBalanceController(untuned).K
+    k_ref = DesignBalanceController(p.replace(controller=derived)).K
+    assert np.array_equal(k, k_ref) and not np.allclose(k, DesignBalanceController(p).K)
+    with pytest.raises(ParameterError) as e:
+        p.replace(controller=ControllerParams(Q=p.controller.Q))
+    assert e.value.field == "controller.R"
+
+
+@pytest.fixture(scope="module")
+def family_robot():
+    return robot_family(3, seed=0)[1]
+
+
+def test_calibration_limit_agrees_with_the_drake_simulator(family_robot):
+    """The calibration's own numpy simulation (RK4) claims a largest recovered
+    theta_a_dot(0) on each side; Drake's Simulator with the derived controller recovers
+    98 % of it and does not recover 103 % of it (a two-path agreement)."""
+    p = _untuned(family_robot)
+    ctl = p.controller
+
+    def design(q, r, qs):
+        c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+        return DesignBalanceController(p.replace(controller=c))
+
+    w = calibrate_weights(p, design, unsaturated_command)
+    s = robot_scales(p)
+    assert derived_controller(p).Q == w.Q.tolist()
+    for limit, sign in ((w.long_limit, s["long_sign"]), (w.short_limit, -s["long_sign"])):
+        ok, _ = recovers(p, 0.0, sign * 0.98 * limit)
+        bad, _ = recovers(p, 0.0, sign * 1.03 * limit)
+        assert ok and not bad
