@@ -9,11 +9,11 @@ import pytest
 
 from drake_lippfm import load_params
 from drake_lippfm.analysis.recovery import recovers
-from drake_lippfm.control import DesignBalanceController, derived_controller, unsaturated_command
-from drake_lippfm.controller_weights import bryson_weights, calibrate_weights, robot_scales
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.params import ControllerParams
-from drake_lippfm.robot_family import robot_family
+from drake_lippfm.model.controller_weights import bryson_weights, calibrate_weights, robot_scales
+from drake_lippfm.model.params import ControllerParams
+from drake_lippfm.model.robot_family import robot_family
+from drake_lippfm.systems.controller import derived_controller, design_balance_controller
 
 
 def _untuned(p):
@@ -69,7 +69,7 @@ def test_bryson_part_is_scale_free():
         q, r, _, _ = bryson_weights(robot, 0.2)
         c = ControllerParams(Q=q.tolist(), R=r.tolist())
         return np.sort_complex(
-            DesignBalanceController(robot.replace(controller=c)).closed_loop_eigenvalues
+            design_balance_controller(robot.replace(controller=c)).closed_loop_eigenvalues
         )
 
     assert np.allclose(eig(s), eig(p) / math.sqrt(lam), rtol=1e-6)
@@ -80,14 +80,14 @@ def test_file_weights_are_kept_and_missing_ones_derived(default_params):
     the derived weights; one weight without the other is refused, naming it."""
     p = default_params
     assert np.array_equal(
-        DesignBalanceController(p).K,
-        DesignBalanceController(p.replace(controller=dataclasses.replace(p.controller))).K,
+        design_balance_controller(p).K,
+        design_balance_controller(p.replace(controller=dataclasses.replace(p.controller))).K,
     )
     untuned = _untuned(p)
     derived = derived_controller(untuned)
-    k = DesignBalanceController(untuned).K
-    k_ref = DesignBalanceController(p.replace(controller=derived)).K
-    assert np.array_equal(k, k_ref) and not np.allclose(k, DesignBalanceController(p).K)
+    k = design_balance_controller(untuned).K
+    k_ref = design_balance_controller(p.replace(controller=derived)).K
+    assert np.array_equal(k, k_ref) and not np.allclose(k, design_balance_controller(p).K)
     with pytest.raises(ParameterError) as e:
         p.replace(controller=ControllerParams(Q=p.controller.Q))
     assert e.value.field == "controller.R"
@@ -107,9 +107,9 @@ def test_calibration_limit_agrees_with_the_drake_simulator(family_robot):
 
     def design(q, r, qs):
         c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
-        return DesignBalanceController(p.replace(controller=c))
+        return design_balance_controller(p.replace(controller=c))
 
-    w = calibrate_weights(p, design, unsaturated_command)
+    w = calibrate_weights(p, design)
     s = robot_scales(p)
     assert derived_controller(p).Q == w.Q.tolist()
     for limit, sign in ((w.long_limit, s["long_sign"]), (w.short_limit, -s["long_sign"])):

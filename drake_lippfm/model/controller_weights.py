@@ -48,8 +48,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from drake_lippfm import dynamics
-from drake_lippfm.params import RobotParams
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.control_law import unsaturated_command
+from drake_lippfm.model.params import RobotParams
 
 __all__ = ["CalibratedWeights", "WeightRule", "bryson_weights", "calibrate_weights", "robot_scales"]
 
@@ -149,7 +150,7 @@ class CalibratedWeights:
 
 def _stack(lqrs):
     """One object whose entries carry a leading candidate axis (D, 1) so that
-    ``command(stacked, e)`` evaluates every candidate's law on e (4, D, V)."""
+    ``unsaturated_command(stacked, e)`` evaluates every candidate's law on e (4, D, V)."""
     k = np.stack([d.K for d in lqrs], axis=-1)[..., None]  # (2, 4, D, 1)
     has = [d.short_side_gain is not None for d in lqrs]
     if not any(has):
@@ -166,7 +167,7 @@ def _stack(lqrs):
     )
 
 
-def _largest_recovered(params, lqrs, command, speeds, rule):
+def _largest_recovered(params, lqrs, speeds, rule):
     """Largest speed of ``speeds`` (signed, increasing in magnitude) below which every
     speed is recovered, for each candidate design (numpy RK4 of the nonlinear plant)."""
     c = dynamics.constants_from_params(params)
@@ -185,7 +186,7 @@ def _largest_recovered(params, lqrs, command, speeds, rule):
     peak = np.zeros((d, v))
 
     def f(x):
-        u = command(law, x)
+        u = unsaturated_command(law, x)
         u = [np.clip(u[0], lo[0], hi[0]), np.clip(u[1], lo[1], hi[1])]
         return np.array(dynamics.time_derivatives(c, x, u, hip_stop=True))
 
@@ -206,15 +207,13 @@ def _largest_recovered(params, lqrs, command, speeds, rule):
     return np.array([speeds[i - 1] if i > 0 else 0.0 for i in first_bad])
 
 
-def calibrate_weights(params: RobotParams, design, command, rule=None) -> CalibratedWeights:
+def calibrate_weights(params: RobotParams, design, rule=None) -> CalibratedWeights:
     """Part 2 of the rule (module docstring): the weights for ``params``.
 
     Args:
         design: ``design(Q, R, Q_short_side)`` returns the LQR design
-            (:class:`~drake_lippfm.control.LqrDesign`) of those weights.
-        command: the control law ``command(lqr, error)``
-            (:func:`~drake_lippfm.control.unsaturated_command`); it is called with every
-            candidate's gains stacked on a leading axis.
+            (:class:`~drake_lippfm.model.control_law.LqrDesign`) of those weights
+            (:func:`~drake_lippfm.systems.controller.design_balance_controller`).
     """
     r = WeightRule() if rule is None else rule
     s = robot_scales(params)
@@ -230,7 +229,7 @@ def calibrate_weights(params: RobotParams, design, command, rule=None) -> Calibr
         for tw, ta, sc in cands:
             q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta))
             lqrs.append(design(q, rr, qs if short else []))
-        return np.abs(_largest_recovered(params, lqrs, command, speeds, r))
+        return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
     tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
     ta_grid = r.theta_a * np.array([1.0, 1.5, 2.25, 3.4, 5.0])
