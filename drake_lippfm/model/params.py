@@ -32,6 +32,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.step_settings import derived_step_settings
 
 __all__ = [
     "CAPTURE_REGIONS",
@@ -239,6 +240,11 @@ class SteppingParams:
             changed). Only the stepping diagram and its fast sweep use it;
             the balance-only diagram, the balance controller and every
             0-step result are unaffected.
+
+    ``swing_time``, ``capture_horizon``, ``max_step_length``, ``max_step_width`` and
+    ``min_step_width`` default to NaN, "derive from the robot": validation fills them
+    with :func:`drake_lippfm.model.step_settings.derived_step_settings` (the shipped
+    adult's values in the robot's own time and length scales).
     """
 
     trigger: str = "capture"
@@ -246,13 +252,13 @@ class SteppingParams:
     saturation_time: float = 0.05
     kp: float = 1.0
     kd: float = 0.0
-    swing_time: float = 0.3
-    max_step_length: float = 0.6
-    max_step_width: float = 0.4
-    min_step_width: float = 0.1
+    swing_time: float = _NAN
+    max_step_length: float = _NAN
+    max_step_width: float = _NAN
+    min_step_width: float = _NAN
     update_period: float = 0.005
     max_steps: int = 4
-    capture_horizon: float = 0.2
+    capture_horizon: float = _NAN
     abort_swing: bool = True
     dcm_edge_ankle: bool = True
 
@@ -400,6 +406,11 @@ class RobotParams:
             "0 < value < pi/2",
         )
         validate_controller(self.controller, source)
+        for name, value in derived_step_settings(self).items():  # fields the file left out
+            if isinstance(getattr(self.stepping, name), float) and math.isnan(
+                getattr(self.stepping, name)
+            ):
+                setattr(self.stepping, name, value)
         validate_stepping(self.stepping, source)
         return self
 
