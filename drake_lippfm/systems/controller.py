@@ -117,7 +117,11 @@ def linearize_plant(plant: LippfmPlant, context=None):
 
 
 def design_balance_controller(
-    params: RobotParams, *, design: str | None = None, plant: LippfmPlant | None = None
+    params: RobotParams,
+    *,
+    design: str | None = None,
+    plant: LippfmPlant | None = None,
+    linearization: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LqrDesign:
     """Design the balance LQR for ``params`` (weights from ``params.controller``).
 
@@ -134,6 +138,10 @@ def design_balance_controller(
     R. The closed loop is block-triangular (the hip is independent of the
     pendulum), so its eigenvalues are those of the two designs. ``S``, ``A``,
     ``B``, ``Q`` are the rigid pendulum's.
+
+    ``linearization`` (A, B), when the caller already has it (many designs of one
+    robot), skips building and linearising the plant and the four-state design's
+    cross-check against the system form of Drake's LQR.
     """
     validate_controller(params.controller, None)
     if len(params.controller.Q) == 0:  # no weights in the file: derive them from the robot
@@ -143,8 +151,11 @@ def design_balance_controller(
         raise ControllerDesignError(
             f"design = {design!r} is invalid: allowed one of {list(CONTROLLER_DESIGNS)}"
         )
-    plant = LippfmPlant(params) if plant is None else plant
-    A, B = linearize_plant(plant)
+    if linearization is None:
+        plant = LippfmPlant(params) if plant is None else plant
+        A, B = linearize_plant(plant)
+    else:
+        A, B = (np.asarray(m, dtype=float) for m in linearization)
     Q, R = params.controller.Q_matrix, params.controller.R_matrix
     if design == "hip_locked":
         idx, hidx = list(PENDULUM_INDICES), list(HIP_INDICES)
@@ -163,14 +174,15 @@ def design_balance_controller(
         return LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig, coupling)
     if design == "four_state":
         K, S = solve_lqr(A, B, Q, R)
-        ctx = plant.CreateDefaultContext()
-        plant.GetInputPort("actuation").FixValue(ctx, np.zeros(2))
-        lqr = LinearQuadraticRegulator(
-            plant, ctx, Q, R, input_port_index=plant.GetInputPort("actuation").get_index()
-        )
-        K_sys = -np.asarray(lqr.D())
-        if not np.allclose(K_sys, K, rtol=1e-8, atol=1e-8):  # pragma: no cover
-            raise ControllerDesignError("system and matrix LQR forms disagree")
+        if linearization is None:
+            ctx = plant.CreateDefaultContext()
+            plant.GetInputPort("actuation").FixValue(ctx, np.zeros(2))
+            lqr = LinearQuadraticRegulator(
+                plant, ctx, Q, R, input_port_index=plant.GetInputPort("actuation").get_index()
+            )
+            K_sys = -np.asarray(lqr.D())
+            if not np.allclose(K_sys, K, rtol=1e-8, atol=1e-8):  # pragma: no cover
+                raise ControllerDesignError("system and matrix LQR forms disagree")
         K_full, A_d, B_d, Q_d = K, A, B, Q
     else:
         idx = list(THREE_STATE_INDICES)
@@ -181,7 +193,7 @@ def design_balance_controller(
         K = K3
     eig = np.linalg.eigvals(A_d - B_d @ K)
     out = LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig)
-    return _with_short_side(params, out, design, plant)
+    return _with_short_side(params, out, design, plant, (A, B))
 
 
 def _weights_key(params: RobotParams) -> tuple:
@@ -204,9 +216,11 @@ def derived_controller(params: RobotParams) -> ControllerParams:
     if key not in _DERIVED:
         ctl = params.controller
 
+        ab = linearize_plant(LippfmPlant(params))
+
         def design(q, r, qs):
             c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
-            return design_balance_controller(params.replace(controller=c))
+            return design_balance_controller(params.replace(controller=c), linearization=ab)
 
         w = calibrate_weights(params, design)
         _DERIVED[key] = dataclasses.replace(
@@ -215,7 +229,7 @@ def derived_controller(params: RobotParams) -> ControllerParams:
     return _DERIVED[key]
 
 
-def _with_short_side(params, lqr, design, plant):
+def _with_short_side(params, lqr, design, plant, linearization):
     """Add the short-side term of ``controller.Q_short_side`` (if any) to ``lqr``.
 
     K_s is the same design's gain with Q_short_side; G = (K_s - K) c / (c·c) is
@@ -230,7 +244,7 @@ def _with_short_side(params, lqr, design, plant):
     if len(ctl.Q_short_side) == 0 or toe == heel:
         return lqr
     other = params.replace(controller=dataclasses.replace(ctl, Q=ctl.Q_short_side, Q_short_side=[]))
-    k_s = design_balance_controller(other, design=design, plant=plant).K
+    k_s = design_balance_controller(other, design=design, linearization=linearization).K
     row = np.array([float(capture_dcm(params, *e)) for e in np.eye(4)])
     gain = (k_s - lqr.K) @ row / (row @ row)
     sign = -1.0 if heel < toe else 1.0
