@@ -22,6 +22,7 @@ COMMANDS = (
     "animate",
     "roa",
     "robustness",
+    "design",
 )
 
 
