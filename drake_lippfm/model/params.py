@@ -153,7 +153,8 @@ class ControllerParams:
             Q_short_side from the robot" (:mod:`drake_lippfm.model.controller_weights`).
         R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²];
             empty together with Q.
-        Q_short_side: empty (default: one linear gain both ways), or a 4×4
+        Q_short_side: empty (default: one linear gain both ways; derived with Q and R when
+            those are left out), or a 4×4
             state weight for leans towards the *shorter* foot edge (the heel on
             both shipped robots). The ``four_state`` and ``three_state`` designs
             then add a piecewise-linear term that acts only while the DCM is on
