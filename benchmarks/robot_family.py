@@ -39,8 +39,8 @@ from drake_lippfm.builders.stepping import simulate_push_recovery
 from drake_lippfm.model import capture
 from drake_lippfm.model.params import ControllerParams, SteppingParams
 from drake_lippfm.model.robot_family import robot_family
+from drake_lippfm.model.scenario import Push
 from drake_lippfm.systems.controller import derived_controller
-from drake_lippfm.systems.push import Push
 
 ZERO_STEP = (
     ("ankle", "hip_locked", "forward"),

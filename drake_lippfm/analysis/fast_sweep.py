@@ -14,10 +14,10 @@ from drake_lippfm.analysis.executors import map_chunks
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import LqrDesign, unsaturated_command
-from drake_lippfm.model.dcm import dcm_position, estimate_dcm
+from drake_lippfm.model.dcm import DcmOptions, dcm_position, estimate_dcm
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.recovery_class import class_name, classify_recovery
 from drake_lippfm.model.step_law import (
     AdjusterState,
     adjuster_update,
@@ -75,7 +75,9 @@ class _FastModel:
         c = dynamics.constants_from_params(params)
         lqr = design_balance_controller(params, design=design)
         lo, hi = params.actuation_limits
-        est = DcmEstimator(params, omega_model=omega_model, angle=dcm_angle)
+        est = DcmEstimator(
+            params, DcmOptions(lever="com", omega_model=omega_model, angle=dcm_angle)
+        )
         lever = float(est.lever(c))
         omega = float(est.omega(c))
         st = params.stepping
@@ -100,8 +102,9 @@ class _FastModel:
         )
 
     def actuation(self, x):
-        """(u, u*) of the BalanceController: u* = :func:`~drake_lippfm.control.unsaturated_command`
-        (-K x, plus the short-side term if any), u = clip(u*, limits)."""
+        """(u, u*) of the BalanceController: u* =
+        :func:`~drake_lippfm.model.control_law.unsaturated_command` (-K x, plus the
+        short-side term if any), u = clip(u*, limits)."""
         ua, uw = unsaturated_command(self.lqr, x)
         return (
             (np.clip(ua, self.u_lo[0], self.u_hi[0]), np.clip(uw, self.u_lo[1], self.u_hi[1])),
@@ -111,9 +114,9 @@ class _FastModel:
     def applied(self, x):
         """The torques the plant gets: the BalanceController's saturated u, then
         (``stepping.dcm_edge_ankle``) the DCM-edge ankle rule of
-        :class:`~drake_lippfm.dcm_edge.DcmEdgeAnkle`: the same
-        :func:`~drake_lippfm.dcm_edge.dcm_edge_ankle_torque` on the same
-        state-only DCM (:func:`~drake_lippfm.dcm.dcm_position`)."""
+        :class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`: the same
+        :func:`~drake_lippfm.model.dcm_edge.dcm_edge_ankle_torque` on the same
+        state-only DCM (:func:`~drake_lippfm.model.dcm.dcm_position`)."""
         u, _ = self.actuation(x)
         if not self.dcm_edge_ankle:
             return u
@@ -339,7 +342,7 @@ def fast_push_recovery(
             push [N], [s], [s] at ``params.push_height``.
         duration: simulated time per case [s].
         capture: (lo, hi) DCM region of the ``"capture"`` trigger (default
-            :func:`~drake_lippfm.stepping.capture_region`).
+            :func:`~drake_lippfm.model.step_law.capture_region`).
         dcm_omega_model, dcm_angle: the DcmEstimator's omega and angle (as in
             the stepping diagram).
         substeps: RK4 steps per adjuster update period (default: the fewest
