@@ -10,10 +10,14 @@ import pytest
 from drake_lippfm import load_params
 from drake_lippfm.analysis.recovery import recovers
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.controller_weights import bryson_weights, calibrate_weights, robot_scales
+from drake_lippfm.model.controller_weights import bryson_weights, robot_scales
 from drake_lippfm.model.params import ControllerParams
 from drake_lippfm.model.robot_family import robot_family
-from drake_lippfm.systems.controller import derived_controller, design_balance_controller
+from drake_lippfm.systems.controller import (
+    derived_controller,
+    derived_weights,
+    design_balance_controller,
+)
 
 
 def _untuned(p):
@@ -75,7 +79,7 @@ def test_bryson_part_is_scale_free():
     assert np.allclose(eig(s), eig(p) / math.sqrt(lam), rtol=1e-6)
 
 
-def test_file_weights_are_kept_and_missing_ones_derived(default_params):
+def test_file_weights_are_kept_and_missing_ones_derived(default_params, family_robot):
     """A file with Q and R keeps them (the shipped gain); without them the design uses
     the derived weights; one weight without the other is refused, naming it."""
     p = default_params
@@ -83,11 +87,12 @@ def test_file_weights_are_kept_and_missing_ones_derived(default_params):
         design_balance_controller(p).K,
         design_balance_controller(p.replace(controller=dataclasses.replace(p.controller))).K,
     )
-    untuned = _untuned(p)
+    untuned = _untuned(family_robot)
+    tuned = family_robot.replace(controller=p.controller)
     derived = derived_controller(untuned)
     k = design_balance_controller(untuned).K
-    k_ref = design_balance_controller(p.replace(controller=derived)).K
-    assert np.array_equal(k, k_ref) and not np.allclose(k, design_balance_controller(p).K)
+    k_ref = design_balance_controller(untuned.replace(controller=derived)).K
+    assert np.array_equal(k, k_ref) and not np.allclose(k, design_balance_controller(tuned).K)
     with pytest.raises(ParameterError) as e:
         p.replace(controller=ControllerParams(Q=p.controller.Q))
     assert e.value.field == "controller.R"
@@ -103,13 +108,7 @@ def test_calibration_limit_agrees_with_the_drake_simulator(family_robot):
     theta_a_dot(0) on each side; Drake's Simulator with the derived controller recovers
     98 % of it and does not recover 103 % of it (a two-path agreement)."""
     p = _untuned(family_robot)
-    ctl = p.controller
-
-    def design(q, r, qs):
-        c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
-        return design_balance_controller(p.replace(controller=c))
-
-    w = calibrate_weights(p, design)
+    w = derived_weights(p)
     s = robot_scales(p)
     assert derived_controller(p).Q == w.Q.tolist()
     for limit, sign in ((w.long_limit, s["long_sign"]), (w.short_limit, -s["long_sign"])):

@@ -34,6 +34,7 @@ __all__ = [
     "simulate_balance",
 ]
 
+
 @dataclass
 class BalanceDiagram:
     """Named handles into a built balance diagram.

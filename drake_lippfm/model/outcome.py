@@ -26,9 +26,7 @@ def verdict(fell: bool, final_states, tolerance) -> str:
     and |theta_a_dot| <= tolerance[1] [rad/s], else ``"balancing"``."""
     if fell:
         return "fell"
-    settled = all(
-        abs(x[0]) <= tolerance[0] and abs(x[2]) <= tolerance[1] for x in final_states
-    )
+    settled = all(abs(x[0]) <= tolerance[0] and abs(x[2]) <= tolerance[1] for x in final_states)
     return "recovered" if settled else "balancing"
 
 

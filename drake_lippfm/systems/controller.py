@@ -24,7 +24,7 @@ from pydrake.systems.primitives import (
 from drake_lippfm.exceptions import ControllerDesignError
 from drake_lippfm.model.capture import capture_dcm
 from drake_lippfm.model.control_law import LqrDesign
-from drake_lippfm.model.controller_weights import calibrate_weights
+from drake_lippfm.model.controller_weights import CalibratedWeights, calibrate_weights
 from drake_lippfm.model.dynamics import (
     HIP_INDICES,
     PENDULUM_INDICES,
@@ -43,6 +43,7 @@ __all__ = [
     "AddBalanceController",
     "BalanceController",
     "derived_controller",
+    "derived_weights",
     "design_balance_controller",
     "solve_lqr",
     "linearize_plant",
@@ -206,27 +207,32 @@ def _weights_key(params: RobotParams) -> tuple:
     )  # fmt: skip
 
 
-_DERIVED: dict[tuple, ControllerParams] = {}
+_CALIBRATED: dict[tuple, CalibratedWeights] = {}
 
 
-def derived_controller(params: RobotParams) -> ControllerParams:
-    """The controller weights derived from the robot
-    (:func:`drake_lippfm.model.controller_weights.calibrate_weights`), cached per robot."""
+def derived_weights(params: RobotParams) -> CalibratedWeights:
+    """The calibration of the weights derived from the robot
+    (:func:`drake_lippfm.model.controller_weights.calibrate_weights`, the design
+    callback being this module's LQR), cached per robot (its physical fields and design)."""
     key = _weights_key(params)
-    if key not in _DERIVED:
+    if key not in _CALIBRATED:
         ctl = params.controller
-
         ab = linearize_plant(LippfmPlant(params))
 
         def design(q, r, qs):
             c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
             return design_balance_controller(params.replace(controller=c), linearization=ab)
 
-        w = calibrate_weights(params, design)
-        _DERIVED[key] = dataclasses.replace(
-            ctl, Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
-        )
-    return _DERIVED[key]
+        _CALIBRATED[key] = calibrate_weights(params, design)
+    return _CALIBRATED[key]
+
+
+def derived_controller(params: RobotParams) -> ControllerParams:
+    """``params.controller`` with the weights derived from the robot (:func:`derived_weights`)."""
+    w = derived_weights(params)
+    return dataclasses.replace(
+        params.controller, Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
+    )
 
 
 def _with_short_side(params, lqr, design, plant, linearization):
