@@ -35,7 +35,7 @@ from tqdm import tqdm
 from drake_lippfm import load_params
 from drake_lippfm.analysis.capture_lp import numerical_capture_limit
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
-from drake_lippfm.builders.stepping import simulate_push_recovery
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model import capture
 from drake_lippfm.model.params import ControllerParams, SteppingParams
 from drake_lippfm.model.robot_family import robot_family
