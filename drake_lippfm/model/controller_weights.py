@@ -2,7 +2,7 @@ r"""LQR weights derived from the robot itself, so an untuned robot file balances
 
 A robot file without weights (no ``controller:`` block, or only ``design:``) gets Q, R and
 ``Q_short_side`` from :func:`calibrate_weights`; a file that gives ``Q`` and ``R`` keeps them.
-The rule has two parts (docs/robot_file.md gives the derivation and the measurements).
+The rule has two parts (docs/untuned_robots.md gives the derivation and the measurements).
 
 1. **Bryson's rule on the robot's own scales** (:func:`bryson_weights`): every weight is
    1/(acceptable value)², and each acceptable value is a fixed fraction of a scale of the
