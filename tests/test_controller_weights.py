@@ -52,8 +52,9 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
 
 def test_bryson_part_is_scale_free():
     """A robot scaled by lambda in length and lambda³ in mass (lambda⁵ in inertia, its
-    torques by lambda⁴) has closed-loop eigenvalues of the Bryson weights scaled by
-    1/sqrt(lambda), the pendulum's time scale: the rule depends on no absolute unit."""
+    torques and stop stiffness by lambda⁴) has closed-loop eigenvalues of the Bryson
+    weights scaled by 1/sqrt(lambda), the pendulum's time scale: the rule depends on no
+    absolute unit."""
     p = _untuned(load_params("default"))
     lam = 0.3
     s = p.replace(
@@ -66,7 +67,11 @@ def test_bryson_part_is_scale_free():
         foot=dataclasses.replace(
             p.foot, **{k: getattr(p.foot, k) * lam for k in ("toe", "heel", "inner", "outer")}
         ),
-        hip=dataclasses.replace(p.hip, torque_limit=p.hip.torque_limit * lam**4),
+        hip=dataclasses.replace(
+            p.hip,
+            torque_limit=p.hip.torque_limit * lam**4,
+            stop_stiffness=p.hip.stop_stiffness * lam**4,
+        ),
     )
 
     def eig(robot):

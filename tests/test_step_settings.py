@@ -72,6 +72,11 @@ def test_similar_robots_get_similar_settings(default_params):
         foot=dataclasses.replace(
             p.foot, **{k: getattr(p.foot, k) * lam for k in ("toe", "heel", "inner", "outer")}
         ),
+        hip=dataclasses.replace(
+            p.hip,
+            torque_limit=p.hip.torque_limit * lam**4,
+            stop_stiffness=p.hip.stop_stiffness * lam**4,
+        ),
     )
     a, b = derived_step_settings(p), derived_step_settings(s)
     for k in ("swing_time", "capture_horizon"):
