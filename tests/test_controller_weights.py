@@ -10,7 +10,12 @@ import pytest
 from drake_lippfm import load_params
 from drake_lippfm.analysis.recovery import recovers
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.controller_weights import bryson_weights, robot_scales
+from drake_lippfm.model.controller_weights import (
+    WeightRule,
+    bryson_weights,
+    calibrate_weights,
+    robot_scales,
+)
 from drake_lippfm.model.params import ControllerParams
 from drake_lippfm.model.robot_family import robot_family
 from drake_lippfm.systems.controller import (
@@ -120,3 +125,20 @@ def test_calibration_limit_agrees_with_the_drake_simulator(family_robot):
         ok, _ = recovers(p, 0.0, sign * 0.98 * limit)
         bad, _ = recovers(p, 0.0, sign * 1.03 * limit)
         assert ok and not bad
+
+
+def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
+    """When the candidates' loops need more RK4 steps than allowed, the calibration
+    does not run: the weights are part 1 of the rule (the adult's a, s_w and s_s in the
+    robot's scales), flagged as not calibrated, with no claimed limits."""
+    p = _untuned(default_params)
+    ab = None
+
+    def design(q, r, qs):
+        c = ControllerParams(Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+        return design_balance_controller(p.replace(controller=c), linearization=ab)
+
+    w = calibrate_weights(p, design, WeightRule(max_steps=10))
+    q, r, qs, _ = bryson_weights(p)
+    assert not w.calibrated and math.isnan(w.long_limit)
+    assert np.array_equal(w.Q, q) and np.array_equal(w.R, r) and np.array_equal(w.Q_short_side, qs)

@@ -20,7 +20,11 @@ from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.model import capture
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_settings import derived_step_settings
-from drake_lippfm.systems.controller import derived_controller, design_balance_controller
+from drake_lippfm.systems.controller import (
+    derived_controller,
+    derived_weights,
+    design_balance_controller,
+)
 
 __all__ = ["LIMIT_ROWS", "design_report"]
 
@@ -83,6 +87,7 @@ def design_report(
             "R": _matrix(r),
             "Q_short_side": _matrix(weights.Q_short_side) if weights.Q_short_side else [],
             "acceptable": acceptable,
+            "calibrated": bool(derived_weights(params).calibrated) if derived else None,
         },
     }
     designs = {}

@@ -68,6 +68,8 @@ class WeightRule:
         speeds: initial rates per candidate in the calibration's simulations.
         stop_tolerance: how far past its stop the hip may go in them [rad].
         duration: simulated time of each run [s].
+        max_steps: most RK4 steps a run may take (the step is 1/(the fastest closed-loop
+            or hip-stop frequency)); a robot that needs more keeps part 1 of the rule.
     """
 
     theta_a: float = 0.0807
@@ -82,6 +84,7 @@ class WeightRule:
     speeds: int = 32
     stop_tolerance: float = 0.015
     duration: float = 6.0
+    max_steps: int = 6000
 
 
 def robot_scales(params: RobotParams) -> dict:
@@ -137,7 +140,8 @@ def bryson_weights(
 class CalibratedWeights:
     """Result of :func:`calibrate_weights`: the weights, the chosen s_w and s_s, and the
     largest |theta_a_dot(0)| [rad/s] the calibration saw recovered on the long and short
-    sides (numpy simulation, to the resolution of its grid of rates)."""
+    sides (numpy simulation, to the resolution of its grid of rates; NaN and
+    ``calibrated`` False when the robot was too stiff to calibrate)."""
 
     Q: np.ndarray
     R: np.ndarray
@@ -146,6 +150,7 @@ class CalibratedWeights:
     short_scale: float
     long_limit: float
     short_limit: float
+    calibrated: bool = True
 
 
 def _stack(lqrs):
@@ -167,6 +172,19 @@ def _stack(lqrs):
     )
 
 
+def _time_step(params, lqrs) -> float:
+    """RK4 step [s] of the calibration runs: 1/(the fastest closed-loop eigenvalue of the
+    candidates or the hip stop's frequency), at most 5 ms."""
+    fastest = max(float(np.abs(lq.closed_loop_eigenvalues).max()) for lq in lqrs)
+    i_red = params.gamma * params.Iw / (params.gamma + params.Iw)
+    stop = math.sqrt(params.hip.stop_stiffness / i_red)
+    return min(0.005, 1.0 / max(fastest, stop, 1e-9))
+
+
+class _TooStiff(Exception):
+    """The candidates' closed loop needs more than ``max_steps`` RK4 steps."""
+
+
 def _largest_recovered(params, lqrs, speeds, rule):
     """Largest speed of ``speeds`` (signed, increasing in magnitude) below which every
     speed is recovered, for each candidate design (numpy RK4 of the nonlinear plant)."""
@@ -178,10 +196,9 @@ def _largest_recovered(params, lqrs, speeds, rule):
     lo, hi = params.actuation_limits
     lim = params.hip.angle_limit
     fa = params.fall_angle
-    fastest = max(float(np.abs(lq.closed_loop_eigenvalues).max()) for lq in lqrs)
-    i_red = params.gamma * params.Iw / (params.gamma + params.Iw)
-    stop = math.sqrt(params.hip.stop_stiffness / i_red)
-    dt = min(0.005, 1.0 / max(fastest, stop, 1e-9))
+    dt = _time_step(params, lqrs)
+    if rule.duration / dt > rule.max_steps:
+        raise _TooStiff
     alive = np.ones((d, v), bool)
     peak = np.zeros((d, v))
 
@@ -214,8 +231,22 @@ def calibrate_weights(params: RobotParams, design, rule=None) -> CalibratedWeigh
         design: ``design(Q, R, Q_short_side)`` returns the LQR design
             (:class:`~drake_lippfm.model.control_law.LqrDesign`) of those weights
             (:func:`~drake_lippfm.systems.controller.design_balance_controller`).
+
+    A robot whose candidate loops are too fast for the runs (``max_steps``) gets part 1
+    of the rule (a = 0.0807, s_w = 0.2, s_s = 0.775) with ``calibrated`` False.
     """
     r = WeightRule() if rule is None else rule
+    try:
+        return _calibrate(params, design, r)
+    except _TooStiff:
+        q, rr, qs, _ = bryson_weights(params, rule=r)
+        if params.foot.toe == params.foot.heel:
+            qs = q.copy()
+        nan = float("nan")
+        return CalibratedWeights(q, rr, qs, r.theta_w, r.short_theta_a, nan, nan, False)
+
+
+def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     s = robot_scales(params)
     long_sign = s["long_sign"]
 
