@@ -1,0 +1,78 @@
+"""Stepping on the 3D biped: the swing trajectory, and a lateral push answered by
+the LIPPFM's own SwingFootAdjuster with one step that respects the step width."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
+from drake_lippfm.cli import main
+from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.multibody.biped3d_config import load_biped3d_params
+from drake_lippfm.multibody.push_limits3d import lippfm_survives
+from drake_lippfm.multibody.step_executor3d import swing_point
+
+
+def test_swing_point_closed_form():
+    """The swing target starts at p0, ends ``depth`` below the ground at p1's
+    horizontal position, peaks ``height`` above the straight path at mid-swing,
+    and has zero horizontal velocity at both ends (smoothstep)."""
+    p0, p1 = np.array([0.0, -0.09, 0.10]), np.array([0.2, -0.3, 0.05])
+    ground, height, depth = 0.05, 0.06, 0.005
+    np.testing.assert_allclose(swing_point(p0, p1, 0.0, ground, height, depth), p0)
+    np.testing.assert_allclose(
+        swing_point(p0, p1, 1.0, ground, height, depth), [0.2, -0.3, ground - depth]
+    )
+    mid = swing_point(p0, p1, 0.5, ground, height, depth)
+    np.testing.assert_allclose(mid[:2], 0.5 * (p0[:2] + p1[:2]))
+    assert mid[2] == pytest.approx(0.5 * (p0[2] + ground - depth) + height)
+    h = 1e-6
+    for s in (0.0, 1.0 - h):
+        v = (
+            swing_point(p0, p1, s + h, ground, height, depth)
+            - swing_point(p0, p1, s, ground, height, depth)
+        ) / h
+        assert np.all(np.abs(v[:2]) < 1e-4)
+    # Outside [0, 1] the phase is clamped.
+    np.testing.assert_allclose(
+        swing_point(p0, p1, 1.7, ground, height, depth),
+        swing_point(p0, p1, 1.0, ground, height, depth),
+    )
+
+
+def test_lateral_push_is_answered_by_one_step_within_the_width_limits(tmp_path, capsys):
+    """`animate --model biped3d --push 300,0.1,0.2 --direction 270 --json` (towards
+    the swing foot, beyond the no-step limit): 'stepped' with one touchdown of the
+    right foot, landing between min_step_width and max_step_width to the right of
+    the left (stance) ankle, never across it; the robot is upright at the end."""
+    stepping = load_biped3d_params("biped3d").sagittal.stepping
+    argv = ["animate", "--model", "biped3d", "--push", "300,0.1,0.2", "--direction", "270"]
+    assert main([*argv, "--duration", "2.0", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["verdict"] == "stepped" and summary["steps"] == 1
+    (step,) = summary["footsteps"]
+    assert step["foot"] == "right"
+    left_y = 0.1  # the standing state's left ankle (world y)
+    width = left_y - step["position"][1]
+    assert stepping.min_step_width - 0.01 <= width <= stepping.max_step_width + 0.01
+    assert abs(step["position"][0]) < 0.05  # a sideways push: a sideways step
+    assert summary["max_abs_theta"]["lateral"] < 0.3
+
+
+def test_lippfm_comparison_counts_a_switch_past_the_fall_angle_as_a_fall():
+    """A 1100 N outward (90 deg) push with one step allowed ends with the
+    two-plane LIPPFM fallen — its verdict 'fell' or (as measured in drake 1.51:
+    the support switch jumps theta_a over fall_angle, which the fall detector's
+    crossing test misses) a final lateral |theta_a| past fall_angle — and the
+    comparison's survival test says it fell. A 100 N push survives."""
+    params = load_biped3d_params("biped3d").sagittal
+    one = params.replace(stepping=dataclasses.replace(params.stepping, max_steps=1))
+    scenario = Scenario(
+        planes=["sagittal", "lateral"], lateral_swing_side=-1, push_direction=[0.0, 1.0]
+    )
+    r = simulate_push_recovery(one, push=Push(1100.0, 0.1, 0.2), scenario=scenario)
+    assert r.verdict == "fell" or abs(r.final_state["lateral"][0]) > params.fall_angle
+    assert not lippfm_survives(params, 1100.0, 90.0, max_steps=1)
+    assert lippfm_survives(params, 100.0, 90.0, max_steps=1)
