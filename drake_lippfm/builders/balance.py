@@ -17,6 +17,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import VectorLogSink
 
+from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.outcome import saturated_time, verdict
@@ -26,6 +27,7 @@ from drake_lippfm.systems.controller import AddBalanceController, BalanceControl
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.imperfections import AddImperfections
+from drake_lippfm.systems.implementation import AddDcmEstimator, AddLippfmPlant
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 
@@ -74,6 +76,7 @@ def MakeBalanceDiagram(
     builder: DiagramBuilder | None = None,
     plant_params: RobotParams | None = None,
     lqr_design: LqrDesign | None = None,
+    implementation: str = "symbolic",
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
@@ -96,6 +99,9 @@ def MakeBalanceDiagram(
             the estimator and the fall detector keep ``params``.
         lqr_design: a ready :class:`~drake_lippfm.model.control_law.LqrDesign`
             for ``params`` (skips the design, e.g. in a Monte-Carlo loop).
+        implementation: ``"symbolic"`` (default) builds the plant and the DCM
+            estimator evaluated in C++, ``"python"`` the Python reference
+            systems (:mod:`~drake_lippfm.systems.implementation`).
 
     The scenario's ``imperfections`` (noise on the state the controller and the
     estimator read, actuation delay, weaker actuators) are inserted as in the
@@ -109,8 +115,12 @@ def MakeBalanceDiagram(
     b = DiagramBuilder() if own else builder
     if plant_params is None:
         plant_params = scenario.true_robot_params()
-    plant = b.AddNamedSystem(
-        "lippfm_plant", LippfmPlant(params if plant_params is None else plant_params)
+    plant = AddLippfmPlant(
+        b,
+        "lippfm_plant",
+        params if plant_params is None else plant_params,
+        implementation,
+        external_force="connected" if pushes else "optional",
     )
     measured, command = AddImperfections(b, plant, scenario.imperfections, params.actuation_limits)
     ref_state = ref_ff = None
@@ -130,7 +140,7 @@ def MakeBalanceDiagram(
         state=measured,
         actuation=command,
     )
-    est = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, scenario.dcm))
+    est = AddDcmEstimator(b, "dcm_estimator", params, scenario.dcm, implementation)
     b.Connect(measured, est.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
     if pushes:
@@ -255,8 +265,9 @@ def simulate_balance(
     handles = MakeBalanceDiagram(params, scenario, design=design, push=push, reference=reference)
     diagram = handles.diagram
     sim = Simulator(diagram)
+    pushes = scenario.push_list() if push is None else [push]
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(scenario.accuracy)
     handles.set_initial_state(ctx, x0)
     if progress is not None:
 
@@ -270,7 +281,7 @@ def simulate_balance(
     logs = {k: v.FindLog(ctx) for k, v in handles.loggers.items()}
     times = logs["state"].sample_times()
     data = {k: v.data().T.copy() for k, v in logs.items()}
-    xf = handles.plant_context(ctx).get_continuous_state_vector().CopyToVector()
+    xf = handles.plant.GetOutputPort("state").Eval(handles.plant_context(ctx)).copy()
     u = data["actuation"]
     return BalanceResult(
         verdict=verdict(fell, [xf], scenario.recovery_tolerance),

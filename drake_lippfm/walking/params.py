@@ -1,0 +1,226 @@
+"""Walking command: speed, step time, step width and number of steps (YAML group ``walking:``).
+
+A walking file holds one group::
+
+    walking:
+      speed_forward: 0.5    # [m/s]
+      speed_sideways: 0.0   # [m/s], +y to the robot's left
+      step_time: 0.5        # single-support duration of one step [s]
+      step_width: 0.25      # lateral distance between the feet [m]
+      steps: 20             # touchdowns, the last one bringing the feet together
+
+Every field may be left out; a missing (NaN) field takes a default derived
+from the robot (:meth:`WalkingParams.resolved`):
+
+* ``step_time`` = max(stepping.swing_time, 1.5/omega_a), omega_a =
+  sqrt(mu g/(gamma + Iw)) the rigid-hip LIPM frequency: the DCM grows by
+  e^1.5 ≈ 4.5 during a step, about human cadence for this leg length
+  (0.49 s for the default robot);
+* ``step_width`` = the middle of the lateral reach [min_step_width,
+  max_step_width] of ``stepping`` (0.25 m for the default robot), so the
+  adjuster has equal room inwards and outwards;
+* ``speed_forward`` = half the reachable step length per step,
+  max_step_length / (2 step_time), leaving the other half for adjustment.
+
+The walking step times are rounded to a whole number of
+``stepping.update_period`` ticks (the plants switch support on those ticks).
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads the
+field types at run time.)
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+
+from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.capture import capture_omega
+from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.yaml_strict import read_robot_yaml
+
+__all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
+
+_NAN = math.nan
+
+
+def walking_omega(params: RobotParams) -> float:
+    """omega_a = sqrt(mu g/(gamma + Iw)) [rad/s], the omega of the walking DCM.
+
+    It is the LIPPFM's unstable eigenvalue with the hip held rigid: the gait
+    keeps the hip at its centre (theta_w = 0), where the pendulum and flywheel
+    turn as one body of inertia gamma + Iw about the ankle, so the linearised
+    COM obeys x'' = omega_a² (x - p) exactly. It is the omega of the capture
+    bounds and of the stepping diagram's DCM estimator (``omega_model="rigid"``).
+    """
+    return capture_omega(params)
+
+
+@dataclass
+class StepTimingParams:
+    """Settings of the step timing and location QP (``--timing adaptive``,
+    :mod:`drake_lippfm.walking.timing_qp`).
+
+    Attributes:
+        min_step_time: shortest step [s] (NaN: ``stepping.swing_time``).
+        max_step_time: longest step [s] (NaN: twice ``step_time``).
+        weight_step: alpha_u on the footstep's distance from the plan [1/m²].
+        weight_time: alpha_tau on (tau - tau_nom)², tau = e^{omega T} [1].
+        weight_offset: alpha_b on the DCM offset's distance from the plan [1/m²].
+    """
+
+    min_step_time: float = _NAN
+    max_step_time: float = _NAN
+    weight_step: float = 1.0
+    weight_time: float = 0.1
+    weight_offset: float = 10.0
+
+
+@dataclass
+class WalkingParams:
+    """A walking command (SI units); NaN fields take robot-derived defaults.
+
+    Attributes:
+        speed_forward: mean forward speed [m/s] (negative walks backward).
+        speed_sideways: mean sideways speed [m/s], +y to the left.
+        step_time: duration of one step's single support [s].
+        step_width: lateral distance between the feet [m].
+        steps: number of touchdowns (>= 2); the first starts from standing,
+            the last brings the feet side by side.
+        start_cop_fraction: the first step starts from rest by moving the
+            centre of pressure towards the heel (outer edge); it may use at
+            most this fraction of that edge's distance, and the first step is
+            made longer if needed (:func:`~drake_lippfm.walking.footsteps.plan_footsteps`).
+        final_hold: time the plan lasts after the last touchdown [s] (NaN:
+            4/omega_a, the COM then within 2 % of its rest).
+        timing: the step timing QP's settings.
+    """
+
+    speed_forward: float = _NAN
+    speed_sideways: float = 0.0
+    step_time: float = _NAN
+    step_width: float = _NAN
+    steps: int = 10
+    start_cop_fraction: float = 0.5
+    final_hold: float = _NAN
+    timing: StepTimingParams = field(default_factory=StepTimingParams)
+
+    def resolved(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
+        """A validated copy with every NaN field replaced by its robot default."""
+        st = params.stepping
+        omega = walking_omega(params)
+        out = dataclasses.replace(self, timing=dataclasses.replace(self.timing))
+        if math.isnan(out.step_time):
+            out.step_time = max(st.swing_time, 1.5 / omega)
+        if math.isnan(out.step_width):
+            out.step_width = 0.5 * (st.min_step_width + st.max_step_width)
+        if math.isnan(out.speed_forward):
+            out.speed_forward = st.max_step_length / (2.0 * out.step_time)
+        if math.isnan(out.final_hold):
+            out.final_hold = 4.0 / omega
+        if math.isnan(out.timing.min_step_time):
+            out.timing.min_step_time = st.swing_time
+        if math.isnan(out.timing.max_step_time):
+            out.timing.max_step_time = 2.0 * out.step_time
+        return out.validate(params, source)
+
+    def validate(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
+        """Raise :class:`ParameterError` for the first invalid field; return self.
+
+        The ranges come from ``params.stepping``: one step's forward length
+        |speed_forward|·step_time <= max_step_length, and both lateral step
+        offsets step_width ± speed_sideways·step_time within [min_step_width,
+        max_step_width] (the swing foot never crosses the stance leg).
+        """
+        st = params.stepping
+
+        def check(name, value, ok, allowed):
+            check_field(f"walking.{name}", value, ok, allowed, source)
+
+        check(
+            "step_time",
+            self.step_time,
+            lambda v: st.swing_time <= v <= 5.0,
+            f"stepping.swing_time = {st.swing_time} <= value <= 5 [s]",
+        )
+        check(
+            "step_width",
+            self.step_width,
+            lambda v: st.min_step_width <= v <= st.max_step_width,
+            f"stepping.min_step_width = {st.min_step_width} <= value <= "
+            f"stepping.max_step_width = {st.max_step_width} [m]",
+        )
+        vmax = st.max_step_length / self.step_time
+        check(
+            "speed_forward",
+            self.speed_forward,
+            lambda v: abs(v) <= vmax,
+            f"|value| <= stepping.max_step_length / step_time = {vmax:.4g} [m/s]",
+        )
+        side = min(self.step_width - st.min_step_width, st.max_step_width - self.step_width)
+        vy = side / self.step_time
+        check(
+            "speed_sideways",
+            self.speed_sideways,
+            lambda v: abs(v) <= vy,
+            f"|value| <= {vy:.4g} [m/s] (step_width ± speed·step_time within "
+            f"[{st.min_step_width}, {st.max_step_width}] m)",
+        )
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 2:
+            raise ParameterError("walking.steps", self.steps, "an integer >= 2", source)
+        check(
+            "start_cop_fraction",
+            self.start_cop_fraction,
+            lambda v: 0.0 < v <= 1.0,
+            "0 < value <= 1",
+        )
+        if not math.isnan(self.final_hold):
+            check("final_hold", self.final_hold, lambda v: 0.0 <= v <= 60.0, "0 <= value <= 60 [s]")
+        tm = self.timing
+        if not math.isnan(tm.min_step_time):
+            check(
+                "timing.min_step_time",
+                tm.min_step_time,
+                lambda v: st.update_period <= v <= self.step_time,
+                f"stepping.update_period = {st.update_period} <= value <= step_time = "
+                f"{self.step_time:.4g} [s]",
+            )
+        if not math.isnan(tm.max_step_time):
+            check(
+                "timing.max_step_time",
+                tm.max_step_time,
+                lambda v: self.step_time <= v <= 5.0,
+                f"step_time = {self.step_time:.4g} <= value <= 5 [s]",
+            )
+        for name in ("weight_step", "weight_time", "weight_offset"):
+            check(f"timing.{name}", getattr(tm, name), lambda v: 0.0 < v < math.inf, "a value > 0")
+        return self
+
+    @property
+    def step_length(self) -> float:
+        """Forward distance per step, speed_forward·step_time [m]."""
+        return self.speed_forward * self.step_time
+
+
+def load_walking_params(path: str | Path, params: RobotParams, **overrides) -> WalkingParams:
+    """Read the ``walking:`` group of a YAML file (read strictly by
+    :func:`~drake_lippfm.model.yaml_strict.read_robot_yaml`, then Drake's
+    ``yaml_load_typed``, unknown keys rejected), apply ``overrides`` (fields that are not None) and
+    resolve the robot defaults.
+
+    Raises:
+        ModelFileError: missing file, no ``walking:`` group, unknown keys.
+        ParameterError: a field outside its range.
+    """
+    path = Path(path)
+    text, _ = read_robot_yaml(path)  # strict: duplicates, YAML 1.1 surprises, lines
+    try:
+        walking = yaml_load_typed(schema=WalkingParams, data=text, child_name="walking")
+    except RuntimeError as e:
+        raise ModelFileError(path, str(e)) from e
+    except (ValueError, TypeError) as e:
+        raise ModelFileError(path, f"bad value: {e}") from e
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(walking, **changes).resolved(params, source=str(path))
