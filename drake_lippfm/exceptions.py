@@ -15,6 +15,7 @@ __all__ = [
     "ParameterError",
 ]
 
+
 class DrakeLippfmError(Exception):
     """Base class of every exception raised by drake_lippfm."""
 

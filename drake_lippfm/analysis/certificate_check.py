@@ -17,6 +17,7 @@ __all__ = [
     "check_certificate",
 ]
 
+
 @dataclass(frozen=True)
 class CertificateCheck:
     """Simulator check of one certificate.

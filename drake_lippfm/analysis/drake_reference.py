@@ -20,6 +20,7 @@ __all__ = [
     "drake_push_recovery",
 ]
 
+
 def _drake_cases(params, duration, design, capture, omega_model, angle, cases) -> list:
 
     out = []

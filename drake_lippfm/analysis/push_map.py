@@ -145,7 +145,6 @@ def initial_state_map(
         meta=_meta(params, duration),
     )
     if with_bounds:
-
         m.bounds = initial_state_bounds(params, th)
     return m
 
@@ -188,7 +187,6 @@ def push_map(
         zeta_at_push_end=res.zeta_at_push_end.reshape(n, n),
     )
     if with_bounds:
-
         m.bounds = push_bounds(params, m)
     return m
 

@@ -27,6 +27,7 @@ __all__ = [
     "simulate_recovery",
 ]
 
+
 # --------------------------------------------------------------------------- validation
 def _recovery_diagram(params: RobotParams, lqr: LqrDesign, saturated: bool):
     """Plant + BalanceController (+ FallDetector) for soundness checks; the
@@ -36,7 +37,6 @@ def _recovery_diagram(params: RobotParams, lqr: LqrDesign, saturated: bool):
     ``Saturation``; unsaturated: no hip stop and infinite limits (the loop the
     surrogate certificates speak about, with true sin).
     """
-
 
     b = DiagramBuilder()
     plant = AddLippfmPlant(
@@ -92,7 +92,6 @@ def simulate_recovery(
     ``lqr`` defaults to the robot's LQR without its short-side term (the loop
     the certificates model).
     """
-
 
     lqr = design_balance_controller(params).without_short_side() if lqr is None else lqr
     states = np.asarray(states, dtype=float).reshape(-1, 4)

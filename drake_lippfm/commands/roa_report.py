@@ -21,6 +21,7 @@ __all__ = [
     "roa_report",
 ]
 
+
 def roa_report(
     params: RobotParams,
     options: RoaOptions | None = None,

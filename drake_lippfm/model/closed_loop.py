@@ -11,6 +11,7 @@ __all__ = [
     "closed_loop_rhs",
 ]
 
+
 def closed_loop_rhs(params: RobotParams, K, *, limits=None, hip_stop: bool = False):
     """f(x) = ẋ of the loop u = clip(-K x, limits) on numpy arrays x (4, N)
     (:func:`drake_lippfm.model.dynamics.time_derivatives`); ``limits`` (lo, hi)

@@ -9,6 +9,7 @@ __all__ = [
     "dcm_edge_ankle_torque",
 ]
 
+
 def dcm_edge_ankle_torque(tau_a, zeta, *, toe, heel, tau_a_limits):
     """The ankle torque with the CoP moved to the foot edge the DCM is past [N·m].
 

@@ -42,6 +42,7 @@ from drake_lippfm.model.ranges import (
     check_range,
     stop_frequency,
 )
+from drake_lippfm.model.step_settings import derived_step_settings
 from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
@@ -160,14 +161,6 @@ class HipParams(_ImmutableOnceValid):
     stop_damping: float = 0.5
 
 
-def _default_q() -> list[list[float]]:
-    return np.diag([1.0 / 0.02**2, 1.0 / 0.1**2, 1.0 / 0.5**2, 1.0 / 5.0**2]).tolist()
-
-
-def _default_r() -> list[list[float]]:
-    return np.diag([1.0 / 60.0**2, 1.0 / 150.0**2]).tolist()
-
-
 CONTROLLER_DESIGNS = ("four_state", "three_state", "hip_locked")
 
 
@@ -182,9 +175,13 @@ class ControllerParams(_ImmutableOnceValid):
             theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
             ankle strategy: the hip held rigid, see
             :func:`drake_lippfm.systems.controller.design_balance_controller`).
-        Q: 4×4 symmetric positive semi-definite state weight [1/unit²].
-        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²].
-        Q_short_side: empty (default: one linear gain both ways), or a 4×4
+        Q: 4×4 symmetric positive semi-definite state weight [1/unit²]; empty
+            (the default, together with R) means "derive Q, R and
+            Q_short_side from the robot" (:mod:`drake_lippfm.model.controller_weights`).
+        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²];
+            empty together with Q.
+        Q_short_side: empty (default: one linear gain both ways; derived with Q and R when
+            those are left out), or a 4×4
             state weight for leans towards the *shorter* foot edge (the heel on
             both shipped robots). The ``four_state`` and ``three_state`` designs
             then add a piecewise-linear term that acts only while the DCM is on
@@ -194,8 +191,8 @@ class ControllerParams(_ImmutableOnceValid):
     """
 
     design: str = "four_state"
-    Q: list[list[float]] = field(default_factory=_default_q)
-    R: list[list[float]] = field(default_factory=_default_r)
+    Q: list[list[float]] = field(default_factory=list)
+    R: list[list[float]] = field(default_factory=list)
     Q_short_side: list[list[float]] = field(default_factory=list)
 
     @property
@@ -271,6 +268,11 @@ class SteppingParams(_ImmutableOnceValid):
             changed). Only the stepping diagram and its fast sweep use it;
             the balance-only diagram, the balance controller and every
             0-step result are unaffected.
+
+    ``swing_time``, ``capture_horizon``, ``max_step_length``, ``max_step_width`` and
+    ``min_step_width`` default to NaN, "derive from the robot": validation fills them
+    with :func:`drake_lippfm.model.step_settings.derived_step_settings` (the shipped
+    adult's values in the robot's own time and length scales).
     """
 
     trigger: str = "capture"
@@ -278,13 +280,13 @@ class SteppingParams(_ImmutableOnceValid):
     saturation_time: float = 0.05
     kp: float = 1.0
     kd: float = 0.0
-    swing_time: float = 0.3
-    max_step_length: float = 0.6
-    max_step_width: float = 0.4
-    min_step_width: float = 0.1
+    swing_time: float = _NAN
+    max_step_length: float = _NAN
+    max_step_width: float = _NAN
+    min_step_width: float = _NAN
     update_period: float = 0.005
     max_steps: int = 4
-    capture_horizon: float = 0.2
+    capture_horizon: float = _NAN
     abort_swing: bool = True
     dcm_edge_ankle: bool = True
 
@@ -475,6 +477,11 @@ class RobotParams(_ImmutableOnceValid):
                 )
         check_range("fall_angle", self.fall_angle, source)
         validate_controller(self.controller, source)
+        for name, value in derived_step_settings(self).items():  # fields the file left out
+            if isinstance(getattr(self.stepping, name), float) and math.isnan(
+                getattr(self.stepping, name)
+            ):
+                setattr(self.stepping, name, value)
         validate_stepping(self.stepping, source)
         for group in (self.foot, self.hip, self.controller, self.stepping, self):
             group._freeze()
@@ -530,9 +537,15 @@ def validate_controller(c: ControllerParams, source: str | None) -> None:
     if not isinstance(c, ControllerParams):
         raise ParameterError("controller", c, "a ControllerParams", source)
     check_choice("controller.design", c.design, CONTROLLER_DESIGNS, source)
-    mats = [("controller.Q", c.Q, (4, 4)), ("controller.R", c.R, (2, 2))]
-    if len(c.Q_short_side) > 0:
-        mats.append(("controller.Q_short_side", c.Q_short_side, (4, 4)))
+    mats = [
+        (f"controller.{name}", mat, shape)
+        for name, mat, shape in (
+            ("Q", c.Q, (4, 4)),
+            ("R", c.R, (2, 2)),
+            ("Q_short_side", c.Q_short_side, (4, 4)),
+        )
+        if len(mat) > 0
+    ]
     for name, mat, shape in mats:
         try:
             a = np.asarray(mat, dtype=float)
@@ -561,6 +574,18 @@ def validate_controller(c: ControllerParams, source: str | None) -> None:
                 f"{eig.min():.3g})",
                 source,
             )
+    if len(c.Q) == 0 and len(c.R) == 0 and len(c.Q_short_side) > 0:
+        raise ParameterError(
+            "controller.Q_short_side",
+            c.Q_short_side,
+            "empty when Q and R are left out (all three are then derived from the robot)",
+            source,
+        )
+    if (len(c.Q) == 0) != (len(c.R) == 0):
+        name = "controller.Q" if len(c.Q) == 0 else "controller.R"
+        raise ParameterError(
+            name, [], "a matrix when the other weight is given (or leave out both)", source
+        )
 
 
 def load_params(name_or_path: str | Path = "default") -> "RobotParams":

@@ -20,6 +20,7 @@ __all__ = [
     "plot_certificates_on_push_map",
 ]
 
+
 def _draw_certificates(ax, certificates, colors=("C0", "C1", "C2", "C3", "C4")):
 
     t = np.linspace(0, 2 * math.pi, 400)
@@ -71,7 +72,6 @@ def plot_certificates(
 ):
     """Certified slices drawn over a recovered/fell map of the (theta_a,
     theta_a_dot) plane; returns the matplotlib Figure (saved to ``path``)."""
-
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.pcolormesh(

@@ -12,6 +12,7 @@ __all__ = [
     "plot_robustness",
 ]
 
+
 def plot_robustness(result: RobustnessResult, path=None, region: str = "zero_step"):
     """Push force vs outcome, split by the nominal ``region`` (``"zero_step"`` or
     ``"one_step"``, the latter for ``controller="stepping"``); returns the Figure."""
@@ -21,8 +22,6 @@ def plot_robustness(result: RobustnessResult, path=None, region: str = "zero_ste
 
     def inside_region(s):
         return s.in_nominal_zero_step if region == "zero_step" else s.in_nominal_one_step
-
-
 
     fig, ax = plt.subplots(figsize=(6.4, 3.2))
     rng = np.random.default_rng(0)  # vertical jitter for legibility only

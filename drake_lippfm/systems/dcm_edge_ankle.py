@@ -34,6 +34,7 @@ __all__ = [
     "DcmEdgeAnkle",
 ]
 
+
 class DcmEdgeAnkle(LeafSystem):
     """Puts the CoP on the foot edge the DCM is past (:func:`dcm_edge_ankle_torque`).
 

@@ -17,6 +17,7 @@ __all__ = [
     "DcmEstimator_",
 ]
 
+
 @TemplateSystem.define("DcmEstimator_")
 def DcmEstimator_(T):
     class Impl(LeafSystem_[T]):

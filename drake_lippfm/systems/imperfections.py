@@ -36,6 +36,7 @@ __all__ = [
     "delay_steps",
 ]
 
+
 def delay_steps(delay: float, delay_step: float) -> int:
     """Number of ``delay_step`` periods in ``delay`` [s]; ParameterError unless
     ``delay`` is a finite multiple >= 0 of ``delay_step`` > 0."""

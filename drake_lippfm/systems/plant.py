@@ -16,6 +16,7 @@ __all__ = [
     "LippfmPlant_",
 ]
 
+
 def _optional_scalar(port, context, zero):
     """The value of an optional 1-vector input, or ``zero`` when unconnected."""
     if port.HasValue(context):

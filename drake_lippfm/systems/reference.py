@@ -15,6 +15,7 @@ __all__ = [
     "SwayReference",
 ]
 
+
 class SwayReference(LeafSystem):
     """A sinusoidal COM sway: theta_a_d(t) = A·sin(2π f t), hip held (theta_w_d = 0).
 

@@ -9,6 +9,7 @@ __all__ = [
     "StanceFrameForce",
 ]
 
+
 class StanceFrameForce(LeafSystem):
     """World horizontal force -> each plane's stance frame.
 

@@ -29,6 +29,7 @@ __all__ = [
     "SwingFootAdjuster",
 ]
 
+
 class SwingFootAdjuster(LeafSystem):
     """Decides when to step and where the swing foot lands (the paper's DCM
     PD controller), for one plane (sagittal) or two (sagittal + lateral).
