@@ -32,17 +32,27 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.controller_params import (
+    CONTROLLER_DESIGNS,
+    ControllerParams,
+    validate_controller,
+)
+from drake_lippfm.model.immutable import ImmutableOnceValid
 from drake_lippfm.model.ranges import (
-    INT_RANGES,
     MAX_STOP_FREQUENCY,
-    check_bool,
+    check_choice,
     check_field,
-    check_int,
     check_name,
     check_range,
     stop_frequency,
 )
 from drake_lippfm.model.step_settings import derived_step_settings
+from drake_lippfm.model.stepping_params import (
+    CAPTURE_REGIONS,
+    STEP_TRIGGERS,
+    SteppingParams,
+    validate_stepping,
+)
 from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
@@ -64,16 +74,6 @@ __all__ = [
 ]
 
 _NAN = math.nan
-
-
-def check_choice(name: str, value, allowed, source: str | None = None) -> None:
-    """Raise :class:`ParameterError` unless ``value`` is one of ``allowed``."""
-    try:
-        ok = not isinstance(value, bool) and value in tuple(allowed)
-    except (TypeError, ValueError):  # e.g. an array, whose == is element-wise
-        ok = False
-    if not ok:
-        raise ParameterError(name, value, f"one of {list(allowed)}", source)
 
 
 def models_dir() -> Path:
@@ -103,34 +103,8 @@ def model_path(name_or_path: str | Path) -> Path:
     raise ModelFileError(p, f"no such file; shipped robots are {available} (or give a path)")
 
 
-class _ImmutableOnceValid:
-    """Fields are set while a file is loaded (``yaml_load_typed`` assigns them one
-    by one); :meth:`RobotParams.validate` then freezes the value, and with it
-    every group, so a validated robot can be shared by systems and processes
-    and is never validated twice. Changes go through :meth:`RobotParams.replace`
-    or ``dataclasses.replace`` (which build new, unvalidated values)."""
-
-    __slots__ = ()
-
-    def __setattr__(self, name, value):
-        if self.__dict__.get("_validated", False):
-            raise dataclasses.FrozenInstanceError(
-                f"{type(self).__name__}.{name}: a validated robot is immutable; "
-                "allowed: params.replace(...) or dataclasses.replace(...)"
-            )
-        object.__setattr__(self, name, value)
-
-    @property
-    def is_validated(self) -> bool:
-        """Whether :meth:`RobotParams.validate` has passed (and frozen) this value."""
-        return self.__dict__.get("_validated", False)
-
-    def _freeze(self) -> None:
-        object.__setattr__(self, "_validated", True)
-
-
 @dataclass
-class FootParams(_ImmutableOnceValid):
+class FootParams(ImmutableOnceValid):
     """Support foot, as distances from the ankle to each edge [m].
 
     ``toe``/``heel`` bound the sagittal centre of pressure (forward/backward),
@@ -144,7 +118,7 @@ class FootParams(_ImmutableOnceValid):
 
 
 @dataclass
-class HipParams(_ImmutableOnceValid):
+class HipParams(ImmutableOnceValid):
     """The hip that drives the flywheel (torso).
 
     Attributes:
@@ -161,138 +135,8 @@ class HipParams(_ImmutableOnceValid):
     stop_damping: float = 0.5
 
 
-CONTROLLER_DESIGNS = ("four_state", "three_state", "hip_locked")
-
-
 @dataclass
-class ControllerParams(_ImmutableOnceValid):
-    """LQR weights on the state [theta_a, theta_w, theta_a_dot, theta_w_dot].
-
-    Attributes:
-        design: ``"four_state"`` (default: also penalises theta_w, so the hip
-            returns to its centre and stays off its stop) or ``"three_state"``
-            (the paper's reduced x = [theta_a, theta_a_dot, theta_w_dot]; the
-            theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
-            ankle strategy: the hip held rigid, see
-            :func:`drake_lippfm.systems.controller.design_balance_controller`).
-        Q: 4×4 symmetric positive semi-definite state weight [1/unit²]; empty
-            (the default, together with R) means "derive Q, R and
-            Q_short_side from the robot" (:mod:`drake_lippfm.model.controller_weights`).
-        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²];
-            empty together with Q.
-        Q_short_side: empty (default: one linear gain both ways; derived with Q and R when
-            those are left out), or a 4×4
-            state weight for leans towards the *shorter* foot edge (the heel on
-            both shipped robots). The ``four_state`` and ``three_state`` designs
-            then add a piecewise-linear term that acts only while the DCM is on
-            that side, the rank-one part of the LQR gain of these weights along
-            the DCM (see :func:`drake_lippfm.systems.controller.design_balance_controller`).
-            Ignored by ``hip_locked`` and when toe = heel.
-    """
-
-    design: str = "four_state"
-    Q: list[list[float]] = field(default_factory=list)
-    R: list[list[float]] = field(default_factory=list)
-    Q_short_side: list[list[float]] = field(default_factory=list)
-
-    @property
-    def Q_matrix(self) -> np.ndarray:
-        return np.asarray(self.Q, dtype=float)
-
-    @property
-    def R_matrix(self) -> np.ndarray:
-        return np.asarray(self.R, dtype=float)
-
-
-#: Step triggers of the :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`.
-STEP_TRIGGERS = ("saturation", "capture")
-
-
-#: 0-step capture regions the ``"capture"`` trigger may use.
-CAPTURE_REGIONS = ("ankle", "flywheel")
-
-
-@dataclass
-class SteppingParams(_ImmutableOnceValid):
-    """When and where the swing foot steps (the paper's DCM step strategy).
-
-    Attributes:
-        trigger: ``"capture"`` (default: the DCM leaves the 0-step capture
-            region of the stance foot) or ``"saturation"`` (the paper's: the
-            LQR command u* is clipped, in any component, for longer than
-            ``saturation_time``).
-        capture_region: the 0-step region of the ``"capture"`` trigger:
-            ``"flywheel"`` (default; Pratt's 0-step region of the flywheel
-            model, the foot plus the hip's bang-bang margin) or ``"ankle"``
-            (the foot alone).
-        saturation_time: how long u* must stay saturated before a step [s].
-        kp: proportional gain of the landing law on the DCM error [m/m].
-        kd: derivative gain of the landing law on the DCM rate error [m/(m/s)].
-        swing_time: minimum swing time from the trigger to touchdown [s].
-        max_step_length: largest sagittal landing offset |dx| from the stance
-            ankle [m].
-        max_step_width: largest lateral landing offset from the stance ankle,
-            towards the swing side [m].
-        min_step_width: smallest lateral offset towards the swing side, so the
-            swing foot never crosses the stance leg [m].
-        update_period: period of the adjuster's decisions (and of touchdowns) [s].
-        max_steps: steps allowed in one recovery; after that the robot only
-            balances.
-        capture_horizon: look-ahead of the ``"capture"`` trigger before the
-            first step [s]. 0: the trigger tests the DCM itself. > 0 (default
-            0.2, as in both shipped YAMLs; docs/stepping.md explains the
-            choice): it tests zeta + capture_horizon·(measured DCM rate), the rate being
-            the DCM's change over the last update period (so it includes a
-            push the estimator does not know of). Without ``abort_swing`` a
-            swing it starts always lands, so it also steps on pushes the hip
-            alone would have held (docs/stepping.md).
-        abort_swing: with the ``"capture"`` trigger and ``capture_horizon`` >
-            0, separate lift-off from landing: the look-ahead only *lifts* the
-            swing foot (the LIPPFM's swing foot is massless and the robot is in
-            single support anyway, so a swing costs nothing), and from
-            ``swing_time`` after lift-off on, at each tick, the foot lands if
-            the DCM itself is outside the 0-step region, stays up while only
-            the look-ahead DCM is outside, and else the swing is aborted (no
-            step; the stance is unchanged; a later lift-off may follow). True
-            (default) keeps the push map's "ankle" and "hip" regions those of
-            h = 0. False: a swing lands ``swing_time`` after lift-off. No
-            effect with ``capture_horizon`` = 0 or the ``"saturation"`` trigger.
-        dcm_edge_ankle: the DCM-edge ankle rule in the stepping diagram
-            (:class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`): while the
-            estimated DCM is past the toe (heel), the ankle torque is set to
-            its toe (heel) limit, i.e. the CoP goes to the edge nearest the
-            DCM, overriding the LQR's saturated ankle torque (capture-point
-            control). True (default, both shipped YAMLs; measured in
-            docs/stepping.md: one-step pushes at T = 0.2 s from 93.5 % to
-            95.5 % of Koolen's bound, no push-map "ankle" or "hip" cell
-            changed). Only the stepping diagram and its fast sweep use it;
-            the balance-only diagram, the balance controller and every
-            0-step result are unaffected.
-
-    ``swing_time``, ``capture_horizon``, ``max_step_length``, ``max_step_width`` and
-    ``min_step_width`` default to NaN, "derive from the robot": validation fills them
-    with :func:`drake_lippfm.model.step_settings.derived_step_settings` (the shipped
-    adult's values in the robot's own time and length scales).
-    """
-
-    trigger: str = "capture"
-    capture_region: str = "flywheel"
-    saturation_time: float = 0.05
-    kp: float = 1.0
-    kd: float = 0.0
-    swing_time: float = _NAN
-    max_step_length: float = _NAN
-    max_step_width: float = _NAN
-    min_step_width: float = _NAN
-    update_period: float = 0.005
-    max_steps: int = 4
-    capture_horizon: float = _NAN
-    abort_swing: bool = True
-    dcm_edge_ankle: bool = True
-
-
-@dataclass
-class RobotParams(_ImmutableOnceValid):
+class RobotParams(ImmutableOnceValid):
     """One LIPPFM robot (paper symbols; SI units).
 
     Attributes:
@@ -486,106 +330,6 @@ class RobotParams(_ImmutableOnceValid):
         for group in (self.foot, self.hip, self.controller, self.stepping, self):
             group._freeze()
         return self
-
-
-def validate_stepping(st: SteppingParams, source: str | None) -> None:
-    """Raise :class:`ParameterError` for the first invalid stepping field."""
-    if not isinstance(st, SteppingParams):
-        raise ParameterError("stepping", st, "a SteppingParams", source)
-    check_choice("stepping.trigger", st.trigger, STEP_TRIGGERS, source)
-    check_choice("stepping.capture_region", st.capture_region, CAPTURE_REGIONS, source)
-    for name in (
-        "update_period",
-        "saturation_time",
-        "kp",
-        "kd",
-        "swing_time",
-        "max_step_length",
-        "capture_horizon",
-        "min_step_width",
-        "max_step_width",
-    ):
-        check_range(f"stepping.{name}", getattr(st, name), source, required=False)
-    if st.swing_time < st.update_period:
-        raise ParameterError(
-            "stepping.swing_time",
-            st.swing_time,
-            f">= stepping.update_period = {st.update_period} s",
-            source,
-        )
-    if st.max_step_width <= st.min_step_width:
-        raise ParameterError(
-            "stepping.max_step_width",
-            st.max_step_width,
-            f"> stepping.min_step_width = {st.min_step_width} m",
-            source,
-        )
-    lo, hi, _ = INT_RANGES["stepping.max_steps"]
-    check_int("stepping.max_steps", st.max_steps, lo, hi, source)
-    check_bool("stepping.abort_swing", st.abort_swing, source)
-    check_bool("stepping.dcm_edge_ankle", st.dcm_edge_ankle, source)
-
-
-#: Largest magnitude of an LQR weight entry (Q, R, Q_short_side).
-MAX_WEIGHT = 1.0e12
-#: Smallest eigenvalue of R [1/(N·m)²]: a torque of 10⁶ N·m costs at least 1.
-MIN_R_EIGENVALUE = 1.0e-12
-
-
-def validate_controller(c: ControllerParams, source: str | None) -> None:
-    """Raise :class:`ParameterError` for an invalid design or weight matrix."""
-    if not isinstance(c, ControllerParams):
-        raise ParameterError("controller", c, "a ControllerParams", source)
-    check_choice("controller.design", c.design, CONTROLLER_DESIGNS, source)
-    mats = [
-        (f"controller.{name}", mat, shape)
-        for name, mat, shape in (
-            ("Q", c.Q, (4, 4)),
-            ("R", c.R, (2, 2)),
-            ("Q_short_side", c.Q_short_side, (4, 4)),
-        )
-        if len(mat) > 0
-    ]
-    for name, mat, shape in mats:
-        try:
-            a = np.asarray(mat, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise ParameterError(name, mat, f"a {shape[0]}×{shape[1]} matrix", source) from e
-        if a.shape != shape:
-            raise ParameterError(
-                name, mat, f"a {shape[0]}×{shape[1]} matrix (got shape {a.shape})", source
-            )
-        if not np.all(np.isfinite(a)) or np.abs(a).max() > MAX_WEIGHT:
-            raise ParameterError(
-                name, mat, f"finite entries of magnitude <= {MAX_WEIGHT:g}", source
-            )
-        if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(a).max())):
-            raise ParameterError(name, mat, "a symmetric matrix", source)
-        eig = np.linalg.eigvalsh(a)
-        if "Q" in name and eig.min() < -1e-12 * max(1.0, eig.max()):
-            raise ParameterError(
-                name, mat, f"positive semi-definite (min eigenvalue {eig.min():.3g})", source
-            )
-        if name.endswith("R") and eig.min() < MIN_R_EIGENVALUE:
-            raise ParameterError(
-                name,
-                mat,
-                f"positive definite, eigenvalues >= {MIN_R_EIGENVALUE:g} (min eigenvalue "
-                f"{eig.min():.3g})",
-                source,
-            )
-    if len(c.Q) == 0 and len(c.R) == 0 and len(c.Q_short_side) > 0:
-        raise ParameterError(
-            "controller.Q_short_side",
-            c.Q_short_side,
-            "empty when Q and R are left out (all three are then derived from the robot)",
-            source,
-        )
-    if (len(c.Q) == 0) != (len(c.R) == 0):
-        name = "controller.Q" if len(c.Q) == 0 else "controller.R"
-        raise ParameterError(
-            name, [], "a matrix when the other weight is given (or leave out both)", source
-        )
 
 
 def load_params(name_or_path: str | Path = "default") -> "RobotParams":

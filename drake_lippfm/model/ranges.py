@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from drake_lippfm.exceptions import ParameterError
 
 __all__ = [
+    "check_choice",
     "FIELD_RANGES",
     "INT_RANGES",
     "MAX_STOP_FREQUENCY",
@@ -299,3 +300,13 @@ def ranges_markdown() -> str:
     for name, (lo, hi, why) in INT_RANGES.items():
         lines.append(f"| `{name}` | integer {lo} <= value <= {hi} | {why} |")
     return "\n".join(lines)
+
+
+def check_choice(name: str, value, allowed, source: str | None = None) -> None:
+    """Raise :class:`ParameterError` unless ``value`` is one of ``allowed``."""
+    try:
+        ok = not isinstance(value, bool) and value in tuple(allowed)
+    except (TypeError, ValueError):  # e.g. an array, whose == is element-wise
+        ok = False
+    if not ok:
+        raise ParameterError(name, value, f"one of {list(allowed)}", source)
