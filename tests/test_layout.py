@@ -97,7 +97,7 @@ def test_no_import_cycles():
         state[n] = 1
         for m in graph[n]:
             if state.get(m) == 1:
-                cycle.extend(stack[stack.index(m):] + [m])
+                cycle.extend(stack[stack.index(m) :] + [m])
                 return True
             if m not in state and visit(m, stack + [m]):
                 return True

@@ -22,6 +22,7 @@ __all__ = [
     "numerical_capture_limit",
 ]
 
+
 @dataclass(frozen=True)
 class NumericalCaptureLimit:
     """Result of :func:`numerical_capture_limit`.

@@ -57,11 +57,13 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import RandomSimulation, Simulator
 
 from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Imperfections, Push, RobustnessOptions, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Imperfections, RobustnessOptions, Scenario
 from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
@@ -217,8 +219,13 @@ def draw_sample(params: RobotParams, opts: RobustnessOptions, generator: RandomG
     """(perturbed params, factors, push force) drawn from ``generator``."""
     rng = np.random.default_rng(generator())
     e = opts.parameter_error
-    factors = {k: float(rng.uniform(1.0 - e, 1.0 + e)) for k in PERTURBED_FIELDS}
-    perturbed = params.replace(**{k: getattr(params, k) * f for k, f in factors.items()})
+    while True:  # only physical robots: Ip (about the ankle) >= m·h², see RobotParams.validate
+        factors = {k: float(rng.uniform(1.0 - e, 1.0 + e)) for k in PERTURBED_FIELDS}
+        values = {k: getattr(params, k) * f for k, f in factors.items()}
+        ip, m, h = (values.get(k, getattr(params, k)) for k in ("Ip", "m", "h"))
+        if ip >= m * h**2:
+            break
+    perturbed = params.replace(**values)
     force = float(rng.uniform(-opts.push_range, opts.push_range))
     return perturbed, factors, force
 
@@ -235,16 +242,16 @@ def _make_simulator(generator, params, lqr, opts: RobustnessOptions, record: dic
         lqr_design=lqr,
     )
     sim = Simulator(handles.diagram)
-    sim.get_mutable_context().SetAccuracy(BALANCE_ACCURACY)
+    configure_accuracy(sim, BALANCE_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 
 #: Integrator accuracy of the balance samples.
-BALANCE_ACCURACY = 1e-5
+BALANCE_ACCURACY = DEFAULT_ACCURACY
 
 
 #: Integrator accuracy of the stepping samples (that of simulate_push_recovery).
-STEPPING_ACCURACY = 1e-6
+STEPPING_ACCURACY = DEFAULT_ACCURACY
 
 
 def _imperfect_scenario(opts: RobustnessOptions) -> Scenario:
@@ -272,7 +279,7 @@ def _make_stepping_simulator(generator, params, lqr, opts: RobustnessOptions, re
         plant_params=perturbed,
     )
     sim = Simulator(handles.diagram)
-    sim.get_mutable_context().SetAccuracy(STEPPING_ACCURACY)
+    configure_accuracy(sim, STEPPING_ACCURACY, maximum_step_size=2.0 * opts.push_duration)
     return sim
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "improve_quadratic_candidate",
 ]
 
+
 # --------------------------------------------------------------------------- SOS machinery
 @dataclass(frozen=True)
 class _Case:

@@ -13,11 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
+from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, SteppingDiagram
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.outcome import class_name, classify_recovery, verdict
 from drake_lippfm.model.params import RobotParams, check_field
-from drake_lippfm.model.scenario import Push, Scenario, as_state, check_pushes_within
+from drake_lippfm.model.push import Push, check_pushes_within
+from drake_lippfm.model.scenario import Scenario, as_state
 
 __all__ = [
     "PushRecoveryResult",
@@ -139,8 +141,9 @@ def simulate_push_recovery(
                 f"initial_state[{p}].theta_a", x[0], f"|theta_a| < fall_angle = {params.fall_angle}"
             )
     sim = Simulator(handles.diagram)
+    pushes = scenario.push_list() if push is None else [push]
+    configure_accuracy(sim, scenario.accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(scenario.accuracy)
     for p, x in x0s.items():
         handles.set_initial_state(ctx, p, x)
     status = sim.AdvanceTo(duration)
@@ -151,7 +154,9 @@ def simulate_push_recovery(
     adj_state = handles.adjuster.get_state(handles.adjuster.GetMyContextFromRoot(ctx))
     steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
     finals = {
-        p: handles.plants[p].GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
+        p: handles.plants[p].GetOutputPort("state").Eval(
+            handles.plants[p].GetMyContextFromRoot(ctx)
+        ).copy()
         for p in planes
     }
     outcome = verdict(fell, finals.values(), scenario.recovery_tolerance)

@@ -24,16 +24,22 @@ from pydrake.systems.primitives import (
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push, Scenario
+from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.model.step_law import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
 from drake_lippfm.systems.imperfections import AddImperfections
+from drake_lippfm.systems.implementation import (
+    AddDcmEdgeAnkle,
+    AddDcmEstimator,
+    AddLippfmPlant,
+    AddStanceFrameForce,
+)
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
-from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -82,6 +88,7 @@ def MakeSteppingDiagram(
     push: Push | None = None,
     capture_regions=None,
     plant_params: RobotParams | None = None,
+    implementation: str = "symbolic",
 ) -> SteppingDiagram:
     """Build the stepping diagram for ``params``.
 
@@ -117,6 +124,11 @@ def MakeSteppingDiagram(
     the true actuators clip at this fraction of the believed limits (a second
     Drake ``Saturation``). Each is inserted only when set, so the default
     diagram is unchanged.
+
+    ``implementation``: ``"symbolic"`` (default) builds the plants, DCM
+    estimators, DCM-edge rules and the stance-frame push evaluated in C++,
+    ``"python"`` the Python reference systems
+    (:mod:`~drake_lippfm.systems.implementation`).
     """
     scenario = Scenario() if scenario is None else scenario.validate()
     planes = tuple(scenario.planes)
@@ -156,23 +168,31 @@ def MakeSteppingDiagram(
             ("unsaturated_actuation", 2),
         )
     }
-    force_frame = b.AddNamedSystem("stance_frame_force", StanceFrameForce(k))
+    force_frame = AddStanceFrameForce(
+        b,
+        "stance_frame_force",
+        k,
+        implementation,
+        world_force="connected" if pushes else "optional",
+    )
     force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
     b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
     b.Connect(force_frame.GetOutputPort("stance_force"), force_demux.get_input_port())
     plants, ctrls, ests, falls, edges = {}, {}, {}, {}, {}
     for i, plane in enumerate(planes):
         pp = plane_params[plane]
-        plant = b.AddNamedSystem(
-            f"{plane}_plant", LippfmPlant(plant_plane_params[plane], touchdown_period=period)
+        plant = AddLippfmPlant(
+            b,
+            f"{plane}_plant",
+            plant_plane_params[plane],
+            implementation,
+            touchdown_period=period,
+            external_force="connected",
         )
         measured, applied = AddImperfections(b, plant, imp, pp.actuation_limits, prefix=f"{plane}_")
         edge = None
         if params.stepping.dcm_edge_ankle:
-            edge = b.AddNamedSystem(
-                f"{plane}_dcm_edge_ankle",
-                DcmEdgeAnkle(pp, dcm),
-            )
+            edge = AddDcmEdgeAnkle(b, f"{plane}_dcm_edge_ankle", pp, dcm, implementation)
             b.Connect(measured, edge.GetInputPort("state"))
             b.Connect(edge.GetOutputPort("actuation"), applied)
         ctrl = AddBalanceController(
@@ -185,10 +205,7 @@ def MakeSteppingDiagram(
             prefix=f"{plane}_",
         )
         ctrl.set_name(f"{plane}_balance_controller")
-        est = b.AddNamedSystem(
-            f"{plane}_dcm_estimator",
-            DcmEstimator(pp, dcm),
-        )
+        est = AddDcmEstimator(b, f"{plane}_dcm_estimator", pp, dcm, implementation)
         b.Connect(measured, est.GetInputPort("state"))
         torques = (
             ctrl.GetOutputPort("actuation") if edge is None else edge.GetOutputPort("actuation")

@@ -4,11 +4,20 @@ Meshcat HTML replay (robot, push arrow, footsteps) and a JSON summary."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from drake_lippfm.commands._parsing import parse_push
+from drake_lippfm.commands._parsing import (
+    check_number,
+    check_out_dir,
+    parse_push,
+    staged_outputs,
+)
+from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["register", "run"]
+__all__ = ["MAX_DURATION", "register", "run"]
+
+#: Longest replay without --force [s]: the multibody biped runs ~8x faster than real
+#: time, and the HTML replay grows with every frame (~1 MB per simulated second).
+MAX_DURATION = 60.0
 
 
 def register(sub) -> None:
@@ -19,7 +28,32 @@ def register(sub) -> None:
         "balance controller, push it on the torso, and write a Meshcat replay "
         "(replay.html, plays offline) and summary.json.",
     )
-    p.add_argument("--params", default="default", help="robot YAML path or shipped name")
+    p.add_argument(
+        "--model",
+        choices=["planar", "biped3d"],
+        default="planar",
+        help="planar: models/biped.urdf (sagittal plane); biped3d: models/biped3d.urdf "
+        "(floating base, 6-joint legs, whole-body QP driven by both planes' LIPPFM "
+        "controllers and the two-plane SwingFootAdjuster)",
+    )
+    p.add_argument(
+        "--params",
+        default=None,
+        help="robot YAML path or shipped name (default: 'default', or 'biped3d' with "
+        "--model biped3d)",
+    )
+    p.add_argument(
+        "--direction",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="push heading for --model biped3d [deg]: 0 forward, 90 left, 180 back, 270 right",
+    )
+    p.add_argument(
+        "--no-step",
+        action="store_true",
+        help="--model biped3d: ankle and hip only (no SwingFootAdjuster steps)",
+    )
     p.add_argument(
         "--push",
         default="650,0.1",
@@ -27,7 +61,9 @@ def register(sub) -> None:
         help="horizontal push on the torso [N],[s],[s]; default 650,0.1 (start 0.3 s)",
     )
     p.add_argument("--duration", type=float, default=2.5, help="simulated time [s]")
-    p.add_argument("--config", default=None, help="BipedConfig YAML (simulation settings)")
+    p.add_argument(
+        "--config", default=None, help="BipedConfig / Biped3dConfig YAML (simulation settings)"
+    )
     p.add_argument("--fps", type=float, default=30.0, help="replay frames per second")
     p.add_argument(
         "--step-decider",
@@ -37,9 +73,52 @@ def register(sub) -> None:
         "the same system as in the LIPPFM stepping diagram) or the multibody "
         "StepSequencer's own DCM rule",
     )
+    p.add_argument(
+        "--force", action="store_true", help=f"allow --duration above {MAX_DURATION:g} s"
+    )
     p.add_argument("--out", default="out/animate", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
+
+
+def _run_biped3d(args, push, duration: float, out) -> int:
+    from drake_lippfm.multibody.biped3d_config import load_biped3d_config, load_biped3d_params
+    from drake_lippfm.multibody.replay3d import record_biped3d_replay
+
+    direction = check_number("--direction", args.direction, -360.0, 360.0, "deg")
+    params = load_biped3d_params(args.params or "biped3d")
+    config = load_biped3d_config(args.config) if args.config else None
+    with staged_outputs(out) as stage:
+        replay = record_biped3d_replay(
+            params,
+            duration,
+            push=push,
+            direction=direction,
+            stepping=not args.no_step,
+            config=config,
+            out=stage.path("replay.html"),
+            fps=args.fps,
+        )
+        summary = {"model": "biped3d", **replay.result.summary()}
+        summary["push"] = {
+            "force": push.force,
+            "duration": push.duration,
+            "start": push.start,
+            "direction_deg": direction,
+        }
+        summary["replay"] = str(stage.final("replay.html"))
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        th = summary["max_abs_theta"]
+        print(
+            f"{params.name}: {summary['verdict']} after a {push.force:g} N x {push.duration:g} s "
+            f"push from {direction:g} deg, {summary['steps']} step(s); "
+            f"largest |theta_a| sagittal {th['sagittal']:.3f}, "
+            f"lateral {th['lateral']:.3f} rad; wrote {summary['replay']}"
+        )
+    return 0
 
 
 def run(args) -> int:
@@ -47,26 +126,40 @@ def run(args) -> int:
     from drake_lippfm.multibody.config import load_biped_config
     from drake_lippfm.multibody.replay import record_replay
 
-    params = load_params(args.params)
-    config = load_biped_config(args.config) if args.config else None
-    push = parse_push(args.push, default_start=0.3)
-    if not (0.0 < args.fps <= 240.0):
-        raise ValueError(f"--fps = {args.fps} is invalid: allowed 0 < value <= 240")
-    out = Path(args.out)
-    replay = record_replay(
-        params,
-        args.duration,
-        push=push,
-        config=config,
-        out=out / "replay.html",
-        fps=args.fps,
-        step_decider=args.step_decider,
+    out = check_out_dir(args.out)
+    why = "" if args.force else (
+        f" (about {args.duration / 8.0:.3g} s of wall time and {args.duration:.3g} MB of "
+        "replay; pass --force)"
     )
-    summary = replay.result.summary()
-    summary["push"] = {"force": push.force, "duration": push.duration, "start": push.start}
-    summary["replay"] = str(replay.path)
-    summary["step_decider"] = args.step_decider
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    duration = check_number(
+        "--duration", args.duration, 0.0, 3600.0 if args.force else MAX_DURATION, "s", why
+    )
+    push = parse_push(args.push, default_start=0.3)
+    if push.start >= duration:
+        raise ParameterError(
+            "--push", args.push, f"a push that starts before the end, START < --duration = "
+            f"{duration:g} s"
+        )
+    check_number("--fps", args.fps, 0.0, 240.0, "frames/s")
+    if args.model == "biped3d":
+        return _run_biped3d(args, push, duration, out)
+    params = load_params(args.params or "default")
+    config = load_biped_config(args.config) if args.config else None
+    with staged_outputs(out) as stage:
+        replay = record_replay(
+            params,
+            duration,
+            push=push,
+            config=config,
+            out=stage.path("replay.html"),
+            fps=args.fps,
+            step_decider=args.step_decider,
+        )
+        summary = replay.result.summary()
+        summary["push"] = {"force": push.force, "duration": push.duration, "start": push.start}
+        summary["replay"] = str(stage.final("replay.html"))
+        summary["step_decider"] = args.step_decider
+        stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -76,6 +169,7 @@ def run(args) -> int:
         print(
             f"{params.name} (multibody): {summary['verdict']} after a "
             f"{push.force:g} N x {push.duration:g} s push; "
-            f"{replay.result.steps} step(s){': ' + steps if steps else ''}; wrote {replay.path}"
+            f"{replay.result.steps} step(s){': ' + steps if steps else ''}; "
+            f"wrote {summary['replay']}"
         )
     return 0

@@ -26,6 +26,7 @@ __all__ = [
     "unsaturated_command",
 ]
 
+
 @dataclass(frozen=True)
 class LqrDesign:
     """A balance LQR design.

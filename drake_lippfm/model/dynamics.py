@@ -60,6 +60,8 @@ from typing import NamedTuple
 import numpy as np
 import pydrake.math as drake_math
 
+from drake_lippfm.exceptions import ParameterError
+
 __all__ = [
     "PARAMETER_NAMES",
     "LippfmConstants",
@@ -204,13 +206,12 @@ def relu(x):
 def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     """Torque of the compliant hip stop on theta_w [N·m] (zero inside the range)."""
     lim = c.hip_angle_limit
-    if isinstance(theta_w, np.ndarray) and theta_w.dtype != object:
-        s = theta_w - np.clip(theta_w, -lim, lim)  # the same values, fewer array passes
-    else:
-        s = relu(theta_w - lim) - relu(-theta_w - lim)
+    over, under = relu(theta_w - lim), relu(-theta_w - lim)
+    # |s| = over + under (at most one side is past its limit), with no kink
+    # inside the range: Drake's symbolic derivative of abs(s) is NaN where s = 0.
     return (
-        -c.hip_stop_stiffness * s
-        - c.hip_stop_stiffness * c.hip_stop_damping * _abs(s) * theta_w_dot
+        -c.hip_stop_stiffness * (over - under)
+        - c.hip_stop_stiffness * c.hip_stop_damping * (over + under) * theta_w_dot
     )
 
 
@@ -343,7 +344,7 @@ def natural_frequency(c: LippfmConstants, lever, zdd=0.0, model: str = "lipm"):
         return _sqrt(c.mu * (c.g + zdd) / c.gamma)
     if model == "rigid":
         return _sqrt(c.mu * (c.g + zdd) / (c.gamma + c.Iw))
-    raise ValueError(f"omega model = {model!r} is invalid: allowed 'lipm', 'pendulum' or 'rigid'")
+    raise ParameterError("omega_model", model, "'lipm', 'pendulum' or 'rigid'")
 
 
 def dcm(lever, omega, theta_a, theta_a_dot, linear: bool = False, trig=None):

@@ -32,7 +32,29 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.controller_params import (
+    CONTROLLER_DESIGNS,
+    ControllerParams,
+    validate_controller,
+)
 from drake_lippfm.model.dynamics import LippfmConstants
+from drake_lippfm.model.immutable import ImmutableOnceValid
+from drake_lippfm.model.ranges import (
+    MAX_STOP_FREQUENCY,
+    check_choice,
+    check_field,
+    check_name,
+    check_range,
+    stop_frequency,
+)
+from drake_lippfm.model.step_settings import derived_step_settings
+from drake_lippfm.model.stepping_params import (
+    CAPTURE_REGIONS,
+    STEP_TRIGGERS,
+    SteppingParams,
+    validate_stepping,
+)
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "CAPTURE_REGIONS",
@@ -53,26 +75,6 @@ __all__ = [
 ]
 
 _NAN = math.nan
-
-
-def check_field(
-    name: str, value, ok, allowed: str, source: str | None = None, required: bool = False
-) -> None:
-    """Raise :class:`ParameterError` unless ``value`` is a number with ``ok(value)``.
-
-    NaN always fails; with ``required`` its message says the field is required
-    (physical fields default to NaN so that a missing one is reported).
-    """
-    if not isinstance(value, (int, float)) or math.isnan(value) or not ok(value):
-        if required and isinstance(value, float) and math.isnan(value):
-            allowed = f"{allowed} (the field is required)"
-        raise ParameterError(name, value, allowed, source)
-
-
-def check_choice(name: str, value, allowed, source: str | None = None) -> None:
-    """Raise :class:`ParameterError` unless ``value`` is one of ``allowed``."""
-    if isinstance(value, bool) or value not in allowed:
-        raise ParameterError(name, value, f"one of {list(allowed)}", source)
 
 
 def models_dir() -> Path:
@@ -102,34 +104,8 @@ def model_path(name_or_path: str | Path) -> Path:
     raise ModelFileError(p, f"no such file; shipped robots are {available} (or give a path)")
 
 
-class _ImmutableOnceValid:
-    """Fields are set while a file is loaded (``yaml_load_typed`` assigns them one
-    by one); :meth:`RobotParams.validate` then freezes the value, and with it
-    every group, so a validated robot can be shared by systems and processes
-    and is never validated twice. Changes go through :meth:`RobotParams.replace`
-    or ``dataclasses.replace`` (which build new, unvalidated values)."""
-
-    __slots__ = ()
-
-    def __setattr__(self, name, value):
-        if self.__dict__.get("_validated", False):
-            raise dataclasses.FrozenInstanceError(
-                f"{type(self).__name__}.{name}: a validated robot is immutable; "
-                "allowed: params.replace(...) or dataclasses.replace(...)"
-            )
-        object.__setattr__(self, name, value)
-
-    @property
-    def is_validated(self) -> bool:
-        """Whether :meth:`RobotParams.validate` has passed (and frozen) this value."""
-        return self.__dict__.get("_validated", False)
-
-    def _freeze(self) -> None:
-        object.__setattr__(self, "_validated", True)
-
-
 @dataclass
-class FootParams(_ImmutableOnceValid):
+class FootParams(ImmutableOnceValid):
     """Support foot, as distances from the ankle to each edge [m].
 
     ``toe``/``heel`` bound the sagittal centre of pressure (forward/backward),
@@ -143,7 +119,7 @@ class FootParams(_ImmutableOnceValid):
 
 
 @dataclass
-class HipParams(_ImmutableOnceValid):
+class HipParams(ImmutableOnceValid):
     """The hip that drives the flywheel (torso).
 
     Attributes:
@@ -160,137 +136,8 @@ class HipParams(_ImmutableOnceValid):
     stop_damping: float = 0.5
 
 
-def _default_q() -> list[list[float]]:
-    return np.diag([1.0 / 0.02**2, 1.0 / 0.1**2, 1.0 / 0.5**2, 1.0 / 5.0**2]).tolist()
-
-
-def _default_r() -> list[list[float]]:
-    return np.diag([1.0 / 60.0**2, 1.0 / 150.0**2]).tolist()
-
-
-CONTROLLER_DESIGNS = ("four_state", "three_state", "hip_locked")
-
-
 @dataclass
-class ControllerParams(_ImmutableOnceValid):
-    """LQR weights on the state [theta_a, theta_w, theta_a_dot, theta_w_dot].
-
-    Attributes:
-        design: ``"four_state"`` (default: also penalises theta_w, so the hip
-            returns to its centre and stays off its stop) or ``"three_state"``
-            (the paper's reduced x = [theta_a, theta_a_dot, theta_w_dot]; the
-            theta_w row and column of Q are dropped) or ``"hip_locked"`` (the
-            ankle strategy: the hip held rigid, see
-            :func:`drake_lippfm.systems.controller.design_balance_controller`).
-        Q: 4×4 symmetric positive semi-definite state weight [1/unit²].
-        R: 2×2 symmetric positive definite weight on [tau_a, tau_w] [1/(N·m)²].
-        Q_short_side: empty (default: one linear gain both ways), or a 4×4
-            state weight for leans towards the *shorter* foot edge (the heel on
-            both shipped robots). The ``four_state`` and ``three_state`` designs
-            then add a piecewise-linear term that acts only while the DCM is on
-            that side, the rank-one part of the LQR gain of these weights along
-            the DCM (see :func:`drake_lippfm.systems.controller.design_balance_controller`).
-            Ignored by ``hip_locked`` and when toe = heel.
-    """
-
-    design: str = "four_state"
-    Q: list[list[float]] = field(default_factory=_default_q)
-    R: list[list[float]] = field(default_factory=_default_r)
-    Q_short_side: list[list[float]] = field(default_factory=list)
-
-    @property
-    def Q_matrix(self) -> np.ndarray:
-        return np.asarray(self.Q, dtype=float)
-
-    @property
-    def R_matrix(self) -> np.ndarray:
-        return np.asarray(self.R, dtype=float)
-
-
-#: Step triggers of the :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`.
-STEP_TRIGGERS = ("saturation", "capture")
-
-
-#: 0-step capture regions the ``"capture"`` trigger may use.
-CAPTURE_REGIONS = ("ankle", "flywheel")
-
-
-@dataclass
-class SteppingParams(_ImmutableOnceValid):
-    """When and where the swing foot steps (the paper's DCM step strategy).
-
-    Attributes:
-        trigger: ``"capture"`` (default: the DCM leaves the 0-step capture
-            region of the stance foot) or ``"saturation"`` (the paper's: the
-            LQR command u* is clipped, in any component, for longer than
-            ``saturation_time``).
-        capture_region: the 0-step region of the ``"capture"`` trigger:
-            ``"flywheel"`` (default; Pratt's 0-step region of the flywheel
-            model, the foot plus the hip's bang-bang margin) or ``"ankle"``
-            (the foot alone).
-        saturation_time: how long u* must stay saturated before a step [s].
-        kp: proportional gain of the landing law on the DCM error [m/m].
-        kd: derivative gain of the landing law on the DCM rate error [m/(m/s)].
-        swing_time: minimum swing time from the trigger to touchdown [s].
-        max_step_length: largest sagittal landing offset |dx| from the stance
-            ankle [m].
-        max_step_width: largest lateral landing offset from the stance ankle,
-            towards the swing side [m].
-        min_step_width: smallest lateral offset towards the swing side, so the
-            swing foot never crosses the stance leg [m].
-        update_period: period of the adjuster's decisions (and of touchdowns) [s].
-        max_steps: steps allowed in one recovery; after that the robot only
-            balances.
-        capture_horizon: look-ahead of the ``"capture"`` trigger before the
-            first step [s]. 0: the trigger tests the DCM itself. > 0 (default
-            0.2, as in both shipped YAMLs; docs/stepping.md explains the
-            choice): it tests zeta + capture_horizon·(measured DCM rate), the rate being
-            the DCM's change over the last update period (so it includes a
-            push the estimator does not know of). Without ``abort_swing`` a
-            swing it starts always lands, so it also steps on pushes the hip
-            alone would have held (docs/stepping.md).
-        abort_swing: with the ``"capture"`` trigger and ``capture_horizon`` >
-            0, separate lift-off from landing: the look-ahead only *lifts* the
-            swing foot (the LIPPFM's swing foot is massless and the robot is in
-            single support anyway, so a swing costs nothing), and from
-            ``swing_time`` after lift-off on, at each tick, the foot lands if
-            the DCM itself is outside the 0-step region, stays up while only
-            the look-ahead DCM is outside, and else the swing is aborted (no
-            step; the stance is unchanged; a later lift-off may follow). True
-            (default) keeps the push map's "ankle" and "hip" regions those of
-            h = 0. False: a swing lands ``swing_time`` after lift-off. No
-            effect with ``capture_horizon`` = 0 or the ``"saturation"`` trigger.
-        dcm_edge_ankle: the DCM-edge ankle rule in the stepping diagram
-            (:class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`): while the
-            estimated DCM is past the toe (heel), the ankle torque is set to
-            its toe (heel) limit, i.e. the CoP goes to the edge nearest the
-            DCM, overriding the LQR's saturated ankle torque (capture-point
-            control). True (default, both shipped YAMLs; measured in
-            docs/stepping.md: one-step pushes at T = 0.2 s from 93.5 % to
-            95.5 % of Koolen's bound, no push-map "ankle" or "hip" cell
-            changed). Only the stepping diagram and its fast sweep use it;
-            the balance-only diagram, the balance controller and every
-            0-step result are unaffected.
-    """
-
-    trigger: str = "capture"
-    capture_region: str = "flywheel"
-    saturation_time: float = 0.05
-    kp: float = 1.0
-    kd: float = 0.0
-    swing_time: float = 0.3
-    max_step_length: float = 0.6
-    max_step_width: float = 0.4
-    min_step_width: float = 0.1
-    update_period: float = 0.005
-    max_steps: int = 4
-    capture_horizon: float = 0.2
-    abort_swing: bool = True
-    dcm_edge_ankle: bool = True
-
-
-@dataclass
-class RobotParams(_ImmutableOnceValid):
+class RobotParams(ImmutableOnceValid):
     """One LIPPFM robot (paper symbols; SI units).
 
     Attributes:
@@ -375,150 +222,130 @@ class RobotParams(_ImmutableOnceValid):
     # ----- validation -----
     def validate(self, source: str | None = None) -> "RobotParams":
         """Raise :class:`ParameterError` for the first invalid field; return self,
-        validated and from then on immutable (a second call returns at once)."""
+        validated and from then on immutable (a second call returns at once).
+
+        Every field has a range (:mod:`drake_lippfm.model.ranges`,
+        docs/robot_file.md) and a few fields are bounded by others: m + M >=
+        0.1 kg, Ip >= m·h², h <= H, push_height <= 2·H, toe + heel >= 1 cm, the
+        hip stop holds the hip torque and its frequency is at most
+        :data:`~drake_lippfm.model.ranges.MAX_STOP_FREQUENCY`.
+        """
         if self.is_validated:
             return self
-
-        def check(name, value, ok, allowed):
-            check_field(name, value, ok, allowed, source, required=True)
-
-        nonneg = (lambda v: 0.0 <= v < math.inf), "a finite value >= 0"
-        pos = (lambda v: 0.0 < v < math.inf), "a finite value > 0"
-        check("m", self.m, *nonneg)
-        check("h", self.h, *nonneg)
-        check("Ip", self.Ip, *nonneg)
-        check("M", self.M, *nonneg)
-        check("H", self.H, *pos)
-        check("Iw", self.Iw, *pos)
-        check("g", self.g, *pos)
-        if self.total_mass <= 0.0:
-            raise ParameterError("M", self.M, "m + M > 0 (the robot needs mass)", source)
-        if self.gamma <= 0.0:
-            raise ParameterError("Ip", self.Ip, "gamma = M·H² + Ip > 0 (M > 0 or Ip > 0)", source)
-        if self.mu <= 0.0:
-            raise ParameterError("M", self.M, "mu = m·h + M·H > 0", source)
-        for edge in ("toe", "heel", "inner", "outer"):
-            check(f"foot.{edge}", getattr(self.foot, edge), *nonneg)
-        if self.foot.toe + self.foot.heel <= 0.0:
+        for name, kind in (
+            ("foot", FootParams),
+            ("hip", HipParams),
+            ("controller", ControllerParams),
+            ("stepping", SteppingParams),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(name, getattr(self, name), f"a {kind.__name__}", source)
+        check_name("name", self.name, source)
+        for name in ("m", "h", "Ip", "M", "H", "Iw", "g"):
+            check_range(name, getattr(self, name), source)
+        if self.total_mass < 0.1:
             raise ParameterError(
-                "foot.toe", self.foot.toe, "toe + heel > 0 (a foot with length)", source
+                "M", self.M, f"m + M >= 0.1 kg (the robot needs mass; m = {self.m:g})", source
             )
-        check("hip.torque_limit", self.hip.torque_limit, *pos)
-        check(
-            "hip.angle_limit",
-            self.hip.angle_limit,
-            lambda v: 0.0 < v < math.pi,
-            "0 < value < pi",
-        )
-        check("hip.stop_stiffness", self.hip.stop_stiffness, *pos)
-        check("hip.stop_damping", self.hip.stop_damping, *nonneg)
+        if self.M * self.H <= 0.0 and self.m * self.h <= 0.0:
+            raise ParameterError("M", self.M, "mu = m·h + M·H > 0 (a mass above the ankle)", source)
+        if self.h > self.H:
+            raise ParameterError(
+                "h", self.h, f"h <= H = {self.H:g} m (the legs' COM is below the torso's)", source
+            )
+        if self.Ip < self.m * self.h**2 * (1.0 - 1e-9):
+            raise ParameterError(
+                "Ip",
+                self.Ip,
+                f"Ip >= m·h² = {self.m * self.h**2:.6g} kg·m² (Ip is the inertia about the "
+                "ankle: Ip = I_com + m·h² by the parallel-axis theorem)",
+                source,
+            )
+        for edge in ("toe", "heel", "inner", "outer"):
+            check_range(f"foot.{edge}", getattr(self.foot, edge), source)
+        if self.foot.toe + self.foot.heel < 0.01:
+            raise ParameterError(
+                "foot.toe", self.foot.toe, "toe + heel >= 0.01 m (a foot with length)", source
+            )
+        for name in ("torque_limit", "angle_limit", "stop_stiffness", "stop_damping"):
+            check_range(f"hip.{name}", getattr(self.hip, name), source)
+        k, tau, lim = self.hip.stop_stiffness, self.hip.torque_limit, self.hip.angle_limit
+        if k < tau / lim:
+            raise ParameterError(
+                "hip.stop_stiffness",
+                k,
+                f">= torque_limit/angle_limit = {tau / lim:.6g} N·m/rad (the full hip torque "
+                "presses the stop by at most one more hip range)",
+                source,
+            )
+        omega = stop_frequency(self.gamma, self.Iw, k)
+        if omega > MAX_STOP_FREQUENCY:
+            # Iw_eff = gamma Iw/(gamma + Iw) >= k/omega_max²  <=>  Iw >= gamma a/(gamma - a).
+            a = k / MAX_STOP_FREQUENCY**2
+            iw_min = self.gamma * a / (self.gamma - a) if self.gamma > a else math.inf
+            k_max = MAX_STOP_FREQUENCY**2 * self.gamma * self.Iw / (self.gamma + self.Iw)
+            field_name, value = ("Iw", self.Iw) if k == HipParams.stop_stiffness else (
+                "hip.stop_stiffness", k
+            )
+            iw_text = f"Iw >= {iw_min:.4g} kg·m²" if math.isfinite(iw_min) else "no Iw suffices"
+            raise ParameterError(
+                field_name,
+                value,
+                f"a hip stop frequency sqrt(k·(gamma+Iw)/(gamma·Iw)) <= {MAX_STOP_FREQUENCY:g} "
+                f"rad/s (got {omega:.4g}): {iw_text} for hip.stop_stiffness = "
+                f"{k:g}, or hip.stop_stiffness <= {k_max:.4g} N·m/rad for Iw = {self.Iw:g} "
+                "(a stiffer stop is not resolved by the integrators; see docs/robot_file.md)",
+                source,
+            )
         if not math.isnan(self.push_height):
-            check("push_height", self.push_height, *nonneg)
-        check(
-            "fall_angle",
-            self.fall_angle,
-            lambda v: 0.0 < v < math.pi / 2,
-            "0 < value < pi/2",
-        )
+            check_range("push_height", self.push_height, source)
+            if self.push_height > 2.0 * self.H:
+                raise ParameterError(
+                    "push_height",
+                    self.push_height,
+                    f"0 <= value <= 2·H = {2.0 * self.H:g} m (a push on the robot's body)",
+                    source,
+                )
+        check_range("fall_angle", self.fall_angle, source)
         validate_controller(self.controller, source)
+        for name, value in derived_step_settings(self).items():  # fields the file left out
+            if isinstance(getattr(self.stepping, name), float) and math.isnan(
+                getattr(self.stepping, name)
+            ):
+                setattr(self.stepping, name, value)
         validate_stepping(self.stepping, source)
         for group in (self.foot, self.hip, self.controller, self.stepping, self):
             group._freeze()
         return self
 
 
-def validate_stepping(st: SteppingParams, source: str | None) -> None:
-    def check(name, value, ok, allowed):
-        check_field(f"stepping.{name}", value, ok, allowed, source)
-
-    if st.trigger not in STEP_TRIGGERS:
-        raise ParameterError(
-            "stepping.trigger", st.trigger, f"one of {list(STEP_TRIGGERS)}", source
-        )
-    if st.capture_region not in CAPTURE_REGIONS:
-        raise ParameterError(
-            "stepping.capture_region", st.capture_region, f"one of {list(CAPTURE_REGIONS)}", source
-        )
-    pos = (lambda v: 0.0 < v < math.inf), "a finite value > 0"
-    nonneg = (lambda v: 0.0 <= v < math.inf), "a finite value >= 0"
-    check("update_period", st.update_period, *pos)
-    check(
-        "saturation_time",
-        st.saturation_time,
-        lambda v: 0.0 <= v < math.inf,
-        "a finite value >= 0 [s]",
-    )
-    check("kp", st.kp, *nonneg)
-    check("kd", st.kd, *nonneg)
-    check(
-        "swing_time",
-        st.swing_time,
-        lambda v: st.update_period <= v < math.inf,
-        f"a finite value >= stepping.update_period = {st.update_period} [s]",
-    )
-    check("max_step_length", st.max_step_length, *pos)
-    check("capture_horizon", st.capture_horizon, *nonneg)
-    check("min_step_width", st.min_step_width, *nonneg)
-    check(
-        "max_step_width",
-        st.max_step_width,
-        lambda v: st.min_step_width < v < math.inf,
-        f"a finite value > stepping.min_step_width = {st.min_step_width} [m]",
-    )
-    if isinstance(st.max_steps, bool) or not isinstance(st.max_steps, int) or st.max_steps < 0:
-        raise ParameterError("stepping.max_steps", st.max_steps, "an integer >= 0", source)
-    if not isinstance(st.abort_swing, bool):
-        raise ParameterError("stepping.abort_swing", st.abort_swing, "true or false", source)
-    if not isinstance(st.dcm_edge_ankle, bool):
-        raise ParameterError("stepping.dcm_edge_ankle", st.dcm_edge_ankle, "true or false", source)
-
-
-def validate_controller(c: ControllerParams, source: str | None) -> None:
-    if c.design not in CONTROLLER_DESIGNS:
-        raise ParameterError(
-            "controller.design", c.design, f"one of {list(CONTROLLER_DESIGNS)}", source
-        )
-    mats = [("controller.Q", c.Q, (4, 4)), ("controller.R", c.R, (2, 2))]
-    if len(c.Q_short_side) > 0:
-        mats.append(("controller.Q_short_side", c.Q_short_side, (4, 4)))
-    for name, mat, shape in mats:
-        try:
-            a = np.asarray(mat, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise ParameterError(name, mat, f"a {shape[0]}×{shape[1]} matrix", source) from e
-        if a.shape != shape:
-            raise ParameterError(
-                name, mat, f"a {shape[0]}×{shape[1]} matrix (got shape {a.shape})", source
-            )
-        if not np.all(np.isfinite(a)):
-            raise ParameterError(name, mat, "finite entries", source)
-        if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(a).max())):
-            raise ParameterError(name, mat, "a symmetric matrix", source)
-        eig = np.linalg.eigvalsh(a)
-        if "Q" in name and eig.min() < -1e-12 * max(1.0, eig.max()):
-            raise ParameterError(
-                name, mat, f"positive semi-definite (min eigenvalue {eig.min():.3g})", source
-            )
-        if name.endswith("R") and eig.min() <= 0.0:
-            raise ParameterError(
-                name, mat, f"positive definite (min eigenvalue {eig.min():.3g})", source
-            )
-
-
 def load_params(name_or_path: str | Path = "default") -> "RobotParams":
     """Load and validate a robot from a shipped name or a YAML path.
+
+    The file is first read strictly (:func:`~drake_lippfm.model.yaml_strict.read_robot_yaml`:
+    syntax errors with their line, duplicate keys, YAML 1.1 surprises such as
+    ``1:20`` or ``yes``, and tags are refused), then by Drake's
+    ``yaml_load_typed`` into :class:`RobotParams`, which rejects unknown keys,
+    then validated; a field out of range is reported with its line.
 
     Raises:
         ModelFileError: the file is missing, is not YAML, or has unknown keys.
         ParameterError: a field is outside its allowed range.
     """
     path = model_path(name_or_path)
+    text, lines = read_robot_yaml(path, RobotParams)
     try:
-        params = yaml_load_typed(schema=RobotParams, filename=str(path))
-    except FileNotFoundError as e:
-        raise ModelFileError(path, "no such file") from e
-    except RuntimeError as e:  # unknown keys, wrong structure
+        params = yaml_load_typed(schema=RobotParams, data=text)
+    except RuntimeError as e:  # unknown keys, wrong structure or type
         raise ModelFileError(path, str(e)) from e
-    except (ValueError, TypeError) as e:  # a value of the wrong type
+    except (ValueError, TypeError, OverflowError) as e:  # a value of the wrong type
         raise ModelFileError(path, f"bad value: {e}") from e
-    return params.validate(source=str(path))
+    except Exception as e:  # noqa: BLE001 - the YAML parser's own errors
+        raise ModelFileError(path, f"could not read the file: {e}") from e
+    try:
+        return params.validate(source=str(path))
+    except ParameterError as e:
+        line = lines.get(e.field)
+        if line is None:
+            raise
+        raise ParameterError(e.field, e.value, e.allowed, f"{path}, line {line}") from None

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.model.accuracy import DEFAULT_ACCURACY
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import (
     CONTROLLER_DESIGNS,
@@ -38,6 +38,8 @@ from drake_lippfm.model.params import (
     check_field,
     load_params,
 )
+from drake_lippfm.model.push import Push, check_pushes_within, push_trajectory  # re-exported
+from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [
     "Imperfections",
@@ -56,72 +58,6 @@ __all__ = [
 
 #: The kinds of push-recovery map.
 MAP_KINDS = ("initial-state", "push")
-
-
-@dataclass(frozen=True)
-class Push:
-    """A rectangular horizontal push.
-
-    Attributes:
-        force: magnitude along +x (forward) [N]; negative pushes backward.
-        duration: how long it lasts [s].
-        start: when it begins [s].
-    """
-
-    force: float
-    duration: float
-    start: float = 0.0
-
-    def __post_init__(self):
-        for name in ("force", "duration", "start"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
-                raise ParameterError(f"push.{name}", v, "a number")
-        if not math.isfinite(self.force):
-            raise ParameterError("push.force", self.force, "a finite value [N]")
-        if not (0.0 < self.duration < math.inf):
-            raise ParameterError("push.duration", self.duration, "a finite value > 0 [s]")
-        if not (0.0 <= self.start < math.inf):
-            raise ParameterError("push.start", self.start, "a finite value >= 0 [s]")
-
-    @property
-    def impulse(self) -> float:
-        """force·duration [N·s]."""
-        return self.force * self.duration
-
-    @property
-    def end(self) -> float:
-        """When the push stops [s]."""
-        return self.start + self.duration
-
-    def trajectory(self, size: int = 1, direction=None) -> PiecewisePolynomial:
-        """Zero-order-hold force profile (see :func:`push_trajectory`)."""
-        return push_trajectory([self], size, direction)
-
-
-def push_trajectory(pushes, size: int = 1, direction=None) -> PiecewisePolynomial:
-    """The zero-order-hold force profile of a sequence of :class:`Push` [N].
-
-    ``direction`` (a ``size``-vector) spreads each push over several
-    components (default all along the first). Overlapping pushes add up; the
-    profile is zero before, between and after them.
-    """
-    d = np.zeros(size)
-    if direction is None:
-        d[0] = 1.0
-    else:
-        d[:] = np.asarray(direction, dtype=float)
-    pushes = list(pushes)
-    times = []
-    for t in sorted({0.0} | {p.start for p in pushes} | {p.end for p in pushes}):
-        if not times or t - times[-1] > 1e-12:  # 0.1 + 0.05 and 0.15 are one break
-            times.append(t)
-    breaks = times + [times[-1] + 1.0]
-    values = np.zeros((size, len(breaks)))
-    for i, t in enumerate(breaks):
-        f = sum(p.force for p in pushes if p.start - 1e-12 <= t < p.end - 1e-12)
-        values[:, i] = f * d
-    return PiecewisePolynomial.ZeroOrderHold(breaks, values)
 
 
 @dataclass
@@ -307,23 +243,11 @@ class RobustnessOptions:
         return self
 
 
-def check_pushes_within(pushes, duration: float) -> None:
-    """Raise :class:`ParameterError` if a push starts at or after ``duration`` [s]
-    (it would never act, and the run would say nothing of it)."""
-    for push in pushes:
-        if push.start >= duration:
-            raise ParameterError(
-                "push.start",
-                push.start,
-                f"< duration = {duration} s (a push after the end never acts)",
-            )
-
-
 def as_state(x0, name: str = "initial_state") -> np.ndarray:
     """[theta_a, theta_w, theta_a_dot, theta_w_dot] from 4 values, or from 2
     (theta_a, theta_a_dot; hip at rest); a :class:`ParameterError` otherwise."""
     try:
-        x = np.asarray(x0, dtype=float).ravel()
+        x = np.asarray(x0, dtype=float)  # not flattened: a nested list is refused
     except (TypeError, ValueError) as e:
         raise ParameterError(name, x0, "4 finite numbers (or 2: theta_a, theta_a_dot)") from e
     if x.shape == (2,):
@@ -351,7 +275,10 @@ class Scenario:
         dcm: how the DCM is formed (:class:`~drake_lippfm.model.dcm.DcmOptions`).
         imperfections: a real robot's errors (stepping diagram).
         duration: simulated time [s].
-        accuracy: integrator target accuracy (Drake's error-controlled RK3).
+        accuracy: target accuracy of Drake's error-controlled RK3, set on the
+            integrator and the context by the runners
+            (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`; default
+            1e-4, the integrator's own default).
         recovery_tolerance: (|theta_a| [rad], |theta_a_dot| [rad/s]) at the
             end for the verdict ``"recovered"``.
         log_period: logger period [s]; 0 logs every integrator step.
@@ -370,7 +297,7 @@ class Scenario:
     dcm: DcmOptions = field(default_factory=DcmOptions)
     imperfections: Imperfections = field(default_factory=Imperfections)
     duration: float = 3.0
-    accuracy: float = 1e-6
+    accuracy: float = DEFAULT_ACCURACY
     recovery_tolerance: list[float] = field(default_factory=lambda: [0.01, 0.05])
     log_period: float = 0.0
     push_map: MapOptions = field(default_factory=MapOptions)
@@ -453,10 +380,9 @@ def load_options(schema, path: str | Path):
     """Load a dataclass ``schema`` (e.g. ``RoaOptions``, :class:`Scenario`)
     from a YAML file with ``yaml_load_typed``; then ``validate()`` it."""
     p = Path(path)
-    if not p.is_file():
-        raise ModelFileError(p, "no such file")
+    text, _ = read_robot_yaml(p, schema)  # strict: duplicates, YAML 1.1 surprises, lines
     try:
-        value = yaml_load_typed(schema=schema, filename=str(p))
+        value = yaml_load_typed(schema=schema, data=text)
     except RuntimeError as e:  # unknown keys, wrong structure
         raise ModelFileError(p, str(e)) from e
     except (ValueError, TypeError) as e:

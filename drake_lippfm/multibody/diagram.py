@@ -22,9 +22,9 @@ from pydrake.systems.primitives import VectorLogSink
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.scenario import Push
+from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
-from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant
+from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush
@@ -33,6 +33,7 @@ from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.implementation import AddDcmEstimator
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -124,9 +125,12 @@ def MakeMultibodyBalanceDiagram(
     meshcat_fps: float = 30.0,
     step_decider: str = "adjuster",
     builder: DiagramBuilder | None = None,
+    implementation: str = "symbolic",
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
+    ``implementation`` chooses the DCM estimator's (``"symbolic"``, evaluated
+    in C++, or the ``"python"`` reference; :mod:`~drake_lippfm.systems.implementation`).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
@@ -159,6 +163,7 @@ def MakeMultibodyBalanceDiagram(
     own = builder is None
     b = DiagramBuilder() if own else builder
     biped = AddBipedPlant(b, config)
+    check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
     est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
     act = b.AddNamedSystem("actuation_adapter", LippfmActuationAdapter(params, biped))
@@ -176,7 +181,9 @@ def MakeMultibodyBalanceDiagram(
         state=est.GetOutputPort("state"),
         actuation=act.GetInputPort("actuation"),
     )
-    dcm = b.AddNamedSystem("dcm_estimator", DcmEstimator(params, MULTIBODY_DCM, hip_stop=False))
+    dcm = AddDcmEstimator(
+        b, "dcm_estimator", params, MULTIBODY_DCM, implementation, hip_stop=False
+    )
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):
         b.Connect(x_port, sys.GetInputPort("multibody_state"))

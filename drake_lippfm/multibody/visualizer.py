@@ -14,6 +14,7 @@ __all__ = [
     "AddBipedVisualizer",
 ]
 
+
 def AddBipedVisualizer(builder, biped: BipedPlant, meshcat: Meshcat, fps: float = 30.0):
     """Add a MeshcatVisualizer of the biped's illustration geometry; returns it."""
     return MeshcatVisualizer.AddToBuilder(

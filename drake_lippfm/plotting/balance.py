@@ -11,7 +11,6 @@ __all__ = [
 ]
 
 
-
 def plot_balance_result(result, path: str | Path | None = None, title: str | None = None):
     """Time series of a :class:`~drake_lippfm.builders.balance.BalanceResult`.
 

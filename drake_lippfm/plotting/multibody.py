@@ -13,7 +13,6 @@ __all__ = [
 ]
 
 
-
 def plot_template_comparison(runs, path: str | Path | None = None):
     """theta_a and theta_w of the multibody biped against the LIPPFM for each
     push. ``runs`` is a list of (label, MultibodyBalanceResult, BalanceResult)."""

@@ -12,10 +12,10 @@ __all__ = [
     "plot_push_map",
 ]
 
+
 def plot_push_map(m: PushMap, path=None, title: str | None = None):
     """The map as the paper's Fig. 2: colour per class, the "must step" region
     in pink, bounds as lines. Returns the figure (saved to ``path`` if given)."""
-
 
     codes = m.codes
     kmax = max(1, int(codes.max()) - 1)

@@ -24,6 +24,7 @@ from pydrake.systems.primitives import (
 from drake_lippfm.exceptions import ControllerDesignError
 from drake_lippfm.model.capture import capture_dcm
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
+from drake_lippfm.model.controller_weights import CalibratedWeights, calibrate_weights
 from drake_lippfm.model.dynamics import (
     HIP_INDICES,
     PENDULUM_INDICES,
@@ -32,6 +33,7 @@ from drake_lippfm.model.dynamics import (
 )
 from drake_lippfm.model.params import (
     CONTROLLER_DESIGNS,
+    ControllerParams,
     RobotParams,
     validate_controller,
 )
@@ -40,10 +42,13 @@ from drake_lippfm.systems.plant import LippfmPlant
 __all__ = [
     "AddBalanceController",
     "BalanceController",
+    "derived_controller",
+    "derived_weights",
     "design_balance_controller",
     "solve_lqr",
     "linearize_plant",
 ]
+
 
 def _check_stabilizable_detectable(A, B, Q):
     n = A.shape[0]
@@ -113,7 +118,11 @@ def linearize_plant(plant: LippfmPlant, context=None):
 
 
 def design_balance_controller(
-    params: RobotParams, *, design: str | None = None, plant: LippfmPlant | None = None
+    params: RobotParams,
+    *,
+    design: str | None = None,
+    plant: LippfmPlant | None = None,
+    linearization: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LqrDesign:
     """Design the balance LQR for ``params`` (weights from ``params.controller``).
 
@@ -130,15 +139,24 @@ def design_balance_controller(
     R. The closed loop is block-triangular (the hip is independent of the
     pendulum), so its eigenvalues are those of the two designs. ``S``, ``A``,
     ``B``, ``Q`` are the rigid pendulum's.
+
+    ``linearization`` (A, B), when the caller already has it (many designs of one
+    robot), skips building and linearising the plant and the four-state design's
+    cross-check against the system form of Drake's LQR.
     """
     validate_controller(params.controller, None)
+    if len(params.controller.Q) == 0:  # no weights in the file: derive them from the robot
+        params = params.replace(controller=derived_controller(params))
     design = params.controller.design if design is None else design
     if design not in CONTROLLER_DESIGNS:
         raise ControllerDesignError(
             f"design = {design!r} is invalid: allowed one of {list(CONTROLLER_DESIGNS)}"
         )
-    plant = LippfmPlant(params) if plant is None else plant
-    A, B = linearize_plant(plant)
+    if linearization is None:
+        plant = LippfmPlant(params) if plant is None else plant
+        A, B = linearize_plant(plant)
+    else:
+        A, B = (np.asarray(m, dtype=float) for m in linearization)
     Q, R = params.controller.Q_matrix, params.controller.R_matrix
     if design == "hip_locked":
         idx, hidx = list(PENDULUM_INDICES), list(HIP_INDICES)
@@ -157,14 +175,15 @@ def design_balance_controller(
         return LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig, coupling)
     if design == "four_state":
         K, S = solve_lqr(A, B, Q, R)
-        ctx = plant.CreateDefaultContext()
-        plant.GetInputPort("actuation").FixValue(ctx, np.zeros(2))
-        lqr = LinearQuadraticRegulator(
-            plant, ctx, Q, R, input_port_index=plant.GetInputPort("actuation").get_index()
-        )
-        K_sys = -np.asarray(lqr.D())
-        if not np.allclose(K_sys, K, rtol=1e-8, atol=1e-8):  # pragma: no cover
-            raise ControllerDesignError("system and matrix LQR forms disagree")
+        if linearization is None:
+            ctx = plant.CreateDefaultContext()
+            plant.GetInputPort("actuation").FixValue(ctx, np.zeros(2))
+            lqr = LinearQuadraticRegulator(
+                plant, ctx, Q, R, input_port_index=plant.GetInputPort("actuation").get_index()
+            )
+            K_sys = -np.asarray(lqr.D())
+            if not np.allclose(K_sys, K, rtol=1e-8, atol=1e-8):  # pragma: no cover
+                raise ControllerDesignError("system and matrix LQR forms disagree")
         K_full, A_d, B_d, Q_d = K, A, B, Q
     else:
         idx = list(THREE_STATE_INDICES)
@@ -175,10 +194,48 @@ def design_balance_controller(
         K = K3
     eig = np.linalg.eigvals(A_d - B_d @ K)
     out = LqrDesign(design, K_full, S, A_d, B_d, Q_d, R, eig)
-    return _with_short_side(params, out, design, plant)
+    return _with_short_side(params, out, design, plant, (A, B))
 
 
-def _with_short_side(params, lqr, design, plant):
+def _weights_key(params: RobotParams) -> tuple:
+    f, h = params.foot, params.hip
+    return (
+        params.m, params.h, params.Ip, params.M, params.H, params.Iw, params.g,
+        f.toe, f.heel, f.inner, f.outer,
+        h.torque_limit, h.angle_limit, h.stop_stiffness, h.stop_damping,
+        params.fall_angle, params.controller.design,
+    )  # fmt: skip
+
+
+_CALIBRATED: dict[tuple, CalibratedWeights] = {}
+
+
+def derived_weights(params: RobotParams) -> CalibratedWeights:
+    """The calibration of the weights derived from the robot
+    (:func:`drake_lippfm.model.controller_weights.calibrate_weights`, the design
+    callback being this module's LQR), cached per robot (its physical fields and design)."""
+    key = _weights_key(params)
+    if key not in _CALIBRATED:
+        ctl = params.controller
+        ab = linearize_plant(LippfmPlant(params))
+
+        def design(q, r, qs):
+            c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+            return design_balance_controller(params.replace(controller=c), linearization=ab)
+
+        _CALIBRATED[key] = calibrate_weights(params, design)
+    return _CALIBRATED[key]
+
+
+def derived_controller(params: RobotParams) -> ControllerParams:
+    """``params.controller`` with the weights derived from the robot (:func:`derived_weights`)."""
+    w = derived_weights(params)
+    return dataclasses.replace(
+        params.controller, Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
+    )
+
+
+def _with_short_side(params, lqr, design, plant, linearization):
     """Add the short-side term of ``controller.Q_short_side`` (if any) to ``lqr``.
 
     K_s is the same design's gain with Q_short_side; G = (K_s - K) c / (c·c) is
@@ -188,13 +245,12 @@ def _with_short_side(params, lqr, design, plant):
     through the DCM (and so stays continuous where the DCM changes sign).
     """
 
-
     ctl = params.controller
     toe, heel = params.foot.toe, params.foot.heel
     if len(ctl.Q_short_side) == 0 or toe == heel:
         return lqr
     other = params.replace(controller=dataclasses.replace(ctl, Q=ctl.Q_short_side, Q_short_side=[]))
-    k_s = design_balance_controller(other, design=design, plant=plant).K
+    k_s = design_balance_controller(other, design=design, linearization=linearization).K
     row = np.array([float(capture_dcm(params, *e)) for e in np.eye(4)])
     gain = (k_s - lqr.K) @ row / (row @ row)
     sign = -1.0 if heel < toe else 1.0

@@ -17,6 +17,7 @@ __all__ = [
     "SwingFootAdjuster",
 ]
 
+
 class SwingFootAdjuster(LeafSystem):
     """Decides when to step and where the swing foot lands (the paper's DCM
     PD controller), for one plane (sagittal) or two (sagittal + lateral).
