@@ -98,7 +98,8 @@ def test_hip_locked_sweep_applies_the_saturation_coupling(default_params):
 
 
 def kid_robot():
-    """A kid-size robot: 3 kg, about 0.3 m tall, a 5 N·m hip, a 0.01 kg·m² torso."""
+    """A kid-size robot: 3 kg, about 0.3 m tall, a 5 N·m hip, a 0.025 kg·m² torso
+    (near the bottom of the torso inertias its hip stop allows)."""
     from drake_lippfm import FootParams, HipParams, RobotParams
 
     p = load_params("default")
@@ -109,7 +110,7 @@ def kid_robot():
         Ip=0.02,
         M=2.0,
         H=0.24,
-        Iw=0.01,
+        Iw=0.025,
         foot=FootParams(0.06, 0.03, 0.02, 0.03),
         hip=HipParams(5.0, 0.5),
         controller=dataclasses.replace(
@@ -124,18 +125,19 @@ def kid_robot():
 def _stiff(p, name):
     if name == "kid":
         return kid_robot()
-    if name == "light-torso":
-        return p.replace(Iw=1e-2)
-    k = {"stop-2e6": 2e6, "stop-1e7": 1e7}[name]
+    if name == "light-torso":  # the bottom of the allowed range for the default stop
+        return p.replace(Iw=0.0201)
+    k = {"stop-2e6": 2e6, "stop-6.8e6": 6.8e6, "stop-1e7": 1e7}[name]
     return p.replace(hip=dataclasses.replace(p.hip, stop_stiffness=k))
 
 
-@pytest.mark.parametrize("name", ["stop-2e6", "stop-1e7", "light-torso", "kid"])
+@pytest.mark.parametrize("name", ["stop-2e6", "stop-6.8e6", "light-torso", "kid"])
 def test_stiff_robots_get_a_stable_step_and_agree(default_params, name):
     """Robots whose stiffest closed-loop eigenvalue needs a smaller RK4 step (a
-    100x and 500x stiffer hip stop, Iw = 0.01 kg·m², a kid-size robot): the
-    sweep takes more substeps than the default robot's one, and agrees with
-    the Simulator on 2 random states and 1 push (seed 7) over 2 s."""
+    100x stiffer hip stop and one at the top of the allowed range, Iw at the
+    bottom of its allowed range, a kid-size robot): the sweep takes more
+    substeps than the default robot's one, and agrees with the Simulator on 2
+    random states and 1 push (seed 7) over 2 s."""
     p = _stiff(default_params, name)
     lqr = design_balance_controller(p)
     assert stable_substeps(p, lqr, ASSUMED_HIP_RATE) > 1
@@ -145,10 +147,13 @@ def test_stiff_robots_get_a_stable_step_and_agree(default_params, name):
 
 
 def test_stiff_hip_stop_cell_recovers_with_one_step(default_params):
-    """With hip.stop_stiffness = 1e7 the cell theta_a = -0.24, theta_a_dot = 0
-    recovers with one step (Drake's Simulator says so; a 5 ms RK4 step blew up
-    on the stop and called it fell)."""
-    p = _stiff(default_params, "stop-1e7")
+    """hip.stop_stiffness = 1e7 (a 5 ms RK4 step blew up on the stop and called
+    the cell theta_a = -0.24, theta_a_dot = 0 "fell", Drake says one step) is
+    refused with a ParameterError naming the field; at the stiffest allowed
+    stop (6.8e6) that cell recovers with one step, as in the Simulator."""
+    with pytest.raises(ParameterError, match="stop_stiffness"):
+        _stiff(default_params, "stop-1e7")
+    p = _stiff(default_params, "stop-6.8e6")
     x0 = np.array([[-0.24, 0.0]])
     fast = fast_push_recovery(p, x0, max_workers=1).codes
     assert fast.tolist() == [2]
@@ -326,9 +331,9 @@ def test_stacked_closed_loop_is_the_plant_and_the_law(default_params, design):
 
 def test_explicit_substeps_must_be_stable(default_params):
     """A user-chosen RK4 step that is unstable for the robot (one 5 ms step on a
-    hip stop 500x stiffer) is refused with a ParameterError naming substeps and
+    hip stop 100x stiffer) is refused with a ParameterError naming substeps and
     the smallest stable count; for the default robot one step is accepted."""
-    p = _stiff(default_params, "stop-1e7")
+    p = _stiff(default_params, "stop-2e6")
     with pytest.raises(ParameterError, match=r"substeps.*>= \d+"):
         fast_push_recovery(p, np.zeros((1, 2)), substeps=1, duration=0.01)
     r = fast_push_recovery(default_params, np.zeros((1, 2)), substeps=1, duration=0.01)
