@@ -85,10 +85,11 @@ class ClosedLoop:
 
     def zeta(self, x):
         """The state-only DCM the edge rule reads [m], (N,):
-        :func:`~drake_lippfm.model.dcm.dcm_position` with ``edge_dcm``."""
+        :func:`~drake_lippfm.model.dcm.dcm_position` with ``edge_dcm``'s lever,
+        omega and angle (always the nonlinear form, as ``DcmEdgeAnkle``)."""
         o = self.edge_dcm
         return dcm_position(
-            self.c, x, lever=self.edge_lever, omega=self.edge_omega, linear=o.linear, angle=o.angle
+            self.c, x, lever=self.edge_lever, omega=self.edge_omega, angle=o.angle
         )
 
     def actuation(self, x):

@@ -87,9 +87,7 @@ class DcmEdgeAnkle(LeafSystem):
     def dcm(self, c: dynamics.LippfmConstants, x):
         """zeta [m] for constants ``c`` and state ``x`` (floats or arrays)."""
         o = self._options
-        return dcm_position(
-            c, x, lever=o.lever_value(c), omega=o.omega(c), linear=o.linear, angle=o.angle
-        )
+        return dcm_position(c, x, lever=o.lever_value(c), omega=o.omega(c), angle=o.angle)
 
     def command(self, c: dynamics.LippfmConstants, x, u):
         """[tau_a, tau_w] out for state ``x`` and controller actuation ``u``
