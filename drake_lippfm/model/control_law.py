@@ -168,11 +168,20 @@ class ControlLaw:
         return self.saturate(u_star), u_star
 
 
-def unsaturated_command(lqr: LqrDesign, error, feedforward=(0.0, 0.0)):
+def unsaturated_command(lqr, error, feedforward=(0.0, 0.0)):
     """u* = [tau_a*, tau_w*] before any saturation coupling [N·m]: steps 1–2 of
-    :class:`ControlLaw` (:meth:`ControlLaw.feedback`), for a state error of
-    four floats or four equally shaped arrays. Returns a list of the two
-    entries."""
-    e = np.asarray([np.asarray(v, dtype=float) for v in error])
-    v = ControlLaw.from_design(lqr).feedback(e, feedforward)
-    return [v[0], v[1]]
+    :class:`ControlLaw` written entry by entry, so that it broadcasts over any
+    extra axes of the gain and the error (e.g. a stack of candidate designs:
+    K (2, 4, D, 1) against e (4, D, V)). ``error`` is a sequence of the four
+    state entries; returns a list of the two entries. Tests pin it and
+    :meth:`ControlLaw.feedback` to the same BalanceController diagram.
+    """
+    e = list(error)
+    k = lqr.K
+    u = [feedforward[i] - sum(k[i, j] * e[j] for j in range(4)) for i in range(2)]
+    if lqr.short_side_gain is not None:
+        s = lqr.short_side_sign
+        c = lqr.short_side_row
+        d = s * np.maximum(s * sum(c[j] * e[j] for j in range(4)), 0.0)
+        u = [u[i] - lqr.short_side_gain[i] * d for i in range(2)]
+    return u
