@@ -1,5 +1,5 @@
 """The Drake Simulator reference of the fast sweep: the same cases run through
-simulate_push_recovery."""
+the stepping diagram (simulate_push_recovery)."""
 
 from __future__ import annotations
 
@@ -21,19 +21,19 @@ __all__ = [
 ]
 
 
-def _drake_cases(params, duration, design, capture, omega_model, angle, cases) -> list:
-
+def _drake_cases(params, duration, design, capture, dcm, cases) -> list:
     out = []
+    scenario = Scenario(dcm=dcm)
     for row in np.asarray(cases, dtype=float):
         push = Push(row[4], row[6], row[5]) if row[4] != 0.0 and row[6] > 0.0 else None
         r = simulate_push_recovery(
             params,
             initial_state=row[:4],
-            push=push,
             duration=duration,
+            push=push,
             design=design,
             capture_regions=None if capture is None else [capture],
-            scenario=Scenario(dcm=DcmOptions(omega_model=omega_model, angle=angle)),
+            scenario=scenario,
         )
         fell = r.fell
         code = classify_recovery(fell, len(r.steps), r.saturated_ticks)
@@ -51,18 +51,18 @@ def drake_push_recovery(
     duration: float = 3.0,
     design: str | None = None,
     capture=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    dcm: DcmOptions | None = None,
     executor=None,
     max_workers: int | None = None,
     progress=None,
 ) -> np.ndarray:
-    """The same cases as :func:`fast_push_recovery`, each simulated with Drake's
-    Simulator (:func:`~drake_lippfm.builders.stepping.simulate_push_recovery`);
+    """The same cases as :func:`~drake_lippfm.analysis.fast_sweep.fast_push_recovery`,
+    each simulated with Drake's Simulator on the stepping diagram
+    (:func:`~drake_lippfm.builders.push_recovery.simulate_push_recovery` with the
+    same design, capture region and DCM options ``dcm``, default ``DcmOptions()``);
     returns the class codes."""
+    dcm = DcmOptions() if dcm is None else dcm
     cases = case_array(initial_states, push_force, push_duration, push_start)
-    fn = functools.partial(
-        _drake_cases, params, float(duration), design, capture, dcm_omega_model, dcm_angle
-    )
+    fn = functools.partial(_drake_cases, params, float(duration), design, capture, dcm)
     rows = map_chunks(fn, cases, executor=executor, max_workers=max_workers, progress=progress)
     return np.asarray(rows, dtype=float).reshape(len(cases), 4)[:, 0].astype(int)

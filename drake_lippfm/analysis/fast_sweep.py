@@ -10,30 +10,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.analysis.executors import map_chunks
+from drake_lippfm.analysis.executors import default_workers, map_chunks
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model import dynamics
-from drake_lippfm.model.control_law import LqrDesign, unsaturated_command
-from drake_lippfm.model.dcm import DcmOptions, dcm_position, estimate_dcm
-from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
+from drake_lippfm.model.closed_loop import (
+    ClosedLoop,
+    hip_speed_bound,
+    loop_eigenvalues,
+    stiffest_eigenvalue,
+)
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.dcm import DcmOptions, dcm_from_accelerations, estimate_dcm
+from drake_lippfm.model.integrators import RK4_STABILITY_RADIUS, rk4_step
 from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.step_law import (
-    AdjusterState,
-    adjuster_update,
-    capture_region,
-    is_saturated,
-    landing_offset,
-    plane_step_limits,
-    touchdown_now,
-    trigger_dcm,
-)
+from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.systems.controller import design_balance_controller
-from drake_lippfm.systems.dcm_estimator import DcmEstimator
 
 __all__ = [
     "FastSweepResult",
+    "ASSUMED_HIP_RATE",
     "MAX_FAST_STEP",
+    "MIN_FAST_STEP",
+    "REAL_STEP_FRACTION",
+    "STEP_FRACTION",
+    "stable_substeps",
     "SETTLED_STATE",
     "case_array",
     "fast_push_recovery",
@@ -43,24 +43,64 @@ __all__ = [
 MAX_FAST_STEP = 0.005
 
 
+#: Smallest RK4 step the fast path accepts [s]; a robot that needs less is refused.
+MIN_FAST_STEP = 2.5e-5
+
+
+#: Fractions of RK4's stability radius (2.78) the chosen step may use on an
+#: oscillatory eigenvalue (|λ| h <= 0.7: accurate, not just stable) and on a
+#: real one (a fast decaying transient: stable with a margin).
+STEP_FRACTION = 0.25
+REAL_STEP_FRACTION = 0.9
+
+
+#: Hip rate [rad/s] the step is first chosen for when the hip's worst case
+#: (:func:`~drake_lippfm.model.closed_loop.hip_speed_bound`) is higher; every
+#: lane's hip rate is watched and lanes that exceed it are run again with a step
+#: for the rate they reached.
+ASSUMED_HIP_RATE = 10.0
+
+
+def stable_substeps(params: RobotParams, lqr: LqrDesign, hip_rate: float | None = None) -> int:
+    """RK4 steps per adjuster update period that resolve the robot's stiffest
+    closed-loop eigenvalues (:func:`~drake_lippfm.model.closed_loop.loop_eigenvalues`
+    at hip rate ``hip_rate``): |λ| h <= :data:`STEP_FRACTION` · 2.78 for an
+    oscillatory one, :data:`REAL_STEP_FRACTION` · 2.78 for a real one, and
+    h <= :data:`MAX_FAST_STEP`.
+
+    Raises:
+        ParameterError: the step would be below :data:`MIN_FAST_STEP` (naming
+            the field that makes the robot stiff).
+    """
+    period = params.stepping.update_period
+    lam, source = stiffest_eigenvalue(params, lqr, hip_rate)
+    eig = np.concatenate(loop_eigenvalues(params, lqr, hip_rate))
+    oscillatory = np.abs(eig.imag) > 0.1 * np.abs(eig)
+    frac = np.where(oscillatory, STEP_FRACTION, REAL_STEP_FRACTION)
+    limits = frac * RK4_STABILITY_RADIUS / np.maximum(np.abs(eig), 1e-300)
+    h = min(MAX_FAST_STEP, float(np.min(limits)))
+    if not math.isfinite(lam) or h < MIN_FAST_STEP:
+        raise ParameterError(
+            "hip.stop_stiffness / Iw" if source == "hip.stop_stiffness" else "Iw",
+            (params.hip.stop_stiffness, params.Iw) if source == "hip.stop_stiffness" else params.Iw,
+            f"a robot the fast sweep can integrate: its stiffest closed-loop eigenvalue "
+            f"{lam:.3g} 1/s needs an RK4 step of {h:.2g} s, below the smallest allowed "
+            f"{MIN_FAST_STEP:g} s (a softer hip stop or a heavier torso)",
+        )
+    return max(1, math.ceil(period / h - 1e-9))
+
+
 @dataclass(frozen=True)
 class _FastModel:
     """Everything the fast path needs, computed once per robot."""
 
     params: RobotParams
-    c: dynamics.LippfmConstants
-    K: np.ndarray
-    u_lo: np.ndarray
-    u_hi: np.ndarray
+    loop: ClosedLoop
+    step_law: StepLaw
+    dcm_options: DcmOptions
     lever: float
     omega: float
-    dcm_angle: str
-    step_lo: float
-    step_hi: float
-    reach: float
-    capture: tuple[float, float]
     lqr: LqrDesign
-    dcm_edge_ankle: bool = False
 
     @classmethod
     def build(
@@ -68,73 +108,70 @@ class _FastModel:
         params: RobotParams,
         design: str | None = None,
         capture=None,
-        omega_model="rigid",
-        dcm_angle="momentum",
+        dcm: DcmOptions | None = None,
     ):
         params.validate()
-        c = dynamics.constants_from_params(params)
+        dcm = DcmOptions() if dcm is None else dcm
         lqr = design_balance_controller(params, design=design)
-        lo, hi = params.actuation_limits
-        est = DcmEstimator(
-            params, DcmOptions(lever="com", omega_model=omega_model, angle=dcm_angle)
+        loop = ClosedLoop.build(
+            params, lqr, edge_dcm=dcm if params.stepping.dcm_edge_ankle else None
         )
-        lever = float(est.lever(c))
-        omega = float(est.omega(c))
-        st = params.stepping
-        step_lo, step_hi = plane_step_limits(st, "sagittal")
-        if capture is None:
-            capture = capture_region(params) if st.trigger == "capture" else (-math.inf, math.inf)
+        law = StepLaw.build(
+            params, ("sagittal",), capture_regions=None if capture is None else [capture]
+        )
         return cls(
             params,
-            c,
-            np.asarray(lqr.K, float),
-            np.asarray(lo, float),
-            np.asarray(hi, float),
-            lever,
-            omega,
-            est.angle,
-            step_lo,
-            step_hi,
-            params.com_height * math.sin(params.fall_angle),
-            (float(capture[0]), float(capture[1])),
+            loop,
+            law,
+            dcm,
+            float(dcm.lever_value(loop.c)),
+            float(dcm.omega(loop.c)),
             lqr,
-            bool(st.dcm_edge_ankle),
-        )
-
-    def actuation(self, x):
-        """(u, u*) of the BalanceController: u* =
-        :func:`~drake_lippfm.model.control_law.unsaturated_command` (-K x, plus the
-        short-side term if any), u = clip(u*, limits)."""
-        ua, uw = unsaturated_command(self.lqr, x)
-        return (
-            (np.clip(ua, self.u_lo[0], self.u_hi[0]), np.clip(uw, self.u_lo[1], self.u_hi[1])),
-            (ua, uw),
         )
 
     def applied(self, x):
-        """The torques the plant gets: the BalanceController's saturated u, then
-        (``stepping.dcm_edge_ankle``) the DCM-edge ankle rule of
-        :class:`~drake_lippfm.systems.dcm_edge_ankle.DcmEdgeAnkle`: the same
-        :func:`~drake_lippfm.model.dcm_edge.dcm_edge_ankle_torque` on the same
-        state-only DCM (:func:`~drake_lippfm.model.dcm.dcm_position`)."""
-        u, _ = self.actuation(x)
-        if not self.dcm_edge_ankle:
-            return u
-        zeta = dcm_position(self.c, x, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
-        p = self.params
-        ta = dcm_edge_ankle_torque(
-            u[0], zeta, toe=p.foot.toe, heel=p.foot.heel, tau_a_limits=p.tau_a_limits
+        """The torques the plant gets (2, N) at states x (4, N): the
+        BalanceController's saturated u, then (``stepping.dcm_edge_ankle``) the
+        DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
+        return np.stack(self.loop.actuation(np.asarray(x, dtype=float))[0])
+
+    def tick_values(self, x):
+        """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
+        it (no push known; it reads the applied torques), the controller's u
+        and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
+        unpushed accelerations or None) from which the integrator's first stage
+        follows without evaluating them again."""
+        sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
+        applied, u, u_star = self.loop.actuation(x)
+        o = self.dcm_options
+        acc = None
+        if o.linear:
+            dcm = estimate_dcm(
+                self.loop.c, x, applied, lever=self.lever, omega=self.omega, linear=True,
+                angle=o.angle,
+            )
+        else:
+            acc = self.loop.accelerations(x, applied, sin_a, cos_a)
+            dcm = dcm_from_accelerations(
+                self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle
+            )
+        return dcm, u, u_star, (sin_a, cos_a, applied, acc)
+
+    def dcm(self, x, applied=None):
+        """[zeta, zeta_dot] as the DcmEstimator computes them at states x (4, N)
+        (no push known; it reads the applied torques)."""
+        x = np.asarray(x, dtype=float)
+        applied = self.applied(x) if applied is None else applied
+        o = self.dcm_options
+        return estimate_dcm(
+            self.loop.c,
+            x,
+            applied,
+            lever=self.lever,
+            omega=self.omega,
+            linear=o.linear,
+            angle=o.angle,
         )
-        return ta, u[1]
-
-    def xdot(self, x, force):
-        return dynamics.time_derivatives(self.c, x, self.applied(x), 0.0, force)
-
-    def dcm(self, x):
-        """[zeta, zeta_dot] as the DcmEstimator computes them (no push known;
-        it reads the applied torques)."""
-        u = self.applied(x)
-        return estimate_dcm(self.c, x, u, lever=self.lever, omega=self.omega, angle=self.dcm_angle)
 
 
 def _push_force(force, start, end, t0, t1):
@@ -150,23 +187,43 @@ def _push_force(force, start, end, t0, t1):
 SETTLED_STATE = 1e-3
 
 
+#: Ticks between two settling tests of the lanes.
+_SETTLE_EVERY = 4
+
+
+#: Finished lanes are compacted out of the working arrays once they are at
+#: least this many and this fraction of the lanes (copying every array for a
+#: few lanes costs more than carrying them).
+_COMPACT_MIN, _COMPACT_FRACTION = 32, 0.125
+
+
 def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndarray) -> np.ndarray:
+    """:func:`_simulate`, with overflow silenced: a state that overflows is a fall."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _simulate(model, duration, substeps, cases)
+
+
+def _simulate(
+    model: _FastModel, duration: float, substeps: int, cases: np.ndarray, stats=None
+) -> np.ndarray:
     """Simulate cases (rows [theta_a, theta_w, theta_a_dot, theta_w_dot, force,
     start, push_duration]); rows [code, fell, steps, saturated_ticks, t_fall,
-    zeta_at_push_end, aborted_swings].
+    zeta_at_push_end, aborted_swings, largest |theta_w_dot| seen].
 
-    Fallen and settled cases are removed from the working arrays at each tick
-    (the Simulator stops at a fall; a settled case cannot change class).
+    A case's outcome is final at its first tick after a fall (the Simulator
+    stops there; a non-finite state is a fall) or once settled; finished lanes
+    are carried (frozen at rest) until enough of them are worth compacting.
     """
     cases = np.asarray(cases, dtype=float)
     n = len(cases)
     idx = np.arange(n)
-    x = [cases[:, i].copy() for i in range(4)]
+    x = np.ascontiguousarray(cases[:, :4].T)
     force, start = cases[:, 4].copy(), cases[:, 5].copy()
     end = start + cases[:, 6]
     any_push = bool(np.any(force != 0.0))
-    st = model.params.stepping
-    period = st.update_period
+    p = model.params
+    law, loop = model.step_law, model.loop
+    period = p.stepping.update_period
     dt = period / substeps
     n_ticks = int(math.floor(duration / period + 1e-9))
     state = AdjusterState(
@@ -181,99 +238,105 @@ def _run_cases(model: _FastModel, duration: float, substeps: int, cases: np.ndar
         np.ones((1, n)),
         np.full((1, n), np.nan),
     )
+    out = np.zeros((n, 8))
+    out[:, 4:6] = np.nan
+    hip_rate = np.abs(x[3])
     fell = np.zeros(n, dtype=bool)
-    out_fell = np.zeros(n, dtype=bool)
-    out_steps = np.zeros(n)
-    out_sat = np.zeros(n)
-    out_aborted = np.zeros(n)
+    live = np.ones(n, dtype=bool)  # lanes whose outcome is not final yet
     t_fall = np.full(n, np.nan)
     zeta_end = np.full(n, np.nan)
-    out_zeta = np.full(n, np.nan)
-    fall_angle = model.params.fall_angle
-    u_small = 0.01 * np.minimum(np.abs(model.u_lo), np.abs(model.u_hi))
+    fall_angle = p.fall_angle
+    lever = loop.c.com_height
+    u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
     for k in range(n_ticks + 1):
         t = k * period
-        zeta, zeta_dot = model.dcm(x)
-        (ua, uw), (sa, sw) = model.actuation(x)
-        pushed = np.isnan(zeta_end) & (t >= end - 1e-12)
-        zeta_end = np.where(pushed, zeta, zeta_end)
-        # ----- drop fallen and settled cases (their classes are final) -----
-        settled = (
-            (t >= end - 1e-12)
-            & (np.asarray(state.swing) < 0.5)
-            & (np.abs(sa) <= u_small[0])
-            & (np.abs(sw) <= u_small[1])
-        )
-        for xi in x:
-            settled &= np.abs(xi) <= SETTLED_STATE
-        done = fell | settled
-        if k == n_ticks:
-            done = np.ones_like(done)
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x)
+        if any_push:
+            after = t >= end - 1e-12
+            zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
+        else:
+            after = True
+            if k == 0:
+                zeta_end = zeta.copy()
+        # ----- finished lanes: fallen, or settled (their classes are final; the
+        # settling test, which nothing after it can change, every few ticks) -----
+        if k < n_ticks and k % _SETTLE_EVERY:
+            done = live & fell
+        elif k < n_ticks:
+            settled = (
+                after
+                & (state.swing < 0.5)
+                & np.all(np.abs(u_star) <= u_small, axis=0)
+                & np.all(np.abs(x) <= SETTLED_STATE, axis=0)
+            )
+            done = live & (fell | settled)
+        else:  # the end: every lane is final (a non-finite state is a fall)
+            done = live
+            fell = fell | ~np.all(np.isfinite(x), axis=0)
         if np.any(done):
             j = idx[done]
-            out_fell[j] = fell[done]
-            out_steps[j] = state.steps[done]
-            out_sat[j] = state.saturated_ticks[done]
-            out_aborted[j] = state.aborted[done]
-            out_zeta[j] = zeta_end[done]
-            keep = ~done
-            idx = idx[keep]
-            if len(idx) == 0:
+            out[j, 1] = fell[done]
+            out[j, 2] = state.steps[done]
+            out[j, 3] = state.saturated_ticks[done]
+            out[j, 4] = t_fall[done]
+            out[j, 5] = zeta_end[done]
+            out[j, 6] = state.aborted[done]
+            out[j, 7] = hip_rate[done]
+            live = live & ~done
+            n_live = int(np.count_nonzero(live))
+            if n_live == 0:
                 break
-            x = [xi[keep] for xi in x]
-            force, start, end = force[keep], start[keep], end[keep]
-            zeta, zeta_dot, zeta_end = zeta[keep], zeta_dot[keep], zeta_end[keep]
-            ua, uw, sa, sw = ua[keep], uw[keep], sa[keep], sw[keep]
-            fell = fell[keep]
-            state = state.compress(keep)
+            gone = len(idx) - n_live
+            if gone >= _COMPACT_MIN and gone >= _COMPACT_FRACTION * len(idx):
+                idx, x, u, u_star = idx[live], x[:, live], u[:, live], u_star[:, live]
+                force, start, end, fell = force[live], start[live], end[live], fell[live]
+                zeta, zeta_dot = zeta[live], zeta_dot[live]
+                zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
+                state = state.compress(live)
+                sin_a, cos_a, applied, acc = pieces
+                pieces = (
+                    sin_a[live],
+                    cos_a[live],
+                    (applied[0][live], applied[1][live]),
+                    None if acc is None else (acc[0][live], acc[1][live]),
+                )
+                live = np.ones(len(idx), dtype=bool)
+            # else: finished lanes are carried along (their outcome is recorded)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
-        saturated = is_saturated(np.stack([ua, uw]), np.stack([sa, sw]), axis=0)
-        offsets = landing_offset(
-            zeta,
-            zeta_dot,
-            kp=st.kp,
-            kd=st.kd,
-            lower=model.step_lo,
-            upper=model.step_hi,
-            com=dynamics.com_state(model.c, x[0], x[2])[0],
-            reach=model.reach,
-        )
-        z_trig = trigger_dcm(st, state, zeta[None, :])[0]
-        outside = (z_trig < model.capture[0]) | (z_trig > model.capture[1])
-        outside_now = (zeta < model.capture[0]) | (zeta > model.capture[1])
-        land = touchdown_now(state, t, st, outside_now)
-        state = adjuster_update(
-            st,
+        tick = law.tick(
             t,
             state,
-            saturated=saturated,
-            outside_capture=outside,
-            offsets=offsets[None, :],
-            mirror=[False],
-            dcm=zeta[None, :],
-            dcm_outside=outside_now,
+            zeta=zeta[None, :],
+            zeta_dot=zeta_dot[None, :],
+            com_x=(lever * pieces[0])[None, :],
+            actuation=u,
+            unsaturated_actuation=u_star,
         )
-        if np.any(land):
-            xs = dynamics.switch_support(model.c, x, offsets)
-            x = [np.where(land, a, b) for a, b in zip(xs, x, strict=True)]
+        state = tick.state
+        if np.any(tick.land):
+            x = law.switch_support(loop.c, x, tick)
+            pieces = None
         # ----- integrate to the next tick (RK4) -----
+        if stats is not None:
+            stats["lane_steps"] = stats.get("lane_steps", 0) + x.shape[1] * substeps
         for j in range(substeps):
             t0 = t + j * dt
             f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
-            k1 = model.xdot(x, f)
-            k2 = model.xdot([a + 0.5 * dt * b for a, b in zip(x, k1, strict=True)], f)
-            k3 = model.xdot([a + 0.5 * dt * b for a, b in zip(x, k2, strict=True)], f)
-            k4 = model.xdot([a + dt * b for a, b in zip(x, k3, strict=True)], f)
-            x = [
-                a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
-            ]
-            down = ~fell & (np.abs(x[0]) >= fall_angle)
+            k1 = None
+            if j == 0 and pieces is not None:
+                acc = pieces[3]
+                if acc is not None and not any_push:  # the estimator's (unpushed) rates
+                    k1 = np.stack([x[2], x[3], acc[0], acc[1]])
+                else:
+                    k1 = loop(x, f, pieces[:3])
+            x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
+            hip_rate = np.maximum(hip_rate, np.abs(x[3]))
+            down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall
             if np.any(down):
-                t_fall[idx[down]] = t0 + dt
+                t_fall = np.where(down, t0 + dt, t_fall)
                 fell = fell | down
-    code = classify_recovery(out_fell, out_steps, out_sat)
-    return np.column_stack([code, out_fell, out_steps, out_sat, t_fall, out_zeta, out_aborted])
+    out[:, 0] = classify_recovery(out[:, 1], out[:, 2], out[:, 3])
+    return out
 
 
 def case_array(initial_states, push_force, push_duration, push_start) -> np.ndarray:
@@ -316,6 +379,19 @@ class FastSweepResult:
         return [class_name(c) for c in self.codes]
 
 
+def _check_substeps(params, lqr, substeps, hip_rate):
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise ParameterError("substeps", substeps, "an integer >= 1")
+    h = params.stepping.update_period / int(substeps)
+    lam, _ = stiffest_eigenvalue(params, lqr, hip_rate)
+    if lam * h > RK4_STABILITY_RADIUS:
+        need = math.ceil(lam * params.stepping.update_period / RK4_STABILITY_RADIUS)
+        raise ParameterError(
+            "substeps", substeps, f"an integer >= {need} for this robot (RK4 stability: "
+            f"stiffest closed-loop eigenvalue {lam:.3g} 1/s)"
+        )
+
+
 def fast_push_recovery(
     params: RobotParams,
     initial_states,
@@ -327,8 +403,7 @@ def fast_push_recovery(
     substeps: int | None = None,
     design: str | None = None,
     capture=None,
-    dcm_omega_model: str = "rigid",
-    dcm_angle: str = "momentum",
+    dcm: DcmOptions | None = None,
     executor=None,
     max_workers: int | None = None,
     chunks: int | None = None,
@@ -342,29 +417,66 @@ def fast_push_recovery(
             push [N], [s], [s] at ``params.push_height``.
         duration: simulated time per case [s].
         capture: (lo, hi) DCM region of the ``"capture"`` trigger (default
-            :func:`~drake_lippfm.model.step_law.capture_region`).
-        dcm_omega_model, dcm_angle: the DcmEstimator's omega and angle (as in
-            the stepping diagram).
-        substeps: RK4 steps per adjuster update period (default: the fewest
-            that keep the step <= :data:`MAX_FAST_STEP`).
+            :func:`~drake_lippfm.stepping.capture_region`).
+        dcm: how the DcmEstimator and the DCM-edge rule form the DCM (as in
+            the stepping diagram); default ``DcmOptions()``.
+        substeps: RK4 steps per adjuster update period (default:
+            :func:`stable_substeps`, the fewest that resolve the robot's
+            stiffest closed-loop eigenvalue, with lanes whose hip outruns
+            :data:`ASSUMED_HIP_RATE` run again finer). Given explicitly it must
+            be RK4-stable for the robot.
+
+    A non-finite state is a fall, never a class.
+
+    Raises:
+        ParameterError: bad cases or settings, or a robot too stiff for
+            :data:`MIN_FAST_STEP`.
         executor, max_workers, chunks, progress: see
-            :func:`~drake_lippfm.analysis.executors.map_chunks`.
+            :func:`~drake_lippfm.analysis.executors.map_chunks` (default: one
+            chunk per worker, each taking every k-th case).
     """
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    period = params.stepping.update_period
-    if substeps is None:
-        substeps = max(1, math.ceil(period / MAX_FAST_STEP - 1e-9))
-    if int(substeps) < 1:
-        raise ParameterError("substeps", substeps, "an integer >= 1")
     cases = case_array(initial_states, push_force, push_duration, push_start)
-    model = _FastModel.build(params, design, capture, dcm_omega_model, dcm_angle)
-    fn = functools.partial(_run_cases, model, float(duration), int(substeps))
-    rows = np.asarray(
-        map_chunks(
-            fn, cases, executor=executor, max_workers=max_workers, chunks=chunks, progress=progress
+    model = _FastModel.build(params, design, capture, dcm)
+    bound = hip_speed_bound(params)
+    rate = min(bound, ASSUMED_HIP_RATE)
+    auto = substeps is None
+    if auto:
+        substeps = stable_substeps(params, model.lqr, rate)
+    else:
+        _check_substeps(params, model.lqr, substeps, rate)
+
+    def run(subset, n_sub):
+        # One chunk per worker by default, each taking every k-th case (lanes
+        # that fall early and lanes that step late are shared out evenly).
+        k = int(chunks) if chunks is not None else int(max_workers or default_workers())
+        k = max(1, min(k, len(subset)))
+        order = np.concatenate([np.arange(i, len(subset), k) for i in range(k)])
+        fn = functools.partial(_run_cases, model, float(duration), int(n_sub))
+        got = map_chunks(
+            fn,
+            subset[order],
+            executor=executor,
+            max_workers=max_workers,
+            chunks=k,
+            progress=progress,
         )
-    ).reshape(len(cases), 7)
+        out = np.empty((len(subset), 8))
+        out[order] = np.asarray(got, dtype=float).reshape(len(subset), 8)
+        return out
+
+    rows = run(cases, substeps)
+    # Lanes whose hip outran the rate the step was chosen for: again, finer.
+    while auto and rate < bound:
+        over = rows[:, 7] > rate
+        if not np.any(over):
+            break
+        rate = min(bound, 2.0 * float(np.max(rows[over, 7])))
+        finer = stable_substeps(params, model.lqr, rate)
+        if finer > substeps:
+            rows[over] = run(cases[over], finer)
+            substeps = finer
     return FastSweepResult(
         codes=rows[:, 0].astype(int),
         fell=rows[:, 1].astype(bool),

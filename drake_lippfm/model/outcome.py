@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_lippfm.model.step_law import saturated_components
+
 __all__ = [
     "VERDICTS",
     "saturated_time",
@@ -33,10 +35,11 @@ def verdict(fell: bool, final_states, tolerance) -> str:
 def saturated_time(times, u, u_star, tol: float = 1e-9) -> dict[str, float]:
     """How long [s] the applied ``u`` differed from the command ``u_star``
     (rows of [tau_a, tau_w] logged at ``times``): {"tau_a", "tau_w", "any"}.
-    A sample counts as clipped when |u - u*| > tol·(1 + |u*|)."""
+    A sample counts as clipped by the one saturation check,
+    :func:`~drake_lippfm.model.step_law.saturated_components`."""
     times = np.asarray(times, dtype=float)
     dt = np.diff(times, prepend=times[0]) if len(times) else times
-    clipped = np.abs(np.asarray(u) - np.asarray(u_star)) > tol * (1.0 + np.abs(u_star))
+    clipped = saturated_components(u, u_star, tol)
     return {
         "tau_a": float(np.sum(dt * clipped[:, 0])),
         "tau_w": float(np.sum(dt * clipped[:, 1])),
