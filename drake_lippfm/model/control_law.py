@@ -23,6 +23,7 @@ import numpy as np
 __all__ = [
     "ControlLaw",
     "LqrDesign",
+    "lqr_feedback",
     "unsaturated_command",
 ]
 
@@ -131,24 +132,17 @@ class ControlLaw:
         return self.coupling is None and self.short_side_gain is None
 
     def feedback(self, error, feedforward=None):
-        """Steps 1–2: v = u_ff - K e (- G·s·max(s·c·e, 0)) [N·m], (2, ...).
-
-        Works on Expressions too when the law has no short-side term (the
-        term's max is not polynomial)."""
-        e = np.asarray(error)
-        if e.dtype == object:
-            with np.errstate(invalid="ignore"):  # spurious on object arrays
-                v = -(self.K @ e)
-        else:
-            v = -(self.K @ e)
-        if self.short_side_gain is not None:
-            s = self.short_side_sign
-            d = s * np.maximum(s * (self.short_side_row @ e), 0.0)
-            v = v - np.multiply.outer(self.short_side_gain, d)
-        if feedforward is not None:
-            ff = np.asarray(feedforward, dtype=float)
-            v = v + ff.reshape((2,) + (1,) * (np.ndim(v) - 1))
-        return v
+        """Steps 1–2: v = u_ff - K e (- G·s·max(s·c·e, 0)) [N·m], (2, ...)
+        (:func:`lqr_feedback`). Works on Expressions too when the law has no
+        short-side term (the term's max is not polynomial)."""
+        return lqr_feedback(
+            self.K,
+            error,
+            (0.0, 0.0) if feedforward is None else feedforward,
+            self.short_side_gain,
+            self.short_side_row,
+            self.short_side_sign,
+        )
 
     def saturate(self, v):
         """Step 4: clip(v, lower, upper) [N·m], (2, ...)."""
@@ -168,20 +162,58 @@ class ControlLaw:
         return self.saturate(u_star), u_star
 
 
-def unsaturated_command(lqr, error, feedforward=(0.0, 0.0)):
-    """u* = [tau_a*, tau_w*] before any saturation coupling [N·m]: steps 1–2 of
-    :class:`ControlLaw` written entry by entry, so that it broadcasts over any
-    extra axes of the gain and the error (e.g. a stack of candidate designs:
-    K (2, 4, D, 1) against e (4, D, V)). ``error`` is a sequence of the four
-    state entries; returns a list of the two entries. Tests pin it and
-    :meth:`ControlLaw.feedback` to the same BalanceController diagram.
+def _along(a, j, ndim, rows: bool):
+    """Entry j of ``a`` along its state axis — the column a[:, j] of a gain
+    (``rows``: a leading axis of the two torques) or a[j] of a row vector —
+    shaped to broadcast against an error entry of ``ndim`` dims: a's own extra
+    axes align with the entry's trailing axes."""
+    col = a[:, j] if rows else a[j]
+    lead = col.shape[:1] if rows else ()
+    extra = col.shape[len(lead) :]
+    return col.reshape(lead + (1,) * max(0, ndim - len(extra)) + extra)
+
+
+def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=None, sign=0.0):
+    """The LQR feedback of the balance law, the one definition of steps 1–2 of
+    :class:`ControlLaw` [N·m]: v = u_ff - K e, minus G·s·max(s·c·e, 0) when a
+    short-side term (G, c, s) is given.
+
+    ``error`` holds the four state entries e = x - x_d (floats, arrays of cases,
+    or Expressions); the result is an array (2, ...) of the broadcast shape. The
+    gain may carry extra trailing axes that broadcast against the entries (a
+    stack of candidate designs: K (2, 4, D, 1) against entries (D, V)).
     """
-    e = list(error)
-    k = lqr.K
-    u = [feedforward[i] - sum(k[i, j] * e[j] for j in range(4)) for i in range(2)]
-    if lqr.short_side_gain is not None:
-        s = lqr.short_side_sign
-        c = lqr.short_side_row
-        d = s * np.maximum(s * sum(c[j] * e[j] for j in range(4)), 0.0)
-        u = [u[i] - lqr.short_side_gain[i] * d for i in range(2)]
-    return u
+    K = np.asarray(K)
+    e = [np.asarray(v) for v in error]
+    ndim = max(v.ndim for v in e)
+    with np.errstate(invalid="ignore"):  # spurious on object arrays
+        v = -sum(_along(K, j, ndim, True) * e[j] for j in range(4))
+        ff = np.asarray(feedforward, dtype=float).reshape((2,) + (1,) * max(0, np.ndim(v) - 1))
+        v = ff + v
+        if short_side_gain is not None:
+            c = np.asarray(short_side_row)
+            d = sign * np.maximum(
+                sign * sum(_along(c, j, ndim, False) * e[j] for j in range(4)), 0.0
+            )
+            g = np.asarray(short_side_gain)
+            v = (
+                v
+                - g.reshape(g.shape[:1] + (1,) * max(0, np.ndim(d) - (g.ndim - 1)) + g.shape[1:])
+                * d
+            )
+    return v
+
+
+def unsaturated_command(lqr, error, feedforward=(0.0, 0.0)):
+    """u* = [tau_a*, tau_w*] before any saturation coupling [N·m]
+    (:func:`lqr_feedback` of ``lqr``'s gain and short-side term), as a list of
+    the two entries; broadcasts over extra axes of the gain and the error."""
+    v = lqr_feedback(
+        lqr.K,
+        error,
+        feedforward,
+        lqr.short_side_gain,
+        getattr(lqr, "short_side_row", None),
+        getattr(lqr, "short_side_sign", 0.0),
+    )
+    return [v[0], v[1]]
