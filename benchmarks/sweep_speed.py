@@ -23,8 +23,13 @@ import time
 
 import numpy as np
 
-from drake_lippfm.analysis.fast_sweep import _FastModel, _simulate, case_array, stable_substeps
+from drake_lippfm.analysis.fast_sweep import (
+    _FastModel,
+    _simulate,
+    case_array,
+)
 from drake_lippfm.model.params import load_params
+from drake_lippfm.model.stable_step import stable_substeps
 
 
 def plain_numpy_rk4(p, lqr, x0, dt, steps):

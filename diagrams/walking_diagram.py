@@ -12,7 +12,12 @@ from pathlib import Path
 
 from drake_lippfm import load_params
 from drake_lippfm.builders.export import export_diagram
-from drake_lippfm.walking import MakeWalkingDiagram, WalkingParams, WalkingPush, plan_footsteps
+from drake_lippfm.walking import (
+    MakeWalkingDiagram,
+    WalkingParams,
+    WalkingPush,
+    plan_footsteps,
+)
 
 
 def build():

@@ -6,7 +6,11 @@ from drake_lippfm.builders.balance import (
     MakeBalanceDiagram,
     simulate_balance,
 )
-from drake_lippfm.builders.push_recovery import PushRecoveryResult, Step, simulate_push_recovery
+from drake_lippfm.builders.push_recovery import (
+    PushRecoveryResult,
+    Step,
+    simulate_push_recovery,
+)
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, SteppingDiagram
 from drake_lippfm.exceptions import (
     ControllerDesignError,

@@ -220,7 +220,7 @@ def test_balance_controller_diagram_is_the_control_law(default_params, design):
     built from (u, u*) to 1e-9 N·m; both saturated and unsaturated cases
     occur, and for ``hip_locked`` the saturation coupling changes u*."""
     from drake_lippfm.model.control_law import ControlLaw
-    from drake_lippfm.model.step_law import is_saturated
+    from drake_lippfm.model.step_geometry import is_saturated
     from drake_lippfm.systems.controller import BalanceController
 
     ctrl = BalanceController(default_params, design=design)

@@ -26,11 +26,28 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.cli import main
-from drake_lippfm.exceptions import DrakeLippfmError, ModelFileError, ParameterError
-from drake_lippfm.model.capture import capture_omega, flywheel_dcm_margin_upper, theta_dot_from_dcm
-from drake_lippfm.model.params import FootParams, HipParams, RobotParams, load_params
+from drake_lippfm.exceptions import (
+    DrakeLippfmError,
+    ModelFileError,
+    ParameterError,
+)
+from drake_lippfm.model.capture import (
+    capture_omega,
+    flywheel_dcm_margin_upper,
+    theta_dot_from_dcm,
+)
+from drake_lippfm.model.params import (
+    FootParams,
+    HipParams,
+    RobotParams,
+    load_params,
+)
 from drake_lippfm.model.push import Push
-from drake_lippfm.model.ranges import FIELD_RANGES, MAX_STOP_FREQUENCY, stop_frequency
+from drake_lippfm.model.ranges import (
+    FIELD_RANGES,
+    MAX_STOP_FREQUENCY,
+    stop_frequency,
+)
 from drake_lippfm.multibody.biped import AddBipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import BipedConfig
 from drake_lippfm.systems.plant import LippfmPlant

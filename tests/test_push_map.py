@@ -11,14 +11,11 @@ import pytest
 from drake_lippfm import ParameterError, load_params
 from drake_lippfm.analysis.drake_reference import drake_push_recovery
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.fast_sweep import (
-    ASSUMED_HIP_RATE,
-    fast_push_recovery,
-    stable_substeps,
-)
+from drake_lippfm.analysis.fast_sweep import fast_push_recovery
 from drake_lippfm.analysis.push_map import initial_state_map
 from drake_lippfm.model import capture as cap
 from drake_lippfm.model.dcm import DcmOptions
+from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, stable_substeps
 from drake_lippfm.plotting.push_map import plot_push_map
 from drake_lippfm.systems.controller import design_balance_controller
 
@@ -100,7 +97,11 @@ def test_hip_locked_sweep_applies_the_saturation_coupling(default_params):
 def kid_robot():
     """A kid-size robot: 3 kg, about 0.3 m tall, a 5 N·m hip, a 0.025 kg·m² torso
     (near the bottom of the torso inertias its hip stop allows)."""
-    from drake_lippfm import FootParams, HipParams, RobotParams
+    from drake_lippfm import (
+        FootParams,
+        HipParams,
+        RobotParams,
+    )
 
     p = load_params("default")
     return RobotParams(

@@ -9,7 +9,11 @@ from drake_lippfm.analysis import capture_lp
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot, recovers
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.model import capture
-from drake_lippfm.model.dynamics import constants_from_params, hip_locked_model, linearized_matrices
+from drake_lippfm.model.dynamics import (
+    constants_from_params,
+    hip_locked_model,
+    linearized_matrices,
+)
 from drake_lippfm.model.push import Push
 from drake_lippfm.systems.controller import design_balance_controller, solve_lqr
 

@@ -5,10 +5,18 @@ import pytest
 from pydrake.common import RandomGenerator
 
 from drake_lippfm.analysis.executors import SerialExecutor
-from drake_lippfm.analysis.robustness import PERTURBED_FIELDS, draw_sample, run_robustness
+from drake_lippfm.analysis.robustness import (
+    PERTURBED_FIELDS,
+    draw_sample,
+    run_robustness,
+)
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import load_params
-from drake_lippfm.model.scenario import Imperfections, RobustnessOptions, Scenario
+from drake_lippfm.model.scenario import (
+    Imperfections,
+    RobustnessOptions,
+    Scenario,
+)
 
 PARAMS = load_params("default")
 

@@ -25,11 +25,8 @@ from drake_lippfm.model.dynamics import (
 from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.push import Push
 from drake_lippfm.model.scenario import Scenario
-from drake_lippfm.model.step_law import (
-    AdjusterState,
-    adjuster_update,
-    landing_offset,
-)
+from drake_lippfm.model.step_geometry import landing_offset
+from drake_lippfm.model.step_law import AdjusterState, adjuster_update
 from drake_lippfm.systems.fall_detector import FELL_MESSAGE_PREFIX
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 

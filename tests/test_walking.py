@@ -16,7 +16,11 @@ from drake_lippfm.walking.dcm_plan import dcm_backward_recursion
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.lippfm_reference import lippfm_reference
-from drake_lippfm.walking.params import WalkingParams, load_walking_params, walking_omega
+from drake_lippfm.walking.params import (
+    WalkingParams,
+    load_walking_params,
+    walking_omega,
+)
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 from drake_lippfm.walking.step_law import walking_offsets
 

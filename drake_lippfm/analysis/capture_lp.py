@@ -12,7 +12,11 @@ from pydrake.systems.primitives import LinearSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.capture import DIRECTIONS, STRATEGIES, capture_dcm
+from drake_lippfm.model.capture import (
+    DIRECTIONS,
+    STRATEGIES,
+    capture_dcm,
+)
 from drake_lippfm.model.dynamics import hip_locked_model
 from drake_lippfm.model.params import RobotParams, check_choice
 

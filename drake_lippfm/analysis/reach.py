@@ -67,6 +67,10 @@ off the plane theta_w = theta_w_dot = 0 (the boxes are two-dimensional).
 Which boxes are *tried* is a heuristic (a coarse simulated recovery map drops
 boxes with no recovering state near them); it changes how much is certified,
 never whether a returned box is sound.
+
+One module, although it is long: the tube bound (the matrix-measure estimate and the
+RK4 defect), the box refinement and the certificate record are one soundness argument,
+read in one place.
 """
 
 from __future__ import annotations

@@ -72,14 +72,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_lippfm.analysis.polynomial import (
-    symbolic_dynamics,
-    taylor_sin,
-)
-from drake_lippfm.analysis.reach import (
-    ReachOptions,
-    certify_reach,
-)
+from drake_lippfm.analysis.polynomial import symbolic_dynamics, taylor_sin
+from drake_lippfm.analysis.reach import ReachOptions, certify_reach
 from drake_lippfm.analysis.roa_types import QuadraticCertificate, RoaOptions
 from drake_lippfm.analysis.sos import (
     certify_saturated_loop,

@@ -63,7 +63,11 @@ from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
-from drake_lippfm.model.scenario import Imperfections, RobustnessOptions, Scenario
+from drake_lippfm.model.scenario import (
+    Imperfections,
+    RobustnessOptions,
+    Scenario,
+)
 from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [

@@ -25,7 +25,11 @@ from drake_lippfm.analysis.polynomial import (
     symbolic_dynamics,
     taylor_sin,
 )
-from drake_lippfm.analysis.roa_types import PLANE_INDICES, QuadraticCertificate, RoaOptions
+from drake_lippfm.analysis.roa_types import (
+    PLANE_INDICES,
+    QuadraticCertificate,
+    RoaOptions,
+)
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.params import RobotParams
 

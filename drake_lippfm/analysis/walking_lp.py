@@ -45,7 +45,11 @@ from pydrake.systems.primitives import LinearSystem
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.step_law import STEPPING_PLANES, lateral_params, plane_step_limits
+from drake_lippfm.model.step_geometry import (
+    STEPPING_PLANES,
+    lateral_params,
+    plane_step_limits,
+)
 from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = ["WalkingPushLimit", "walking_push_limit", "walking_push_limit_by_direction"]

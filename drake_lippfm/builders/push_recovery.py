@@ -16,7 +16,11 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from drake_lippfm.builders.accuracy import configure_accuracy, push_step_limit
 from drake_lippfm.builders.stepping import MakeSteppingDiagram, SteppingDiagram
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.outcome import class_name, classify_recovery, verdict
+from drake_lippfm.model.outcome import (
+    class_name,
+    classify_recovery,
+    verdict,
+)
 from drake_lippfm.model.params import RobotParams, check_field
 from drake_lippfm.model.push import Push, check_pushes_within
 from drake_lippfm.model.scenario import Scenario, as_state

@@ -47,7 +47,11 @@ def _push_maps(params, out: Path, grid: int) -> dict:
 
 def _layout(params, out: Path, grid: int) -> dict:
     """The package's layers and imports, read from the code (robot-independent)."""
-    from drake_lippfm.commands.layout import LAYERS, module_graph, package_edges
+    from drake_lippfm.commands.layout import (
+        LAYERS,
+        module_graph,
+        package_edges,
+    )
     from drake_lippfm.plotting.layout import plot_layout
 
     del params, grid

@@ -8,9 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from drake_lippfm.analysis.certificate_check import check_certificate
-from drake_lippfm.analysis.reach import (
-    ReachOptions,
-)
+from drake_lippfm.analysis.reach import ReachOptions
 from drake_lippfm.analysis.recoverable import grid_area, recoverable_grid
 from drake_lippfm.analysis.roa import compute_regions_of_attraction
 from drake_lippfm.analysis.roa_types import RoaOptions

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_lippfm.model.step_law import saturated_components
+from drake_lippfm.model.step_geometry import saturated_components
 
 __all__ = [
     "VERDICTS",

@@ -35,7 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.params import FootParams, HipParams, RobotParams
+from drake_lippfm.model.params import (
+    FootParams,
+    HipParams,
+    RobotParams,
+)
 
 __all__ = ["RobotFamilyRanges", "random_robot", "robot_family"]
 

@@ -38,7 +38,11 @@ from drake_lippfm.model.params import (
     check_field,
     load_params,
 )
-from drake_lippfm.model.push import Push, check_pushes_within, push_trajectory  # re-exported
+from drake_lippfm.model.push import (
+    Push,
+    check_pushes_within,
+    push_trajectory,
+)
 from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = [

@@ -20,7 +20,11 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
-from drake_lippfm.model.params import RobotParams, check_field, models_dir
+from drake_lippfm.model.params import (
+    RobotParams,
+    check_field,
+    models_dir,
+)
 from drake_lippfm.multibody.config import CONTACT_APPROXIMATIONS, STANCE_FEET
 
 __all__ = [

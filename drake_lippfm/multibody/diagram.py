@@ -24,7 +24,11 @@ from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
-from drake_lippfm.multibody.biped import AddBipedPlant, BipedPlant, check_biped_matches
+from drake_lippfm.multibody.biped import (
+    AddBipedPlant,
+    BipedPlant,
+    check_biped_matches,
+)
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush

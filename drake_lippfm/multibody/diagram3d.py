@@ -23,7 +23,7 @@ from pydrake.systems.primitives import Multiplexer, VectorLogSink
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.push import Push
-from drake_lippfm.model.step_law import lateral_params
+from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.multibody.biped3d import AddBiped3dPlant, Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import PLANES, Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET

@@ -13,7 +13,7 @@ from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_lippfm.model.dynamics import accelerations, constants_from_params
-from drake_lippfm.model.step_law import lateral_params
+from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.multibody.biped3d import Biped3dPlant
 from drake_lippfm.multibody.biped3d_config import Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET

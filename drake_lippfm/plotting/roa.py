@@ -9,9 +9,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Rectangle
 
-from drake_lippfm.analysis.reach import (
-    ReachCertificate,
-)
+from drake_lippfm.analysis.reach import ReachCertificate
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.plotting.push_map import plot_push_map
 

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_lippfm.model.step_law import lateral_params  # noqa: E402
+from drake_lippfm.model.step_geometry import lateral_params
 
 __all__ = ["plot_walking_time_series", "plot_walking_top_view", "world_paths"]
 

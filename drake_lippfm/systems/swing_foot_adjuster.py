@@ -7,10 +7,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.params import (
-    RobotParams,
-    SteppingParams,
-)
+from drake_lippfm.model.params import RobotParams, SteppingParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
 
 __all__ = [

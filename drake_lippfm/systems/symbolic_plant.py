@@ -12,7 +12,11 @@ from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.plant_readout import LippfmReadout
 from drake_lippfm.systems.support_switch import SupportSwitch
-from drake_lippfm.systems.symbolic_form import AddOptionalInput, check_input_mode, rebuild_error
+from drake_lippfm.systems.symbolic_form import (
+    AddOptionalInput,
+    check_input_mode,
+    rebuild_error,
+)
 
 __all__ = [
     "LippfmSymbolicPlant",

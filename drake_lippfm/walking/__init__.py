@@ -6,7 +6,11 @@ Pure numpy parts (:mod:`.params`, :mod:`.footsteps`, :mod:`.dcm_plan`,
 :mod:`.footstep_adjuster`) and the builder (:mod:`.diagram`).
 """
 
-from drake_lippfm.walking.dcm_plan import DcmPlan, PlaneReference, dcm_backward_recursion
+from drake_lippfm.walking.dcm_plan import (
+    DcmPlan,
+    PlaneReference,
+    dcm_backward_recursion,
+)
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
@@ -17,7 +21,11 @@ from drake_lippfm.walking.params import (
     load_walking_params,
     walking_omega,
 )
-from drake_lippfm.walking.simulate import WalkingPush, WalkingResult, simulate_walking
+from drake_lippfm.walking.simulate import (
+    WalkingPush,
+    WalkingResult,
+    simulate_walking,
+)
 from drake_lippfm.walking.timing import StepTimingAdaptation
 from drake_lippfm.walking.timing_qp import StepTimingQp, StepTimingSolution
 

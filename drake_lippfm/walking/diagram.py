@@ -32,7 +32,7 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
-from drake_lippfm.model.step_law import lateral_params
+from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector

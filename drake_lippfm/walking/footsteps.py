@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.step_law import STEPPING_PLANES
+from drake_lippfm.model.step_geometry import STEPPING_PLANES
 from drake_lippfm.walking.dcm_plan import DcmPlan
 from drake_lippfm.walking.params import WalkingParams, walking_omega
 

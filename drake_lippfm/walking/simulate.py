@@ -20,7 +20,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
-from drake_lippfm.model.step_law import capture_region
+from drake_lippfm.model.step_geometry import capture_region
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_lippfm.model.params import SteppingParams
-from drake_lippfm.model.step_law import landing_offset, plane_step_limits
+from drake_lippfm.model.step_geometry import landing_offset, plane_step_limits
 
 __all__ = ["ADJUST_TOLERANCE", "WalkingAdjusterState", "walking_offsets", "walking_touchdown"]
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.model.step_law import plane_step_limits
+from drake_lippfm.model.step_geometry import plane_step_limits
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.timing_qp import StepTimingQp
 
