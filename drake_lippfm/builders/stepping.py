@@ -22,7 +22,6 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
 from drake_lippfm.model.scenario import Scenario
@@ -229,15 +228,7 @@ def MakeSteppingDiagram(
     for name in ("dcm", "com", "actuation", "unsaturated_actuation"):
         b.Connect(mux[name].get_output_port(), adjuster.GetInputPort(name))
     if pushes:
-        direction = np.zeros(k)
-        if push_direction is None:
-            direction[0] = 1.0
-        else:
-            d = np.asarray(push_direction, dtype=float).ravel()
-            if d.shape != (k,) or not np.all(np.isfinite(d)):
-                raise ParameterError("push_direction", push_direction, f"{k} finite values")
-            direction[:] = d
-        AddPushSource(b, pushes, force_frame.GetInputPort("world_force"), direction=direction)
+        AddPushSource(b, pushes, force_frame.GetInputPort("world_force"), direction=push_direction)
     else:
         b.ExportInput(force_frame.GetInputPort("world_force"), "external_force")
     loggers = {}

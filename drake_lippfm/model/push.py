@@ -9,7 +9,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["Push", "check_pushes_within", "push_trajectory"]
+__all__ = ["Push", "check_pushes_within", "push_direction_vector", "push_trajectory"]
 
 
 @dataclass(frozen=True)
@@ -60,11 +60,7 @@ def push_trajectory(pushes, size: int = 1, direction=None) -> PiecewisePolynomia
     components (default all along the first). Overlapping pushes add up; the
     profile is zero before, between and after them.
     """
-    d = np.zeros(size)
-    if direction is None:
-        d[0] = 1.0
-    else:
-        d[:] = np.asarray(direction, dtype=float)
+    d = push_direction_vector(direction, size)
     pushes = list(pushes)
     times = []
     for t in sorted({0.0} | {p.start for p in pushes} | {p.end for p in pushes}):
@@ -90,3 +86,17 @@ def check_pushes_within(pushes, duration: float) -> None:
                 push.start,
                 f"< duration = {duration} s (a push after the end never acts)",
             )
+
+
+def push_direction_vector(push_direction, size: int) -> np.ndarray:
+    """The world direction of a push over ``size`` planes: ``push_direction``
+    (``size`` finite values), or all along the first plane when None."""
+    direction = np.zeros(size)
+    if push_direction is None:
+        direction[0] = 1.0
+        return direction
+    d = np.asarray(push_direction, dtype=float).ravel()
+    if d.shape != (size,) or not np.all(np.isfinite(d)):
+        raise ParameterError("push_direction", push_direction, f"{size} finite values")
+    direction[:] = d
+    return direction

@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, VectorLogSink
 
@@ -131,7 +130,7 @@ def MakeWalkingDiagram(
         ctrl.set_name(f"{plane}_balance_controller")
         est = b.AddNamedSystem(
             f"{plane}_dcm_estimator",
-            DcmEstimator(pp, DcmOptions(lever="com", omega_model="rigid", angle="momentum")),
+            DcmEstimator(pp, DcmOptions()),
         )
         b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
         b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
@@ -150,15 +149,7 @@ def MakeWalkingDiagram(
     b.Connect(mux["dcm"].get_output_port(), adjuster.GetInputPort("dcm"))
     b.Connect(mux["com"].get_output_port(), adjuster.GetInputPort("com"))
     if push is not None:
-        direction = np.zeros(k)
-        if push_direction is None:
-            direction[0] = 1.0
-        else:
-            d = np.asarray(push_direction, dtype=float).ravel()
-            if d.shape != (k,) or not np.all(np.isfinite(d)):
-                raise ParameterError("push_direction", push_direction, f"{k} finite values")
-            direction[:] = d
-        AddPushSource(b, push, force_frame.GetInputPort("world_force"), direction=direction)
+        AddPushSource(b, push, force_frame.GetInputPort("world_force"), direction=push_direction)
     else:
         b.ExportInput(force_frame.GetInputPort("world_force"), "external_force")
     outputs = {
