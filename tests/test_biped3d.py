@@ -175,3 +175,19 @@ def test_bad_files_and_settings_are_clear_errors(tmp_path):
     yaml.write_text("name: x\nsagittal: {m: 1}\n")
     with pytest.raises(ParameterError):
         load_biped3d_params(yaml)
+
+
+def test_biped3d_files_are_read_strictly(tmp_path):
+    """The 3D robot's config file goes through the same strict reader as every
+    other file: a duplicate key is refused with its line, a bad value names the
+    field and the file."""
+    from drake_lippfm.exceptions import ModelFileError, ParameterError
+    from drake_lippfm.multibody.biped3d_config import load_biped3d_config
+
+    f = tmp_path / "config.yaml"
+    f.write_text("time_step: 0.002\ntime_step: 0.001\n")
+    with pytest.raises(ModelFileError, match="line 2: duplicate key 'time_step'"):
+        load_biped3d_config(f)
+    f.write_text("time_step: -1\n")
+    with pytest.raises(ParameterError, match=f"time_step = -1.0 in {f}"):
+        load_biped3d_config(f)

@@ -373,16 +373,19 @@ def load_scenario(path: str | Path) -> "Scenario":
         ModelFileError: the file is missing, is not YAML, or has unknown keys.
         ParameterError: a field is outside its allowed range.
     """
-    scenario = load_options(Scenario, path)
-    try:
-        return scenario.validate()
-    except ParameterError as e:
-        raise ParameterError(e.field, e.value, e.allowed, str(path)) from e
+    return load_options(Scenario, path)
 
 
 def load_options(schema, path: str | Path):
-    """Load a dataclass ``schema`` (e.g. ``RoaOptions``, :class:`Scenario`)
-    from a YAML file with ``yaml_load_typed``; then ``validate()`` it."""
+    """Load a dataclass ``schema`` (e.g. ``RoaOptions``, :class:`Scenario`,
+    ``BipedConfig``) from a YAML file read strictly (duplicate keys, YAML 1.1
+    surprises and syntax errors are refused with their line), with
+    ``yaml_load_typed``; then ``validate()`` it, errors naming the file.
+
+    Raises:
+        ModelFileError: the file is missing, is not YAML, or has unknown keys.
+        ParameterError: a field is outside its allowed range.
+    """
     p = Path(path)
     text, _ = read_robot_yaml(p, schema)  # strict: duplicates, YAML 1.1 surprises, lines
     try:
@@ -391,6 +394,9 @@ def load_options(schema, path: str | Path):
         raise ModelFileError(p, str(e)) from e
     except (ValueError, TypeError) as e:
         raise ModelFileError(p, f"bad value: {e}") from e
-    if schema is not Scenario:
-        value.validate()
-    return value
+    try:
+        return value.validate()
+    except ParameterError as e:
+        if e.source:
+            raise
+        raise ParameterError(e.field, e.value, e.allowed, str(p)) from e

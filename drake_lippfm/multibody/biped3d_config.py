@@ -17,14 +17,13 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
-
-from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import (
     RobotParams,
     check_field,
     models_dir,
 )
+from drake_lippfm.model.scenario import load_options
 from drake_lippfm.multibody.config import CONTACT_APPROXIMATIONS, STANCE_FEET
 
 __all__ = [
@@ -79,13 +78,7 @@ def load_biped3d_params(name_or_path: str | Path = "biped3d") -> Biped3dParams:
     path = Path(name_or_path)
     if not path.is_file() and path.suffix == "" and path.parent == Path("."):
         path = models_dir() / f"{path.name}.yaml"
-    if not path.is_file():
-        raise ModelFileError(path, "no such file")
-    try:
-        params = yaml_load_typed(schema=Biped3dParams, filename=str(path))
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ModelFileError(path, str(e)) from e
-    return params.validate(source=str(path))
+    return load_options(Biped3dParams, path)
 
 
 @dataclass
@@ -249,11 +242,4 @@ def load_biped3d_config(path: str | Path) -> Biped3dConfig:
         ModelFileError: the file is missing or has unknown keys / bad types.
         ParameterError: a field is outside its allowed range.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(path, "no such file")
-    try:
-        cfg = yaml_load_typed(schema=Biped3dConfig, filename=str(path))
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ModelFileError(path, str(e)) from e
-    return cfg.validate(source=str(path))
+    return load_options(Biped3dConfig, path)

@@ -14,11 +14,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
-
-from drake_lippfm.exceptions import ModelFileError, ParameterError
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import check_field
-from drake_lippfm.model.yaml_strict import read_robot_yaml
+from drake_lippfm.model.scenario import load_options
 
 __all__ = [
     "CONTACT_APPROXIMATIONS",
@@ -180,10 +178,4 @@ def load_biped_config(path: str | Path) -> BipedConfig:
         ModelFileError: the file is missing or has unknown keys / bad types.
         ParameterError: a field is outside its allowed range.
     """
-    path = Path(path)
-    text, _ = read_robot_yaml(path, BipedConfig)  # strict: duplicates, YAML 1.1, lines
-    try:
-        cfg = yaml_load_typed(schema=BipedConfig, data=text)
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ModelFileError(path, str(e)) from e
-    return cfg.validate(source=str(path))
+    return load_options(BipedConfig, path)
