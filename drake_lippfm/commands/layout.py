@@ -18,6 +18,8 @@ __all__ = [
     "layer_of",
     "module_graph",
     "package_edges",
+    "parts_in_order",
+    "write_layout_figure",
     "register",
     "run",
 ]
@@ -110,6 +112,24 @@ def package_edges(graph=None) -> Counter:
     return edges
 
 
+def parts_in_order(graph) -> list[str]:
+    """The package's parts present in ``graph``, by layer then name."""
+    return sorted({_part(m) for m in graph}, key=lambda p: (LAYERS[p], p))
+
+
+def write_layout_figure(path: Path, graph=None) -> Counter:
+    """Draw the layers and the imports between the package's parts to ``path``
+    (``plotting.layout.plot_layout``); returns the edges drawn."""
+    from drake_lippfm.plotting.layout import plot_layout
+
+    graph = module_graph() if graph is None else graph
+    edges = package_edges(graph)
+    parts = parts_in_order(graph)
+    counts = {p: sum(1 for m in graph if _part(m) == p) for p in parts}
+    plot_layout(parts, LAYERS, edges, counts, path)
+    return edges
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "layout",
@@ -123,12 +143,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_lippfm.plotting.layout import plot_layout
-
     graph = module_graph()
     edges = package_edges(graph)
     upward = sorted(f"{a} -> {b}" for (a, b) in edges if b != "__init__" and LAYERS[b] > LAYERS[a])
-    parts = sorted({_part(m) for m in graph}, key=lambda p: (LAYERS[p], p))
+    parts = parts_in_order(graph)
     summary = {
         "layers": {str(LAYERS[p]): [] for p in parts},
         "modules": {p: sorted(m for m in graph if _part(m) == p) for p in parts},
@@ -140,9 +158,7 @@ def run(args) -> int:
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        plot_layout(
-            parts, LAYERS, edges, {p: len(summary["modules"][p]) for p in parts}, out / "layout.png"
-        )
+        write_layout_figure(out / "layout.png", graph)
         summary["figure"] = str(out / "layout.png")
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -47,25 +47,11 @@ def _push_maps(params, out: Path, grid: int) -> dict:
 
 def _layout(params, out: Path, grid: int) -> dict:
     """The package's layers and imports, read from the code (robot-independent)."""
-    from drake_lippfm.commands.layout import (
-        LAYERS,
-        module_graph,
-        package_edges,
-    )
-    from drake_lippfm.plotting.layout import plot_layout
+    from drake_lippfm.commands.layout import write_layout_figure
 
     del params, grid
-    graph = module_graph()
-    edges = package_edges(graph)
-    parts = sorted(
-        {m.split(".")[1] if "." in m else "__init__" for m in graph}, key=lambda p: (LAYERS[p], p)
-    )
-    counts = {
-        p: sum(1 for m in graph if (m.split(".")[1] if "." in m else "__init__") == p)
-        for p in parts
-    }
     path = out / "layout.png"
-    plot_layout(parts, LAYERS, edges, counts, path)
+    edges = write_layout_figure(path)
     return {"figure": str(path), "imports_between_parts": sum(edges.values())}
 
 
