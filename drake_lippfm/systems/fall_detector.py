@@ -61,24 +61,21 @@ class FallDetector(LeafSystem):
     def _margin(self, context):
         return self._fall_angle - abs(self._state.Eval(context)[0])
 
-    def _on_fall(self, context, event, state):
+    def _fell(self, context, how: str):
         theta = self._state.Eval(context)[0]
         return EventStatus.ReachedTermination(
             self,
             f"{FELL_MESSAGE_PREFIX} at t = {context.get_time():.4f} s: "
-            f"|theta_a| = {abs(theta):.4f} rad reached fall_angle = {self._fall_angle} rad",
+            f"|theta_a| = {abs(theta):.4f} rad {how} fall_angle = {self._fall_angle} rad",
         )
 
+    def _on_fall(self, context, event, state):
+        return self._fell(context, "reached")
+
     def _after_step(self, context):
-        theta = self._state.Eval(context)[0]
-        if abs(theta) < self._fall_angle:
+        if abs(self._state.Eval(context)[0]) < self._fall_angle:
             return EventStatus.Succeeded()
-        return EventStatus.ReachedTermination(
-            self,
-            f"{FELL_MESSAGE_PREFIX} at t = {context.get_time():.4f} s: "
-            f"|theta_a| = {abs(theta):.4f} rad is past fall_angle = {self._fall_angle} rad "
-            "(reached by a jump, e.g. a support switch)",
-        )
+        return self._fell(context, "jumped past (e.g. at a support switch)")
 
     def DoGetWitnessFunctions(self, context):
         return [self._witness]
