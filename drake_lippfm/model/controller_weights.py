@@ -70,6 +70,8 @@ class WeightRule:
         duration: simulated time of each run [s].
         max_steps: most RK4 steps a run may take (the step is 1/(the fastest closed-loop
             or hip-stop frequency)); a robot that needs more keeps part 1 of the rule.
+        refine: how much finer the rates of the final comparison are than those of the
+            grids.
     """
 
     theta_a: float = 0.0807
@@ -85,6 +87,7 @@ class WeightRule:
     stop_tolerance: float = 0.015
     duration: float = 6.0
     max_steps: int = 6000
+    refine: int = 16
 
 
 def robot_scales(params: RobotParams) -> dict:
@@ -278,13 +281,36 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
     both = [(cands[i][0], cands[i][1], x) for i in order for x in sh]
     js = limits(both, short_speeds, True).reshape(len(order), len(sh))
-    score = np.minimum(j[order] / long_top, js.max(axis=1) / short_top)
+    # Refinement: every kept pair with a fine grid of s_s around its best, both
+    # directions again with rates 16 times finer around the coarse limits, so that
+    # the choice between near-equal candidates is not left to the coarse grid.
+    fine = np.geomspace(1 / 1.12, 1.12, 9)
+    fine = fine[np.argsort(np.abs(np.log(fine)))]
+    pairs = [cands[i][:2] for i in order]
+    scales = [sh[int(np.argmax(js[k]))] * fine for k in range(len(order))]
+
+    def refined(cands, coarse, speeds, short):
+        # the coarse limit where the fine window misses it (a failure below the window)
+        step = abs(speeds[1] - speeds[0])
+        lo = max(float(np.max(coarse)) - 2.0 * step, step / r.refine)
+        fine_rates = np.sign(speeds[0]) * np.arange(lo, lo + 4.0 * step, step / r.refine)
+        got = limits(cands, fine_rates, short)
+        coarse = np.ravel(coarse)
+        return np.where((got > 0) & (coarse >= lo - step), got, coarse)
+
+    jl = refined([(tw, ta, 1.0) for tw, ta in pairs], j[order], long_speeds, False)
+    jsf = refined(
+        [(tw, ta, x) for (tw, ta), xs in zip(pairs, scales, strict=True) for x in xs],
+        np.repeat(js.max(axis=1), len(fine)),
+        short_speeds,
+        True,
+    ).reshape(len(order), len(fine))
+    # each direction as a fraction of the best any candidate reaches in it (the bounds
+    # edge + kappa theta_max are not equally tight on the two sides)
+    best_short = jsf.max(axis=1)
+    score = np.minimum(jl / max(jl.max(), 1e-12), best_short / max(best_short.max(), 1e-12))
     k = int(np.argmax(score))
-    tw, ta, _ = cands[order[k]]
-    b = int(np.argmax(js[k]))
-    fine = sh[b] * np.geomspace(1 / 1.12, 1.12, 9)
-    fine = fine[np.argsort(np.abs(np.log(fine / sh[b])))]
-    jf = limits([(tw, ta, x) for x in fine], short_speeds, True)
-    b = int(np.argmax(jf))
-    q, rr, qs, _ = bryson_weights(params, tw, fine[b], replace(r, theta_a=ta))
-    return CalibratedWeights(q, rr, qs, tw, float(fine[b]), float(j[order[k]]), float(jf[b]))
+    b = int(np.argmax(jsf[k]))
+    (tw, ta), ss = pairs[k], float(scales[k][b])
+    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta))
+    return CalibratedWeights(q, rr, qs, tw, ss, float(jl[k]), float(jsf[k, b]))
