@@ -33,6 +33,7 @@ from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.builders.balance import simulate_balance
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model import capture
+from drake_lippfm.model.controller_params import ControllerParams
 from drake_lippfm.model.dynamics import constants_from_params, natural_frequency
 from drake_lippfm.model.push import Push
 
@@ -220,7 +221,12 @@ def main(argv=None):
     ap.add_argument("--tolerance", type=float, default=1e-3, help="bisection width [rad/s]")
     ap.add_argument("--push-durations", nargs="+", type=float, default=[0.1])
     ap.add_argument(
-        "--zero-step-durations", nargs="+", type=float, default=[0.02, 0.05, 0.1, 0.2, 0.4]
+        "--zero-step-durations", nargs="*", type=float, default=[0.02, 0.05, 0.1, 0.2, 0.4]
+    )
+    ap.add_argument(
+        "--derived-weights",
+        action="store_true",
+        help="drop the files' controller weights: Q, R and Q_short_side derived from the robot",
     )
     ap.add_argument(
         "--triggers", nargs="+", default=None, help="step triggers to compare (default: YAML's)"
@@ -252,6 +258,8 @@ def main(argv=None):
     report = {"zero_step": [], "zero_step_push": [], "omega_claims": {}, "one_step": []}
     for name in args.robots:
         p = load_params(name)
+        if args.derived_weights:
+            p = p.replace(controller=ControllerParams(design=p.controller.design))
         if not args.skip_zero_step:
             report["zero_step"] += zero_step_rows(p, args.tolerance)
             report["omega_claims"][p.name] = omega_comparison(p)

@@ -65,6 +65,7 @@ class WeightRule:
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
         keep: long-side candidates kept for the short-side search.
+        window: kept are those within this fraction of the best long-side limit.
         speeds: initial rates per candidate in the calibration's simulations.
         stop_tolerance: how far past its stop the hip may go in them [rad].
         duration: simulated time of each run [s].
@@ -83,6 +84,7 @@ class WeightRule:
     short_theta_a: float = 0.775
     theta_w_grid: tuple = (0.08, 0.9, 23)
     keep: int = 8
+    window: float = 0.98
     speeds: int = 32
     stop_tolerance: float = 0.015
     duration: float = 6.0
@@ -271,7 +273,7 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
     j = limits(cands, long_speeds, False)
     order = np.argsort(-j, kind="stable")[: r.keep]
-    order = [i for i in order if j[i] >= 0.98 * j[order[0]]]
+    order = [i for i in order if j[i] >= r.window * j[order[0]]]
     if params.foot.toe == params.foot.heel:
         tw, ta, _ = cands[order[0]]
         q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
