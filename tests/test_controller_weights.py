@@ -142,3 +142,17 @@ def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
     q, r, qs, _ = bryson_weights(p)
     assert not w.calibrated and math.isnan(w.long_limit)
     assert np.array_equal(w.Q, q) and np.array_equal(w.R, r) and np.array_equal(w.Q_short_side, qs)
+
+
+@pytest.mark.parametrize("direction", ["forward", "backward"])
+def test_derived_weights_beat_the_shipped_hand_tuned_ones(default_params, direction):
+    """For the shipped adult with its controller block left out, Drake's Simulator
+    recovers, from upright, an initial lean rate that the hand-tuned weights of the
+    file fail (the first failure of their bisection), in both directions: the derived
+    weights are at least as good as the hand-tuned ones, and better by more than the
+    bisection width."""
+    from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
+
+    tuned = largest_recovered_theta_a_dot(default_params, direction=direction, tolerance=2e-3)
+    assert not recovers(default_params, 0.0, tuned.failed_at)[0]
+    assert recovers(_untuned(default_params), 0.0, tuned.failed_at)[0]

@@ -34,8 +34,10 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    before the limit. The chosen weights put the hip at its stop (at most
    ``stop_tolerance`` past it) just at the limit. a and s_w are chosen for the longer
    edge's direction, s_s (the direction-aware term of ``Q_short_side``) for the other;
-   among the (a, s_w) within 2 % of the best on the long side, the pair with the best
-   worst direction (each as a fraction of the upper bound edge + kappa theta_max) wins.
+   among the (a, s_w) within 2 % of the best on the long side (each with s_s refined
+   around its best), compared again on initial rates 16 times finer, the pair with the
+   best worst direction (each as a fraction of the best limit any candidate reaches in
+   that direction) wins.
 
 Everything is a deterministic function of the robot; ``drake-lippfm design`` prints it.
 """
