@@ -66,8 +66,11 @@ class WeightRule:
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
-        keep: long-side candidates kept for the short-side search.
+        keep: long-side values of s_w kept per value of a for the short-side search.
         window: kept are those within this fraction of the best long-side limit.
+        loose: among the final candidates whose score (the worse direction, each as a
+            fraction of the best any candidate reaches there) is within this of the
+            best, the one with the largest a wins.
         speeds: initial rates per candidate in the calibration's simulations.
         stop_tolerance: how far past its stop the hip may go in them [rad].
         duration: simulated time of each run [s].
@@ -85,8 +88,9 @@ class WeightRule:
     theta_w_dot: float = 1.86
     short_theta_a: float = 0.775
     theta_w_grid: tuple = (0.08, 0.9, 23)
-    keep: int = 8
+    keep: int = 2
     window: float = 0.98
+    loose: float = 0.005
     speeds: int = 32
     stop_tolerance: float = 0.015
     duration: float = 6.0
@@ -274,12 +278,20 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
     cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
     j = limits(cands, long_speeds, False)
-    order = np.argsort(-j, kind="stable")[: r.keep]
-    order = [i for i in order if j[i] >= r.window * j[order[0]]]
+    # kept: for each a, its best `keep` values of s_w within `window` of the best overall
+    n_w = len(tw_grid)
+    order = [
+        int(i)
+        for g in range(len(ta_grid))
+        for i in g * n_w + np.argsort(-j[g * n_w : (g + 1) * n_w], kind="stable")[: r.keep]
+        if j[i] >= r.window * j.max()
+    ]
     if params.foot.toe == params.foot.heel:
-        tw, ta, _ = cands[order[0]]
+        near = [i for i in order if j[i] >= (1.0 - r.loose) * j.max()]
+        i = max(near, key=lambda i: (cands[i][1], j[i]))
+        tw, ta, _ = cands[i]
         q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
-        return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[order[0]], j[order[0]])
+        return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
     sh = np.geomspace(0.5, 1.6, 13)
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
@@ -313,7 +325,11 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     # edge + kappa theta_max are not equally tight on the two sides)
     best_short = jsf.max(axis=1)
     score = np.minimum(jl / max(jl.max(), 1e-12), best_short / max(best_short.max(), 1e-12))
-    k = int(np.argmax(score))
+    # the loosest lean weight (largest a) among the candidates within `loose` of the best
+    # score: a large lean with the DCM on the ankle, as after a touchdown, is then
+    # answered gently, without swinging the hip to its opposite stop
+    near = [i for i in range(len(pairs)) if score[i] >= score.max() - r.loose]
+    k = max(near, key=lambda i: (pairs[i][1], score[i]))
     b = int(np.argmax(jsf[k]))
     (tw, ta), ss = pairs[k], float(scales[k][b])
     q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta))
