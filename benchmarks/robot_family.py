@@ -18,6 +18,11 @@ Drake's Simulator (nonlinear plant, saturation, bisection):
 The table is sorted worst case first. ``--shipped`` adds the shipped robots with their
 ``controller:`` and ``stepping:`` blocks removed (derived weights and settings).
 
+``--fast-one-step`` measures part 2 with the fast sweep
+(:func:`~drake_lippfm.analysis.fast_sweep.fast_push_recovery`, the same step and control
+laws on numpy arrays) on a grid of forces, ``--only`` picks robots of the family (to check
+the two paths against each other on a sample).
+
 Run: ``PYTHONPATH=. nice -n 10 python benchmarks/robot_family.py [--n 50] [--json]``.
 """
 
@@ -30,10 +35,12 @@ import math
 import multiprocessing
 import time
 
+import numpy as np
 from tqdm import tqdm
 
 from drake_lippfm import load_params
 from drake_lippfm.analysis.capture_lp import numerical_capture_limit
+from drake_lippfm.analysis.fast_sweep import fast_push_recovery
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.model import capture
@@ -76,6 +83,26 @@ def zero_step(params, tolerance):
             "hip_overshoot": rec.hip_overshoot,
         }
     return rows
+
+
+def one_step_fast(params, duration, tolerance):
+    """:func:`one_step` with the fast sweep (same step law and control law, numpy): every
+    force of a grid of width ``tolerance`` from 0.5 to 1.1 of the bound at once; the
+    recovered force is the last before the first miss."""
+    st = params.stepping
+    bound = capture.n_step_dcm_bound(
+        params, 1, st.swing_time, st.max_step_length, with_flywheel=True
+    )
+    force = float(capture.push_capture_force(params, duration, bound))
+    fr = np.arange(0.5, 1.1 + 0.5 * tolerance, tolerance)
+    r = fast_push_recovery(
+        params, np.zeros((len(fr), 4)), push_force=fr * force, push_duration=duration,
+        duration=4.0, max_workers=1,
+    )  # fmt: skip
+    ok = ~r.fell & (r.steps <= 1)
+    i = len(ok) if ok.all() else int(np.argmin(ok))
+    lo = float(fr[i - 1]) * force if i > 0 else 0.0
+    return {"bound_force": force, "recovered_force": lo, "fraction": lo / force}
 
 
 def one_step(params, duration, tolerance):
@@ -121,7 +148,8 @@ def measure(job):
     if not args.skip_zero_step:
         out["zero_step"] = zero_step(params, args.tolerance)
     if not args.skip_one_step:
-        out["one_step"] = one_step(params, args.push_duration, 0.005)
+        how = one_step_fast if args.fast_one_step else one_step
+        out["one_step"] = how(params, args.push_duration, 0.005)
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -145,9 +173,19 @@ def main(argv=None):
     ap.add_argument("--push-duration", type=float, default=0.1, help="one-step push [s]")
     ap.add_argument("--skip-zero-step", action="store_true")
     ap.add_argument("--skip-one-step", action="store_true")
+    ap.add_argument(
+        "--fast-one-step",
+        action="store_true",
+        help="one-step part with the fast sweep (a grid of forces) instead of the Simulator",
+    )
+    ap.add_argument(
+        "--only", type=int, nargs="+", default=None, help="indices of the family robots to run"
+    )
     ap.add_argument("--json", action="store_true", help="print the rows as JSON only")
     args = ap.parse_args(argv)
     robots = robot_family(args.n, args.seed)
+    if args.only is not None:
+        robots = [robots[i] for i in args.only]
     if args.shipped:
         robots = [untuned(load_params(n)) for n in ("default", "point_mass_flywheel")] + robots
     t0 = time.perf_counter()

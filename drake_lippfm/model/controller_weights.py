@@ -66,6 +66,7 @@ class WeightRule:
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
+        theta_a_grid: the grid of a, in units of ``theta_a``.
         keep: long-side values of s_w kept per value of a for the short-side search.
         window: kept are those within this fraction of the best long-side limit.
         loose: among the final candidates whose score (the worse direction, each as a
@@ -87,10 +88,11 @@ class WeightRule:
     theta_w: float = 0.2
     theta_w_dot: float = 1.86
     short_theta_a: float = 0.775
-    theta_w_grid: tuple = (0.08, 0.9, 23)
+    theta_w_grid: tuple = (0.08, 1.6, 27)
+    theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
     keep: int = 2
     window: float = 0.98
-    loose: float = 0.005
+    loose: float = 0.01
     speeds: int = 32
     stop_tolerance: float = 0.015
     duration: float = 6.0
@@ -274,7 +276,7 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
     tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
-    ta_grid = r.theta_a * np.array([1.0, 1.5, 2.25, 3.4, 5.0])
+    ta_grid = r.theta_a * np.array(r.theta_a_grid)
     long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
     cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
     j = limits(cands, long_speeds, False)
