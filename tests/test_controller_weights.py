@@ -156,3 +156,30 @@ def test_derived_weights_beat_the_shipped_hand_tuned_ones(default_params, direct
     tuned = largest_recovered_theta_a_dot(default_params, direction=direction, tolerance=2e-3)
     assert not recovers(default_params, 0.0, tuned.failed_at)[0]
     assert recovers(_untuned(default_params), 0.0, tuned.failed_at)[0]
+
+
+def test_the_loosest_lean_weight_recovers_after_a_step():
+    """A small robot with a nearly symmetric foot (family0-05: heel/toe 0.93), weights
+    and step settings derived: Drake's Simulator recovers a 0.1 s push of 95 % of
+    Koolen's 1-step bound plus the hip margin with one step. With the tightest lean
+    weight of the calibration's grid (a = 0.0807, with the s_w and s_s it chose) the
+    same push needs a second step (or the robot falls): the choice of the loosest a is
+    what the one step needs."""
+    from drake_lippfm.builders.push_recovery import simulate_push_recovery
+    from drake_lippfm.model import capture
+    from drake_lippfm.model.push import Push
+
+    p = robot_family(6, seed=0)[5]
+    st = p.stepping
+    bound = capture.n_step_dcm_bound(p, 1, st.swing_time, st.max_step_length, with_flywheel=True)
+    push = Push(0.95 * float(capture.push_capture_force(p, 0.1, bound)), 0.1)
+    w = derived_weights(p)
+    assert w.Q[0, 0] < bryson_weights(p, w.theta_w_scale)[0][0, 0]  # looser than a = 0.0807
+    r = simulate_push_recovery(p, push=push, duration=4.0)
+    assert r.verdict == "recovered" and len(r.steps) == 1
+    q, rr, qs, _ = bryson_weights(p, w.theta_w_scale, w.short_scale)
+    tight = p.replace(
+        controller=ControllerParams(Q=q.tolist(), R=rr.tolist(), Q_short_side=qs.tolist())
+    )
+    r = simulate_push_recovery(tight, push=push, duration=4.0)
+    assert r.verdict != "recovered" or len(r.steps) > 1

@@ -34,10 +34,16 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    before the limit. The chosen weights put the hip at its stop (at most
    ``stop_tolerance`` past it) just at the limit. a and s_w are chosen for the longer
    edge's direction, s_s (the direction-aware term of ``Q_short_side``) for the other;
-   among the (a, s_w) within 2 % of the best on the long side (each with s_s refined
-   around its best), compared again on initial rates 16 times finer, the pair with the
-   best worst direction (each as a fraction of the best limit any candidate reaches in
-   that direction) wins.
+   the (a, s_w) within 2 % of the best on the long side (the best two s_w per a), each
+   with s_s refined around its best, are compared again on initial rates 16 times
+   finer, each direction scored as a fraction of the best limit any candidate reaches
+   in it. Among those whose worse direction is within ``loose`` (1 %) of the best, the
+   one with the **largest a** (the loosest lean weight) wins: after a touchdown the
+   robot stands on the new foot with a large lean and its DCM near the ankle (the
+   stable manifold), and a tight lean weight answers that lean with the hip, swinging
+   it to its opposite stop, which gives the DCM back and forces a second step. Many
+   (a, s_w) recover from upright almost equally well; the loosest a among them recovers
+   after a step too.
 
 Everything is a deterministic function of the robot; ``drake-lippfm design`` prints it.
 """
