@@ -182,6 +182,7 @@ def main(argv=None):
         "--only", type=int, nargs="+", default=None, help="indices of the family robots to run"
     )
     ap.add_argument("--json", action="store_true", help="print the rows as JSON only")
+    ap.add_argument("--rows", default=None, help="append each row to this file as measured")
     args = ap.parse_args(argv)
     robots = robot_family(args.n, args.seed)
     if args.only is not None:
@@ -191,14 +192,14 @@ def main(argv=None):
     t0 = time.perf_counter()
     jobs = [(p, args) for p in robots]
     with multiprocessing.get_context("fork").Pool(args.workers) as pool:
-        rows = list(
-            tqdm(
-                pool.imap_unordered(measure, jobs),
-                total=len(jobs),
-                desc="robots",
-                disable=args.json,
-            )
-        )
+        rows = []
+        for row in tqdm(
+            pool.imap_unordered(measure, jobs), total=len(jobs), desc="robots", disable=args.json
+        ):
+            rows.append(row)
+            if args.rows:  # each row as it is measured (one JSON object a line)
+                with open(args.rows, "a") as f:
+                    f.write(json.dumps(row) + "\n")
     rows.sort(key=worst)
     wall = time.perf_counter() - t0
     if args.json:
