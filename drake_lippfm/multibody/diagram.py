@@ -41,11 +41,16 @@ from drake_lippfm.systems.implementation import AddDcmEstimator
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
+    "MULTIBODY_DCM",
     "MULTIBODY_VERDICTS",
     "STEP_DECIDERS",
+    "AddMultibodyBalanceLoop",
     "MakeMultibodyBalanceDiagram",
     "MultibodyBalanceDiagram",
     "MultibodyBalanceResult",
+    "MultibodyRun",
+    "advance_multibody",
+    "check_log_period",
     "run_multibody_balance",
     "simulate_multibody_balance",
 ]
@@ -152,10 +157,41 @@ def MakeMultibodyBalanceDiagram(
     """
     if step_decider not in STEP_DECIDERS:
         raise ParameterError("step_decider", step_decider, f"one of {list(STEP_DECIDERS)}")
+    config = BipedConfig() if config is None else config
+    own = builder is None
+    b = DiagramBuilder() if own else builder
+    h = AddMultibodyBalanceLoop(
+        b,
+        params,
+        config,
+        lambda biped: StepSequencer(params, biped),
+        design=design,
+        push=push,
+        dcm_options=MULTIBODY_DCM,
+        implementation=implementation,
+        log_period=log_period,
+        meshcat=meshcat,
+        meshcat_fps=meshcat_fps,
+    )
+    est, dcm, ctrl, seq = h.state_estimator, h.dcm_estimator, h.controller, h.step_sequencer
+    b.Connect(dcm.GetOutputPort("dcm"), seq.GetInputPort("dcm"))
+    if step_decider == "adjuster":
+        h.swing_foot_adjuster = _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq)
+    if own:
+        b.ExportOutput(est.GetOutputPort("state"), "state")
+        b.ExportOutput(dcm.GetOutputPort("dcm"), "dcm")
+        b.ExportOutput(ctrl.GetOutputPort("actuation"), "actuation")
+        b.ExportOutput(seq.GetOutputPort("stance_foot"), "stance_foot")
+        h.diagram = b.Build()
+        h.diagram.set_name("multibody_balance_diagram")
+    return h
+
+
+def check_log_period(log_period: float, config: BipedConfig) -> None:
+    """Raise :class:`ParameterError` unless ``log_period`` [s] is 0 or a
+    multiple of the plant's ``time_step``."""
     if not (0.0 <= log_period < math.inf):
         raise ParameterError("log_period", log_period, "a finite value >= 0 [s]")
-    params.validate()
-    config = (BipedConfig() if config is None else config).validate()
     ratio = log_period / config.time_step
     if log_period > 0.0 and abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
         # Off-grid samples would make the Simulator stop between plant steps.
@@ -164,30 +200,67 @@ def MakeMultibodyBalanceDiagram(
             log_period,
             f"0 or a multiple of the plant's time_step = {config.time_step} s",
         )
-    own = builder is None
-    b = DiagramBuilder() if own else builder
+
+
+def AddMultibodyBalanceLoop(
+    builder: DiagramBuilder,
+    params: RobotParams,
+    config: BipedConfig,
+    make_sequencer,
+    *,
+    design: str | None = None,
+    push: Push | None = None,
+    dcm_options: DcmOptions = MULTIBODY_DCM,
+    implementation: str = "symbolic",
+    desired_state=None,
+    feedforward_actuation=None,
+    log_period: float = 0.01,
+    meshcat=None,
+    meshcat_fps: float = 30.0,
+) -> MultibodyBalanceDiagram:
+    """Add the multibody biped and the LIPPFM controller loop around it to ``builder``.
+
+    The part every multibody diagram shares (balancing, stepping, walking):
+    the plant (:func:`~drake_lippfm.multibody.biped.AddBipedPlant`), the
+    :class:`LippfmStateEstimator`, the :class:`BalanceController` (ankle limit
+    scaled by ``config.ankle_torque_margin``; tracking ``desired_state`` and
+    ``feedforward_actuation``, output ports, zero when None), the DCM
+    estimator for ``dcm_options`` (``hip_stop=False``), the
+    :class:`LippfmActuationAdapter`, the :class:`TorsoPush`, the
+    :class:`MultibodyFallDetector`, the loggers of ``_LOGGED`` and, with
+    ``meshcat``, a visualizer. ``make_sequencer(biped)`` makes the system that
+    says which foot supports the robot and where the swing foot goes: it must
+    have the inputs ``feet`` and ``contact_results`` (wired here) and the
+    outputs ``stance_foot``, ``swing_foot_target`` and ``step_count``; its
+    other inputs are the caller's to connect. Returns the handles with
+    ``diagram`` None. ``params`` and ``config`` are validated here.
+    """
+    params.validate()
+    config.validate()
+    check_log_period(log_period, config)
+    b = builder
     biped = AddBipedPlant(b, config)
     check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
     est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
     act = b.AddNamedSystem("actuation_adapter", LippfmActuationAdapter(params, biped))
-    seq = b.AddNamedSystem("step_sequencer", StepSequencer(params, biped))
+    seq = b.AddNamedSystem("step_sequencer", make_sequencer(biped))
     pusher = b.AddNamedSystem("push", TorsoPush(params, biped, push))
     fall = b.AddNamedSystem("fall_detector", MultibodyFallDetector(params, biped))
     lo, hi = params.actuation_limits
-    margin = biped.config.ankle_torque_margin
+    margin = config.ankle_torque_margin
     ctrl = AddBalanceController(
         b,
         None,
         params,
         design=design,
         actuation_limits=(np.array([margin * lo[0], lo[1]]), np.array([margin * hi[0], hi[1]])),
+        desired_state=desired_state,
+        feedforward_actuation=feedforward_actuation,
         state=est.GetOutputPort("state"),
         actuation=act.GetInputPort("actuation"),
     )
-    dcm = AddDcmEstimator(
-        b, "dcm_estimator", params, MULTIBODY_DCM, implementation, hip_stop=False
-    )
+    dcm = AddDcmEstimator(b, "dcm_estimator", params, dcm_options, implementation, hip_stop=False)
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):
         b.Connect(x_port, sys.GetInputPort("multibody_state"))
@@ -195,15 +268,11 @@ def MakeMultibodyBalanceDiagram(
         b.Connect(seq.GetOutputPort("stance_foot"), sys.GetInputPort("stance_foot"))
     b.Connect(est.GetOutputPort("state"), dcm.GetInputPort("state"))
     b.Connect(ctrl.GetOutputPort("actuation"), dcm.GetInputPort("actuation"))
-    b.Connect(dcm.GetOutputPort("dcm"), seq.GetInputPort("dcm"))
     b.Connect(est.GetOutputPort("feet"), seq.GetInputPort("feet"))
     b.Connect(contact, seq.GetInputPort("contact_results"))
     b.Connect(contact, fall.GetInputPort("contact_results"))
     b.Connect(est.GetOutputPort("state"), fall.GetInputPort("state"))
     b.Connect(seq.GetOutputPort("swing_foot_target"), act.GetInputPort("swing_foot_target"))
-    adjuster = None
-    if step_decider == "adjuster":
-        adjuster = _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq)
     b.Connect(act.GetOutputPort("joint_actuation"), plant.get_actuation_input_port())
     b.Connect(
         act.GetOutputPort("desired_state"),
@@ -226,28 +295,8 @@ def MakeMultibodyBalanceDiagram(
     visualizer = None
     if meshcat is not None:
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)
-    diagram = None
-    if own:
-        b.ExportOutput(est.GetOutputPort("state"), "state")
-        b.ExportOutput(dcm.GetOutputPort("dcm"), "dcm")
-        b.ExportOutput(ctrl.GetOutputPort("actuation"), "actuation")
-        b.ExportOutput(seq.GetOutputPort("stance_foot"), "stance_foot")
-        diagram = b.Build()
-        diagram.set_name("multibody_balance_diagram")
     return MultibodyBalanceDiagram(
-        diagram,
-        biped,
-        ctrl,
-        dcm,
-        est,
-        act,
-        seq,
-        pusher,
-        fall,
-        loggers,
-        params,
-        visualizer,
-        adjuster,
+        None, biped, ctrl, dcm, est, act, seq, pusher, fall, loggers, params, visualizer
     )
 
 
@@ -363,39 +412,80 @@ def simulate_multibody_balance(
     return run_multibody_balance(h, duration, theta_a0=theta_a0)
 
 
+@dataclass
+class MultibodyRun:
+    """What :func:`advance_multibody` returns.
+
+    Attributes:
+        context: the Simulator's root context at the end.
+        fell: the fall detector ended the run.
+        message: its termination message ("" otherwise).
+        t_end: when the run stopped [s].
+        times, logs: logger sample times [s] and (n, size) arrays by name.
+        realtime_factor, cpu_realtime_factor: simulated / wall-clock and
+            simulated / CPU time of the AdvanceTo call.
+    """
+
+    context: object = field(repr=False)
+    fell: bool
+    message: str
+    t_end: float
+    times: np.ndarray = field(repr=False)
+    logs: dict[str, np.ndarray] = field(repr=False)
+    realtime_factor: float
+    cpu_realtime_factor: float
+
+
+def advance_multibody(handles, duration: float, *, theta_a0: float = 0.0) -> MultibodyRun:
+    """Simulate built multibody handles (anything with ``diagram``, ``loggers``
+    and ``set_initial_state``) from standing on one foot (leaning ``theta_a0``
+    [rad]) for ``duration`` [s] with Drake's Simulator; the run stops early
+    when the fall detector reports a fall."""
+    if not (0.0 < duration < math.inf):
+        raise ParameterError("duration", duration, "a finite value > 0 [s]")
+    sim = Simulator(handles.diagram)
+    ctx = sim.get_mutable_context()
+    handles.set_initial_state(ctx, theta_a0)
+    sim.Initialize()
+    wall, cpu = time.perf_counter(), time.process_time()
+    status = sim.AdvanceTo(duration)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+    logs = {k: v.FindLog(ctx) for k, v in handles.loggers.items()}
+    t_end = float(ctx.get_time())
+    return MultibodyRun(
+        context=ctx,
+        fell=fell,
+        message=status.message() if fell else "",
+        t_end=t_end,
+        times=logs["state"].sample_times().copy(),
+        logs={k: v.data().T.copy() for k, v in logs.items()},
+        realtime_factor=t_end / wall if wall > 0 else math.inf,
+        cpu_realtime_factor=t_end / cpu if cpu > 0 else math.inf,
+    )
+
+
 def run_multibody_balance(
     handles: MultibodyBalanceDiagram, duration: float, *, theta_a0: float = 0.0
 ) -> MultibodyBalanceResult:
     """Simulate a built :class:`MultibodyBalanceDiagram` from standing on one
     foot (leaning ``theta_a0`` [rad]) for ``duration`` [s] with Drake's Simulator;
     the run stops early when the fall detector reports a fall."""
-    if not (0.0 < duration < math.inf):
-        raise ParameterError("duration", duration, "a finite value > 0 [s]")
     h = handles
-    sim = Simulator(h.diagram)
-    ctx = sim.get_mutable_context()
-    h.set_initial_state(ctx, theta_a0)
-    sim.Initialize()
-    wall, cpu = time.perf_counter(), time.process_time()
-    status = sim.AdvanceTo(duration)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
-    logs = {k: v.FindLog(ctx) for k, v in h.loggers.items()}
-    times = logs["state"].sample_times().copy()
-    data = {k: v.data().T.copy() for k, v in logs.items()}
-    seq_ctx = h.step_sequencer.GetMyContextFromRoot(ctx)
+    run = advance_multibody(h, duration, theta_a0=theta_a0)
+    seq_ctx = h.step_sequencer.GetMyContextFromRoot(run.context)
     steps = int(h.step_sequencer.GetOutputPort("step_count").Eval(seq_ctx)[0])
-    verdict = "fell" if fell else ("stepped" if steps > 0 else "recovered")
-    t_end = float(ctx.get_time())
+    verdict = "fell" if run.fell else ("stepped" if steps > 0 else "recovered")
+    data = run.logs
     return MultibodyBalanceResult(
         verdict=verdict,
-        message=status.message() if fell else "",
-        t_end=t_end,
+        message=run.message,
+        t_end=run.t_end,
         steps=steps,
-        footsteps=_footsteps(times, data["stance_foot"][:, 0], data["feet"]),
-        times=times,
+        footsteps=_footsteps(run.times, data["stance_foot"][:, 0], data["feet"]),
+        times=run.times,
         logs=data,
-        realtime_factor=t_end / wall if wall > 0 else math.inf,
-        cpu_realtime_factor=t_end / cpu if cpu > 0 else math.inf,
+        realtime_factor=run.realtime_factor,
+        cpu_realtime_factor=run.cpu_realtime_factor,
         params=h.params,
     )

@@ -25,7 +25,13 @@ from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 
-__all__ = ["WalkingPush", "WalkingResult", "simulate_walking"]
+__all__ = [
+    "WalkingPush",
+    "WalkingResult",
+    "dcm_tracking_rms",
+    "final_dcm_message",
+    "simulate_walking",
+]
 
 
 @dataclass(frozen=True)
@@ -231,23 +237,15 @@ def simulate_walking(
         footholds = np.vstack([footholds, adj.stance])
         tds = np.append(tds, adj.last_touchdown)
     k = len(planes)
-    err = data["dcm"].reshape(-1, k, 2)[:, :, 0] - data["dcm_reference"].reshape(-1, k, 2)[:, :, 0]
-    rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
+    rms = dcm_tracking_rms(data["dcm"], data["dcm_reference"], k)
     planned = plan.positions[: len(footholds), :k]
     fh_err = float(np.max(np.linalg.norm(footholds - planned, axis=1)))
     message = status.message() if fell else ""
     if not fell and len(tds) < plan.num_steps:
         message = "not every step was taken"
     if not fell and not message:
-        final = handles.diagram.GetOutputPort("dcm").Eval(ctx).reshape(k, 2)[:, 0]
-        for plane, z in zip(planes, final, strict=True):
-            lo, hi = capture_region(handles.plane_params[plane])
-            if not lo <= z <= hi:
-                message = (
-                    f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
-                    f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at "
-                    f"t = {ctx.get_time():.4f} s"
-                )
+        final = handles.diagram.GetOutputPort("dcm").Eval(ctx)
+        message = final_dcm_message(planes, handles.plane_params, final, ctx.get_time())
     walked = not message
     return WalkingResult(
         verdict="walked" if walked else "fell",
@@ -264,6 +262,28 @@ def simulate_walking(
         times=times,
         logs=data,
     )
+
+
+def dcm_tracking_rms(dcm, dcm_reference, k: int) -> float:
+    """RMS over the log of |zeta - zeta_ref| (k planes together) [m]; ``dcm`` and
+    ``dcm_reference`` are (n, 2k) logs of [zeta, zeta_dot] per plane."""
+    err = np.reshape(dcm, (-1, k, 2))[:, :, 0] - np.reshape(dcm_reference, (-1, k, 2))[:, :, 0]
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
+
+
+def final_dcm_message(planes, plane_params, final_dcm, t: float) -> str:
+    """Why a walk that took every step still falls ("" if it does not): a final
+    DCM (``final_dcm`` [zeta, zeta_dot] per plane) outside the last stance's
+    0-step capture region of some plane, at time ``t`` [s]."""
+    final = np.reshape(final_dcm, (len(planes), 2))[:, 0]
+    for plane, z in zip(planes, final, strict=True):
+        lo, hi = capture_region(plane_params[plane])
+        if not lo <= z <= hi:
+            return (
+                f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
+                f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at t = {t:.4f} s"
+            )
+    return ""
 
 
 def _footholds(steps_taken, stance, plan, planes):
