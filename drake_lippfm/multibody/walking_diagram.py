@@ -64,7 +64,7 @@ __all__ = [
 
 #: The DCM of the multibody walker's estimator: the LIPPFM walker's (and the
 #: capture bounds') two-mass COM lever, rigid-hip omega and momentum angle.
-WALKING_DCM = DcmOptions()
+WALKING_DCM = DcmOptions(angle="leg")
 
 _PLANES = ("sagittal",)
 _TICK_EPS = 1e-9
@@ -148,6 +148,8 @@ def MakeMultibodyWalkingDiagram(
     meshcat=None,
     meshcat_fps: float = 30.0,
     implementation: str = "symbolic",
+    torso: str = "upright",
+    dcm_options: DcmOptions | None = None,
 ) -> MultibodyWalkingDiagram:
     """Build the sagittal walking diagram of ``walking`` on the URDF biped.
 
@@ -171,7 +173,9 @@ def MakeMultibodyWalkingDiagram(
     config = dataclasses.replace(config, initial_stance=plan.stance_sides[0])
     period = wparams.stepping.update_period
     b = DiagramBuilder()
-    ref = b.AddNamedSystem("gait_reference", GaitReference(wparams, plan, planes=_PLANES))
+    ref = b.AddNamedSystem(
+        "gait_reference", GaitReference(wparams, plan, planes=_PLANES, torso=torso)
+    )
     loop = AddMultibodyBalanceLoop(
         b,
         wparams,
@@ -179,7 +183,7 @@ def MakeMultibodyWalkingDiagram(
         lambda biped: WalkingStepSequencer(biped, plan, period),
         design=design,
         push=None if push is None else _sagittal_push(push, plan),
-        dcm_options=WALKING_DCM,
+        dcm_options=WALKING_DCM if dcm_options is None else dcm_options,
         implementation=implementation,
         desired_state=ref.GetOutputPort("sagittal_desired_state"),
         feedforward_actuation=ref.GetOutputPort("sagittal_feedforward_actuation"),
@@ -237,6 +241,7 @@ def simulate_multibody_walking(
     config: BipedConfig | None = None,
     log_period: float = 0.01,
     handles: MultibodyWalkingDiagram | None = None,
+    **options,
 ) -> WalkingResult:
     """Walk the multibody biped with Drake's Simulator to the end of the plan.
 
@@ -253,7 +258,7 @@ def simulate_multibody_walking(
     """
     if handles is None:
         handles = MakeMultibodyWalkingDiagram(
-            params, walking, config, push=push, log_period=log_period
+            params, walking, config, push=push, log_period=log_period, **options
         )
     h = handles
     plan = h.plan

@@ -83,10 +83,12 @@ class WalkingStepSequencer(LeafSystem):
 
     Every update (the adjuster's period) the swing foot's vertical contact
     force above ``touchdown_force`` after ``min_swing_fraction`` of the swing,
-    or on the new stance foot at the first update after the clock advanced,
-    marks the phase's touchdown; a phase without one counts as a missed
-    touchdown (the gait swapped support onto a foot in the air: the walk has
-    failed). Where the swing foot was last sent
+    or on the new stance foot no later than ``late_touchdown`` [s] after the
+    clock advanced, marks the phase's touchdown (a foot that lands a few
+    millimetres late, e.g. a long step with the hip too high for the straight
+    leg to reach the ground, still lands); a phase without one counts as a
+    missed touchdown (the gait swapped support onto a foot in the air: the
+    walk has failed). Where the swing foot was last sent
     becomes its rest point for its next swing.
 
     Ports:
@@ -107,6 +109,7 @@ class WalkingStepSequencer(LeafSystem):
         plan: FootstepPlan,
         period: float,
         landing_lead: float | None = None,
+        late_touchdown: float = 0.05,
     ):
         LeafSystem.__init__(self)
         cfg = biped.config
@@ -118,7 +121,11 @@ class WalkingStepSequencer(LeafSystem):
             raise ParameterError(
                 "landing_lead", landing_lead, "0 <= value < the plan's shortest step [s]"
             )
-        self._lead = lead
+        if not (0.0 < late_touchdown < float(np.min(plan.durations, initial=np.inf))):
+            raise ParameterError(
+                "late_touchdown", late_touchdown, "0 < value < the plan's shortest step [s]"
+            )
+        self._lead, self._late = lead, float(late_touchdown)
         self._durations = np.append(plan.durations, cfg.retract_duration)
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         self._landing = self.DeclareVectorInputPort("landing_position", 1)
@@ -205,22 +212,24 @@ class WalkingStepSequencer(LeafSystem):
         i, t0 = self._phase(context)
         n = self._plan.num_steps
         seen = int(round(x.landed + x.missed))
-        if seen < i <= n and context.get_time() > t0 + 1e-9:
-            # Phase i-1 ended: score its touchdown (contact during its swing or
-            # now, at the first update after the plant stepped on the new
-            # stance foot: at the switching tick itself this update already
-            # sees the adjuster's new phase, its unrestricted update being
-            # applied first); that foot now stands where it was sent, and its
-            # next swing starts there.
+        late = context.get_time() - t0
+        if seen < i <= n and late > 1e-9:
+            # Phase i-1 ended: its touchdown counts if the swing foot carried
+            # touchdown_force during its swing or carries it now, on the new
+            # stance foot, no later than late_touchdown after the scheduled
+            # time (at the switching tick itself this update already sees the
+            # adjuster's new phase: its unrestricted update is applied first).
             landed = 1 - (self._stance0 + i - 1) % 2
             if x.phase_landed < 0.5:
                 fz = foot_vertical_forces(self._contact.Eval(context), self._feet_bodies)
                 x.phase_landed = float(fz[landed] > self._cfg.touchdown_force)
-            x.landed += x.phase_landed > 0.5
-            x.missed += x.phase_landed <= 0.5
-            x.phase_landed = 0.0
-            x[2 * landed] = x[4 + landed]
-            x[2 * landed + 1] = self._biped.ankle_height
+            if x.phase_landed > 0.5 or late >= self._late:
+                x.landed += x.phase_landed > 0.5
+                x.missed += x.phase_landed <= 0.5
+                x.phase_landed = 0.0
+                # That foot now stands where it was sent; its next swing starts there.
+                x[2 * landed] = x[4 + landed]
+                x[2 * landed + 1] = self._biped.ankle_height
         sw, s, path = self._swing(context, x)
         x[4 + sw] = path[2]
         if i < n and s >= self._cfg.min_swing_fraction and x.phase_landed < 0.5:

@@ -9,7 +9,7 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.walking.footsteps import FootstepPlan
-from drake_lippfm.walking.lippfm_reference import lippfm_reference
+from drake_lippfm.walking.lippfm_reference import TORSO_POSTURES, lippfm_reference
 
 __all__ = ["GaitReference"]
 
@@ -39,18 +39,31 @@ class GaitReference(LeafSystem):
     foot landed.
 
     Outputs per plane: ``<plane>_desired_state`` [theta_a, 0, theta_a_dot, 0]
-    [rad, rad/s] and ``<plane>_feedforward_actuation`` [tau_a, tau_w] [N·m]
+    [rad, rad/s] (with ``torso="upright"`` [theta_a, -theta_a, theta_a_dot,
+    -theta_a_dot]: the torso held at zero pitch,
+    :data:`~drake_lippfm.walking.lippfm_reference.TORSO_POSTURES`) and
+    ``<plane>_feedforward_actuation`` [tau_a, tau_w] [N·m]
     (:func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference`) for a
     :class:`~drake_lippfm.systems.controller.BalanceController`; ``dcm_reference``
     [xi, xi_dot] per plane [m, m/s], stacked, for the footstep adjuster.
     The robot's constants (for the inverse dynamics) are a numeric parameter.
     """
 
-    def __init__(self, params: RobotParams, plan: FootstepPlan, *, planes=("sagittal", "lateral")):
+    def __init__(
+        self,
+        params: RobotParams,
+        plan: FootstepPlan,
+        *,
+        planes=("sagittal", "lateral"),
+        torso: str = "leg",
+    ):
         LeafSystem.__init__(self)
         planes = tuple(planes)
         if planes not in (("sagittal",), ("sagittal", "lateral")):
             raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        if torso not in TORSO_POSTURES:
+            raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+        self._torso = torso
         params.validate()
         self._plan = plan
         self._planes = planes
@@ -107,7 +120,7 @@ class GaitReference(LeafSystem):
         c = dynamics.LippfmConstants.from_vector(
             context.get_numeric_parameter(self._c_index).CopyToVector()
         )
-        x, u = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot)
+        x, u = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, self._torso)
         return x.ravel(), u.ravel()
 
     def _calc_dcm(self, context, output):

@@ -21,21 +21,33 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import LippfmConstants
 
-__all__ = ["lippfm_reference"]
+__all__ = ["TORSO_POSTURES", "lippfm_reference"]
+
+#: How the flywheel (torso) moves along the gait: ``"leg"`` turns it with the
+#: stance leg (theta_w = 0, the LIPPFM walker's: its support switch keeps
+#: theta_w), ``"upright"`` holds its world angle at zero (theta_w = -theta_a,
+#: for a robot whose torso pitch is continuous through a support switch).
+TORSO_POSTURES = ("leg", "upright")
 
 
-def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot):
+def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot, torso: str = "leg"):
     """(desired_state (4, ...), feedforward_actuation (2, ...)) for the COM
-    reference x, x_dot, x_ddot [m, m/s, m/s²] about the stance ankle."""
+    reference x, x_dot, x_ddot [m, m/s, m/s²] about the stance ankle, with the
+    torso posture ``torso`` (:data:`TORSO_POSTURES`; ``"upright"`` sets
+    theta_w = -theta_a and its rates, for which the inverse dynamics give
+    tau_w = 0 and tau_a = gamma theta_a'' - mu g sin theta_a)."""
+    if torso not in TORSO_POSTURES:
+        raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
     lever = c.com_height
     ratio = np.clip(np.asarray(x, dtype=float) / lever, -1.0, 1.0)
     th = np.arcsin(ratio)
     co = np.maximum(np.cos(th), 1e-9)
     thd = np.asarray(x_dot, dtype=float) / (lever * co)
     thdd = (np.asarray(x_ddot, dtype=float) / lever + ratio * thd**2) / co
-    tau_a, tau_w = dynamics.inverse_dynamics(c, th, thdd, 0.0)
-    zero = np.zeros_like(th)
-    return np.array([th, zero, thd, zero]), np.array([tau_a, tau_w])
+    k = 0.0 if torso == "leg" else -1.0
+    tau_a, tau_w = dynamics.inverse_dynamics(c, th, thdd, k * thdd)
+    return np.array([th, k * th, thd, k * thd]), np.array([tau_a, tau_w])
