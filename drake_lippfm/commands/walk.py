@@ -57,6 +57,17 @@ def register(sub) -> None:
         default="both",
         help="simulate both planes (default) or the sagittal plane only",
     )
+    p.add_argument(
+        "--multibody",
+        action="store_true",
+        help="walk the planar MultibodyPlant biped (sagittal plane, fixed timing) with the "
+        "same gait reference, controller, DCM estimator and footstep adjuster",
+    )
+    p.add_argument(
+        "--replay",
+        action="store_true",
+        help="with --multibody: also write walk_replay.html, a self-contained Meshcat replay",
+    )
     p.add_argument("--out", default="out/walk", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -103,8 +114,18 @@ def run(args) -> int:
             push = WalkingPush(f, t, phase, angle, step=args.push_step)
         except ParameterError as e:
             raise ParameterError("--push", args.push, f"F,T,PHASE,ANGLE_DEG with {e}") from None
+    if args.multibody and args.timing == "adaptive":
+        raise ParameterError("--timing", "adaptive", "fixed with --multibody")
+    if args.replay and not args.multibody:
+        raise ParameterError("--replay", True, "only with --multibody")
     planes = ("sagittal", "lateral") if args.planes == "both" else ("sagittal",)
-    plan = plan_footsteps(params, walking)
+    if args.multibody:
+        from drake_lippfm.multibody.walking_diagram import multibody_walking_plan
+
+        planes = ("sagittal",)
+        plan = multibody_walking_plan(params, walking)
+    else:
+        plan = plan_footsteps(params, walking)
     if push is not None:
         try:
             push.start_time(plan)
@@ -115,8 +136,20 @@ def run(args) -> int:
         from drake_lippfm.walking.timing import StepTimingAdaptation
 
         timing = StepTimingAdaptation(params, plan, planes=planes)
-    result = simulate_walking(params, plan, push=push, planes=planes, timing=timing)
+    replay = None
+    if args.multibody:
+        from drake_lippfm.multibody.replay import record_walking_replay
+        from drake_lippfm.multibody.walking_diagram import simulate_multibody_walking
+
+        if args.replay:
+            replay = record_walking_replay(params, plan, push=push)
+            result = replay.result
+        else:
+            result = simulate_multibody_walking(params, plan, push=push)
+    else:
+        result = simulate_walking(params, plan, push=push, planes=planes, timing=timing)
     summary = result.summary()
+    summary["plant"] = "multibody" if args.multibody else "lippfm"
     summary["timing"] = args.timing
     if timing is not None:
         summary["timing_solve_time_median_ms"] = 1e3 * timing.median_solve_time()
@@ -128,6 +161,9 @@ def run(args) -> int:
         plot_walking_top_view(result, stage.path("walk_top_view.png"))
         plot_walking_time_series(result, params, stage.path("walk_time_series.png"))
         summary["figures"] = [str(top), str(series)]
+        if replay is not None:
+            summary["replay"] = str(stage.final("walk_replay.html"))
+            stage.write_text("walk_replay.html", replay.html)
         stage.write_text("summary.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -1,5 +1,5 @@
-"""Meshcat replay of a multibody push: the robot, the push arrow and the footsteps,
-recorded with ``StartRecording`` / ``PublishRecording`` and saved as a
+"""Meshcat replay of a multibody push (standing or walking): the robot, the push arrow and
+the footsteps, recorded with ``StartRecording`` / ``PublishRecording`` and saved as a
 self-contained HTML page (``Meshcat.StaticHtml``)."""
 
 from __future__ import annotations
@@ -18,16 +18,25 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
-from drake_lippfm.multibody.config import BipedConfig
+from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
 from drake_lippfm.multibody.diagram import (
     MakeMultibodyBalanceDiagram,
     MultibodyBalanceResult,
     run_multibody_balance,
 )
+from drake_lippfm.multibody.walking_diagram import (
+    MakeMultibodyWalkingDiagram,
+    sagittal_push,
+    simulate_multibody_walking,
+)
+from drake_lippfm.walking.footsteps import FootstepPlan
+from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.simulate import WalkingPush
 
 __all__ = [
     "Replay",
     "record_replay",
+    "record_walking_replay",
 ]
 
 #: Meshcat folder of the replay's markers (push arrow, footsteps).
@@ -42,7 +51,8 @@ class Replay:
     """What :func:`record_replay` produced.
 
     Attributes:
-        result: the simulation's :class:`MultibodyBalanceResult`.
+        result: the simulation's :class:`MultibodyBalanceResult` (a
+            :class:`~drake_lippfm.walking.simulate.WalkingResult` for a walk).
         html: the self-contained replay page (three.js scene + animation).
         path: where it was written (None if not written).
     """
@@ -52,11 +62,14 @@ class Replay:
     path: Path | None
 
 
-def _add_markers(meshcat, animation, fps, result: MultibodyBalanceResult, push, params):
+def _add_markers(meshcat, animation, fps, times, logs, footsteps, push, params):
     """Push arrow (red, at the torso, visible while the push acts) and one plate
-    per footstep (visible from its touchdown on)."""
-    meshcat.SetObject(f"{MARKERS}/ground", Box(4.0, 1.0, 0.002), Rgba(0.9, 0.9, 0.9, 1.0))
-    meshcat.SetTransform(f"{MARKERS}/ground", RigidTransform([0.5, 0.0, -0.001]))
+    per footstep (visible from its touchdown on). ``footsteps`` are [(time,
+    foot name, ankle x)] of the touchdowns; ``logs`` the multibody loggers'."""
+    x_end = max([x for _, _, x in footsteps], default=0.0)
+    length = max(4.0, x_end + 3.0)
+    meshcat.SetObject(f"{MARKERS}/ground", Box(length, 1.0, 0.002), Rgba(0.9, 0.9, 0.9, 1.0))
+    meshcat.SetTransform(f"{MARKERS}/ground", RigidTransform([length / 2 - 1.5, 0.0, -0.001]))
 
     def frame(t):
         return animation.frame(float(t))
@@ -73,16 +86,17 @@ def _add_markers(meshcat, animation, fps, result: MultibodyBalanceResult, push, 
         z = params.H + 0.05
         for t in np.arange(push.start, push.start + push.duration + 1e-9, 1.0 / fps):
             # Follow the torso: COM x relative to the stance ankle + ankle x.
-            k = min(np.searchsorted(result.times, t), len(result.times) - 1)
-            st = int(result.logs["stance_foot"][k, 0])
-            torso_x = result.logs["feet"][k, 2 * st] + result.logs["com"][k, 0]
+            k = min(np.searchsorted(times, t), len(times) - 1)
+            st = int(logs["stance_foot"][k, 0])
+            torso_x = logs["feet"][k, 2 * st] + logs["com"][k, 0]
             animation.SetTransform(
                 frame(t), path, RigidTransform(rot, [torso_x - sign * (length / 2 + 0.15), 0, z])
             )
         for t, visible in ((0.0, False), (push.start, True), (push.start + push.duration, False)):
             animation.SetProperty(frame(t), path, "visible", visible)
-    steps = [(0.0, "left" if result.logs["stance_foot"][0, 0] == 0 else "right", 0.0)]
-    steps += list(result.footsteps)
+    steps = [(0.0, STANCE_FEET[int(logs["stance_foot"][0, 0])], float(logs["feet"][0, 0]))]
+    steps[0] = (0.0, steps[0][1], float(logs["feet"][0, 2 * STANCE_FEET.index(steps[0][1])]))
+    steps += list(footsteps)
     for i, (t, foot, x) in enumerate(steps):
         path = f"{MARKERS}/footstep_{i}"
         y = 0.115 if foot == "left" else -0.115
@@ -118,16 +132,59 @@ def record_replay(
     )
     animation = h.visualizer.StartRecording(set_transforms_while_recording=False)
     result = run_multibody_balance(h, duration)
-    _add_markers(meshcat, animation, fps, result, push, params)
+    _add_markers(meshcat, animation, fps, result.times, result.logs, result.footsteps, push, params)
     h.visualizer.PublishRecording()
     html = meshcat.StaticHtml()
-    path = None
-    if out is not None:
-        path = Path(out)
-        if path.suffix != ".html":
-            path.mkdir(parents=True, exist_ok=True)
-            path = path / "replay.html"
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(html)
-    return Replay(result, html, path)
+    return Replay(result, html, _write(html, out, "replay.html"))
+
+
+def _write(html: str, out, name: str) -> Path | None:
+    """Write ``html`` to ``out`` (a .html path, or a folder that gets ``name``)."""
+    if out is None:
+        return None
+    path = Path(out)
+    if path.suffix != ".html":
+        path.mkdir(parents=True, exist_ok=True)
+        path = path / name
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(html)
+    return path
+
+
+def record_walking_replay(
+    params: RobotParams,
+    walking: WalkingParams | FootstepPlan,
+    *,
+    push: WalkingPush | None = None,
+    config: BipedConfig | None = None,
+    out: str | Path | None = None,
+    meshcat: Meshcat | None = None,
+    fps: float = 30.0,
+) -> Replay:
+    """Walk the multibody biped (optionally pushed) and record it as an HTML replay.
+
+    As :func:`record_replay`, for
+    :func:`~drake_lippfm.multibody.walking_diagram.MakeMultibodyWalkingDiagram`:
+    the plates are the footholds the ankles actually stood on, the red arrow
+    the push's forward component. ``result`` is the walk's
+    :class:`~drake_lippfm.walking.simulate.WalkingResult`; ``out`` (a .html
+    path or a folder, which gets ``walk_replay.html``) writes the page.
+    """
+    meshcat = Meshcat() if meshcat is None else meshcat
+    meshcat.Delete()
+    h = MakeMultibodyWalkingDiagram(
+        params, walking, config, push=push, meshcat=meshcat, meshcat_fps=fps
+    )
+    animation = h.visualizer.StartRecording(set_transforms_while_recording=False)
+    result = simulate_multibody_walking(params, h.plan, handles=h)
+    stance = np.round(result.logs["stance_foot"][:, 0]).astype(int)
+    footsteps = []
+    for t, x in zip(result.touchdown_times, result.footholds[1:, 0], strict=True):
+        k = min(int(np.searchsorted(result.times, t + 1e-9)), len(result.times) - 1)
+        footsteps.append((float(t), STANCE_FEET[stance[k]], float(x)))
+    torso_push = None if push is None else sagittal_push(push, h.plan)
+    _add_markers(meshcat, animation, fps, result.times, result.logs, footsteps, torso_push, params)
+    h.visualizer.PublishRecording()
+    html = meshcat.StaticHtml()
+    return Replay(result, html, _write(html, out, "walk_replay.html"))

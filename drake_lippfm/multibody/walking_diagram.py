@@ -59,6 +59,7 @@ __all__ = [
     "MultibodyWalkingDiagram",
     "multibody_walking_params",
     "multibody_walking_plan",
+    "sagittal_push",
     "simulate_multibody_walking",
 ]
 
@@ -182,7 +183,7 @@ def MakeMultibodyWalkingDiagram(
         config,
         lambda biped: WalkingStepSequencer(biped, plan, period),
         design=design,
-        push=None if push is None else _sagittal_push(push, plan),
+        push=None if push is None else sagittal_push(push, plan),
         dcm_options=WALKING_DCM if dcm_options is None else dcm_options,
         implementation=implementation,
         desired_state=ref.GetOutputPort("sagittal_desired_state"),
@@ -227,8 +228,9 @@ def MakeMultibodyWalkingDiagram(
     return MultibodyWalkingDiagram(diagram, loop, plan, ref, adj, seq, loggers, wparams, push)
 
 
-def _sagittal_push(push: WalkingPush, plan: FootstepPlan) -> Push:
-    """The forward component of a walking push, on the plan's schedule."""
+def sagittal_push(push: WalkingPush, plan: FootstepPlan) -> Push:
+    """The torso push of a walking push: its forward component F·cos(angle) [N],
+    on the plan's schedule."""
     p = push.as_push(plan)
     return Push(p.force * float(push.direction()[0]), p.duration, p.start)
 
