@@ -121,6 +121,12 @@ def test_unknown_key_is_rejected(tmp_path):
         load_params(write(tmp_path, GOOD + "flywhel_mass: 3.0\n"))
 
 
+def test_two_plane_robot_file_is_refused_with_the_right_loader():
+    """The shipped 3D robot's file is not one LIPPFM: load_params says which loader reads it."""
+    with pytest.raises(ModelFileError, match="load_biped3d_params"):
+        load_params("biped3d")
+
+
 def test_missing_file_is_a_value_error(tmp_path):
     """A missing file raises ModelFileError (a ValueError) naming the path."""
     with pytest.raises(ValueError, match="nope.yaml"):

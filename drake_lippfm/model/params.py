@@ -334,6 +334,13 @@ def load_params(name_or_path: str | Path = "default") -> "RobotParams":
     """
     path = model_path(name_or_path)
     text, lines = read_robot_yaml(path, RobotParams)
+    if "model_url" in lines and "sagittal" in lines:
+        raise ModelFileError(
+            path,
+            "this file describes a two-plane multibody robot (top-level 'model_url', "
+            "'sagittal', 'lateral'), not one LIPPFM; read it with "
+            "drake_lippfm.multibody.load_biped3d_params, or use one of its planes",
+        )
     try:
         params = yaml_load_typed(schema=RobotParams, data=text)
     except RuntimeError as e:  # unknown keys, wrong structure or type
