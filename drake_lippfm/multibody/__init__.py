@@ -3,6 +3,8 @@
 ``MakeMultibodyBalanceDiagram`` swaps the LIPPFM plant for a discrete
 MultibodyPlant biped (``models/biped.urdf``) and keeps the same
 ``BalanceController`` and ``DcmEstimator`` classes; see docs/multibody.md.
+``MakeMultibodyWalkingDiagram`` walks it with the LIPPFM walker's gait
+reference and footstep adjuster (docs/multibody.md, "Walking").
 ``MakeBiped3dBalanceDiagram`` drives the 3D biped (``models/biped3d.urdf``)
 with one LIPPFM controller per plane through a whole-body QP; see
 docs/multibody3d.md.
@@ -26,6 +28,7 @@ from drake_lippfm.multibody.config import BipedConfig, load_biped_config
 from drake_lippfm.multibody.diagram import (
     MULTIBODY_VERDICTS,
     STEP_DECIDERS,
+    AddMultibodyBalanceLoop,
     MakeMultibodyBalanceDiagram,
     MultibodyBalanceDiagram,
     MultibodyBalanceResult,
@@ -46,6 +49,12 @@ from drake_lippfm.multibody.state_estimator3d import Lippfm3dStateEstimator
 from drake_lippfm.multibody.step_executor3d import StepExecutor3d
 from drake_lippfm.multibody.step_sequencer import StepSequencer, swing_trajectory
 from drake_lippfm.multibody.thresholds import PushThresholds, push_thresholds
+from drake_lippfm.multibody.walking_diagram import (
+    MakeMultibodyWalkingDiagram,
+    MultibodyWalkingDiagram,
+    simulate_multibody_walking,
+)
+from drake_lippfm.multibody.walking_sequencer import WalkingStepSequencer
 from drake_lippfm.multibody.whole_body_controller import WholeBodyController
 
 __all__ = [
@@ -68,6 +77,11 @@ __all__ = [
     "MULTIBODY_VERDICTS",
     "STEP_DECIDERS",
     "AddBipedPlant",
+    "AddMultibodyBalanceLoop",
+    "MakeMultibodyWalkingDiagram",
+    "MultibodyWalkingDiagram",
+    "WalkingStepSequencer",
+    "simulate_multibody_walking",
     "BipedConfig",
     "BipedPlant",
     "LegHandles",
