@@ -2,9 +2,11 @@
 pushes forward and backward of 40 % of its weight, a hopeless push, its agreement with
 the LIPPFM walker on the same plan, the walking sequencer and the upright-torso reference."""
 
+import base64
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -190,12 +192,14 @@ def test_multibody_walking_bad_input(default_params, plan):
         MakeMultibodyWalkingDiagram(default_params, plan, torso="slouched")
 
 
-def test_walk_cli_multibody(tmp_path, capsys):
-    """`walk --multibody --json` with a moderate mid-swing push: walked, at least
-    one adjusted step, the plant named, both figures and summary.json written;
+def test_walk_cli_multibody_with_replay(tmp_path, capsys):
+    """`walk --multibody --replay --json` with a moderate mid-swing push: walked,
+    at least one adjusted step, the plant named, both figures, summary.json and a
+    self-contained replay whose animation holds the robot, the push arrow and one
+    plate per foothold (this test means to open a local Meshcat port);
     --multibody with --timing adaptive is an error naming --timing."""
     out = tmp_path / "mb"
-    argv = ["walk", "--multibody", "--steps", "6", "--push", "200,0.1,0.5,0"]
+    argv = ["walk", "--multibody", "--replay", "--steps", "6", "--push", "200,0.1,0.5,0"]
     assert main([*argv, "--out", str(out), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["verdict"] == "walked" and s["plant"] == "multibody"
@@ -203,6 +207,13 @@ def test_walk_cli_multibody(tmp_path, capsys):
     assert json.loads((out / "summary.json").read_text()) == s
     for f in s["figures"]:
         assert (out / f.split("/")[-1]).stat().st_size > 10_000
+    html = (out / "walk_replay.html").read_text()
+    blobs = re.findall(r'fetch\("data:[^;]*;base64,([A-Za-z0-9+/=]+)"\)', html)
+    (anim,) = [d for d in map(base64.b64decode, blobs) if b"set_animation" in d]
+    for name in ("/torso", "/left_foot", "/right_foot", "/markers/push"):
+        assert name.encode() in anim, name
+    plates = set(re.findall(rb"/markers/footstep_(\d+)", anim))
+    assert plates == {str(i).encode() for i in range(s["steps"] + 1)}
     assert main(["walk", "--multibody", "--timing", "adaptive", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--timing" in err[0]
