@@ -10,10 +10,15 @@ detector), the LIPPFM walker's own gait systems: the
 :class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`
 (planned landing + the paper's PD on the DCM error, re-anchored on the stance
 ankle), with the :class:`~drake_lippfm.multibody.walking_sequencer.WalkingStepSequencer`
-moving the real swing foot on the adjuster's clock. The DCM estimator is the
-LIPPFM walker's (:data:`WALKING_DCM`: the rigid-hip omega and momentum angle,
-the omega of the gait's reference), so with perfect tracking the measured DCM
-is the reference's.
+moving the real swing foot on the adjuster's clock.
+
+Two settings differ from the LIPPFM walker's, because the robot's torso pitch
+is continuous through a support switch where the LIPPFM keeps its hip angle:
+the reference holds the torso upright (``torso="upright"``) and the DCM
+estimator (:data:`WALKING_DCM`) uses the leg angle, i.e. the whole-body COM,
+with the rigid-hip omega of the gait's reference, so with perfect tracking the
+measured DCM is the reference's (the momentum angle would count the upright
+torso's counter-rotation).
 
 :func:`simulate_multibody_walking` runs it and returns the LIPPFM walker's
 :class:`~drake_lippfm.walking.simulate.WalkingResult` (same summary, same
@@ -63,8 +68,8 @@ __all__ = [
     "simulate_multibody_walking",
 ]
 
-#: The DCM of the multibody walker's estimator: the LIPPFM walker's (and the
-#: capture bounds') two-mass COM lever, rigid-hip omega and momentum angle.
+#: The DCM of the multibody walker's estimator: the two-mass COM lever and the
+#: rigid-hip omega of the gait's reference, on the leg angle (the COM's DCM).
 WALKING_DCM = DcmOptions(angle="leg")
 
 _PLANES = ("sagittal",)
@@ -165,6 +170,12 @@ def MakeMultibodyWalkingDiagram(
             :func:`~drake_lippfm.multibody.diagram.MakeMultibodyBalanceDiagram`
             (``log_period`` > 0 here: the walk's tracking and footholds are
             read from the logs).
+        torso: the gait reference's torso posture
+            (:data:`~drake_lippfm.walking.lippfm_reference.TORSO_POSTURES`):
+            ``"upright"`` (default: the robot's torso pitch is continuous
+            through a support switch, so holding it at zero leaves no hip error
+            at touchdown) or the LIPPFM walker's ``"leg"``.
+        dcm_options: the DCM estimator's (default :data:`WALKING_DCM`).
     """
     if not (0.0 < log_period < math.inf):
         raise ParameterError("log_period", log_period, "a finite value > 0 [s]")
