@@ -137,7 +137,7 @@ def main() -> None:
         f"first {plan.durations[0]:.3f} s), body weight {weight:.1f} N, mass "
         f"{params.total_mass:g} kg"
     )
-    print(f"{'no push':<12}" + "".join(f"{p:>16}" for p in PLANTS))
+    print(f"{'no push':<20}" + "".join(f"{p:>16}" for p in PLANTS))
     for key, fmt, scale in (
         ("verdict", "{:>16}", None),
         ("steps", "{:>16d}", None),
@@ -150,7 +150,7 @@ def main() -> None:
     ):
         vals = [out["no_push"][p][key] for p in PLANTS]
         vals = vals if scale is None else [scale * v for v in vals]
-        print(f"  {key:<10}" + "".join(fmt.format(v) for v in vals))
+        print(f"  {key:<18}" + "".join(fmt.format(v) for v in vals))
     lengths = np.array([out["no_push"][p]["step_lengths"] for p in PLANTS])
     d = 1e3 * (lengths[0] - lengths[1])
     print(
