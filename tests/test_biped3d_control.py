@@ -174,7 +174,8 @@ def test_standing_five_seconds(params):
     r = run_biped3d(h, 5.0)
     assert r.verdict == "recovered" and r.t_end == pytest.approx(5.0)
     assert max(r.max_abs_theta.values()) < 1e-3
-    assert r.qp["failures"] == 0 and r.qp["ticks"] == pytest.approx(5.0 / 0.002 + 1, abs=1)
+    period = h.biped.config.control_period
+    assert r.qp["failures"] == 0 and r.qp["ticks"] == pytest.approx(5.0 / period + 1, abs=1)
     assert r.qp["solve_time_max"] < 0.05
 
 

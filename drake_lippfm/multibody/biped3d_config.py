@@ -162,9 +162,9 @@ class Biped3dConfig:
     initial_stance: str = "left"
     crouch: float = 0.2
     swing_clearance: float = 0.05
-    control_period: float = 0.002
+    control_period: float = 0.004
     step_height: float = 0.05
-    touchdown_force: float = 100.0
+    touchdown_force: float = 40.0
     touchdown_depth: float = 0.005
     min_swing_fraction: float = 0.8
     fall_com_height: float = 0.5

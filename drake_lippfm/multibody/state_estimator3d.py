@@ -134,7 +134,12 @@ class Lippfm3dStateEstimator(LeafSystem):
         v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         z_T = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()[:, 2]
         w_WT = plant.EvalBodySpatialVelocityInWorld(ctx, biped.torso).rotational()
-        sag, lat = plane_states(p_c, v_c, p_a, v_a, z_T, np.cross(w_WT, z_T), stance)
+        z_T_dot = (  # w × z, written out (np.cross costs more than the rest of this)
+            w_WT[1] * z_T[2] - w_WT[2] * z_T[1],
+            w_WT[2] * z_T[0] - w_WT[0] * z_T[2],
+            w_WT[0] * z_T[1] - w_WT[1] * z_T[0],
+        )
+        sag, lat = plane_states(p_c, v_c, p_a, v_a, z_T, z_T_dot, stance)
         d, dv = p_c - p_a, v_c - v_a
         sigma = lateral_sign(stance)
         value.set_value(

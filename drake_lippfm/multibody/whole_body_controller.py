@@ -103,8 +103,11 @@ class WholeBodyController(LeafSystem):
       regulariser on f.
 
     The program is built once; each tick only updates the coefficients of its
-    equality constraint, normal-force bounds and quadratic cost. OSQP runs
-    without polishing to ``weights.qp_tolerance``. A tick whose
+    equality constraint and quadratic cost (in preallocated arrays: the
+    actuation block never changes, the Hessian is dense only on vdot and on
+    the 4 normal forces). OSQP runs without polishing to
+    ``weights.qp_tolerance``, warm-started from the previous tick's solution
+    (the ``warm_start`` discrete state), which halves its iterations. A tick whose
     QP fails keeps the previous torques and counts a failure (never NaN).
 
     Ports:
@@ -163,6 +166,7 @@ class WholeBodyController(LeafSystem):
         self._tau = self.DeclareDiscreteState(nu)
         self._cop = self.DeclareDiscreteState(2)
         self._stats = self.DeclareDiscreteState(BasicVector(np.zeros(len(QP_STATS))))
+        self._warm = self.DeclareDiscreteState(self._n)
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.control_period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclareStateOutputPort("actuation", self._tau)
@@ -190,11 +194,29 @@ class WholeBodyController(LeafSystem):
                 A[4 * i + r, col] = s
                 A[4 * i + r, fz] = -mu
         prog.AddLinearConstraint(A, np.full(16, -np.inf), np.zeros(16), x)
-        self._fz = prog.AddBoundingBoxConstraint(np.zeros(4), np.full(4, np.inf), f[2::3])
+        self._fz = prog.AddBoundingBoxConstraint(np.full(4, self._w.min_normal_force), np.full(4, np.inf), f[2::3])
         lim = self._biped.effort_limits
         prog.AddBoundingBoxConstraint(-lim, lim, tau)
         self._cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
         self._prog = prog
+        # Per-tick buffers: the -B block of the dynamics rows is constant; the
+        # cost's Hessian is dense only on vdot (tasks) and on the 4 normal
+        # forces (CoP); the rest is the diagonal regulariser.
+        self._A_eq = np.zeros((self._rows_eq, n))
+        self._A_eq[:nv, nv + nf :] = -self._B
+        self._b_eq = np.zeros(self._rows_eq)
+        reg = np.full(n, 1e-8)
+        reg[nv : nv + nf] = self._w.force
+        self._reg2 = 2.0 * reg
+        self._Q = np.diag(self._reg2)
+        self._diag_v = np.arange(nv)
+        self._b = np.zeros(n)
+        self._J_task = np.zeros((12, nv))
+        self._r_task = np.zeros(12)
+        w = self._w
+        self._w_task = np.repeat([w.com, w.torso, w.swing], [3, 3, 6]).astype(float)
+        self._fz_cols = nv + 2 + 3 * np.arange(4)
+        self._zero3 = np.zeros(3)
         self._solver = OsqpSolver()
         self._options = SolverOptions()
         eps = self._w.qp_tolerance
@@ -221,7 +243,11 @@ class WholeBodyController(LeafSystem):
         return acc, add + wdd
 
     def Solve(self, context) -> WholeBodySolution:
-        """Set up and solve this tick's QP for the inputs in ``context``."""
+        """Set up and solve this tick's QP for the inputs in ``context``.
+
+        The solver starts from the previous tick's solution (the
+        ``warm_start`` discrete state; zeros before the first tick).
+        """
         t0 = time.perf_counter()
         plant, ctx, biped, w = self._plant, self._ctx, self._biped, self._w
         nv, n = self._nv, self._n
@@ -232,29 +258,23 @@ class WholeBodyController(LeafSystem):
         sigma = lateral_sign(stance)
         W = plant.world_frame()
         st_leg, sw_leg = biped.leg(stance), biped.leg(1 - stance)
-
-        M = plant.CalcMassMatrix(ctx)
-        Cv = plant.CalcBiasTerm(ctx)
-        tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        Jc = plant.CalcJacobianTranslationalVelocity(
-            ctx, _KV, st_leg.foot.body_frame(), st_leg.corners, W, W
-        )  # 12 x nv, corner by corner
-        A_eq = np.zeros((self._rows_eq, n))
-        b_eq = np.zeros(self._rows_eq)
-        A_eq[:nv, :nv] = M
-        A_eq[:nv, nv : nv + 12] = -Jc.T
-        A_eq[:nv, nv + 12 :] = -self._B
-        b_eq[:nv] = tau_g - Cv
         st_frame = st_leg.foot.body_frame()
-        J_st = plant.CalcJacobianSpatialVelocity(ctx, _KV, st_frame, np.zeros(3), W, W)
-        a_st = plant.CalcBiasSpatialAcceleration(ctx, _KV, st_frame, np.zeros(3), W, W)
-        V_st = J_st @ v
-        A_eq[nv : nv + 6, :nv] = J_st
-        b_eq[nv : nv + 6] = -a_st.get_coeffs() - w.stance_kd * V_st
-        self._eq.evaluator().UpdateCoefficients(A_eq, b_eq)
-        self._fz.evaluator().set_bounds(np.full(4, w.min_normal_force), np.full(4, np.inf))
 
-        # ----- tasks -----
+        # ----- dynamics and stance-foot rows (the -B block never changes) -----
+        A_eq, b_eq = self._A_eq, self._b_eq
+        A_eq[:nv, :nv] = plant.CalcMassMatrix(ctx)
+        A_eq[:nv, nv : nv + 12] = -plant.CalcJacobianTranslationalVelocity(
+            ctx, _KV, st_frame, st_leg.corners, W, W
+        ).T  # corner by corner
+        b_eq[:nv] = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx)
+        J_st = plant.CalcJacobianSpatialVelocity(ctx, _KV, st_frame, self._zero3, W, W)
+        a_st = plant.CalcBiasSpatialAcceleration(ctx, _KV, st_frame, self._zero3, W, W)
+        A_eq[nv:, :nv] = J_st
+        b_eq[nv:] = -a_st.get_coeffs() - w.stance_kd * (J_st @ v)
+        self._eq.evaluator().UpdateCoefficients(A_eq, b_eq)
+
+        # ----- tasks on vdot: rows of J_task vdot = r_task, weights w_task -----
+        J_task, r_task = self._J_task, self._r_task
         p_com = plant.CalcCenterOfMassPositionInWorld(ctx)
         v_com = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         X_st = plant.EvalBodyPoseInWorld(ctx, st_leg.foot)
@@ -265,74 +285,55 @@ class WholeBodyController(LeafSystem):
         ax, alpha_y = self._plane_command("sagittal", sag, u_sag, math.hypot(d[0], d[2]))
         ay, alpha_lat = self._plane_command("lateral", lat, u_lat, math.hypot(d[1], d[2]))
         az = w.com_height_kp * (self._com_height - d[2]) - w.com_height_kd * v_com[2]
-        tasks = []
-        J_com = plant.CalcJacobianCenterOfMassTranslationalVelocity(ctx, _KV, W, W)
+        J_task[0:3] = plant.CalcJacobianCenterOfMassTranslationalVelocity(ctx, _KV, W, W)
         a_com = plant.CalcBiasCenterOfMassTranslationalAcceleration(ctx, _KV, W, W)
-        A = np.zeros((3, n))
-        A[:, :nv] = J_com
-        tasks.append((A, np.array([ax, sigma * ay, az]) - a_com, w.com))
+        r_task[0:3] = (ax - a_com[0], sigma * ay - a_com[1], az - a_com[2])
 
         torso = biped.torso.body_frame()
-        J_t = plant.CalcJacobianSpatialVelocity(ctx, _KV, torso, np.zeros(3), W, W)[:3]
-        a_t = plant.CalcBiasSpatialAcceleration(ctx, _KV, torso, np.zeros(3), W, W).rotational()
+        J_task[3:6] = plant.CalcJacobianSpatialVelocity(ctx, _KV, torso, self._zero3, W, W)[:3]
+        a_t = plant.CalcBiasSpatialAcceleration(ctx, _KV, torso, self._zero3, W, W).rotational()
         R_WT = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()
         yaw = math.atan2(R_WT[1, 0], R_WT[0, 0])
-        w_t = J_t @ v
-        alpha = np.array(
-            [
-                -sigma * alpha_lat,
-                alpha_y,
-                -w.torso_yaw_kp * yaw - w.torso_yaw_kd * w_t[2],
-            ]
-        )
-        A = np.zeros((3, n))
-        A[:, :nv] = J_t
-        tasks.append((A, alpha - a_t, w.torso))
-
-        cop = p_a[:2] + np.array([-u_sag[0], -sigma * u_lat[0]]) / self._fz_nominal
-        corners_W = X_st.multiply(st_leg.corners)  # 3 x 4
-        A = np.zeros((2, n))
-        for i in range(4):
-            col = nv + 3 * i + 2
-            A[0, col] = corners_W[0, i] - cop[0]
-            A[1, col] = corners_W[1, i] - cop[1]
-        tasks.append((A, np.zeros(2), w.cop))
+        yaw_rate = float(J_task[5] @ v)
+        r_task[3] = -sigma * alpha_lat - a_t[0]
+        r_task[4] = alpha_y - a_t[1]
+        r_task[5] = -w.torso_yaw_kp * yaw - w.torso_yaw_kd * yaw_rate - a_t[2]
 
         sw_frame = sw_leg.foot.body_frame()
         X_sw = plant.EvalBodyPoseInWorld(ctx, sw_leg.foot)
-        J_sw = plant.CalcJacobianSpatialVelocity(ctx, _KV, sw_frame, np.zeros(3), W, W)
-        a_sw = plant.CalcBiasSpatialAcceleration(ctx, _KV, sw_frame, np.zeros(3), W, W)
+        J_sw = plant.CalcJacobianSpatialVelocity(ctx, _KV, sw_frame, self._zero3, W, W)
+        a_sw = plant.CalcBiasSpatialAcceleration(ctx, _KV, sw_frame, self._zero3, W, W)
         aa = RotationMatrix(X_sw.rotation()).ToAngleAxis()
-        err = np.concatenate(
-            [
-                -aa.angle() * aa.axis(),
-                self._swing_target(context, stance, p_com) - X_sw.translation(),
-            ]
-        )
-        A = np.zeros((6, n))
-        A[:, :nv] = J_sw
-        tasks.append((A, w.swing_kp * err - w.swing_kd * (J_sw @ v) - a_sw.get_coeffs(), w.swing))
+        err = np.empty(6)
+        err[:3] = -aa.angle() * aa.axis()
+        err[3:] = self._swing_target(context, stance, p_com) - X_sw.translation()
+        J_task[6:12] = J_sw
+        r_task[6:12] = w.swing_kp * err - w.swing_kd * (J_sw @ v) - a_sw.get_coeffs()
 
-        A = np.zeros((12, n))
-        A[np.arange(12), self._joint_v] = 1.0
-        r = (
+        # ----- quadratic cost: only the vdot block is dense -----
+        Q, b = self._Q, self._b
+        Jw = J_task * self._w_task[:, None]
+        Q[:nv, :nv] = 2.0 * (J_task.T @ Jw)
+        Q[self._diag_v, self._diag_v] += self._reg2[:nv]
+        b[:nv] = -2.0 * (Jw.T @ r_task)
+        jv = self._joint_v
+        r_post = (
             w.posture_kp * (self._q_nominal[self._joint_q] - q[self._joint_q])
-            - w.posture_kd * v[self._joint_v]
+            - w.posture_kd * v[jv]
         )
-        tasks.append((A, r, w.posture))
-
-        Q = np.zeros((n, n))
-        b = np.zeros(n)
-        for A, r, wk in tasks:
-            Q += 2.0 * wk * A.T @ A
-            b -= 2.0 * wk * A.T @ r
-        reg = np.full(n, 1e-8)
-        reg[nv : nv + 12] = w.force
-        Q[np.diag_indices(n)] += 2.0 * reg
+        Q[jv, jv] += 2.0 * w.posture
+        b[jv] -= 2.0 * w.posture * r_post
+        # CoP: sum_i (p_i - p_des) f_z,i = 0 per horizontal axis, on the 4 normal forces.
+        cop = p_a[:2] + np.array([-u_sag[0], -sigma * u_lat[0]]) / self._fz_nominal
+        A_cop = X_st.multiply(st_leg.corners)[:2] - cop[:, None]  # 2 x 4
+        fz = self._fz_cols
+        Q[np.ix_(fz, fz)] = 2.0 * w.cop * (A_cop.T @ A_cop)
+        Q[fz, fz] += self._reg2[fz]
         self._cost.evaluator().UpdateCoefficients(Q, b, 0.0, True)
 
         t1 = time.perf_counter()
-        result = self._solver.Solve(self._prog, None, self._options)
+        guess = context.get_discrete_state(self._warm).get_value()
+        result = self._solver.Solve(self._prog, guess, self._options)
         t2 = time.perf_counter()
         sol = result.GetSolution()
         ok = bool(result.is_success() and np.all(np.isfinite(sol)))
@@ -353,6 +354,9 @@ class WholeBodyController(LeafSystem):
         if solution.success:
             discrete_state.set_value(self._tau, solution.tau)
             discrete_state.set_value(self._cop, solution.desired_cop)
+            discrete_state.set_value(
+                self._warm, np.concatenate([solution.vdot, solution.forces.T.ravel(), solution.tau])
+            )
         else:
             stats[1] += 1
         stats[0] += 1
