@@ -194,7 +194,9 @@ class WholeBodyController(LeafSystem):
                 A[4 * i + r, col] = s
                 A[4 * i + r, fz] = -mu
         prog.AddLinearConstraint(A, np.full(16, -np.inf), np.zeros(16), x)
-        self._fz = prog.AddBoundingBoxConstraint(np.full(4, self._w.min_normal_force), np.full(4, np.inf), f[2::3])
+        self._fz = prog.AddBoundingBoxConstraint(
+            np.full(4, self._w.min_normal_force), np.full(4, np.inf), f[2::3]
+        )
         lim = self._biped.effort_limits
         prog.AddBoundingBoxConstraint(-lim, lim, tau)
         self._cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
@@ -250,7 +252,7 @@ class WholeBodyController(LeafSystem):
         """
         t0 = time.perf_counter()
         plant, ctx, biped, w = self._plant, self._ctx, self._biped, self._w
-        nv, n = self._nv, self._n
+        nv = self._nv
         x_mb = self._x.Eval(context)
         plant.SetPositionsAndVelocities(ctx, x_mb)
         q, v = x_mb[: plant.num_positions()], x_mb[plant.num_positions() :]
