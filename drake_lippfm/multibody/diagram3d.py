@@ -39,6 +39,8 @@ from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
     "BIPED3D_VERDICTS",
+    "AddBiped3dBalanceControl",
+    "Biped3dBalanceControl",
     "Biped3dDiagram",
     "Biped3dResult",
     "MakeBiped3dBalanceDiagram",
@@ -114,35 +116,10 @@ def MakeBiped3dBalanceDiagram(
             "log_period", log_period, f"a multiple of time_step = {config.time_step} s"
         )
     b = DiagramBuilder()
-    biped = AddBiped3dPlant(b, config)
+    core = AddBiped3dBalanceControl(b, params, config)
+    biped, est, wbc, plane_params = core.biped, core.estimator, core.wbc, core.plane_params
+    ctrls, falls = core.controllers, core.fall_detectors
     plant = biped.plant
-    x_port = plant.get_state_output_port()
-    est = b.AddNamedSystem("state_estimator", Lippfm3dStateEstimator(biped))
-    b.Connect(x_port, est.GetInputPort("multibody_state"))
-    wbc = b.AddNamedSystem("whole_body_controller", WholeBodyController(biped, params))
-    b.Connect(x_port, wbc.GetInputPort("multibody_state"))
-    plane_params = {"sagittal": params.sagittal, "lateral": lateral_params(params.lateral)}
-    ctrls, falls = {}, {}
-    for plane in PLANES:
-        state = est.GetOutputPort(f"{plane}_state")
-        ctrl = AddBalanceController(
-            b,
-            None,
-            plane_params[plane],
-            state=state,
-            actuation=wbc.GetInputPort(f"{plane}_actuation"),
-            prefix=f"{plane}_",
-        )
-        ctrl.set_name(f"{plane}_balance_controller")
-        b.Connect(state, wbc.GetInputPort(f"{plane}_state"))
-        fall = b.AddNamedSystem(
-            f"{plane}_fall_detector", MultibodyFallDetector(plane_params[plane], biped)
-        )
-        b.Connect(x_port, fall.GetInputPort("multibody_state"))
-        b.Connect(plant.get_contact_results_output_port(), fall.GetInputPort("contact_results"))
-        b.Connect(state, fall.GetInputPort("state"))
-        ctrls[plane], falls[plane] = ctrl, fall
-    b.Connect(wbc.GetOutputPort("actuation"), plant.get_actuation_input_port())
     adjuster = executor = None
     if stepping:
         adjuster, executor = _add_stepping(b, params, biped, est, wbc, ctrls, plane_params)
@@ -189,6 +166,69 @@ def MakeBiped3dBalanceDiagram(
         adjuster,
         executor,
     )
+
+
+@dataclass
+class Biped3dBalanceControl:
+    """What :func:`AddBiped3dBalanceControl` adds (all systems already wired)."""
+
+    biped: Biped3dPlant
+    estimator: Lippfm3dStateEstimator
+    wbc: WholeBodyController
+    controllers: dict[str, BalanceController]
+    fall_detectors: dict[str, MultibodyFallDetector]
+    plane_params: dict
+
+
+def AddBiped3dBalanceControl(
+    b: DiagramBuilder,
+    params: Biped3dParams,
+    config: Biped3dConfig,
+    *,
+    references: dict | None = None,
+) -> Biped3dBalanceControl:
+    """Add the plant, the per-plane state estimate, the two planes'
+    ``BalanceController`` s, the whole-body QP and the per-plane fall detectors,
+    wired (the plant's actuation is the QP's).
+
+    Args:
+        references: {plane: (desired_state port, feedforward_actuation port)}
+            for the controllers to track (a gait); None: the upright state, zero
+            feed-forward.
+    """
+    biped = AddBiped3dPlant(b, config)
+    plant = biped.plant
+    x_port = plant.get_state_output_port()
+    est = b.AddNamedSystem("state_estimator", Lippfm3dStateEstimator(biped))
+    b.Connect(x_port, est.GetInputPort("multibody_state"))
+    wbc = b.AddNamedSystem("whole_body_controller", WholeBodyController(biped, params))
+    b.Connect(x_port, wbc.GetInputPort("multibody_state"))
+    plane_params = {"sagittal": params.sagittal, "lateral": lateral_params(params.lateral)}
+    ctrls, falls = {}, {}
+    for plane in PLANES:
+        state = est.GetOutputPort(f"{plane}_state")
+        desired, feedforward = (None, None) if references is None else references[plane]
+        ctrl = AddBalanceController(
+            b,
+            None,
+            plane_params[plane],
+            state=state,
+            actuation=wbc.GetInputPort(f"{plane}_actuation"),
+            desired_state=desired,
+            feedforward_actuation=feedforward,
+            prefix=f"{plane}_",
+        )
+        ctrl.set_name(f"{plane}_balance_controller")
+        b.Connect(state, wbc.GetInputPort(f"{plane}_state"))
+        fall = b.AddNamedSystem(
+            f"{plane}_fall_detector", MultibodyFallDetector(plane_params[plane], biped)
+        )
+        b.Connect(x_port, fall.GetInputPort("multibody_state"))
+        b.Connect(plant.get_contact_results_output_port(), fall.GetInputPort("contact_results"))
+        b.Connect(state, fall.GetInputPort("state"))
+        ctrls[plane], falls[plane] = ctrl, fall
+    b.Connect(wbc.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    return Biped3dBalanceControl(biped, est, wbc, ctrls, falls, plane_params)
 
 
 def _add_stepping(b, params, biped, est, wbc, ctrls, plane_params):

@@ -15,8 +15,16 @@ from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig, Biped3dParams
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.diagram3d import Biped3dResult, MakeBiped3dBalanceDiagram, run_biped3d
+from drake_lippfm.multibody.walk3d import (
+    Biped3dWalkResult,
+    MakeBiped3dWalkingDiagram,
+    biped3d_walking_plan,
+    run_biped3d_walking,
+)
+from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.simulate import WalkingPush
 
-__all__ = ["Replay3d", "record_biped3d_replay"]
+__all__ = ["Replay3d", "record_biped3d_replay", "record_biped3d_walking_replay"]
 
 #: Meshcat folder of the replay's markers (push arrow, footprints, ground).
 MARKERS = "/markers"
@@ -28,17 +36,19 @@ class Replay3d:
     """What :func:`record_biped3d_replay` produced: the simulation result, the
     page's HTML and where it was written (None if not written)."""
 
-    result: Biped3dResult
+    result: Biped3dResult | Biped3dWalkResult
     html: str
     path: Path | None
 
 
-def _add_markers(meshcat, animation, fps, result: Biped3dResult, push, direction, height):
-    """Ground plate; a red arrow pointing along the push at the torso, visible
-    while it acts; one plate per foot where it stood at the start and one per
-    touchdown (visible from then on)."""
+def _add_markers(meshcat, animation, fps, result, push, direction, height, ground_x=0.0):
+    """Ground plate (3 m square, centred at ``ground_x``); a red arrow pointing
+    along the push at the torso, visible while it acts; one plate per foot
+    where it stood at the start and one per touchdown (visible from then on).
+    ``result``: a :class:`~drake_lippfm.multibody.diagram3d.Biped3dResult` or
+    :class:`~drake_lippfm.multibody.walk3d.Biped3dWalkResult`."""
     meshcat.SetObject(f"{MARKERS}/ground", Box(3.0, 3.0, 0.002), Rgba(0.9, 0.9, 0.9, 1.0))
-    meshcat.SetTransform(f"{MARKERS}/ground", RigidTransform([0.0, 0.0, -0.001]))
+    meshcat.SetTransform(f"{MARKERS}/ground", RigidTransform([ground_x, 0.0, -0.001]))
     feet = result.logs["feet"][0]
     for i, side in enumerate(STANCE_FEET):
         path = f"{MARKERS}/footstep_{side}"
@@ -111,6 +121,10 @@ def record_biped3d_replay(
     height = params.sagittal.H + h.biped.ankle_height + 0.1
     _add_markers(meshcat, animation, fps, result, push, direction, height)
     h.visualizer.PublishRecording()
+    return Replay3d(result, *_write(meshcat, out))
+
+
+def _write(meshcat, out) -> tuple[str, Path | None]:
     html = meshcat.StaticHtml()
     path = None
     if out is not None:
@@ -121,4 +135,35 @@ def record_biped3d_replay(
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(html)
-    return Replay3d(result, html, path)
+    return html, path
+
+
+def record_biped3d_walking_replay(
+    params: Biped3dParams,
+    walking: WalkingParams,
+    *,
+    push: WalkingPush | None = None,
+    config: Biped3dConfig | None = None,
+    out: str | Path | None = None,
+    meshcat: Meshcat | None = None,
+    fps: float = 30.0,
+) -> Replay3d:
+    """Simulate the 3D biped walking ``walking`` (optionally pushed mid-step,
+    ``push.angle_deg`` the world heading) and record it; see
+    :func:`record_biped3d_replay` for ``out`` and ``meshcat``."""
+    meshcat = Meshcat() if meshcat is None else meshcat
+    meshcat.Delete()
+    plan = biped3d_walking_plan(params, walking)
+    h = MakeBiped3dWalkingDiagram(
+        params, plan, config, push=push, meshcat=meshcat, meshcat_fps=fps
+    )
+    animation = h.visualizer.StartRecording(set_transforms_while_recording=False)
+    result = run_biped3d_walking(h, push=push)
+    height = params.sagittal.H + h.biped.ankle_height + 0.1
+    as_push = None if push is None else push.as_push(plan)
+    direction = 0.0 if push is None else push.angle_deg
+    _add_markers(
+        meshcat, animation, fps, result, as_push, direction, height, 0.5 * plan.distance
+    )
+    h.visualizer.PublishRecording()
+    return Replay3d(result, *_write(meshcat, out))
