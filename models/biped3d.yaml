@@ -41,7 +41,7 @@ sagittal: &sagittal
     max_step_width: 0.4
     min_step_width: 0.15
     update_period: 0.01
-    max_steps: 1
+    max_steps: 2
     capture_horizon: 0.0
     abort_swing: false
     dcm_edge_ankle: false

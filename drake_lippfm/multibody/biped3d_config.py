@@ -148,8 +148,13 @@ class Biped3dConfig:
             touchdown [N].
         touchdown_depth: how far below the ground the swing target ends, so
             the foot is pressed down [m].
-        min_swing_fraction: touchdown only after this fraction of the swing
-            time [-].
+        landing_fraction: a recovery step's swing target reaches the ground at
+            this fraction of the swing time and is pressed into it until the
+            support switches [-] (1: the foot arrives when the adjuster's model
+            lands, at the landing it chose then).
+        walking_landing_fraction: the same for a walking step, of the step's
+            duration [-] (earlier: the foot is on the ground when the gait's
+            clock switches support).
         fall_com_height: COM height under which the robot has fallen [m].
         fall_check_period: how often the fall detector looks [s].
         weights: the whole-body QP's task weights and gains.
@@ -166,7 +171,8 @@ class Biped3dConfig:
     step_height: float = 0.05
     touchdown_force: float = 40.0
     touchdown_depth: float = 0.005
-    min_swing_fraction: float = 0.8
+    landing_fraction: float = 1.0
+    walking_landing_fraction: float = 0.85
     fall_com_height: float = 0.5
     fall_check_period: float = 0.01
     weights: WholeBodyWeights = field(default_factory=WholeBodyWeights)
@@ -197,7 +203,8 @@ class Biped3dConfig:
         check("touchdown_force", *pos)
         check("step_height", lambda v: 0.0 <= v < 0.3, "0 <= value < 0.3 m")
         check("touchdown_depth", lambda v: 0.0 <= v < 0.05, "0 <= value < 0.05 m")
-        check("min_swing_fraction", lambda v: 0.0 <= v < 1.0, "0 <= value < 1")
+        for name in ("landing_fraction", "walking_landing_fraction"):
+            check(name, lambda v: 0.0 < v <= 1.0, "0 < value <= 1")
         for name in ("control_period", "fall_check_period"):
             check(name, lambda v: 0.0 < v <= 0.05, "0 < value <= 0.05 s")
             ratio = getattr(self, name) / self.time_step

@@ -262,7 +262,8 @@ def _add_stepping(b, params, biped, est, wbc, ctrls, plane_params):
         StepExecutor3d(biped, sag.stepping.swing_time, sag.stepping.max_steps),
     )
     b.Connect(adjuster.GetOutputPort("step_request"), executor.GetInputPort("step_request"))
-    b.Connect(adjuster.GetOutputPort("landing_position"), executor.GetInputPort("landing_position"))
+    for name in ("landing_position", "stance_position", "steps_taken"):
+        b.Connect(adjuster.GetOutputPort(name), executor.GetInputPort(name))
     b.Connect(plant.get_state_output_port(), executor.GetInputPort("multibody_state"))
     b.Connect(plant.get_contact_results_output_port(), executor.GetInputPort("contact_results"))
     for sys in (est, wbc):

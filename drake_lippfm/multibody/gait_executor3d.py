@@ -8,7 +8,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.multibody.biped3d import Biped3dPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.step_executor3d import swing_point
@@ -52,7 +51,7 @@ class GaitExecutor3d(LeafSystem):
     * swing (phase i < N): from where the swing foot was when phase i began
       (latched at the first control tick of the phase) along
       :func:`~drake_lippfm.multibody.step_executor3d.swing_point` to the
-      landing, reaching it at ``landing_fraction`` of the phase's planned
+      landing, reaching it at ``config.walking_landing_fraction`` of the phase's planned
       duration and then pressed ``touchdown_depth`` into the ground until the
       switch.
     * landing: the adjuster's landing relative to its own stance ankle,
@@ -76,16 +75,12 @@ class GaitExecutor3d(LeafSystem):
         self,
         biped: Biped3dPlant,
         plan: FootstepPlan,
-        *,
-        landing_fraction: float = 0.85,
     ):
         LeafSystem.__init__(self)
-        if not (0.0 < landing_fraction <= 1.0):
-            raise ParameterError("landing_fraction", landing_fraction, "0 < value <= 1")
         cfg = biped.config
         self._biped = biped
         self._plan = plan
-        self._fraction = float(landing_fraction)
+        self._fraction = cfg.walking_landing_fraction
         self._first = 1 if plan.stance_sides[0] == "right" else 0
         self._ground = biped.ankle_height
         plant = biped.plant

@@ -74,15 +74,18 @@ class Lippfm3dStateEstimator(LeafSystem):
         - sagittal_com
         - lateral_com
 
-    See :func:`plane_states` for the two planes' angles.
+    See :func:`plane_states` for the two planes' angles. The stance ankle is
+    taken as fixed (``v_ankle`` = 0): the template's pendulum turns about a
+    stationary ankle, and the sole's own contact vibration at a touchdown
+    otherwise made the rates (and the DCM) spike for ~20 ms, enough to
+    trigger a spurious second step.
 
     Ports:
         multibody_state: the plant's [q, v].
         stance_foot: [0] left, [1] right (unconnected: the config's initial stance).
         sagittal_state, lateral_state: [theta_a, theta_w, theta_a_dot,
             theta_w_dot] [rad, rad/s] (lateral in the stance frame).
-        com: world COM relative to the stance ankle and its velocity relative to
-            the ankle's [m, m/s] (6).
+        com: world COM relative to the stance ankle and its velocity [m, m/s] (6).
         feet: world positions of the left and right ankle points [m] (6).
         sagittal_com, lateral_com: [u, z, u_dot, z_dot] of the COM relative to
             the stance ankle in the plane's frame (u = x, or sigma·y) [m, m/s],
@@ -95,6 +98,7 @@ class Lippfm3dStateEstimator(LeafSystem):
         self._plant = biped.plant
         self._ctx = biped.plant.CreateDefaultContext()
         self._default_stance = STANCE_FEET.index(biped.config.initial_stance)
+        self._zero3 = np.zeros(3)
         self._x = self.DeclareVectorInputPort("multibody_state", biped.plant.num_multibody_states())
         self._stance = self.DeclareVectorInputPort("stance_foot", 1)
         self._cache = self.DeclareCacheEntry(
@@ -127,9 +131,8 @@ class Lippfm3dStateEstimator(LeafSystem):
         plant.SetPositionsAndVelocities(ctx, self._x.Eval(context))
         stance = self.stance_index(context)
         feet = [plant.EvalBodyPoseInWorld(ctx, biped.legs[s].foot) for s in STANCE_FEET]
-        foot = biped.leg(stance).foot
         p_a = feet[stance].translation()
-        v_a = plant.EvalBodySpatialVelocityInWorld(ctx, foot).translational()
+        v_a = self._zero3  # the ankle held fixed (see the class docstring)
         p_c = plant.CalcCenterOfMassPositionInWorld(ctx)
         v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         z_T = plant.EvalBodyPoseInWorld(ctx, biped.torso).rotation().matrix()[:, 2]

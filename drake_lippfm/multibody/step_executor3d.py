@@ -19,17 +19,8 @@ __all__ = ["STEP_PHASES", "StepExecutor3d", "swing_point"]
 STEP_PHASES = ("hold", "swing")
 
 # Discrete state layout.
-_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _LAND, _LATCHED = (
-    0,
-    1,
-    2,
-    slice(3, 6),
-    6,
-    7,
-    slice(8, 10),
-    10,
-)
-_SIZE = 11
+_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _MISSED = 0, 1, 2, slice(3, 6), 6, 7, 8
+_SIZE = 9
 
 
 def swing_point(p0, p1, s: float, ground: float, height: float, depth: float) -> np.ndarray:
@@ -56,6 +47,8 @@ class StepExecutor3d(LeafSystem):
         input_ports:
         - step_request
         - landing_position
+        - stance_position
+        - steps_taken
         - multibody_state
         - contact_results
         output_ports:
@@ -66,14 +59,18 @@ class StepExecutor3d(LeafSystem):
     * hold: the swing ankle's target is beside the stance ankle at the
       standing state's offset (mirrored for the right foot), ``swing_clearance``
       up. A rising ``step_request`` starts a swing from where the foot is.
-    * swing: the target follows :func:`swing_point` to ``landing_position``
-      over ``swing_time``; the landing is read at every tick while
-      ``step_request`` is up (so it follows the adjuster's law through the
-      swing) and kept from the first tick it is down (the adjuster has then
-      landed in its own model and moved on to its next stance); touchdown is the first tick after
-      ``min_swing_fraction``·swing_time at which the swing foot's normal
-      contact force exceeds ``touchdown_force``: the stance switches to that
-      foot and the old stance foot goes to hold (lifts off beside it).
+    * swing: the target follows :func:`swing_point` to the landing, reaching
+      the ground at ``config.landing_fraction``·swing_time and then pressed
+      ``touchdown_depth`` into it; the landing is the adjuster's, re-anchored
+      on the *real* stance ankle: feet[stance] + (landing_position -
+      stance_position), so the adjuster's bookkeeping of where its feet are
+      never drifts into the robot's steps, however many it takes.
+    * touchdown: when the adjuster's own step count (``steps_taken``) rises —
+      the instant its LIPPFM model switches support and mirrors its lateral
+      frame — the stance switches to the swing foot (so the state estimate,
+      the QP and the adjuster always agree on the stance) and the old stance
+      foot goes to hold. Whether the landing foot was on the ground then
+      (normal force above ``touchdown_force``) is counted.
 
     The adjuster's lateral step limits (``min_step_width`` <= offset towards
     the swing side <= ``max_step_width``) keep the landing away from, and never
@@ -81,15 +78,23 @@ class StepExecutor3d(LeafSystem):
 
     Ports:
         step_request: the adjuster's [1 while a swing is requested].
-        landing_position: world [x, y] of the landing relative to the initial
-            stance ankle (the adjuster's world frame) [m].
+        landing_position, stance_position: the adjuster's world [x, y] of the
+            landing and of its stance ankle [m] (its frame: relative to the
+            initial stance ankle).
+        steps_taken: the adjuster's [count, time of the last touchdown].
         multibody_state, contact_results: the plant's.
         stance_foot: [0] left, [1] right.
         swing_target: world position of the swing ankle target [m].
-        steps: [touchdowns, time of the last one (NaN before)].
+        steps: [touchdowns, time of the last one (NaN before), touchdowns
+            with the landing foot off the ground].
     """
 
-    def __init__(self, biped: Biped3dPlant, swing_time: float, max_steps: int):
+    def __init__(
+        self,
+        biped: Biped3dPlant,
+        swing_time: float,
+        max_steps: int,
+    ):
         LeafSystem.__init__(self)
         cfg = biped.config
         self._biped = biped
@@ -97,12 +102,12 @@ class StepExecutor3d(LeafSystem):
         self._ctx = biped.plant.CreateDefaultContext()
         self._swing_time = float(swing_time)
         self._max_steps = int(max_steps)
+        self._fraction = cfg.landing_fraction
         stance0 = STANCE_FEET.index(cfg.initial_stance)
         x0 = biped.StandingState(cfg.initial_stance)
         self._plant.SetPositionsAndVelocities(self._ctx, x0)
         p_st = self._plant.EvalBodyPoseInWorld(self._ctx, biped.leg(stance0).foot).translation()
         p_sw = self._plant.EvalBodyPoseInWorld(self._ctx, biped.leg(1 - stance0).foot).translation()
-        self._origin = p_st.copy()
         #: swing - stance ankle when standing on the initial foot [m].
         self._offset = p_sw - p_st
         self._stance0 = stance0
@@ -110,6 +115,8 @@ class StepExecutor3d(LeafSystem):
         self._foot_index = [biped.leg(i).foot.index() for i in range(2)]
         self._request = self.DeclareVectorInputPort("step_request", 1)
         self._landing = self.DeclareVectorInputPort("landing_position", 2)
+        self._stance_pos = self.DeclareVectorInputPort("stance_position", 2)
+        self._taken = self.DeclareVectorInputPort("steps_taken", 2)
         self._x = self.DeclareVectorInputPort("multibody_state", self._plant.num_multibody_states())
         self._contact = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults())
@@ -128,8 +135,8 @@ class StepExecutor3d(LeafSystem):
         )
         self.DeclareVectorOutputPort(
             "steps",
-            2,
-            lambda c, o: o.SetFromVector([self._s(c)[_STEPS], self._s(c)[_T_TD]]),
+            3,
+            lambda c, o: o.SetFromVector(self._s(c)[[_STEPS, _T_TD, _MISSED]]),
             prerequisites_of_calc=state_only,
         )
         self.DeclareVectorOutputPort("swing_target", 3, self._calc_target)
@@ -151,10 +158,13 @@ class StepExecutor3d(LeafSystem):
             for i in range(2)
         ]
 
-    def _landing_world(self, context) -> np.ndarray:
-        """The latched landing point (world ankle position on the ground) [m]."""
-        xy = self._origin[:2] + self._s(context)[_LAND]
-        return np.array([xy[0], xy[1], self._ground])
+    def landing_world(self, context, feet=None) -> np.ndarray:
+        """The adjuster's landing re-anchored on the real stance ankle (ground height) [m]."""
+        feet = self._feet(context) if feet is None else feet
+        stance = int(self._s(context)[_STANCE])
+        rel = self._landing.Eval(context) - self._stance_pos.Eval(context)
+        p = feet[stance]
+        return np.array([p[0] + rel[0], p[1] + rel[1], self._ground])
 
     def _calc_target(self, context, output):
         s = self._s(context)
@@ -164,11 +174,11 @@ class StepExecutor3d(LeafSystem):
             output.SetFromVector(self.hold_target(stance, feet[stance]))
             return
         cfg = self._biped.config
-        phase = (context.get_time() - s[_T0]) / self._swing_time
+        phase = (context.get_time() - s[_T0]) / (self._fraction * self._swing_time)
         output.SetFromVector(
             swing_point(
                 s[_P0],
-                self._landing_world(context),
+                self.landing_world(context, feet),
                 phase,
                 self._ground,
                 cfg.step_height,
@@ -194,20 +204,13 @@ class StepExecutor3d(LeafSystem):
             if self._request.Eval(context)[0] > 0.5 and s[_STEPS] < self._max_steps:
                 s[_PHASE], s[_T0] = 1, t
                 s[_P0] = self._feet(context)[1 - stance]
-                s[_LAND] = self._landing.Eval(context)
-                s[_LATCHED] = 0.0
-        else:
-            # Follow the law until the adjuster's own touchdown (its request
-            # falls); a later request is the next step's.
-            if s[_LATCHED] < 0.5 and self._request.Eval(context)[0] > 0.5:
-                s[_LAND] = self._landing.Eval(context)
-            else:
-                s[_LATCHED] = 1.0
-            elapsed = (t - s[_T0]) / self._swing_time
+        elif self._taken.Eval(context)[0] > s[_STEPS] + 0.5:
+            # The adjuster's model touched down: switch with it.
             force = self._normal_force(context, self._foot_index[1 - stance])
-            if elapsed >= cfg.min_swing_fraction and force > cfg.touchdown_force:
-                s[_STANCE], s[_PHASE] = 1 - stance, 0
-                s[_STEPS] += 1
-                s[_T_TD] = t
+            if force <= cfg.touchdown_force:
+                s[_MISSED] += 1
+            s[_STANCE], s[_PHASE] = 1 - stance, 0
+            s[_STEPS] += 1
+            s[_T_TD] = t
         discrete_state.set_value(self._state, s)
         return EventStatus.Succeeded()

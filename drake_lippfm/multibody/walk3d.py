@@ -203,12 +203,13 @@ class Biped3dWalkResult:
     """Outcome of :func:`simulate_biped3d_walking`.
 
     Attributes:
-        verdict: ``"walked"`` (no fall until the plan's end, every planned
-            step taken with the landing foot on the ground) or ``"fell"``.
+        verdict: ``"walked"`` (no fall until the plan's end and every planned
+            step taken) or ``"fell"``.
         message: why not (empty when it walked).
         t_end: when the simulation stopped [s].
         steps: support switches (touchdowns) taken.
-        missed_touchdowns: switches at which the landing foot was not on the ground.
+        missed_touchdowns: switches at which the landing foot was not yet on
+            the ground (normal force <= ``touchdown_force``; reported, not a fall).
         adjusted_steps: landings the adjuster moved by more than 1 mm from the plan.
         footholds: (steps + 1, 2) world [x, y] of the stance ankles, relative
             to the first (the plan's frame) [m]; ``planned`` the plan's.
@@ -324,8 +325,6 @@ def run_biped3d_walking(
     rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
     if not fell and steps < plan.num_steps:
         message = "not every step was taken"
-    elif not fell and missed > 0:
-        message = f"{missed} support switch(es) with the landing foot off the ground"
     stats = h.diagram.GetOutputPort("qp_stats").Eval(ctx)
     qp = dict(zip(QP_STATS, map(float, stats), strict=True))
     ticks = max(qp["ticks"], 1.0)
