@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
@@ -59,17 +60,26 @@ class GaitReference(LeafSystem):
         )
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         for plane in planes:
+            # [desired state (4), feed-forward (2)], computed once per time/clock.
+            cache = self.DeclareCacheEntry(
+                f"{plane}_reference",
+                ValueProducer(
+                    allocate=AbstractValue.Make(np.zeros(6)).Clone,
+                    calc=lambda ctx, v, p=plane: v.set_value(np.concatenate(self._lippfm(ctx, p))),
+                ),
+                prerequisites_of_calc=self._deps(),
+            )
             self.DeclareVectorOutputPort(
                 f"{plane}_desired_state",
                 4,
-                lambda ctx, out, p=plane: out.SetFromVector(self._lippfm(ctx, p)[0]),
-                prerequisites_of_calc=self._deps(),
+                lambda ctx, out, c=cache: out.SetFromVector(c.Eval(ctx)[:4]),
+                prerequisites_of_calc={cache.ticket()},
             )
             self.DeclareVectorOutputPort(
                 f"{plane}_feedforward_actuation",
                 2,
-                lambda ctx, out, p=plane: out.SetFromVector(self._lippfm(ctx, p)[1]),
-                prerequisites_of_calc=self._deps(),
+                lambda ctx, out, c=cache: out.SetFromVector(c.Eval(ctx)[4:]),
+                prerequisites_of_calc={cache.ticket()},
             )
         self.DeclareVectorOutputPort(
             "dcm_reference", 2 * len(planes), self._calc_dcm, prerequisites_of_calc=self._deps()
