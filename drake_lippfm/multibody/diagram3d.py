@@ -265,7 +265,6 @@ def _add_stepping(b, params, biped, est, wbc, ctrls, plane_params):
     for name in ("landing_position", "stance_position", "steps_taken"):
         b.Connect(adjuster.GetOutputPort(name), executor.GetInputPort(name))
     b.Connect(plant.get_state_output_port(), executor.GetInputPort("multibody_state"))
-    b.Connect(plant.get_contact_results_output_port(), executor.GetInputPort("contact_results"))
     for sys in (est, wbc):
         b.Connect(executor.GetOutputPort("stance_foot"), sys.GetInputPort("stance_foot"))
     b.Connect(executor.GetOutputPort("swing_target"), wbc.GetInputPort("swing_target"))

@@ -3,11 +3,7 @@ touchdown by contact, support switch."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_lippfm.multibody.biped3d import Biped3dPlant
@@ -19,7 +15,7 @@ __all__ = ["STEP_PHASES", "StepExecutor3d", "swing_point"]
 STEP_PHASES = ("hold", "swing")
 
 # Discrete state layout.
-_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _MISSED = 0, 1, 2, slice(3, 6), 6, 7, 8
+_STANCE, _PHASE, _T0, _P0, _STEPS, _T_TD, _GAP = 0, 1, 2, slice(3, 6), 6, 7, 8
 _SIZE = 9
 
 
@@ -28,13 +24,16 @@ def swing_point(p0, p1, s: float, ground: float, height: float, depth: float) ->
 
     Horizontally a smoothstep 3s² - 2s³ from ``p0`` to ``p1`` (zero velocity at
     both ends); vertically from p0's height down to ``ground - depth`` (pressing
-    the foot on the ground at the end), plus ``height``·sin(pi s).
+    the foot on the ground at the end) by the same smoothstep, plus the bump
+    ``height``·16 s²(1 - s)² (``height`` at mid-swing, zero velocity at both
+    ends, so the foot is not still coming down fast when it should land: the
+    PD's lag behind a target moving at v is v·kd/kp).
     """
     s = min(max(float(s), 0.0), 1.0)
     blend = s * s * (3.0 - 2.0 * s)
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     xy = p0[:2] + blend * (p1[:2] - p0[:2])
-    z = p0[2] + blend * (ground - depth - p0[2]) + height * math.sin(math.pi * s)
+    z = p0[2] + blend * (ground - depth - p0[2]) + 16.0 * height * (s * (1.0 - s)) ** 2
     return np.array([xy[0], xy[1], z])
 
 
@@ -50,7 +49,6 @@ class StepExecutor3d(LeafSystem):
         - stance_position
         - steps_taken
         - multibody_state
-        - contact_results
         output_ports:
         - stance_foot
         - swing_target
@@ -69,8 +67,8 @@ class StepExecutor3d(LeafSystem):
       the instant its LIPPFM model switches support and mirrors its lateral
       frame — the stance switches to the swing foot (so the state estimate,
       the QP and the adjuster always agree on the stance) and the old stance
-      foot goes to hold. Whether the landing foot was on the ground then
-      (normal force above ``touchdown_force``) is counted.
+      foot goes to hold. How far the landing ankle still was above its
+      standing height then is recorded (the largest over the steps).
 
     The adjuster's lateral step limits (``min_step_width`` <= offset towards
     the swing side <= ``max_step_width``) keep the landing away from, and never
@@ -82,11 +80,11 @@ class StepExecutor3d(LeafSystem):
             landing and of its stance ankle [m] (its frame: relative to the
             initial stance ankle).
         steps_taken: the adjuster's [count, time of the last touchdown].
-        multibody_state, contact_results: the plant's.
+        multibody_state: the plant's [q, v].
         stance_foot: [0] left, [1] right.
         swing_target: world position of the swing ankle target [m].
-        steps: [touchdowns, time of the last one (NaN before), touchdowns
-            with the landing foot off the ground].
+        steps: [touchdowns, time of the last one (NaN before), largest height
+            of the landing ankle above its standing height at a switch [m]].
     """
 
     def __init__(
@@ -112,15 +110,11 @@ class StepExecutor3d(LeafSystem):
         self._offset = p_sw - p_st
         self._stance0 = stance0
         self._ground = biped.ankle_height
-        self._foot_index = [biped.leg(i).foot.index() for i in range(2)]
         self._request = self.DeclareVectorInputPort("step_request", 1)
         self._landing = self.DeclareVectorInputPort("landing_position", 2)
         self._stance_pos = self.DeclareVectorInputPort("stance_position", 2)
         self._taken = self.DeclareVectorInputPort("steps_taken", 2)
         self._x = self.DeclareVectorInputPort("multibody_state", self._plant.num_multibody_states())
-        self._contact = self.DeclareAbstractInputPort(
-            "contact_results", AbstractValue.Make(ContactResults())
-        )
         init = np.zeros(_SIZE)
         init[_STANCE], init[_T_TD] = stance0, np.nan
         self._state = self.DeclareDiscreteState(BasicVector(init))
@@ -136,7 +130,7 @@ class StepExecutor3d(LeafSystem):
         self.DeclareVectorOutputPort(
             "steps",
             3,
-            lambda c, o: o.SetFromVector(self._s(c)[[_STEPS, _T_TD, _MISSED]]),
+            lambda c, o: o.SetFromVector(self._s(c)[[_STEPS, _T_TD, _GAP]]),
             prerequisites_of_calc=state_only,
         )
         self.DeclareVectorOutputPort("swing_target", 3, self._calc_target)
@@ -186,29 +180,18 @@ class StepExecutor3d(LeafSystem):
             )
         )
 
-    def _normal_force(self, context, foot_index) -> float:
-        results = self._contact.Eval(context)
-        total = 0.0
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            if foot_index in (info.bodyA_index(), info.bodyB_index()):
-                total += abs(info.contact_force()[2])
-        return total
-
     def _update(self, context, discrete_state):
         s = self._s(context).copy()
         t = context.get_time()
         stance = int(s[_STANCE])
-        cfg = self._biped.config
         if int(s[_PHASE]) == 0:
             if self._request.Eval(context)[0] > 0.5 and s[_STEPS] < self._max_steps:
                 s[_PHASE], s[_T0] = 1, t
                 s[_P0] = self._feet(context)[1 - stance]
         elif self._taken.Eval(context)[0] > s[_STEPS] + 0.5:
             # The adjuster's model touched down: switch with it.
-            force = self._normal_force(context, self._foot_index[1 - stance])
-            if force <= cfg.touchdown_force:
-                s[_MISSED] += 1
+            gap = self._feet(context)[1 - stance][2] - self._ground
+            s[_GAP] = max(s[_GAP], gap)
             s[_STANCE], s[_PHASE] = 1 - stance, 0
             s[_STEPS] += 1
             s[_T_TD] = t
