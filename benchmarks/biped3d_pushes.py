@@ -1,11 +1,12 @@
-"""Largest 0.1 s push per direction, no step and one step: the 3D biped vs its LIPPFM.
+"""Largest 0.1 s push per direction, no step, one step and two steps: the 3D biped
+vs its LIPPFM.
 
     PYTHONPATH=. nice -n 10 python benchmarks/biped3d_pushes.py [--json]
 
 Standing on the left foot, pushed on the torso (LIPPFM: the flywheel) at
 t = 0.2 s from 8 headings (0 forward, 90 left = outward, 270 right = towards the
 swing foot). Bisection on the force (LIPPFM 11 halvings of [0, 2000] N, 3D biped
-6 halvings of [0, 1.5 x LIPPFM]), first without steps, then with at most one.
+6 halvings of [0, 1.5 x LIPPFM]), without steps, then with at most one and two.
 Also prints the 3D runs' realtime factor, the whole-body QP's time per tick and
 a 5 s standing run.
 """
@@ -28,6 +29,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-one-step", action="store_true", help="skip the one-step limits")
+    ap.add_argument("--no-two-step", action="store_true", help="skip the two-step limits")
     ap.add_argument("--no-zero-step", action="store_true", help="skip the no-step limits")
     ap.add_argument(
         "--out", default="out/biped3d_pushes.json", help="where the JSON results are written"
@@ -39,10 +41,14 @@ def main() -> None:
     limits = None
     if not args.no_zero_step:
         limits = push_limits3d(params, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6)
-    one = None
+    one = two = None
     if not args.no_one_step:
         one = push_limits3d(
             params, max_steps=1, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6
+        )
+    if not args.no_two_step:
+        two = push_limits3d(
+            params, max_steps=2, progress=tqdm, lippfm_iterations=11, biped3d_iterations=6
         )
     out = {
         "standing_5s": {
@@ -56,6 +62,7 @@ def main() -> None:
         },
         "no_step_limits": None if limits is None else limits.summary(),
         "one_step_limits": None if one is None else one.summary(),
+        "two_step_limits": None if two is None else two.summary(),
         "wall_time": time.perf_counter() - start,
     }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -71,7 +78,7 @@ def main() -> None:
         f"QP solve {1e3 * s['qp_mean_solve_time']:.2f} ms (max {1e3 * s['qp_max_solve_time']:.2f}),"
         f" tick {1e3 * s['qp_mean_tick_time']:.2f} ms"
     )
-    for name, lim in (("no-step", limits), ("one-step", one)):
+    for name, lim in (("no-step", limits), ("one-step", one), ("two-step", two)):
         if lim is None:
             continue
         print(f"largest {name} 0.1 s push [N] (impulse N·s):")

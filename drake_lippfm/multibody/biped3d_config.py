@@ -13,6 +13,7 @@
 types at run time.)
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,6 +62,16 @@ class Biped3dParams:
         if name not in PLANES:
             raise ParameterError("plane", name, f"one of {list(PLANES)}")
         return getattr(self, name)
+
+    def with_max_steps(self, max_steps: int) -> "Biped3dParams":
+        """A copy whose two planes allow at most ``max_steps`` recovery steps."""
+        planes = {
+            p: self.plane(p).replace(
+                stepping=dataclasses.replace(self.plane(p).stepping, max_steps=int(max_steps))
+            )
+            for p in PLANES
+        }
+        return dataclasses.replace(self, **planes)
 
     def validate(self, source: str | None = None) -> "Biped3dParams":
         for plane in PLANES:

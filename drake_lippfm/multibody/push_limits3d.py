@@ -1,10 +1,10 @@
-"""Largest push per direction, without or with one step: the 3D biped vs its
+"""Largest push per direction, without or with up to n steps: the 3D biped vs its
 two-plane LIPPFM template.
 
 Both are pushed on the torso / flywheel for ``duration`` [s] at ``start`` [s]
 from a heading psi [deg] (0 forward, 90 left, 180 back, 270 right), standing on
 the left foot. The LIPPFM is :func:`~drake_lippfm.builders.stepping.simulate_push_recovery`
-with both planes and ``stepping.max_steps`` = 0 (ankle and hip only) or 1; the
+with both planes and ``stepping.max_steps`` = 0 (ankle and hip only) or n; the
 3D biped is :func:`~drake_lippfm.multibody.diagram3d.run_biped3d` without
 stepping (its stance foot never leaves the ground) or with it. The largest
 surviving force is found by bisection (survival taken as monotone in the force).
@@ -92,7 +92,7 @@ class PushLimits3d:
     """Largest survived push [N] per direction [deg], and the 3D runs' cost.
 
     Attributes:
-        max_steps: 0 (ankle and hip only) or 1 (one step allowed).
+        max_steps: 0 (ankle and hip only) or the steps allowed.
         directions: headings [deg].
         lippfm, biped3d: largest force per heading [N].
         realtime_factor: mean simulated / wall time of the 3D runs.
@@ -132,19 +132,18 @@ def push_limits3d(
 ) -> PushLimits3d:
     """Bisect the largest push per heading for both models.
 
-    ``max_steps`` 0: no steps; 1: the LIPPFM with at most one step and the 3D
-    biped with stepping on (``params.sagittal.stepping``, which must then allow
-    exactly one step). The 3D search is bracketed by [0, 1.5 x the LIPPFM's
-    limit] (``upper`` for the LIPPFM). ``progress`` wraps the direction loop.
+    ``max_steps`` 0: no steps; n >= 1: the LIPPFM with at most n steps and the
+    3D biped with stepping on, ``params`` with at most n steps
+    (:meth:`~drake_lippfm.multibody.biped3d_config.Biped3dParams.with_max_steps`).
+    The 3D search is bracketed by [0, 1.5 x the LIPPFM's limit] (``upper`` for
+    the LIPPFM). ``progress`` wraps the direction loop.
     """
-    if max_steps not in (0, 1):
-        raise ParameterError("max_steps", max_steps, "0 or 1")
-    if max_steps == 1 and params.sagittal.stepping.max_steps != 1:
-        raise ParameterError(
-            "stepping.max_steps", params.sagittal.stepping.max_steps, "1 for a one-step limit"
-        )
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or not 0 <= max_steps <= 5:
+        raise ParameterError("max_steps", max_steps, "an integer 0 <= value <= 5")
+    if max_steps >= 1:
+        params = params.with_max_steps(max_steps)
     h = MakeBiped3dBalanceDiagram(
-        params, config, push=Push(1.0, 0.1, 0.2), stepping=max_steps == 1, log_period=0.01
+        params, config, push=Push(1.0, 0.1, 0.2), stepping=max_steps >= 1, log_period=0.01
     )
     lippfm, biped, rtf, cpu, solve, tick = [], [], [], [], [], []
     loop = directions if progress is None else progress(directions)
