@@ -84,15 +84,16 @@ def _torso_pixels(img) -> np.ndarray:
             ["--model", "biped3d", "--push", "1500,0.1,0.2", "--direction", "180"],
             (0.0, 0.45),
         ),
+        (["--model", "biped3d", "--walk", "0.4", "--steps", "4"], (0.0, 2.0)),
     ],
-    ids=["planar", "biped3d"],
+    ids=["planar", "biped3d", "biped3d-walk"],
 )
 def test_replay_renders_the_robot_and_plays(tmp_path, argv, times):
     """The page is not blank (hundreds of colours), shows the robot's torso (its
     blue covers >= 300 pixels at both times), and the animation advances: the
     torso's image centroid moves by > 5 pixels between two replay times — the
     planar robot steps forward, the 3D one is knocked backwards (its run ends
-    at the fall, ~0.5 s)."""
+    at the fall, ~0.5 s), and walking it is ~0.6 m further on after 2 s."""
     browser = _browser()
     assert main(["animate", *argv, "--duration", "1.2", "--out", str(tmp_path)]) == 0
     page = tmp_path / "replay.html"
