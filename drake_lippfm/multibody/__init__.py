@@ -6,7 +6,8 @@ MultibodyPlant biped (``models/biped.urdf``) and keeps the same
 ``MakeMultibodyWalkingDiagram`` walks it with the LIPPFM walker's gait
 reference and footstep adjuster (docs/multibody.md, "Walking").
 ``MakeBiped3dBalanceDiagram`` drives the 3D biped (``models/biped3d.urdf``)
-with one LIPPFM controller per plane through a whole-body QP; see
+with one LIPPFM controller per plane through a whole-body QP, and
+``MakeBiped3dWalkingDiagram`` walks it with the walking gait; see
 docs/multibody3d.md.
 """
 
@@ -42,6 +43,7 @@ from drake_lippfm.multibody.diagram3d import (
     simulate_biped3d,
 )
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
+from drake_lippfm.multibody.gait_executor3d import GaitExecutor3d
 from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.push3d import TorsoPush3d
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
@@ -49,6 +51,11 @@ from drake_lippfm.multibody.state_estimator3d import Lippfm3dStateEstimator
 from drake_lippfm.multibody.step_executor3d import StepExecutor3d
 from drake_lippfm.multibody.step_sequencer import StepSequencer, swing_trajectory
 from drake_lippfm.multibody.thresholds import PushThresholds, push_thresholds
+from drake_lippfm.multibody.walk3d import (
+    Biped3dWalkResult,
+    MakeBiped3dWalkingDiagram,
+    simulate_biped3d_walking,
+)
 from drake_lippfm.multibody.walking_diagram import (
     MakeMultibodyWalkingDiagram,
     MultibodyWalkingDiagram,
@@ -58,46 +65,50 @@ from drake_lippfm.multibody.walking_sequencer import WalkingStepSequencer
 from drake_lippfm.multibody.whole_body_controller import WholeBodyController
 
 __all__ = [
+    "MULTIBODY_VERDICTS",
+    "STEP_DECIDERS",
     "AddBiped3dPlant",
+    "AddBipedPlant",
+    "AddMultibodyBalanceLoop",
     "Biped3dConfig",
     "Biped3dParams",
     "Biped3dPlant",
     "Biped3dResult",
-    "Lippfm3dStateEstimator",
-    "MakeBiped3dBalanceDiagram",
-    "StepExecutor3d",
-    "TorsoPush3d",
-    "WholeBodyController",
-    "check_biped3d_params",
-    "implied_lippfm_params",
-    "load_biped3d_config",
-    "load_biped3d_params",
-    "run_biped3d",
-    "simulate_biped3d",
-    "MULTIBODY_VERDICTS",
-    "STEP_DECIDERS",
-    "AddBipedPlant",
-    "AddMultibodyBalanceLoop",
-    "MakeMultibodyWalkingDiagram",
-    "MultibodyWalkingDiagram",
-    "WalkingStepSequencer",
-    "simulate_multibody_walking",
+    "Biped3dWalkResult",
     "BipedConfig",
     "BipedPlant",
+    "GaitExecutor3d",
     "LegHandles",
+    "Lippfm3dStateEstimator",
     "LippfmActuationAdapter",
     "LippfmStateEstimator",
+    "MakeBiped3dBalanceDiagram",
+    "MakeBiped3dWalkingDiagram",
     "MakeMultibodyBalanceDiagram",
+    "MakeMultibodyWalkingDiagram",
     "MultibodyBalanceDiagram",
     "MultibodyBalanceResult",
     "MultibodyFallDetector",
+    "MultibodyWalkingDiagram",
     "PushThresholds",
+    "StepExecutor3d",
     "StepSequencer",
     "TorsoPush",
+    "TorsoPush3d",
+    "WalkingStepSequencer",
+    "WholeBodyController",
+    "check_biped3d_params",
+    "implied_lippfm_params",
     "leg_inverse_kinematics",
+    "load_biped3d_config",
+    "load_biped3d_params",
     "load_biped_config",
     "push_thresholds",
+    "run_biped3d",
     "run_multibody_balance",
+    "simulate_biped3d",
+    "simulate_biped3d_walking",
     "simulate_multibody_balance",
+    "simulate_multibody_walking",
     "swing_trajectory",
 ]

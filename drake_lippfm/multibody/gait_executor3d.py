@@ -11,6 +11,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_lippfm.multibody.biped3d import Biped3dPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.step_executor3d import swing_point
+from drake_lippfm.multibody.step_sequencer import foot_vertical_forces
 from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = ["GaitExecutor3d", "gait_stance_index"]
@@ -90,7 +91,7 @@ class GaitExecutor3d(LeafSystem):
         p = [plant.EvalBodyPoseInWorld(ctx, biped.leg(i).foot).translation() for i in range(2)]
         #: swing - stance ankle standing on the plan's first stance foot [m].
         self._offset = p[1 - self._first] - p[self._first]
-        self._foot_index = [biped.leg(i).foot.index() for i in range(2)]
+        self._feet_bodies = [biped.leg(i).foot for i in range(2)]
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         self._landing = self.DeclareVectorInputPort("landing_position", 2)
         self._stance_pos = self.DeclareVectorInputPort("stance_position", 2)
@@ -169,15 +170,6 @@ class GaitExecutor3d(LeafSystem):
             )
         )
 
-    def _normal_force(self, context, foot_index) -> float:
-        results = self._contact.Eval(context)
-        total = 0.0
-        for k in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(k)
-            if foot_index in (info.bodyA_index(), info.bodyB_index()):
-                total += abs(info.contact_force()[2])
-        return total
-
     def _update(self, context, discrete_state):
         s = self._s(context).copy()
         i = self.phase(context)
@@ -186,7 +178,7 @@ class GaitExecutor3d(LeafSystem):
             feet = self._feet.Eval(context).reshape(2, 3)
             s[_P0] = feet[1 - st]
             if i > 0:
-                force = self._normal_force(context, self._foot_index[st])
+                force = foot_vertical_forces(self._contact.Eval(context), self._feet_bodies)[st]
                 s[_IN_CONTACT if force > self._biped.config.touchdown_force else _MISSED] += 1
             s[_PHASE] = i
         discrete_state.set_value(self._state, s)
