@@ -169,14 +169,14 @@ def test_qp_follows_the_lippfm_cop_and_flywheel(handles, params):
 
 def test_standing_five_seconds(params):
     """Standing still on one foot for 5 s: recovered, both planes' |theta_a| below
-    1 mrad, no failed QP tick, and every QP tick took < 50 ms."""
+    1 mrad, one QP per control period and none failed (the QP's speed is in
+    benchmarks/biped3d_realtime.py, not here)."""
     h = MakeBiped3dBalanceDiagram(params, log_period=0.05)
     r = run_biped3d(h, 5.0)
     assert r.verdict == "recovered" and r.t_end == pytest.approx(5.0)
     assert max(r.max_abs_theta.values()) < 1e-3
     period = h.biped.config.control_period
     assert r.qp["failures"] == 0 and r.qp["ticks"] == pytest.approx(5.0 / period + 1, abs=1)
-    assert r.qp["solve_time_max"] < 0.05
 
 
 def test_push_verdicts_small_diagonal_recovers_hopeless_falls(params):
@@ -224,7 +224,7 @@ def test_animate_biped3d_json_summary(tmp_path, capsys):
     assert summary["verdict"] == "recovered" and summary["steps"] == 0
     theta = summary["max_abs_theta"]
     assert theta["lateral"] > 10 * theta["sagittal"] > 0
-    assert 0 < summary["qp"]["mean_solve_time"] < 0.05
+    assert summary["qp"]["ticks"] > 0 and summary["qp"]["mean_solve_time"] > 0
     assert (tmp_path / "replay.html").stat().st_size > 100_000
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
 
