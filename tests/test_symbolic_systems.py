@@ -1,7 +1,7 @@
 """The C++-evaluated (SymbolicVectorSystem) systems against the Python reference
 systems: same derivatives and outputs to round-off, same trajectories within
-1e-9 in the balance and stepping diagrams, same fall verdict, scalar conversion,
-input modes and the rebuild rule for another robot."""
+1e-9 in the balance and stepping diagrams, same fall verdict and fall time,
+scalar conversion, input modes, and one built diagram swept over robots."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.primitives import Linearize
 
 from drake_lippfm import ParameterError, load_params
-from drake_lippfm.builders.balance import MakeBalanceDiagram
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
+from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.push import Push
@@ -18,6 +19,7 @@ from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.symbolic_balance_loop import SymbolicBalanceLoop
 from drake_lippfm.systems.symbolic_dcm_edge_ankle import SymbolicDcmEdgeAnkle
 from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
 from drake_lippfm.systems.symbolic_plant import LippfmSymbolicPlant
@@ -112,20 +114,73 @@ def test_plant_scalar_conversion_linearises_like_reference(default_params):
     np.testing.assert_allclose(xdot, _plant_values(LippfmPlant(p), x, [3.0, 1.0], 0.0, 0.0)[:4])
 
 
-def test_another_robot_needs_a_new_symbolic_system(default_params):
-    """The constants are folded into the C++ expressions: SetRobotParams with the
-    same robot is accepted, another robot is a named error."""
-    p = default_params
-    other = load_params("point_mass_flywheel")
-    for system in (
-        LippfmSymbolicPlant(p),
-        SymbolicDcmEstimator(p),
-        SymbolicDcmEdgeAnkle(p),
+def test_set_robot_params_equals_a_system_built_for_that_robot(default_params):
+    """The constants are numeric parameters of the context: a symbolic plant,
+    DCM estimator and DCM-edge rule built for one robot and given another with
+    SetRobotParams evaluate exactly as ones built for the other; GetConstants
+    reads the context's robot back."""
+    p, other = default_params, load_params("point_mass_flywheel")
+    x, u = np.array([0.2, 0.6, -0.4, 0.9]), np.array([12.0, -7.0])
+    for make, out in (
+        (LippfmSymbolicPlant, None),
+        (SymbolicDcmEstimator, "dcm"),
+        (SymbolicDcmEdgeAnkle, "actuation"),
     ):
-        ctx = system.CreateDefaultContext()
-        system.SetRobotParams(ctx, p)
-        with pytest.raises(ParameterError, match="SetRobotParams"):
-            system.SetRobotParams(ctx, other)
+        values = []
+        for system, robot in ((make(p), other), (make(other), None)):
+            ctx = system.CreateDefaultContext()
+            if robot is not None:
+                system.SetRobotParams(ctx, robot)
+            assert system.GetConstants(ctx).m == pytest.approx(other.m)
+            if out is None:
+                system.SetState(ctx, x)
+                system.GetInputPort("actuation").FixValue(ctx, u)
+                values.append(
+                    np.concatenate(
+                        [
+                            system.EvalTimeDerivatives(ctx).CopyToVector(),
+                            system.GetOutputPort("com").Eval(ctx),
+                            system.GetOutputPort("center_of_pressure").Eval(ctx),
+                        ]
+                    )
+                )
+            else:
+                system.GetInputPort("state").FixValue(ctx, x)
+                system.GetInputPort("actuation").FixValue(ctx, u)
+                values.append(system.GetOutputPort(out).Eval(ctx).copy())
+        np.testing.assert_array_equal(values[0], values[1])
+
+
+def test_one_built_balance_diagram_swept_over_robots(default_params):
+    """One built C++ balance diagram, its plant swept over two true robots with
+    SetRobotParams, gives exactly the trajectories of two diagrams built for
+    them (the controller keeps the believed robot in both)."""
+    p = default_params
+    robots = [p.replace(M=p.M * 1.3), p.replace(M=p.M * 0.8, Iw=p.Iw * 1.5)]
+    push, x0 = Push(150.0, 0.1, 0.3), [0.05, 0.0, 0.2, 0.0]
+
+    def run(h, robot=None):
+        sim = Simulator(h.diagram)
+        configure_accuracy(sim, DEFAULT_ACCURACY)
+        ctx = sim.get_mutable_context()
+        if robot is not None:
+            h.plant.SetRobotParams(h.plant_context(ctx), robot)
+        h.set_initial_state(ctx, x0)
+        sim.AdvanceTo(1.5)
+        log = h.loggers["state"].FindLog(ctx)
+        return log.sample_times().copy(), log.data().copy()
+
+    swept = MakeBalanceDiagram(p, push=push)
+    assert isinstance(swept.plant, SymbolicBalanceLoop)
+    finals = []
+    for robot in robots:
+        a = run(swept, robot)
+        b = run(MakeBalanceDiagram(p, push=push, plant_params=robot))
+        assert a[0].shape == b[0].shape
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
+        finals.append(a[1][:, 20])
+    assert np.abs(finals[0] - finals[1]).max() > 1e-3, "the robots should differ"
 
 
 @pytest.mark.parametrize(
@@ -174,6 +229,8 @@ def test_stance_frame_force_matches_reference():
 
 
 def _balance_run(params, implementation, x0, push, duration):
+    """(fell, end time, log times, states, DCMs) of a raw Simulator run; the
+    fused C++ diagram's fall is located in its log (its logs end before it)."""
     h = MakeBalanceDiagram(params, push=push, implementation=implementation)
     sim = Simulator(h.diagram)
     ctx = sim.get_mutable_context()
@@ -182,7 +239,11 @@ def _balance_run(params, implementation, x0, push, duration):
     status = sim.AdvanceTo(duration)
     log = h.loggers["state"].FindLog(ctx)
     dcm = h.loggers["dcm"].FindLog(ctx)
-    return status, ctx.get_time(), log.sample_times().copy(), log.data().copy(), dcm.data().copy()
+    fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+    t_end, n = ctx.get_time(), log.num_samples()
+    if h.fall_detector is None and (found := h.fell_in_log(ctx)) is not None:
+        fell, (t_end, _, n) = True, found
+    return fell, t_end, log.sample_times()[:n].copy(), log.data()[:, :n].copy(), dcm.data()[:, :n]
 
 
 @pytest.mark.parametrize(
@@ -193,35 +254,49 @@ def _balance_run(params, implementation, x0, push, duration):
     ],
 )
 def test_balance_trajectories_equal_reference(default_params, x0, push, tol):
-    """The balance diagram built from the symbolic systems takes the same
-    integrator steps as the Python-systems diagram; states and DCM agree over
-    3 s within 1e-9 for a pushed recovery, and within 1e-8 for a lean that
-    drives the hip into its 20 kN·m/rad stop (the folded constants round
-    differently in the last bit, and the stiff stop amplifies that)."""
+    """The fused C++ balance diagram takes the same integrator steps as the
+    Python-systems diagram; states and DCM agree within 1e-9 over 3 s of a
+    pushed recovery, and within 1e-8 up to the fall for a lean that drives the
+    hip into its 20 kN·m/rad stop and falls (the expressions round differently
+    in the last bit, and the stiff stop amplifies that); both fall at the same
+    time."""
     a = _balance_run(default_params, "python", x0, push, 3.0)
     b = _balance_run(default_params, "symbolic", x0, push, 3.0)
-    assert a[0].reason() == b[0].reason()
-    assert a[1] == pytest.approx(b[1], abs=1e-9)
-    assert a[2].shape == b[2].shape
-    np.testing.assert_allclose(b[2], a[2], atol=1e-9, rtol=0)
-    np.testing.assert_allclose(b[3], a[3], atol=tol, rtol=0)
-    np.testing.assert_allclose(b[4], a[4], atol=tol, rtol=0)
+    assert a[0] == b[0]
+    assert a[1] == pytest.approx(b[1], abs=1e-6 if a[0] else 1e-9)
+    n = b[2].size  # a fall: the steps before it (the witness then adds its own)
+    assert n > 50 and a[2].size >= n
+    np.testing.assert_allclose(b[2], a[2][:n], atol=1e-9, rtol=0)
+    np.testing.assert_allclose(b[3], a[3][:, :n], atol=tol, rtol=0)
+    np.testing.assert_allclose(b[4], a[4][:, :n], atol=tol, rtol=0)
     if push is None:
         assert np.abs(a[3][1]).max() > default_params.hip.angle_limit
 
 
-def test_fall_verdict_localised_like_reference(default_params):
-    """A state that falls ends both diagrams at the same witness-localised time
-    with a "fell" message (the FallDetector reads the symbolic plant's state)."""
-    x0 = [0.3, 0.0, 1.5, 0.0]
+@pytest.mark.parametrize("x0", [[0.3, 0.0, 1.5, 0.0], [-0.25, 0.1, -1.8, 0.0]])
+def test_fall_verdict_localised_like_reference(default_params, x0):
+    """A state that falls: the Python diagram's witness ends the run, the fused
+    C++ diagram's verdict is located in its per-step state log
+    (BalanceDiagram.fell_in_log); both say "fell" at the same time within
+    1e-5 s, and simulate_balance reports the same verdict, time and lean."""
     a = _balance_run(default_params, "python", x0, None, 3.0)
-    b = _balance_run(default_params, "symbolic", x0, None, 3.0)
-    for status in (a[0], b[0]):
-        assert status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
-        assert status.message().startswith("fell")
-    assert 0.0 < b[1] < 3.0
-    assert b[1] == pytest.approx(a[1], abs=1e-9)
-    assert abs(b[3][0, -1]) == pytest.approx(default_params.fall_angle, abs=1e-4)
+    assert a[0]
+    h = MakeBalanceDiagram(default_params, implementation="symbolic")
+    assert h.fall_detector is None
+    sim = Simulator(h.diagram)
+    ctx = sim.get_mutable_context()
+    ctx.SetAccuracy(1e-6)
+    h.set_initial_state(ctx, x0)
+    sim.AdvanceTo(3.0)
+    t_fall, theta, _ = h.fell_in_log(ctx)
+    assert 0.0 < t_fall < 3.0
+    assert t_fall == pytest.approx(a[1], abs=1e-5)
+    assert abs(theta) == pytest.approx(default_params.fall_angle, abs=1e-12)
+    r = simulate_balance(default_params, x0, 3.0)
+    assert r.verdict == "fell" and r.message.startswith("fell")
+    assert r.t_end == pytest.approx(a[1], abs=1e-5)
+    assert abs(r.final_state[0]) == pytest.approx(default_params.fall_angle, abs=1e-12)
+    assert r.times[-1] < r.t_end
 
 
 def test_stepping_trajectories_equal_reference(default_params):

@@ -24,13 +24,22 @@ from drake_lippfm.model.outcome import saturated_time, verdict
 from drake_lippfm.model.params import RobotParams, check_field
 from drake_lippfm.model.push import Push, check_pushes_within
 from drake_lippfm.model.scenario import Scenario, as_state
-from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.controller import (
+    AddBalanceController,
+    BalanceController,
+    design_balance_controller,
+)
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.fall_detector import FallDetector, fall_message, locate_fall
 from drake_lippfm.systems.imperfections import AddImperfections
-from drake_lippfm.systems.implementation import AddDcmEstimator, AddLippfmPlant
+from drake_lippfm.systems.implementation import (
+    AddDcmEstimator,
+    AddLippfmPlant,
+    check_implementation,
+)
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
+from drake_lippfm.systems.symbolic_balance_loop import SymbolicBalanceLoop
 
 __all__ = [
     "BalanceDiagram",
@@ -48,16 +57,33 @@ class BalanceDiagram:
     drives it) and
     ``com_vertical_acceleration`` [m/s²] (both optional, zero when unconnected)
     and outputs ``state``, ``dcm``, ``actuation`` and ``unsaturated_actuation``.
+
+    In the fused C++ form (:class:`~drake_lippfm.systems.symbolic_balance_loop.SymbolicBalanceLoop`,
+    see :func:`MakeBalanceDiagram`) ``plant``, ``controller`` and
+    ``dcm_estimator`` are that one system (named ``lippfm_plant``), which has
+    their ports, state and methods (``SetRobotParams``, ``control_law``, ...).
     """
 
     diagram: Diagram
-    plant: LippfmPlant
-    controller: BalanceController
-    dcm_estimator: DcmEstimator
-    fall_detector: FallDetector
+    plant: LippfmPlant | SymbolicBalanceLoop
+    controller: BalanceController | SymbolicBalanceLoop
+    dcm_estimator: DcmEstimator | SymbolicBalanceLoop
+    #: None in the fused C++ form with per-step logs: the fall verdict is then
+    #: located in the logged state by :func:`fell_in_log` (no Python per step).
+    fall_detector: FallDetector | None
     reference: object | None
     loggers: dict[str, VectorLogSink]
     params: RobotParams
+
+    def fell_in_log(self, root_context):
+        """Where the lean first reached ``params.fall_angle`` in the logged
+        state (:func:`~drake_lippfm.systems.fall_detector.locate_fall`: the
+        witness's verdict, located in the step by the integrator's cubic
+        Hermite form) — (t_fall [s], theta_a [rad], sample index) or None.
+        Needs the state logged at every step (``log_period`` 0)."""
+        log = self.loggers["state"].FindLog(root_context)
+        x = log.data()
+        return locate_fall(log.sample_times(), x[0], x[2], self.params.fall_angle)
 
     def plant_context(self, root_context):
         return self.plant.GetMyMutableContextFromRoot(root_context)
@@ -100,9 +126,15 @@ def MakeBalanceDiagram(
             the estimator and the fall detector keep ``params``.
         lqr_design: a ready :class:`~drake_lippfm.model.control_law.LqrDesign`
             for ``params`` (skips the design, e.g. in a Monte-Carlo loop).
-        implementation: ``"symbolic"`` (default) builds the plant and the DCM
-            estimator evaluated in C++, ``"python"`` the Python reference
-            systems (:mod:`~drake_lippfm.systems.implementation`).
+        implementation: ``"symbolic"`` (default) evaluates the loop in C++,
+            ``"python"`` builds the Python reference systems
+            (:mod:`~drake_lippfm.systems.implementation`). With
+            ``"symbolic"`` and no imperfections, plant, law and DCM are one
+            :class:`~drake_lippfm.systems.symbolic_balance_loop.SymbolicBalanceLoop`
+            (the fastest form, docs/performance.md); with imperfections the
+            separate systems (``LippfmSymbolicPlant``, ``BalanceController``,
+            ``SymbolicDcmEstimator``) with the noise, delay and actuator model
+            between them.
 
     The scenario's ``imperfections`` (noise on the state the controller and the
     estimator read, actuation delay, weaker actuators) are inserted as in the
@@ -116,6 +148,9 @@ def MakeBalanceDiagram(
     b = DiagramBuilder() if own else builder
     if plant_params is None:
         plant_params = scenario.true_robot_params()
+    if check_implementation(implementation) == "symbolic" and _no_imperfections(scenario):
+        return _make_fused(b, own, params, scenario, design, pushes, reference, plant_params,
+                           lqr_design)
     plant = AddLippfmPlant(
         b,
         "lippfm_plant",
@@ -172,6 +207,60 @@ def MakeBalanceDiagram(
         diagram = b.Build()
         diagram.set_name("balance_diagram")
     return BalanceDiagram(diagram, plant, ctrl, est, fall, reference, loggers, params)
+
+
+def _no_imperfections(scenario: Scenario) -> bool:
+    imp = scenario.imperfections.validate()
+    return not imp.noise_std and imp.actuation_delay == 0.0 and imp.actuator_limit_scale == 1.0
+
+
+def _make_fused(b, own, params, scenario, design, pushes, reference, plant_params, lqr_design):
+    """MakeBalanceDiagram's fused C++ form (a SymbolicBalanceLoop)."""
+    ref_state = ref_ff = None
+    if reference is not None:
+        b.AddSystem(reference)
+        ref_state = reference.GetOutputPort("desired_state")
+        if reference.HasOutputPort("feedforward_actuation"):
+            ref_ff = reference.GetOutputPort("feedforward_actuation")
+    if lqr_design is None:
+        lqr_design = design_balance_controller(params, design=design)
+    loop = b.AddNamedSystem(
+        "lippfm_plant",
+        SymbolicBalanceLoop(
+            params,
+            lqr_design,
+            plant_params=plant_params,
+            dcm_options=scenario.dcm,
+            desired_state="zero" if ref_state is None else "connected",
+            feedforward_actuation="zero" if ref_ff is None else "connected",
+            external_force="connected" if pushes else "optional",
+        ),
+    )
+    for port, name in ((ref_state, "desired_state"), (ref_ff, "feedforward_actuation")):
+        if port is not None:
+            b.Connect(port, loop.GetInputPort(name))
+    if pushes:
+        AddPushSource(b, pushes, loop.GetInputPort("external_force"))
+    fall = None
+    if scenario.log_period > 0.0:  # the logged verdict needs every step's state
+        fall = b.AddNamedSystem("fall_detector", FallDetector(params))
+        b.Connect(loop.GetOutputPort("state"), fall.GetInputPort("state"))
+    loggers = {}
+    for name in ("state", "actuation", "unsaturated_actuation", "dcm", "center_of_pressure"):
+        port = loop.GetOutputPort(name)
+        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), scenario.log_period))
+        b.Connect(port, sink.get_input_port())
+        loggers[name] = sink
+    diagram = None
+    if own:
+        if not pushes:
+            b.ExportInput(loop.GetInputPort("external_force"), "external_force")
+        b.ExportInput(loop.GetInputPort("com_vertical_acceleration"), "com_vertical_acceleration")
+        for name in ("state", "dcm", "actuation", "unsaturated_actuation"):
+            b.ExportOutput(loop.GetOutputPort(name), name)
+        diagram = b.Build()
+        diagram.set_name("balance_diagram")
+    return BalanceDiagram(diagram, loop, loop, loop, fall, reference, loggers, params)
 
 
 @dataclass
@@ -279,15 +368,23 @@ def simulate_balance(
         sim.set_monitor(monitor)
     status = sim.AdvanceTo(duration)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+    message = status.message() if fell else ""
+    t_end = float(ctx.get_time())
     logs = {k: v.FindLog(ctx) for k, v in handles.loggers.items()}
     times = logs["state"].sample_times()
     data = {k: v.data().T.copy() for k, v in logs.items()}
     xf = handles.plant.GetOutputPort("state").Eval(handles.plant_context(ctx)).copy()
+    found = handles.fell_in_log(ctx) if handles.fall_detector is None else None
+    if found is not None:  # the run ends at the fall, as the witness ends it
+        t_end, theta, k = found
+        fell, message = True, fall_message(t_end, theta, params.fall_angle)
+        xf = _state_at(times, data["state"], k, t_end)
+        times, data = times[:k].copy(), {n: v[:k] for n, v in data.items()}
     u = data["actuation"]
     return BalanceResult(
         verdict=verdict(fell, [xf], scenario.recovery_tolerance),
-        message=status.message() if fell else "",
-        t_end=float(ctx.get_time()),
+        message=message,
+        t_end=t_end,
         times=times,
         logs=data,
         max_abs_torque={
@@ -298,3 +395,22 @@ def simulate_balance(
         final_state=xf,
         params=params,
     )
+
+
+def _state_at(times, states, k, t):
+    """The logged state at t in the step (times[k-1], times[k]]: cubic Hermite
+    for the angles (their rates are logged), linear for the rates."""
+    if k == 0:
+        return states[0].copy()
+    t0, t1 = times[k - 1], times[k]
+    h, s = t1 - t0, (t - t0) / (t1 - t0)
+    a, b = states[k - 1], states[k]
+    x = a + s * (b - a)
+    for i, r in ((0, 2), (1, 3)):
+        x[i] = (
+            (2 * s**3 - 3 * s**2 + 1) * a[i]
+            + (s**3 - 2 * s**2 + s) * h * a[r]
+            + (-2 * s**3 + 3 * s**2) * b[i]
+            + (s**3 - s**2) * h * b[r]
+        )
+    return x

@@ -19,6 +19,7 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+import pydrake.math as drake_math
 
 __all__ = [
     "ControlLaw",
@@ -133,8 +134,8 @@ class ControlLaw:
 
     def feedback(self, error, feedforward=None):
         """Steps 1–2: v = u_ff - K e (- G·s·max(s·c·e, 0)) [N·m], (2, ...)
-        (:func:`lqr_feedback`). Works on Expressions too when the law has no
-        short-side term (the term's max is not polynomial)."""
+        (:func:`lqr_feedback`). Works on Expressions too (the short-side
+        term's max is then Drake's symbolic ``max``, not polynomial)."""
         return lqr_feedback(
             self.K,
             error,
@@ -147,7 +148,7 @@ class ControlLaw:
     def saturate(self, v):
         """Step 4: clip(v, lower, upper) [N·m], (2, ...)."""
         shape = (2,) + (1,) * (np.ndim(v) - 1)
-        return np.clip(v, self.lower.reshape(shape), self.upper.reshape(shape))
+        return _clip(v, self.lower.reshape(shape), self.upper.reshape(shape))
 
     def couple(self, v):
         """Step 3: v + C (sat(v) - v) (v itself without a coupling), (2, ...)."""
@@ -160,6 +161,24 @@ class ControlLaw:
         saturation, each (2,) or (2, N) for ``error`` (4,) or (4, N)."""
         u_star = self.couple(self.feedback(error, feedforward))
         return self.saturate(u_star), u_star
+
+
+def _maximum(a, b):
+    """np.maximum, or Drake's ``max`` element-wise on object arrays (Expressions)."""
+    if np.asarray(a).dtype == object or np.asarray(b).dtype == object:
+        with np.errstate(invalid="ignore"):  # spurious on object arrays
+            return np.vectorize(drake_math.max, otypes=[object])(a, b)
+    return np.maximum(a, b)
+
+
+def _clip(v, lower, upper):
+    """np.clip, or Drake's ``min(max(v, lower), upper)`` on object arrays (Expressions)."""
+    if np.asarray(v).dtype == object:
+        with np.errstate(invalid="ignore"):  # spurious on object arrays
+            return np.vectorize(
+                lambda x, lo, hi: drake_math.min(drake_math.max(x, lo), hi), otypes=[object]
+            )(v, lower, upper)
+    return np.clip(v, lower, upper)
 
 
 def _along(a, j, ndim, rows: bool):
@@ -188,11 +207,14 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     ndim = max(v.ndim for v in e)
     with np.errstate(invalid="ignore"):  # spurious on object arrays
         v = -sum(_along(K, j, ndim, True) * e[j] for j in range(4))
-        ff = np.asarray(feedforward, dtype=float).reshape((2,) + (1,) * max(0, np.ndim(v) - 1))
+        ff = np.asarray(feedforward)
+        ff = (ff if ff.dtype == object else ff.astype(float)).reshape(
+            (2,) + (1,) * max(0, np.ndim(v) - 1)
+        )
         v = ff + v
         if short_side_gain is not None:
             c = np.asarray(short_side_row)
-            d = sign * np.maximum(
+            d = sign * _maximum(
                 sign * sum(_along(c, j, ndim, False) * e[j] for j in range(4)), 0.0
             )
             g = np.asarray(short_side_gain)

@@ -1,7 +1,9 @@
-"""Fall detection: a witness function that ends the simulation with a verdict."""
+"""Fall detection: a witness function that ends the simulation with a verdict,
+and the same verdict located in a logged trajectory."""
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.systems.framework import (
     EventStatus,
     LeafSystem,
@@ -14,10 +16,67 @@ from drake_lippfm.model.params import RobotParams
 __all__ = [
     "FELL_MESSAGE_PREFIX",
     "FallDetector",
+    "fall_message",
+    "locate_fall",
 ]
 
 #: Every fall's termination message starts with this.
 FELL_MESSAGE_PREFIX = "fell"
+
+
+def fall_message(t: float, theta_a: float, fall_angle: float, how: str = "reached") -> str:
+    """The termination message of a fall at time ``t`` [s] with lean ``theta_a`` [rad]."""
+    return (
+        f"{FELL_MESSAGE_PREFIX} at t = {t:.4f} s: "
+        f"|theta_a| = {abs(theta_a):.4f} rad {how} fall_angle = {fall_angle} rad"
+    )
+
+
+def locate_fall(times, theta_a, theta_a_dot, fall_angle: float, *, tolerance: float = 1e-12):
+    """The first time |theta_a| reaches ``fall_angle`` in a trajectory logged at
+    every integrator step, or None.
+
+    The same verdict as the :class:`FallDetector`'s witness, which also sees
+    the lean at the step ends only: the first logged sample k with |theta_a|
+    >= ``fall_angle`` marks the step; inside it the crossing is the root of the
+    cubic Hermite interpolant of theta_a through samples k-1 and k with slopes
+    theta_a_dot (the error-controlled integrator's own dense-output form; its
+    error is of the integrator's order), found by bisection to ``tolerance``
+    [s]. A fall at the first sample returns its time.
+
+    Returns:
+        (t_fall [s], theta_a at t_fall [rad], index k) or None.
+    """
+    t = np.asarray(times, dtype=float)
+    th = np.asarray(theta_a, dtype=float)
+    thd = np.asarray(theta_a_dot, dtype=float)
+    past = np.flatnonzero(~(np.abs(th) < fall_angle))
+    if past.size == 0:
+        return None
+    k = int(past[0])
+    if k == 0:
+        return float(t[0]), float(th[0]), 0
+    t0, t1 = t[k - 1], t[k]
+    h = t1 - t0
+    side = np.sign(th[k]) if np.isfinite(th[k]) else np.sign(th[k - 1])
+
+    def margin(tau):
+        s = (tau - t0) / h
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        y = h00 * th[k - 1] + h10 * h * thd[k - 1] + h01 * th[k] + h11 * h * thd[k]
+        return fall_angle - side * y
+
+    lo, hi = t0, t1
+    if not np.isfinite(th[k]) or margin(hi) > 0.0:  # cannot bracket: the step's end
+        return float(t1), float(th[k]), k
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        if margin(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return float(hi), float(side * (fall_angle - margin(hi))), k
 
 
 class FallDetector(LeafSystem):
@@ -64,9 +123,7 @@ class FallDetector(LeafSystem):
     def _fell(self, context, how: str):
         theta = self._state.Eval(context)[0]
         return EventStatus.ReachedTermination(
-            self,
-            f"{FELL_MESSAGE_PREFIX} at t = {context.get_time():.4f} s: "
-            f"|theta_a| = {abs(theta):.4f} rad {how} fall_angle = {self._fall_angle} rad",
+            self, fall_message(context.get_time(), theta, self._fall_angle, how)
         )
 
     def _on_fall(self, context, event, state):

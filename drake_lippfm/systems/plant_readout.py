@@ -27,6 +27,7 @@ def LippfmReadout_(T):
             - state
             - actuation
             - com_vertical_acceleration (optional)
+            - robot_constants (optional)
             output_ports:
             - com
             - center_of_pressure
@@ -39,7 +40,10 @@ def LippfmReadout_(T):
         whose C++ dynamics cannot also give outputs with direct feedthrough
         (see there). Each output declares only the inputs it reads, so it is
         computed when those change and a diagram that never reads it never
-        pays for it.
+        pays for it. ``robot_constants`` (the eleven
+        :data:`~drake_lippfm.model.dynamics.PARAMETER_NAMES`) are the robot's
+        constants when connected (the symbolic plant feeds its context's),
+        else ``params``'.
         """
 
         def _construct(self, params: RobotParams, converter=None):
@@ -50,27 +54,38 @@ def LippfmReadout_(T):
             self._state = self.DeclareVectorInputPort("state", 4)
             self._actuation = self.DeclareVectorInputPort("actuation", 2)
             self._zdd = self.DeclareVectorInputPort("com_vertical_acceleration", 1)
+            self._constants = self.DeclareVectorInputPort(
+                "robot_constants", len(dynamics.PARAMETER_NAMES)
+            )
+            consts = self._constants.ticket()
             self.DeclareVectorOutputPort(
-                "com", 4, self._calc_com, prerequisites_of_calc={self._state.ticket()}
+                "com", 4, self._calc_com, prerequisites_of_calc={self._state.ticket(), consts}
             )
             self.DeclareVectorOutputPort(
                 "center_of_pressure",
                 1,
                 self._calc_cop,
-                prerequisites_of_calc={self._actuation.ticket(), self._zdd.ticket()},
+                prerequisites_of_calc={self._actuation.ticket(), self._zdd.ticket(), consts},
             )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._params, converter=converter)
 
+        def _constants_of(self, context):
+            if self._constants.HasValue(context):
+                return dynamics.LippfmConstants.from_vector(self._constants.Eval(context))
+            return self._c
+
         def _calc_com(self, context, output):
             x = self._state.Eval(context)
-            output.SetFromVector(np.array(dynamics.com_state(self._c, x[0], x[2])))
+            c = self._constants_of(context)
+            output.SetFromVector(np.array(dynamics.com_state(c, x[0], x[2])))
 
         def _calc_cop(self, context, output):
             u = self._actuation.Eval(context)
             zdd = self._zdd.Eval(context)[0] if self._zdd.HasValue(context) else 0.0
-            output.SetFromVector(np.array([dynamics.center_of_pressure(self._c, u[0], zdd)]))
+            c = self._constants_of(context)
+            output.SetFromVector(np.array([dynamics.center_of_pressure(c, u[0], zdd)]))
 
     return Impl
 

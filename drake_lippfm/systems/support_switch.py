@@ -27,6 +27,7 @@ def SupportSwitch_(T):
             input_ports:
             - integrated_state
             - touchdown (optional)
+            - robot_constants (optional)
             output_ports:
             - offset
 
@@ -36,7 +37,9 @@ def SupportSwitch_(T):
         integrates y and reports the state x = y + d, where d (this system's
         discrete state, ``offset``, zero at first) is piecewise constant: between
         touchdowns x obeys exactly the equations y does. The robot's constants
-        are those of ``params`` (the plant's). At a periodic
+        are those of ``robot_constants`` when connected (the eleven
+        :data:`~drake_lippfm.model.dynamics.PARAMETER_NAMES`; the symbolic plant
+        feeds its context's), else ``params``'. At a periodic
         unrestricted-update event (period ``touchdown_period`` [s], offset 0),
         if ``touchdown`` = [switch, landing_offset, mirror] has switch > 0.5, the
         new offset is d⁺ = switch_support(y + d) - y
@@ -56,6 +59,9 @@ def SupportSwitch_(T):
             self._period = float(touchdown_period)
             self._y = self.DeclareVectorInputPort("integrated_state", 4)
             self._touchdown = self.DeclareVectorInputPort("touchdown", 3)
+            self._constants = self.DeclareVectorInputPort(
+                "robot_constants", len(dynamics.PARAMETER_NAMES)
+            )
             self._index = self.DeclareDiscreteState(BasicVector_[T](np.zeros(4)))
             self.DeclareStateOutputPort("offset", self._index)
             self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._on_touchdown)
@@ -75,7 +81,12 @@ def SupportSwitch_(T):
                 return
             y = self._y.Eval(context)
             d = context.get_discrete_state(self._index).CopyToVector()
-            x_new = dynamics.switch_support(self._c, y + d, cmd[1], mirror=bool(cmd[2] > 0.5))
+            c = (
+                dynamics.LippfmConstants.from_vector(self._constants.Eval(context))
+                if self._constants.HasValue(context)
+                else self._c
+            )
+            x_new = dynamics.switch_support(c, y + d, cmd[1], mirror=bool(cmd[2] > 0.5))
             state.get_mutable_discrete_state(self._index).SetFromVector(np.array(x_new) - y)
 
     return Impl

@@ -11,7 +11,11 @@ from drake_lippfm.model import dynamics
 from drake_lippfm.model.dcm import DcmOptions, dcm_position
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.systems.symbolic_form import rebuild_error, symbolic_function
+from drake_lippfm.systems.symbolic_form import (
+    RobotConstants,
+    SymbolicConstants,
+    symbolic_function,
+)
 
 __all__ = [
     "SymbolicDcmEdgeAnkle",
@@ -35,7 +39,8 @@ class SymbolicDcmEdgeAnkle(Diagram):
     (:func:`~drake_lippfm.model.dcm_edge.dcm_edge_ankle_torque`, as nested
     ``if_then_else``), zeta being :func:`~drake_lippfm.model.dcm.dcm_position`
     of ``state`` for ``options`` (its lever, omega model and angle; default
-    ``DcmOptions()``; no vertical COM acceleration) with the robot's constants folded in (see
+    ``DcmOptions()``; no vertical COM acceleration) with the robot's constants
+    as numeric parameters of the context (:meth:`SetRobotParams`; see
     :mod:`~drake_lippfm.systems.symbolic_form`). The foot edges and torque
     limits are ``params``'.
     """
@@ -47,7 +52,7 @@ class SymbolicDcmEdgeAnkle(Diagram):
         if not isinstance(options, DcmOptions):
             raise TypeError(f"options must be a DcmOptions, got {type(options).__name__}")
         self._params, self._options = params, options
-        c = dynamics.constants_from_params(params)
+        c = SymbolicConstants()
         x, u = MakeVectorVariable(4, "x"), MakeVectorVariable(2, "u")
         zeta = dcm_position(
             c,
@@ -64,11 +69,14 @@ class SymbolicDcmEdgeAnkle(Diagram):
             tau_a_limits=tuple(float(v) for v in params.tau_a_limits),
         )
         b = DiagramBuilder()
+        self._constants = RobotConstants(b, params, c)
         fn = b.AddNamedSystem(
-            "dcm_edge_expression", symbolic_function(np.concatenate([x, u]), [tau_a, u[1]])
+            "dcm_edge_expression",
+            symbolic_function(np.concatenate([x, u, c.variables()]), [tau_a, u[1]]),
         )
-        mux = b.AddNamedSystem("dcm_edge_inputs", Multiplexer([4, 2]))
+        mux = b.AddNamedSystem("dcm_edge_inputs", Multiplexer([4, 2, len(c.names)]))
         b.Connect(mux.get_output_port(), fn.get_input_port())
+        b.Connect(self._constants.derived_port, mux.get_input_port(2))
         b.ExportInput(mux.get_input_port(0), "state")
         b.ExportInput(mux.get_input_port(1), "actuation")
         b.ExportOutput(fn.get_output_port(), "actuation")
@@ -78,13 +86,11 @@ class SymbolicDcmEdgeAnkle(Diagram):
     def options(self) -> DcmOptions:
         return self._options
 
-    def GetConstants(self, context=None) -> dynamics.LippfmConstants:
-        """The physical constants (folded into the C++ expression)."""
-        del context
-        return dynamics.constants_from_params(self._params)
+    def GetConstants(self, context) -> dynamics.LippfmConstants:
+        """The physical constants in ``context`` (this rule's)."""
+        return self._constants.get(self, context)
 
     def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Only the robot it was built for: another robot needs a new rule."""
-        del context
-        if dynamics.constants_from_params(params) != dynamics.constants_from_params(self._params):
-            raise rebuild_error("SymbolicDcmEdgeAnkle", params)
+        """Write ``params``' physical constants into ``context`` (this rule's);
+        the foot edges and torque limits stay those it was built with."""
+        self._constants.set(self, context, params)

@@ -7,14 +7,14 @@ from pydrake.symbolic import MakeVectorVariable, Variable
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Multiplexer
 
-from drake_lippfm.model import dynamics
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
 from drake_lippfm.model.dynamics import LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
+    RobotConstants,
+    SymbolicConstants,
     check_input_mode,
-    rebuild_error,
     symbolic_function,
 )
 
@@ -40,9 +40,10 @@ class SymbolicDcmEstimator(Diagram):
     ``dcm`` = [zeta, zeta_dot] [m, m/s] is
     :func:`~drake_lippfm.model.dcm.estimate_dcm` for ``options``
     (:class:`~drake_lippfm.model.dcm.DcmOptions`; default ``DcmOptions()``)
-    called on symbolic variables, with the robot's constants folded in
-    (see :mod:`~drake_lippfm.systems.symbolic_form`): the same numbers as
-    the Python estimator to round-off. ``actuation`` has direct feedthrough
+    called on symbolic variables, with the robot's constants as numeric
+    parameters of the context (:meth:`SetRobotParams`; see
+    :mod:`~drake_lippfm.systems.symbolic_form`): the same numbers as the
+    Python estimator to round-off. ``actuation`` has direct feedthrough
     to zeta_dot. ``com_vertical_acceleration`` follows
     :data:`~drake_lippfm.systems.symbolic_form.INPUT_MODES` (zero when
     unconnected by default).
@@ -63,7 +64,7 @@ class SymbolicDcmEstimator(Diagram):
             raise TypeError(f"options must be a DcmOptions, got {type(options).__name__}")
         check_input_mode("com_vertical_acceleration", com_vertical_acceleration)
         self._params, self._options, self._hip_stop = params, options, bool(hip_stop)
-        c = dynamics.constants_from_params(params)
+        c = SymbolicConstants()
         x, u, zdd = MakeVectorVariable(4, "x"), MakeVectorVariable(2, "u"), Variable("zdd")
         zeta, zeta_dot = estimate_dcm(
             c,
@@ -77,11 +78,14 @@ class SymbolicDcmEstimator(Diagram):
             hip_stop=self._hip_stop,
         )
         b = DiagramBuilder()
+        self._constants = RobotConstants(b, params, c)
         fn = b.AddNamedSystem(
-            "dcm_expression", symbolic_function(np.concatenate([x, u, [zdd]]), [zeta, zeta_dot])
+            "dcm_expression",
+            symbolic_function(np.concatenate([x, u, [zdd], c.variables()]), [zeta, zeta_dot]),
         )
-        mux = b.AddNamedSystem("dcm_inputs", Multiplexer([4, 2, 1]))
+        mux = b.AddNamedSystem("dcm_inputs", Multiplexer([4, 2, 1, len(c.names)]))
         b.Connect(mux.get_output_port(), fn.get_input_port())
+        b.Connect(self._constants.derived_port, mux.get_input_port(3))
         b.ExportInput(mux.get_input_port(0), "state")
         b.ExportInput(mux.get_input_port(1), "actuation")
         AddOptionalInput(
@@ -106,16 +110,13 @@ class SymbolicDcmEstimator(Diagram):
     def angle(self) -> str:
         return self._options.angle
 
-    def GetConstants(self, context=None) -> LippfmConstants:
-        """The physical constants (folded into the C++ expression)."""
-        del context
-        return dynamics.constants_from_params(self._params)
+    def GetConstants(self, context) -> LippfmConstants:
+        """The physical constants in ``context`` (this estimator's)."""
+        return self._constants.get(self, context)
 
     def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Only the robot it was built for: another robot needs a new estimator."""
-        del context
-        if dynamics.constants_from_params(params) != dynamics.constants_from_params(self._params):
-            raise rebuild_error("SymbolicDcmEstimator", params)
+        """Write ``params``' physical constants into ``context`` (this estimator's)."""
+        self._constants.set(self, context, params)
 
     def lever(self, c: LippfmConstants):
         """The COM lever L [m] for constants ``c``."""

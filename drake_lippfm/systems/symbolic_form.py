@@ -3,43 +3,135 @@
 The symbolic systems evaluate the expressions :mod:`drake_lippfm.model` builds
 when it is called on ``symbolic.Variable``s, so the equations are written once.
 
-Two facts of Drake 1.51 shape them (measured on this machine):
+Three facts of Drake 1.51 shape them (measured on this machine):
 
-* The robot's constants are folded into the expressions as numbers. Kept as
-  symbols (inputs or parameters of the SymbolicVectorSystem) one plant
-  derivative costs ~12.6 µs against ~4.2 µs folded, because
-  ``Expression::Evaluate`` walks the whole tree (gamma = M·H² + Ip, mu, ...)
-  at every call. A symbolic system is therefore built for one robot:
-  rebuild it for another (a few milliseconds; :func:`rebuild_error` says so)
-  — the Python reference systems keep the constants as numeric parameters
-  of the context.
+* The robot's constants are numeric parameters of the context: each symbolic
+  system holds a Drake ``ConstantVectorSource`` named ``robot_constants``
+  (the eleven :data:`~drake_lippfm.model.dynamics.PARAMETER_NAMES`, the
+  record ``GetConstants`` reads) and one named ``derived_constants`` whose
+  entries are input variables of the expressions. A source's value *is* a
+  numeric parameter of its context (with the robot as default), so one built
+  diagram is swept over robots with ``SetRobotParams(context, params)``. The
+  expressions read the derived constants they use (gamma, mu, ... — one
+  variable each, see :class:`SymbolicConstants`) rather than the eleven raw
+  ones, because ``Expression::Evaluate`` walks the whole tree at every call:
+  the raw constants cost a plant derivative ~12.6 µs, the derived ones about
+  what folded numbers cost (~4 µs). The source's output is cached (it changes
+  only with the parameters).
+* ``SymbolicVectorSystem`` copies its variable environment at every
+  evaluation, so each variable (state, input, constant) costs time: the
+  expressions take only the constants they use.
 * A ``SymbolicVectorSystem`` without state aborts the process when a
   continuous-time Diagram asks it for time derivatives
   (``DRAKE_DEMAND(dynamics_.size() > 0)`` in ``DoCalcTimeDerivatives``). A
   stateless symbolic function (:func:`symbolic_function`) therefore carries
   one continuous state entry, ``unused``, with zero derivative: it stays
   zero, adds nothing to the integrator's error estimate, and makes the
-  system a valid member of any diagram.
+  system a valid member of any diagram — at ~0.5–1 µs per derivative
+  evaluation of the diagram (its environment is copied even though nothing
+  reads it), which is why the fused balance loop
+  (:mod:`~drake_lippfm.systems.symbolic_balance_loop`) gives every readout as
+  an output of the one stateful system instead.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.symbolic import Expression, MakeVectorVariable
+from pydrake.symbolic import Expression, MakeVectorVariable, Variable
 from pydrake.systems.primitives import ConstantVectorSource, SymbolicVectorSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
+from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.optional_input import OptionalInput
 
 __all__ = [
+    "CONSTANT_NAMES",
     "INPUT_MODES",
     "AddOptionalInput",
+    "RobotConstants",
+    "SymbolicConstants",
     "check_input_mode",
-    "rebuild_error",
     "symbolic_function",
 ]
+
+#: What a :class:`SymbolicConstants` stands for: LippfmConstants' fields and
+#: its derived properties.
+CONSTANT_NAMES = PARAMETER_NAMES + ("gamma", "mu", "flywheel_weight", "total_mass", "com_height")
+
+
+class SymbolicConstants:
+    """Stands in for a :class:`~drake_lippfm.model.dynamics.LippfmConstants`
+    while a model function builds a C++ expression: every constant it reads —
+    a field (``c.Iw``) or a derived one (``c.gamma``, ``c.mu``,
+    ``c.com_height``, ...) — is one symbolic ``Variable``, made at first use.
+
+    So the one definition of each equation (``dynamics.accelerations``,
+    ``estimate_dcm``, ...) builds an expression in exactly the constants it
+    needs; :meth:`values` gives their numbers for a robot, in :attr:`names`
+    order (the same properties of the float constants).
+    """
+
+    def __init__(self):
+        self._variables: dict[str, Variable] = {}
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name not in CONSTANT_NAMES:
+            raise AttributeError(name)
+        if name not in self._variables:
+            self._variables[name] = Variable(name)
+        return self._variables[name]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The constants read so far, in order of first use."""
+        return tuple(self._variables)
+
+    def variables(self) -> np.ndarray:
+        """Their variables, in :attr:`names` order."""
+        return np.array([self._variables[n] for n in self.names], dtype=object)
+
+    def values(self, c: LippfmConstants) -> np.ndarray:
+        """Their values [SI] for the float constants ``c``."""
+        return np.array([float(getattr(c, n)) for n in self.names])
+
+
+class RobotConstants:
+    """The two ``ConstantVectorSource``s that hold a symbolic system's robot
+    in its context (see the module docstring): ``robot_constants`` (the
+    eleven raw constants) and ``derived_constants`` (``symbols``' values).
+
+    Add them with :meth:`add` while building; :meth:`set` writes a robot into
+    a context of the built diagram ``owner``; :meth:`get` reads it back.
+    """
+
+    def __init__(self, builder, params: RobotParams, symbols: SymbolicConstants, prefix=""):
+        self._symbols = symbols
+        c = dynamics.constants_from_params(params)
+        self.raw = builder.AddNamedSystem(
+            f"{prefix}robot_constants", ConstantVectorSource(c.to_vector())
+        )
+        self.derived = builder.AddNamedSystem(
+            f"{prefix}derived_constants", ConstantVectorSource(symbols.values(c))
+        )
+
+    @property
+    def derived_port(self):
+        return self.derived.get_output_port()
+
+    def set(self, owner, context, params: RobotParams) -> None:
+        """Write ``params``' constants into ``context`` (of ``owner``)."""
+        params.validate()
+        c = dynamics.constants_from_params(params)
+        for source, value in ((self.raw, c.to_vector()), (self.derived, self._symbols.values(c))):
+            sub = owner.GetMutableSubsystemContext(source, context)
+            source.get_mutable_source_value(sub).SetFromVector(value)
+
+    def get(self, owner, context) -> LippfmConstants:
+        """The raw constants in ``context`` (of ``owner``)."""
+        sub = owner.GetSubsystemContext(self.raw, context)
+        return LippfmConstants.from_vector(self.raw.get_source_value(sub).CopyToVector())
 
 
 def symbolic_function(inputs, outputs) -> SymbolicVectorSystem:
@@ -52,17 +144,6 @@ def symbolic_function(inputs, outputs) -> SymbolicVectorSystem:
         input=np.asarray(inputs, dtype=object),
         dynamics=np.array([Expression(0.0)]),
         output=np.array([e if isinstance(e, Expression) else Expression(e) for e in outputs]),
-    )
-
-
-def rebuild_error(system: str, params: RobotParams) -> ParameterError:
-    """The error ``SetRobotParams`` of a symbolic system raises."""
-    return ParameterError(
-        f"{system}.SetRobotParams",
-        params.name,
-        f"a plant built for that robot: {system} folds {list(dynamics.PARAMETER_NAMES)} "
-        "into its C++ expressions, so build a new one for another robot (milliseconds), "
-        "or use the Python reference system, whose constants are context parameters",
     )
 
 

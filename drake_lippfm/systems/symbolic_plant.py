@@ -14,8 +14,9 @@ from drake_lippfm.systems.plant_readout import LippfmReadout
 from drake_lippfm.systems.support_switch import SupportSwitch
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
+    RobotConstants,
+    SymbolicConstants,
     check_input_mode,
-    rebuild_error,
 )
 
 __all__ = [
@@ -44,12 +45,14 @@ class LippfmSymbolicPlant(Diagram):
     readable reference; the two give the same trajectories to round-off): the
     ``dynamics`` subsystem is a SymbolicVectorSystem whose expressions are
     :func:`~drake_lippfm.model.dynamics.time_derivatives` called on symbolic
-    variables, with the hip stop (``hip_stop``) and the robot's constants
-    folded in as numbers (see :mod:`~drake_lippfm.systems.symbolic_form`: the
-    plant is built for one robot; :meth:`SetRobotParams` says to rebuild).
+    variables, with the hip stop (``hip_stop``). The robot's constants are
+    numeric parameters of the context (two ``ConstantVectorSource``s,
+    :class:`~drake_lippfm.systems.symbolic_form.RobotConstants`; the
+    expressions read the derived constants they use), so one built diagram is
+    swept over robots with :meth:`SetRobotParams`, as the reference plant.
     ``com`` and ``center_of_pressure`` come from a
     :class:`~drake_lippfm.systems.plant_readout.LippfmReadout` (Python, run
-    only when they are read).
+    only when they are read, reading the context's constants).
 
     ``external_force`` and ``com_vertical_acceleration`` are read as zero when
     unconnected (``"optional"``, through an
@@ -90,7 +93,7 @@ class LippfmSymbolicPlant(Diagram):
         self._hip_stop = bool(hip_stop)
         self._touchdown_period = touchdown_period
         stepping = touchdown_period is not None
-        c = dynamics.constants_from_params(params)
+        c = SymbolicConstants()
         b = DiagramBuilder()
         y = MakeVectorVariable(4, "x")
         u = MakeVectorVariable(2, "u")
@@ -98,18 +101,23 @@ class LippfmSymbolicPlant(Diagram):
         d = MakeVectorVariable(4, "d") if stepping else np.array([], dtype=object)
         x = [y[i] + d[i] for i in range(4)] if stepping else list(y)
         xdot = dynamics.time_derivatives(c, x, u, zdd, force, hip_stop=self._hip_stop)
+        self._constants = constants = RobotConstants(b, params, c)
         dyn = b.AddNamedSystem(
             "dynamics",
             SymbolicVectorSystem(
                 state=y,
-                input=np.concatenate([u, [zdd, force], d]),
+                input=np.concatenate([u, [zdd, force], c.variables(), d]),
                 dynamics=np.array(xdot),
                 output=y,
             ),
         )
-        mux = b.AddNamedSystem("dynamics_inputs", Multiplexer([2, 1, 1] + [4] * stepping))
+        mux = b.AddNamedSystem(
+            "dynamics_inputs", Multiplexer([2, 1, 1, len(c.names)] + [4] * stepping)
+        )
         b.Connect(mux.get_output_port(), dyn.get_input_port())
+        b.Connect(constants.derived_port, mux.get_input_port(3))
         readout = b.AddNamedSystem("readout", LippfmReadout(params))
+        b.Connect(constants.raw.get_output_port(), readout.GetInputPort("robot_constants"))
         b.ExportInput(mux.get_input_port(0), "actuation")
         b.ConnectInput("actuation", readout.GetInputPort("actuation"))
         AddOptionalInput(
@@ -126,7 +134,8 @@ class LippfmSymbolicPlant(Diagram):
             switch = b.AddNamedSystem("support_switch", SupportSwitch(params, touchdown_period))
             add = b.AddNamedSystem("state_with_offset", Adder(2, 4))
             b.Connect(dyn.get_output_port(), switch.GetInputPort("integrated_state"))
-            b.Connect(switch.GetOutputPort("offset"), mux.get_input_port(3))
+            b.Connect(switch.GetOutputPort("offset"), mux.get_input_port(4))
+            b.Connect(constants.raw.get_output_port(), switch.GetInputPort("robot_constants"))
             b.Connect(dyn.get_output_port(), add.get_input_port(0))
             b.Connect(switch.GetOutputPort("offset"), add.get_input_port(1))
             b.ExportInput(switch.GetInputPort("touchdown"), "touchdown")
@@ -142,7 +151,7 @@ class LippfmSymbolicPlant(Diagram):
     # ----- as LippfmPlant -----
     @property
     def params(self) -> RobotParams:
-        """The robot this plant was built for."""
+        """The robot this plant was built with (the context may differ)."""
         return self._params
 
     @property
@@ -157,17 +166,18 @@ class LippfmSymbolicPlant(Diagram):
     def parameter_names(self) -> tuple[str, ...]:
         return PARAMETER_NAMES
 
-    def GetConstants(self, context=None) -> LippfmConstants:
-        """The physical constants (folded into the C++ expressions; ``context``
-        is accepted for the reference plant's signature)."""
-        del context
-        return dynamics.constants_from_params(self._params)
+    def GetConstants(self, context) -> LippfmConstants:
+        """The physical constants in ``context`` (this plant's)."""
+        return self._constants.get(self, context)
 
     def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Only the robot it was built for: another robot needs a new plant."""
-        del context
-        if dynamics.constants_from_params(params) != dynamics.constants_from_params(self._params):
-            raise rebuild_error("LippfmSymbolicPlant", params)
+        """Write ``params``' physical constants into ``context`` (this plant's).
+
+        As for the reference plant, the actuation limits and controller gains
+        of a built diagram are not changed: rebuild the controller for another
+        robot.
+        """
+        self._constants.set(self, context, params)
 
     def GetState(self, context) -> np.ndarray:
         """[theta_a, theta_w, theta_a_dot, theta_w_dot] in this plant's ``context``."""
