@@ -3,22 +3,35 @@ against the Python reference systems, measured side by side in one run.
 
     PYTHONPATH=. nice -n 10 python benchmarks/realtime.py [--repeats N] [--duration T]
 
-Each diagram is built twice from the same builder, ``implementation="python"``
-(the Python LeafSystems: today's diagram, the baseline) and
-``implementation="symbolic"`` (plant, DCM estimator, DCM-edge rule and
-stance-frame push as Drake ``SymbolicVectorSystem``s), and simulated as the
-runners do (default error-controlled RK3, the runner's default accuracy).
-Balance: ``MakeBalanceDiagram`` with a 150 N x 0.1 s push at 0.3 s. Stepping:
-``MakeSteppingDiagram`` with a 600 N x 0.1 s push at 0.2 s (one step).
-Multibody: ``MakeMultibodyBalanceDiagram`` (the planar URDF biped, discrete
-MultibodyPlant) with a 650 N x 0.1 s torso push at 0.3 s (one step), run by
-``run_multibody_balance``; only its DCM estimator has a symbolic form (the
-multibody adapters are Python systems), so ``max |dx|`` compares its logged
-multibody state.
+Each diagram is built by the same builder with ``implementation="python"``
+(the Python LeafSystems: the reference, the baseline) and
+``implementation="symbolic"`` (the C++-evaluated form the builder chooses),
+and simulated as the runners do (default error-controlled RK3, the runner's
+default accuracy). Rows:
+
+* ``balance``: ``MakeBalanceDiagram`` with a 150 N x 0.1 s push at 0.3 s; the
+  C++ form is the fused ``SymbolicBalanceLoop`` (plant, law and DCM in one
+  ``SymbolicVectorSystem``), whose fall verdict is located in the per-step
+  log after the run (``BalanceDiagram.fell_in_log``, timed with the run).
+* ``balance-sep``: the same with ``fused=False``: ``LippfmSymbolicPlant``,
+  the ``BalanceController`` primitives and ``SymbolicDcmEstimator``, the
+  Python fall witness (the form used with imperfections), against the same
+  Python reference.
+* ``stepping``: ``MakeSteppingDiagram`` with a 600 N x 0.1 s push at 0.2 s (one
+  step): plants (support switch as a held offset), DCM estimators, DCM-edge
+  rules and stance-frame push in C++; the swing-foot adjuster, the support
+  switch and the fall witness stay Python in both.
+* ``multibody``: ``MakeMultibodyBalanceDiagram`` (the planar URDF biped,
+  discrete MultibodyPlant) with a 650 N x 0.1 s torso push at 0.3 s (one step),
+  run by ``run_multibody_balance``; only its DCM estimator has a C++ form (the
+  multibody adapters are Python in both), so ``max |dx|`` compares its logged
+  multibody state.
+
 Realtime factor = simulated time / time of ``Simulator.AdvanceTo`` (wall and
 this process's CPU; construction excluded), median of N interleaved runs; the
-ratio is symbolic / python. Also printed: integrator steps of each and the
-largest state difference between the two logged trajectories.
+ratio is symbolic / python (wall, and CPU: on a loaded machine read the CPU
+ratio). Also printed: integrator steps of each and the largest state
+difference between the two logged trajectories.
 """
 
 from __future__ import annotations
@@ -38,12 +51,15 @@ from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
 #: ratio targets (symbolic / python realtime factor)
-TARGETS = {"balance": 4.0, "stepping": 3.0, "multibody": 1.5}
+TARGETS = {"balance": 4.0, "balance-sep": 4.0, "stepping": 3.0, "multibody": 1.5}
 
 
 def _build(kind: str, params, implementation: str):
-    if kind == "balance":
-        return MakeBalanceDiagram(params, push=Push(150.0, 0.1, 0.3), implementation=implementation)
+    if kind.startswith("balance"):
+        fused = None if kind == "balance" or implementation == "python" else False
+        return MakeBalanceDiagram(
+            params, push=Push(150.0, 0.1, 0.3), implementation=implementation, fused=fused
+        )
     return MakeSteppingDiagram(params, push=Push(600.0, 0.1, 0.2), implementation=implementation)
 
 
@@ -64,6 +80,8 @@ def _run(kind: str, params, implementation: str, duration: float):
     sim.Initialize()
     wall, cpu = time.perf_counter(), time.process_time()
     sim.AdvanceTo(duration)
+    if getattr(h, "fall_detector", True) is None:  # the fused loop's verdict, after the run
+        h.fell_in_log(ctx)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     log = h.loggers["state"].FindLog(ctx)
     steps = sim.get_integrator().get_num_steps_taken()
@@ -79,9 +97,9 @@ def main() -> None:
     med = statistics.median
     print(f"simulated {args.duration} s per run, median of {args.repeats} interleaved runs")
     print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
-    head = f"{'diagram':<10}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
+    head = f"{'diagram':<12}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
     print(head + f"{'target':>8}{'met':>5}{'steps':>12}{'max |dx|':>11}")
-    for kind in ("balance", "stepping", "multibody"):
+    for kind in ("balance", "balance-sep", "stepping", "multibody"):
         res = {"python": [], "symbolic": []}
         for _ in range(args.repeats):
             for impl in res:
@@ -92,9 +110,9 @@ def main() -> None:
         ratio = w_sym / w_py
         a, b = py[0][3], sym[0][3]
         dx = float(np.max(np.abs(a - b))) if a.shape == b.shape else float("nan")
-        met = "yes" if ratio >= TARGETS[kind] else "no"
+        met = "yes" if min(ratio, c_sym / c_py) >= TARGETS[kind] else "no"
         print(
-            f"{kind:<10}{w_py:>9.1f}x{w_sym:>9.1f}x{ratio:>7.2f}x{c_sym / c_py:>10.2f}x"
+            f"{kind:<12}{w_py:>9.1f}x{w_sym:>9.1f}x{ratio:>7.2f}x{c_sym / c_py:>10.2f}x"
             f"{TARGETS[kind]:>7.1f}x{met:>5}{py[0][2]:>6}/{sym[0][2]:<5}{dx:>11.1e}"
         )
 

@@ -104,6 +104,7 @@ def MakeBalanceDiagram(
     plant_params: RobotParams | None = None,
     lqr_design: LqrDesign | None = None,
     implementation: str = "symbolic",
+    fused: bool | None = None,
 ) -> BalanceDiagram:
     """Build the balance diagram for ``params``.
 
@@ -135,6 +136,9 @@ def MakeBalanceDiagram(
             separate systems (``LippfmSymbolicPlant``, ``BalanceController``,
             ``SymbolicDcmEstimator``) with the noise, delay and actuator model
             between them.
+        fused: with ``"symbolic"``, force the fused loop (True; refused with
+            imperfections) or the separate C++ systems (False); None chooses
+            as above.
 
     The scenario's ``imperfections`` (noise on the state the controller and the
     estimator read, actuation delay, weaker actuators) are inserted as in the
@@ -148,7 +152,13 @@ def MakeBalanceDiagram(
     b = DiagramBuilder() if own else builder
     if plant_params is None:
         plant_params = scenario.true_robot_params()
-    if check_implementation(implementation) == "symbolic" and _no_imperfections(scenario):
+    if fused and (implementation != "symbolic" or not _no_imperfections(scenario)):
+        raise ParameterError(
+            "fused", fused, "False or None with imperfections or implementation='python'"
+        )
+    if fused is None:
+        fused = check_implementation(implementation) == "symbolic" and _no_imperfections(scenario)
+    if fused:
         return _make_fused(b, own, params, scenario, design, pushes, reference, plant_params,
                            lqr_design)
     plant = AddLippfmPlant(
