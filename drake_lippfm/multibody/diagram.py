@@ -34,10 +34,11 @@ from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
+from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.implementation import AddDcmEstimator
+from drake_lippfm.systems.implementation import AddDcmEstimator, check_implementation
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -133,8 +134,9 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    ``implementation`` chooses the DCM estimator's (``"symbolic"``, evaluated
-    in C++, or the ``"python"`` reference; :mod:`~drake_lippfm.systems.implementation`).
+    ``implementation`` chooses the DCM estimator's and the state estimator's
+    (``"symbolic"``, evaluated in C++, or the ``"python"`` reference;
+    :mod:`~drake_lippfm.systems.implementation`).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
@@ -169,7 +171,12 @@ def MakeMultibodyBalanceDiagram(
     biped = AddBipedPlant(b, config)
     check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
-    est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
+    est = b.AddNamedSystem(
+        "state_estimator",
+        LippfmStateEstimator(biped)
+        if check_implementation(implementation) == "python"
+        else SymbolicLippfmStateEstimator(biped),
+    )
     act = b.AddNamedSystem("actuation_adapter", LippfmActuationAdapter(params, biped))
     seq = b.AddNamedSystem("step_sequencer", StepSequencer(params, biped))
     pusher = b.AddNamedSystem("push", TorsoPush(params, biped, push))
@@ -186,7 +193,13 @@ def MakeMultibodyBalanceDiagram(
         actuation=act.GetInputPort("actuation"),
     )
     dcm = AddDcmEstimator(
-        b, "dcm_estimator", params, MULTIBODY_DCM, implementation, hip_stop=False
+        b,
+        "dcm_estimator",
+        params,
+        MULTIBODY_DCM,
+        implementation,
+        hip_stop=False,
+        time_period=config.time_step,
     )
     x_port, contact = plant.get_state_output_port(), plant.get_contact_results_output_port()
     for sys in (est, act, fall):

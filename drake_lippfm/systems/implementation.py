@@ -93,12 +93,14 @@ def AddDcmEstimator(
     implementation: str = "symbolic",
     *,
     hip_stop: bool = True,
+    time_period: float = 0.0,
 ):
-    """Add a DCM estimator for ``options`` (``hip_stop``: in its zeta_dot)."""
+    """Add a DCM estimator for ``options`` (``hip_stop``: in its zeta_dot;
+    ``time_period``: the symbolic one's, > 0 in a discrete diagram)."""
     if check_implementation(implementation) == "python":
         system = DcmEstimator(params, options, hip_stop=hip_stop)
     else:
-        system = SymbolicDcmEstimator(params, options, hip_stop=hip_stop)
+        system = SymbolicDcmEstimator(params, options, hip_stop=hip_stop, time_period=time_period)
     return builder.AddNamedSystem(name, system)
 
 

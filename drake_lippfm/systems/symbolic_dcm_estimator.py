@@ -46,7 +46,8 @@ class SymbolicDcmEstimator(Diagram):
     Python estimator to round-off. ``actuation`` has direct feedthrough
     to zeta_dot. ``com_vertical_acceleration`` follows
     :data:`~drake_lippfm.systems.symbolic_form.INPUT_MODES` (zero when
-    unconnected by default).
+    unconnected by default). ``time_period`` > 0 [s]: for a discrete diagram
+    (see :func:`~drake_lippfm.systems.symbolic_form.symbolic_function`).
     """
 
     def __init__(
@@ -56,6 +57,7 @@ class SymbolicDcmEstimator(Diagram):
         *,
         hip_stop: bool = True,
         com_vertical_acceleration: str = "optional",
+        time_period: float = 0.0,
     ):
         Diagram.__init__(self)
         params.validate()
@@ -81,7 +83,9 @@ class SymbolicDcmEstimator(Diagram):
         self._constants = RobotConstants(b, params, c)
         fn = b.AddNamedSystem(
             "dcm_expression",
-            symbolic_function(np.concatenate([x, u, [zdd], c.variables()]), [zeta, zeta_dot]),
+            symbolic_function(
+                np.concatenate([x, u, [zdd], c.variables()]), [zeta, zeta_dot], time_period
+            ),
         )
         mux = b.AddNamedSystem("dcm_inputs", Multiplexer([4, 2, 1, len(c.names)]))
         b.Connect(mux.get_output_port(), fn.get_input_port())

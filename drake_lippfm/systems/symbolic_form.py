@@ -134,16 +134,24 @@ class RobotConstants:
         return LippfmConstants.from_vector(self.raw.get_source_value(sub).CopyToVector())
 
 
-def symbolic_function(inputs, outputs) -> SymbolicVectorSystem:
+def symbolic_function(inputs, outputs, time_period: float = 0.0) -> SymbolicVectorSystem:
     """A C++ system y = outputs(inputs) (direct feedthrough), valid in
     continuous-time diagrams (one zero-derivative state entry, see the module
-    docstring)."""
+    docstring).
+
+    ``time_period`` > 0 [s] makes that entry discrete, updated (to zero) at
+    that period instead: for discrete diagrams (the multibody ones, with the
+    plant's step as period), which a continuous entry would make integrate
+    between the plant's steps. Such a system must not be in a diagram with
+    continuous states (Drake then asks it for derivatives).
+    """
     unused = MakeVectorVariable(1, "unused")
     return SymbolicVectorSystem(
         state=unused,
         input=np.asarray(inputs, dtype=object),
         dynamics=np.array([Expression(0.0)]),
         output=np.array([e if isinstance(e, Expression) else Expression(e) for e in outputs]),
+        time_period=float(time_period),
     )
 
 
