@@ -13,23 +13,105 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody._cache import vector_value_producer
 from drake_lippfm.multibody.biped import BipedPlant
 
-__all__ = ["LippfmActuationAdapter", "leg_inverse_kinematics"]
+__all__ = ["LippfmActuationAdapter", "joint_commands", "leg_inverse_kinematics"]
 
 #: Step used to differentiate the leg inverse kinematics along the target [s].
 _IK_DT = 1.0e-3
 
 
-def leg_inverse_kinematics(hip_x, hip_z, torso_pitch, ankle_x, ankle_z, leg_length):
+def leg_inverse_kinematics(
+    hip_x, hip_z, torso_pitch, ankle_x, ankle_z, leg_length, atan2=math.atan2, hypot=math.hypot
+):
     """Joint positions [hip, knee, ankle] that put a level foot's ankle at a point.
 
     Closed form for the telescoping leg: the leg's pitch is
     phi = atan2(hip_x - ankle_x, hip_z - ankle_z) [rad], its length
     L = |hip - ankle| [m]; then hip = phi - torso_pitch, knee = leg_length - L
-    (the knee shortens the leg) and ankle = -phi (foot level).
+    (the knee shortens the leg) and ankle = -phi (foot level). Any scalar type
+    (``atan2`` and ``hypot`` for it).
     """
-    phi = math.atan2(hip_x - ankle_x, hip_z - ankle_z)
-    length = math.hypot(hip_x - ankle_x, hip_z - ankle_z)
+    phi = atan2(hip_x - ankle_x, hip_z - ankle_z)
+    length = hypot(hip_x - ankle_x, hip_z - ankle_z)
     return np.array([phi - torso_pitch, leg_length - length, -phi])
+
+
+def _clip(v, lo, hi, minimum=min, maximum=max):
+    return minimum(maximum(v, lo), hi)
+
+
+def joint_commands(
+    biped: BipedPlant,
+    gains,
+    c: LippfmConstants,
+    x,
+    actuation,
+    stance_index: int,
+    target,
+    *,
+    stop_limit: float,
+    knee_limits,
+    atan2=math.atan2,
+    hypot=math.hypot,
+    minimum=min,
+    maximum=max,
+) -> list:
+    """[joint_actuation, desired_state] of :class:`LippfmActuationAdapter` as
+    one list (3·nu) for the stance leg ``stance_index`` (0 left, 1 right), any
+    scalar type (``atan2``, ``hypot``, ``minimum``, ``maximum`` for it).
+
+    ``gains`` = ((kp_hip, kp_ankle), (kd_hip, kd_ankle)) of the swing leg;
+    ``c`` the robot's constants (the hip stop); ``x`` the plant's [q, v];
+    ``target`` the swing ankle's [x, z, x_dot, z_dot]; ``knee_limits`` =
+    (lower, upper) position limits of the plant's joints (for the swing knee).
+    """
+    nq = biped.plant.num_positions()
+    nu = biped.plant.num_actuators()
+    iq, iv = biped.base_q, biped.base_v
+    st, sw = biped.leg(stance_index), biped.leg(1 - stance_index)
+    tau_a, tau_w = actuation[0], actuation[1]
+    hx, hz, pitch = x[iq[0]], x[iq[1]], x[iq[2]]
+    hvx, hvz, pitch_dot = x[nq + iv[0]], x[nq + iv[1]], x[nq + iv[2]]
+    tx, tz, tvx, tvz = target[0], target[1], target[2], target[3]
+    ik = dict(atan2=atan2, hypot=hypot)
+    q_d = leg_inverse_kinematics(hx, hz, pitch, tx, tz, biped.leg_length, **ik)
+    q_next = leg_inverse_kinematics(
+        hx + _IK_DT * hvx,
+        hz + _IK_DT * hvz,
+        pitch + _IK_DT * pitch_dot,
+        tx + _IK_DT * tvx,
+        tz + _IK_DT * tvz,
+        biped.leg_length,
+        **ik,
+    )
+    v_d = (q_next - q_d) / _IK_DT
+    # Explicit PD on the swing hip and ankle.
+    (kp_hip, kp_ankle), (kd_hip, kd_ankle) = gains
+    u_hip = kp_hip * (q_d[0] - x[sw.q[0]]) + kd_hip * (v_d[0] - x[nq + sw.v[0]])
+    u_ankle = kp_ankle * (q_d[2] - x[sw.q[2]]) + kd_ankle * (v_d[2] - x[nq + sw.v[2]])
+    out = [0.0] * (3 * nu)
+    u = {sw.u[0]: u_hip, sw.u[1]: 0.0, sw.u[2]: u_ankle}
+    # The LIPPFM's compliant hip stop, on the torso-to-stance-leg angle.
+    theta_w_leg, theta_w_leg_dot = -x[st.q[0]], -x[nq + st.v[0]]
+    stop = _clip(
+        dynamics.hip_stop_torque(c, theta_w_leg, theta_w_leg_dot),
+        -stop_limit,
+        stop_limit,
+        minimum,
+        maximum,
+    )
+    u.update({st.u[0]: -(tau_w + stop) - u_hip, st.u[1]: 0.0, st.u[2]: -tau_a})
+    for i, value in u.items():
+        out[i] = value
+    # Desired state for the PD-controlled knees (other entries are ignored).
+    for leg in (st, sw):
+        for k in range(3):
+            out[nu + leg.u[k]] = x[leg.q[k]]
+            out[2 * nu + leg.u[k]] = x[nq + leg.v[k]]
+    out[nu + st.u[1]], out[2 * nu + st.u[1]] = 0.0, 0.0
+    lo, hi = knee_limits
+    out[nu + sw.u[1]] = _clip(q_d[1], lo[sw.q[1]], hi[sw.q[1]], minimum, maximum)
+    out[2 * nu + sw.u[1]] = v_d[1]
+    return out
 
 
 class LippfmActuationAdapter(LeafSystem):
@@ -120,51 +202,19 @@ class LippfmActuationAdapter(LeafSystem):
             prerequisites_of_calc={self._cache.ticket()},
         )
 
-    def _swing_targets(self, x, target):
-        b, nq = self._biped, self._nq
-        iq, iv = b.base_q, b.base_v
-        hx, hz, pitch = x[iq[0]], x[iq[1]], x[iq[2]]
-        hvx, hvz, pitch_dot = x[nq + iv[0]], x[nq + iv[1]], x[nq + iv[2]]
-        tx, tz, tvx, tvz = target
-        q_d = leg_inverse_kinematics(hx, hz, pitch, tx, tz, b.leg_length)
-        q_next = leg_inverse_kinematics(
-            hx + _IK_DT * hvx,
-            hz + _IK_DT * hvz,
-            pitch + _IK_DT * pitch_dot,
-            tx + _IK_DT * tvx,
-            tz + _IK_DT * tvz,
-            b.leg_length,
-        )
-        return q_d, (q_next - q_d) / _IK_DT
-
     def _calc(self, context, abstract_value):
-        b, nq, nu = self._biped, self._nq, self._nu
-        tau_a, tau_w = self._u.Eval(context)
-        x = self._x.Eval(context)
-        stance_index = int(round(self._stance.Eval(context)[0]))
-        st, sw = b.leg(stance_index), b.leg(1 - stance_index)
-        q_d, v_d = self._swing_targets(x, self._target.Eval(context))
-        # Explicit PD on the swing hip and ankle.
-        kp, kd = self._kp, self._kd
-        u_hip = kp[0] * (q_d[0] - x[sw.q[0]]) + kd[0] * (v_d[0] - x[nq + sw.v[0]])
-        u_ankle = kp[1] * (q_d[2] - x[sw.q[2]]) + kd[1] * (v_d[2] - x[nq + sw.v[2]])
-        out = np.empty(3 * nu)
-        u, qd, vd = out[:nu], out[nu : 2 * nu], out[2 * nu :]
-        u[sw.u[0]], u[sw.u[1]], u[sw.u[2]] = u_hip, 0.0, u_ankle
-        # The LIPPFM's compliant hip stop, on the torso-to-stance-leg angle.
-        theta_w_leg, theta_w_leg_dot = -x[st.q[0]], -x[nq + st.v[0]]
         c = LippfmConstants.from_vector(
             context.get_numeric_parameter(self._constants_index).get_value()
         )
-        stop = dynamics.hip_stop_torque(c, theta_w_leg, theta_w_leg_dot)
-        stop = min(max(stop, -self._stop_limit), self._stop_limit)
-        u[st.u[0]], u[st.u[1]], u[st.u[2]] = -(tau_w + stop) - u_hip, 0.0, -tau_a
-        # Desired state for the PD-controlled knees (other entries are ignored).
-        for leg in (st, sw):
-            for k in range(3):
-                qd[leg.u[k]] = x[leg.q[k]]
-                vd[leg.u[k]] = x[nq + leg.v[k]]
-        qd[st.u[1]], vd[st.u[1]] = 0.0, 0.0
-        qd[sw.u[1]] = min(max(q_d[1], self._q_lo[sw.q[1]]), self._q_hi[sw.q[1]])
-        vd[sw.u[1]] = v_d[1]
-        abstract_value.set_value(out)
+        out = joint_commands(
+            self._biped,
+            (self._kp, self._kd),
+            c,
+            self._x.Eval(context),
+            self._u.Eval(context),
+            int(round(self._stance.Eval(context)[0])),
+            self._target.Eval(context),
+            stop_limit=self._stop_limit,
+            knee_limits=(self._q_lo, self._q_hi),
+        )
+        abstract_value.set_value(np.array(out))

@@ -34,7 +34,7 @@ from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
 from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
-from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
+from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
@@ -134,9 +134,10 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    ``implementation`` chooses the DCM estimator's and the state estimator's
-    (``"symbolic"``, evaluated in C++, or the ``"python"`` reference;
-    :mod:`~drake_lippfm.systems.implementation`).
+    ``implementation`` chooses the DCM estimator's and the actuation
+    adapter's (``"symbolic"``, evaluated in C++, or the ``"python"``
+    references; :mod:`~drake_lippfm.systems.implementation`; the state
+    estimator stays Python, see docs/performance.md).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
@@ -171,13 +172,13 @@ def MakeMultibodyBalanceDiagram(
     biped = AddBipedPlant(b, config)
     check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
-    est = b.AddNamedSystem(
-        "state_estimator",
-        LippfmStateEstimator(biped)
+    est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
+    act = b.AddNamedSystem(
+        "actuation_adapter",
+        LippfmActuationAdapter(params, biped)
         if check_implementation(implementation) == "python"
-        else SymbolicLippfmStateEstimator(biped),
+        else SymbolicLippfmActuationAdapter(params, biped),
     )
-    act = b.AddNamedSystem("actuation_adapter", LippfmActuationAdapter(params, biped))
     seq = b.AddNamedSystem("step_sequencer", StepSequencer(params, biped))
     pusher = b.AddNamedSystem("push", TorsoPush(params, biped, push))
     fall = b.AddNamedSystem("fall_detector", MultibodyFallDetector(params, biped))

@@ -11,23 +11,7 @@ from drake_lippfm.multibody._cache import vector_value_producer
 from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 
-__all__ = ["LippfmStateEstimator", "lippfm_state_from_kinematics"]
-
-
-def lippfm_state_from_kinematics(p_a, v_a, p_c, v_c, pitch, pitch_dot, atan2=math.atan2):
-    """The LIPPFM state and COM of :class:`LippfmStateEstimator` from the
-    stance ankle's world position ``p_a`` and velocity ``v_a``, the whole-body
-    COM's ``p_c``, ``v_c`` ([x, y, z] each [m, m/s]) and the torso pitch and
-    its rate [rad, rad/s]; any scalar type (``atan2`` for it).
-
-    Returns [theta_a, theta_w, theta_a_dot, theta_w_dot, x_c, z_c, x_c_dot,
-    z_c_dot] (the COM relative to the ankle).
-    """
-    dx, dz = p_c[0] - p_a[0], p_c[2] - p_a[2]
-    dvx, dvz = v_c[0] - v_a[0], v_c[2] - v_a[2]
-    theta_a = atan2(dx, dz)
-    theta_a_dot = (dvx * dz - dx * dvz) / (dx * dx + dz * dz)
-    return [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot, dx, dz, dvx, dvz]
+__all__ = ["LippfmStateEstimator"]
 
 
 class LippfmStateEstimator(LeafSystem):
@@ -120,10 +104,14 @@ class LippfmStateEstimator(LeafSystem):
         ).translational()
         p_c = plant.CalcCenterOfMassPositionInWorld(ctx)
         v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
+        dx, dz = p_c[0] - p_a[0], p_c[2] - p_a[2]
+        dvx, dvz = v_c[0] - v_a[0], v_c[2] - v_a[2]
+        theta_a = math.atan2(dx, dz)
+        theta_a_dot = (dvx * dz - dx * dvz) / (dx * dx + dz * dz)
         pitch, pitch_dot = x[self._pitch_q], x[self._pitch_v]
         abstract_value.set_value(
             np.array(
-                lippfm_state_from_kinematics(p_a, v_a, p_c, v_c, pitch, pitch_dot)
+                [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot, dx, dz, dvx, dvz]
                 + [feet[0][0], feet[0][2], feet[1][0], feet[1][2]]
             )
         )
