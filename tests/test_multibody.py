@@ -206,7 +206,7 @@ def test_diagram_uses_the_lippfm_controller_classes(default_params):
     classes of the LIPPFM diagram (the Python DcmEstimator with
     implementation="python"), with the same LQR gain."""
     h = MakeMultibodyBalanceDiagram(default_params)
-    lippfm = MakeBalanceDiagram(default_params)
+    lippfm = MakeBalanceDiagram(default_params, fused=False)  # the separate C++ systems
     assert type(h.controller) is BalanceController is type(lippfm.controller)
     assert type(h.dcm_estimator) is type(lippfm.dcm_estimator)
     reference = MakeMultibodyBalanceDiagram(default_params, implementation="python")

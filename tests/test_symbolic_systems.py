@@ -6,6 +6,7 @@ scalar conversion, input modes, and one built diagram swept over robots."""
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator, SimulatorStatus
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Linearize
 
 from drake_lippfm import ParameterError, load_params
@@ -14,6 +15,10 @@ from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.push import Push
+from drake_lippfm.multibody.actuation import LippfmActuationAdapter
+from drake_lippfm.multibody.biped import AddBipedPlant
+from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
+from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
 from drake_lippfm.systems.controller import linearize_plant
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
@@ -320,3 +325,49 @@ def test_stepping_trajectories_equal_reference(default_params):
         assert a[name][0].shape == b[name][0].shape
         np.testing.assert_allclose(b[name][0], a[name][0], atol=1e-12, rtol=0)
         np.testing.assert_allclose(b[name][1], a[name][1], atol=1e-9, rtol=0)
+
+
+def test_multibody_actuation_adapter_matches_reference(default_params):
+    """SymbolicLippfmActuationAdapter's joint torques and knee targets equal the
+    Python LippfmActuationAdapter's at random multibody states, commands and
+    swing targets, on either stance foot (relative 1e-12)."""
+    b = DiagramBuilder()
+    biped = AddBipedPlant(b)
+    ref = LippfmActuationAdapter(default_params, biped)
+    fast = SymbolicLippfmActuationAdapter(default_params, biped)
+    rng = np.random.default_rng(RNG_SEED)
+    x0 = biped.StandingState("left", theta_a=0.1)
+    for _ in range(20):
+        inputs = {
+            "multibody_state": x0 + rng.normal(0.0, 0.3, x0.size),
+            "actuation": rng.normal(0.0, 50.0, 2),
+            "swing_foot_target": [0.3, 0.05, 0.5, 0.1] + rng.normal(0.0, 0.1, 4),
+        }
+        for stance in (0.0, 1.0):
+            vals = []
+            for system in (ref, fast):
+                ctx = system.CreateDefaultContext()
+                system.GetInputPort("stance_foot").FixValue(ctx, [stance])
+                for name, value in inputs.items():
+                    system.GetInputPort(name).FixValue(ctx, value)
+                outs = ("joint_actuation", "desired_state")
+                vals.append(np.concatenate([system.GetOutputPort(n).Eval(ctx) for n in outs]))
+            scale = max(1.0, np.abs(vals[0]).max())
+            np.testing.assert_allclose(vals[1], vals[0], rtol=0, atol=1e-12 * scale)
+
+
+def test_multibody_trajectories_equal_reference(default_params):
+    """The multibody diagram with its C++ DCM estimator and actuation adapter
+    takes the same plant steps as with the Python systems: the logged
+    multibody state agrees within 1e-9 over 0.6 s of a push."""
+    runs = []
+    for implementation in ("python", "symbolic"):
+        h = MakeMultibodyBalanceDiagram(
+            default_params, push=Push(300.0, 0.1, 0.1), implementation=implementation
+        )
+        r = run_multibody_balance(h, 0.6)
+        runs.append((r.times, r.logs["state"]))
+    (ta, xa), (tb, xb) = runs
+    np.testing.assert_array_equal(ta, tb)
+    assert np.abs(xa[:, 0]).max() > 0.01, "the push should move the robot"
+    np.testing.assert_allclose(xb, xa, atol=1e-9, rtol=0)

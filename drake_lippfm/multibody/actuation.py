@@ -83,7 +83,8 @@ def joint_commands(
         biped.leg_length,
         **ik,
     )
-    v_d = (q_next - q_d) / _IK_DT
+    with np.errstate(invalid="ignore"):  # spurious on object arrays (Expressions)
+        v_d = (q_next - q_d) / _IK_DT
     # Explicit PD on the swing hip and ankle.
     (kp_hip, kp_ankle), (kd_hip, kd_ankle) = gains
     u_hip = kp_hip * (q_d[0] - x[sw.q[0]]) + kd_hip * (v_d[0] - x[nq + sw.v[0]])
