@@ -1,14 +1,20 @@
 """Realtime factor of the multibody biped (while it steps) and of the LIPPFM
-balance diagram, measured side by side in one run.
+balance diagram, each with its C++-evaluated systems and with the Python
+reference systems, measured side by side in one run.
 
-    PYTHONPATH=. python benchmarks/multibody_realtime.py [--repeats N]
+    PYTHONPATH=. nice -n 10 python benchmarks/multibody_realtime.py [--repeats N]
 
 Multibody: the URDF biped, pushed 650 N x 0.1 s so that it takes a step
-(discrete MultibodyPlant, BipedConfig defaults), 2.5 s simulated.
-LIPPFM: ``MakeBalanceDiagram`` with a 150 N x 0.1 s push, simulated as
-``simulate_balance`` does (default error-controlled integrator, accuracy 1e-6),
-2.5 s. Realtime factor = simulated time / wall time of ``Simulator.AdvanceTo``
-(diagram construction excluded for both). Median of N runs.
+(discrete MultibodyPlant, BipedConfig defaults), 2.5 s simulated, built by
+``MakeMultibodyBalanceDiagram`` with ``implementation="symbolic"`` (DCM
+estimator and actuation adapter in C++) and ``"python"``, run by
+``run_multibody_balance``. LIPPFM: ``MakeBalanceDiagram`` with a 150 N x 0.1 s
+push, simulated as ``simulate_balance`` does (default error-controlled
+integrator at the runners' default accuracy), 2.5 s; its C++ form is the fused
+``SymbolicBalanceLoop`` (its fall verdict, located in the log, is timed with
+the run). Realtime factor = simulated time / time of ``Simulator.AdvanceTo``
+(wall, and this process's CPU; construction excluded), median of N
+interleaved runs. On a loaded machine read the CPU columns.
 """
 
 from __future__ import annotations
@@ -20,24 +26,35 @@ import time
 from pydrake.systems.analysis import Simulator
 
 from drake_lippfm import load_params
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.model.push import Push
-from drake_lippfm.multibody import simulate_multibody_balance
+from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
+#: absolute realtime-factor targets of the C++ forms (wall)
 TARGETS = {"multibody": 5.0, "lippfm": 200.0}
+IMPLEMENTATIONS = ("python", "symbolic")
 
 
-def _lippfm_rtf(params, duration: float) -> float:
-    h = MakeBalanceDiagram(params, push=Push(150.0, 0.1, 0.3))
-    sim = Simulator(h.diagram)
+def _multibody(params, implementation: str, duration: float):
+    h = MakeMultibodyBalanceDiagram(
+        params, push=Push(650.0, 0.1, 0.3), implementation=implementation
+    )
+    r = run_multibody_balance(h, duration)
+    return r.realtime_factor, r.cpu_realtime_factor, r.steps
+
+
+def _lippfm(params, implementation: str, duration: float):
+    h = MakeBalanceDiagram(params, push=Push(150.0, 0.1, 0.3), implementation=implementation)
+    sim = configure_accuracy(Simulator(h.diagram), DEFAULT_ACCURACY)
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(1e-6)
-    h.set_initial_state(ctx, [0.0, 0.0, 0.0, 0.0])
     sim.Initialize()
     wall, cpu = time.perf_counter(), time.process_time()
     sim.AdvanceTo(duration)
+    if h.fall_detector is None:
+        h.fell_in_log(ctx)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return ctx.get_time() / wall, ctx.get_time() / cpu
+    return ctx.get_time() / wall, ctx.get_time() / cpu, 0
 
 
 def main() -> None:
@@ -46,26 +63,32 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.5)
     args = ap.parse_args()
     params = load_params("default")
-    mb_rtf, lp_rtf, mb_cpu, lp_cpu, steps = [], [], [], [], []
-    for _ in range(args.repeats):
-        r = simulate_multibody_balance(params, args.duration, push=Push(650.0, 0.1, 0.3))
-        mb_rtf.append(r.realtime_factor)
-        mb_cpu.append(r.cpu_realtime_factor)
-        steps.append(r.steps)
-        wall, cpu = _lippfm_rtf(params, args.duration)
-        lp_rtf.append(wall)
-        lp_cpu.append(cpu)
     med = statistics.median
-    mb, lp = med(mb_rtf), med(lp_rtf)
-    print(f"simulated {args.duration} s per run, median of {args.repeats} runs")
-    print("realtime factor = simulated time / wall time (and / this process's CPU time)")
-    print(f"{'diagram':<12}{'wall':>10}{'cpu':>10}{'target':>10}{'met (wall)':>12}")
-    for name, value, cpu in (("multibody", mb, med(mb_cpu)), ("lippfm", lp, med(lp_cpu))):
-        met = "yes" if value >= TARGETS[name] else "no"
-        print(f"{name:<12}{value:>9.1f}x{cpu:>9.1f}x{TARGETS[name]:>9.0f}x{met:>12}")
+    runs = {(k, i): [] for k in TARGETS for i in IMPLEMENTATIONS}
+    for _ in range(args.repeats):
+        for kind, run in (("multibody", _multibody), ("lippfm", _lippfm)):
+            for impl in IMPLEMENTATIONS:
+                runs[kind, impl].append(run(params, impl, args.duration))
+    print(f"simulated {args.duration} s per run, median of {args.repeats} interleaved runs")
+    print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
     print(
-        f"multibody steps taken per run: {sorted(set(steps))}; LIPPFM / multibody = {lp / mb:.0f}x"
+        f"{'diagram':<11}{'python':>9}{'(cpu)':>8}{'symbolic':>10}{'(cpu)':>8}"
+        f"{'ratio':>8}{'cpu ratio':>11}{'target':>8}{'met':>5}"
     )
+    for kind in TARGETS:
+        py, sym = runs[kind, "python"], runs[kind, "symbolic"]
+        w_py, c_py = med(r[0] for r in py), med(r[1] for r in py)
+        w_sym, c_sym = med(r[0] for r in sym), med(r[1] for r in sym)
+        met = "yes" if w_sym >= TARGETS[kind] else "no"
+        print(
+            f"{kind:<11}{w_py:>8.1f}x{c_py:>7.1f}x{w_sym:>9.1f}x{c_sym:>7.1f}x"
+            f"{w_sym / w_py:>7.2f}x{c_sym / c_py:>10.2f}x{TARGETS[kind]:>7.0f}x{met:>5}"
+        )
+    steps = sorted({r[2] for i in IMPLEMENTATIONS for r in runs["multibody", i]})
+    lp, mb = med(r[0] for r in runs["lippfm", "symbolic"]), med(
+        r[0] for r in runs["multibody", "symbolic"]
+    )
+    print(f"multibody steps taken per run: {steps}; LIPPFM / multibody (C++) = {lp / mb:.0f}x")
 
 
 if __name__ == "__main__":

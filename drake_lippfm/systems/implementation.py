@@ -9,22 +9,31 @@ by ``TemplateSystem``). The two give the same trajectories to round-off
 (tests/test_symbolic_systems.py). The helpers add one system to a builder
 under ``name`` and return it.
 
-What each diagram uses, and why (``benchmarks/realtime.py``, ratios of one run):
+What each diagram uses, and why (``benchmarks/realtime.py``, ratios of one
+run; the measured table and the costs behind it are in docs/performance.md):
 
-* balance (``MakeBalanceDiagram``): symbolic plant and DCM estimator — the
-  derivative loop is then all C++ (plant, the controller's Drake primitives);
-  what stays in Python is once per step (the fall witness, the centre of
-  pressure readout). About 2.3–2.5× the all-Python diagram.
+* balance (``MakeBalanceDiagram``): without imperfections, one
+  :class:`~drake_lippfm.systems.symbolic_balance_loop.SymbolicBalanceLoop`
+  (plant, law and DCM as one ``SymbolicVectorSystem``; every subsystem in the
+  derivative loop costs ~0.4 µs per evaluation, and the controller's nine
+  primitives cost more than the plant's expression), its fall verdict located
+  in the per-step state log after the run (no Python per step). About 4.5× the
+  all-Python diagram. With imperfections (noise, delay, weaker actuators
+  between plant and controller) the separate symbolic plant, controller
+  primitives and DCM estimator, with the Python fall witness: about 2×.
 * stepping (``MakeSteppingDiagram``): symbolic plants (support switch as a held
   offset), DCM estimators, DCM-edge rules and stance-frame push; the swing-foot
-  adjuster's decisions stay Python, at every 5 ms tick and logged step, and set
-  the pace: about 1.5×.
-* planar multibody: only the DCM estimator has a symbolic form; the
-  MultibodyPlant is C++ already and the adapters (state estimator, actuation,
-  step sequencer, push, fall detector) are Python systems.
+  adjuster's decisions, the support switch and the fall witness stay Python,
+  at every 5 ms tick and integrator step, in both forms, and set the pace:
+  about 1.4×.
+* planar multibody: the DCM estimator and the actuation adapter have symbolic
+  forms (with a discrete placeholder state, see
+  :func:`~drake_lippfm.systems.symbolic_form.symbolic_function`); the
+  MultibodyPlant's discrete step dominates, so about 1.1×.
 * Soundness and Monte-Carlo runs (``analysis.recoverable``,
-  ``analysis.robustness``) build the symbolic plant per sample (a rebuild
-  costs milliseconds).
+  ``analysis.robustness``) build their diagrams per sample; a built symbolic
+  diagram can instead be swept over robots with ``SetRobotParams`` (its robot
+  constants are numeric parameters of the context).
 """
 
 from __future__ import annotations
