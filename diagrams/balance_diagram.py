@@ -1,4 +1,8 @@
-"""The balance diagram: LIPPFM plant, LQR + saturation, DCM estimator, fall detector.
+"""The balance diagram as shipped: plant, LQR + saturation and DCM estimator in one
+C++ system (SymbolicBalanceLoop, named lippfm_plant; its fall verdict is read from
+the state log), a push source and the loggers. ``MakeBalanceDiagram(...,
+fused=False)`` builds the same loop from separate systems (plant, BalanceController
+primitives, DCM estimator, FallDetector).
 
 Composed through the public API, as a user would::
 
