@@ -3,8 +3,11 @@
 ``MakeMultibodyBalanceDiagram`` swaps the LIPPFM plant for a discrete
 MultibodyPlant biped (``models/biped.urdf``) and keeps the same
 ``BalanceController`` and ``DcmEstimator`` classes; see docs/multibody.md.
+``MakeMultibodyWalkingDiagram`` walks it with the LIPPFM walker's gait
+reference and footstep adjuster (docs/multibody.md, "Walking").
 ``MakeBiped3dBalanceDiagram`` drives the 3D biped (``models/biped3d.urdf``)
-with one LIPPFM controller per plane through a whole-body QP; see
+with one LIPPFM controller per plane through a whole-body QP, and
+``MakeBiped3dWalkingDiagram`` walks it with the walking gait; see
 docs/multibody3d.md.
 """
 
@@ -26,6 +29,7 @@ from drake_lippfm.multibody.config import BipedConfig, load_biped_config
 from drake_lippfm.multibody.diagram import (
     MULTIBODY_VERDICTS,
     STEP_DECIDERS,
+    AddMultibodyBalanceLoop,
     MakeMultibodyBalanceDiagram,
     MultibodyBalanceDiagram,
     MultibodyBalanceResult,
@@ -39,6 +43,7 @@ from drake_lippfm.multibody.diagram3d import (
     simulate_biped3d,
 )
 from drake_lippfm.multibody.fall_detector import MultibodyFallDetector
+from drake_lippfm.multibody.gait_executor3d import GaitExecutor3d
 from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.push3d import TorsoPush3d
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
@@ -46,6 +51,17 @@ from drake_lippfm.multibody.state_estimator3d import Lippfm3dStateEstimator
 from drake_lippfm.multibody.step_executor3d import StepExecutor3d
 from drake_lippfm.multibody.step_sequencer import StepSequencer, swing_trajectory
 from drake_lippfm.multibody.thresholds import PushThresholds, push_thresholds
+from drake_lippfm.multibody.walk3d import (
+    Biped3dWalkResult,
+    MakeBiped3dWalkingDiagram,
+    simulate_biped3d_walking,
+)
+from drake_lippfm.multibody.walking_diagram import (
+    MakeMultibodyWalkingDiagram,
+    MultibodyWalkingDiagram,
+    simulate_multibody_walking,
+)
+from drake_lippfm.multibody.walking_sequencer import WalkingStepSequencer
 from drake_lippfm.multibody.whole_body_controller import WholeBodyController
 
 __all__ = [
@@ -65,9 +81,18 @@ __all__ = [
     "load_biped3d_params",
     "run_biped3d",
     "simulate_biped3d",
+    "Biped3dWalkResult",
+    "GaitExecutor3d",
+    "MakeBiped3dWalkingDiagram",
+    "simulate_biped3d_walking",
     "MULTIBODY_VERDICTS",
     "STEP_DECIDERS",
     "AddBipedPlant",
+    "AddMultibodyBalanceLoop",
+    "MakeMultibodyWalkingDiagram",
+    "MultibodyWalkingDiagram",
+    "WalkingStepSequencer",
+    "simulate_multibody_walking",
     "BipedConfig",
     "BipedPlant",
     "LegHandles",
