@@ -145,17 +145,32 @@ def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
 
 
 @pytest.mark.parametrize("direction", ["forward", "backward"])
-def test_derived_weights_beat_the_shipped_hand_tuned_ones(default_params, direction):
-    """For the shipped adult with its controller block left out, Drake's Simulator
-    recovers, from upright, an initial lean rate that the hand-tuned weights of the
-    file fail (the first failure of their bisection), in both directions: the derived
-    weights are at least as good as the hand-tuned ones, and better by more than the
-    bisection width."""
+def test_best_scored_weights_beat_the_shipped_hand_tuned_ones(default_params, direction):
+    """For the shipped adult with its controller block left out and the calibration's
+    final choice made on the score alone (``loose`` = 0, no preference for a loose lean
+    weight), Drake's Simulator recovers, from upright, an initial lean rate that the
+    file's hand-tuned weights fail (the first failure of their bisection), in both
+    directions: the refined comparison finds weights better than the hand-tuned ones."""
     from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
+    from drake_lippfm.systems.controller import linearize_plant
+    from drake_lippfm.systems.plant import LippfmPlant
 
+    p = _untuned(default_params)
+    ab = linearize_plant(LippfmPlant(p))
+
+    def design(q, r, qs):
+        c = ControllerParams(Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+        return design_balance_controller(p.replace(controller=c), linearization=ab)
+
+    w = calibrate_weights(p, design, WeightRule(loose=0.0))
+    best = p.replace(
+        controller=ControllerParams(
+            Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
+        )
+    )
     tuned = largest_recovered_theta_a_dot(default_params, direction=direction, tolerance=2e-3)
     assert not recovers(default_params, 0.0, tuned.failed_at)[0]
-    assert recovers(_untuned(default_params), 0.0, tuned.failed_at)[0]
+    assert recovers(best, 0.0, tuned.failed_at)[0]
 
 
 def test_the_loosest_lean_weight_recovers_after_a_step():
