@@ -15,6 +15,7 @@ from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.push import Push
+from drake_lippfm.model.scenario import Imperfections, Scenario
 from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
@@ -22,6 +23,7 @@ from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAda
 from drake_lippfm.systems.controller import linearize_plant
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.fall_detector import locate_fall
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
 from drake_lippfm.systems.symbolic_balance_loop import SymbolicBalanceLoop
@@ -371,3 +373,32 @@ def test_multibody_trajectories_equal_reference(default_params):
     np.testing.assert_array_equal(ta, tb)
     assert np.abs(xa[:, 0]).max() > 0.01, "the push should move the robot"
     np.testing.assert_allclose(xb, xa, atol=1e-9, rtol=0)
+
+
+def test_locate_fall_is_exact_on_a_cubic_and_names_no_fall():
+    """locate_fall's cubic Hermite reproduces a cubic lean exactly: for
+    theta_a = -t³ sampled coarsely with its exact rate, the fall at
+    fall_angle 0.5 is found at t = 0.5^(1/3) to 1e-12; a run that stays inside
+    gives None; a run that starts past the angle falls at its first sample."""
+    t = np.linspace(0.0, 1.0, 7)
+    found = locate_fall(t, -(t**3), -3.0 * t**2, 0.5)
+    assert found is not None
+    t_fall, theta, k = found
+    assert t_fall == pytest.approx(0.5 ** (1.0 / 3.0), abs=1e-12)
+    assert theta == pytest.approx(-0.5, abs=1e-12)
+    assert t[k - 1] < t_fall <= t[k]
+    assert locate_fall(t, 0.4 * np.sin(t), 0.4 * np.cos(t), 0.5) is None
+    assert locate_fall(t, np.full(7, 0.6), np.zeros(7), 0.5) == (0.0, 0.6, 0)
+
+
+def test_fused_form_is_refused_with_imperfections(default_params):
+    """fused=True with noise (or the Python implementation) is a named error;
+    fused=False builds the separate C++ systems with the Python fall witness."""
+    noisy = Scenario(imperfections=Imperfections(noise_std=[0.001] * 4))
+    with pytest.raises(ParameterError, match="fused"):
+        MakeBalanceDiagram(default_params, noisy, fused=True)
+    with pytest.raises(ParameterError, match="fused"):
+        MakeBalanceDiagram(default_params, implementation="python", fused=True)
+    h = MakeBalanceDiagram(default_params, fused=False)
+    assert isinstance(h.plant, LippfmSymbolicPlant) and h.fall_detector is not None
+    assert isinstance(MakeBalanceDiagram(default_params, noisy).plant, LippfmSymbolicPlant)
