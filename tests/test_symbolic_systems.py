@@ -5,6 +5,8 @@ scalar conversion, input modes, and one built diagram swept over robots."""
 
 import numpy as np
 import pytest
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.symbolic import Expression
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Linearize
@@ -20,7 +22,7 @@ from drake_lippfm.multibody.actuation import LippfmActuationAdapter
 from drake_lippfm.multibody.biped import AddBipedPlant
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
-from drake_lippfm.systems.controller import linearize_plant
+from drake_lippfm.systems.controller import design_balance_controller, linearize_plant
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import locate_fall
@@ -402,3 +404,34 @@ def test_fused_form_is_refused_with_imperfections(default_params):
     h = MakeBalanceDiagram(default_params, fused=False)
     assert isinstance(h.plant, LippfmSymbolicPlant) and h.fall_detector is not None
     assert isinstance(MakeBalanceDiagram(default_params, noisy).plant, LippfmSymbolicPlant)
+
+
+def test_fused_loop_scalar_conversion(default_params):
+    """The fused loop converts to AutoDiffXd and Expression: at a state off the
+    law's kinks, the AutoDiffXd derivative's Jacobian equals central finite
+    differences of the double one (1e-6), and the Expression system's
+    derivative evaluates to the double one."""
+    p = default_params
+    loop = SymbolicBalanceLoop(
+        p, design_balance_controller(p), desired_state="zero", feedforward_actuation="zero"
+    )
+    x0 = np.array([0.03, -0.02, 0.1, 0.05])
+
+    def xdot(system, x, fix=float):
+        ctx = system.CreateDefaultContext()
+        ctx.SetContinuousState(x)
+        for name in ("external_force", "com_vertical_acceleration"):
+            system.GetInputPort(name).FixValue(ctx, np.array([fix(0.0)]))
+        return system.EvalTimeDerivatives(ctx).CopyToVector()
+
+    ref = xdot(loop, x0)
+    ad = xdot(loop.ToAutoDiffXd(), InitializeAutoDiff(x0).ravel(), AutoDiffXd)
+    jac = ExtractGradient(ad)
+    h = 1e-6
+    fd = np.column_stack(
+        [(xdot(loop, x0 + h * e) - xdot(loop, x0 - h * e)) / (2 * h) for e in np.eye(4)]
+    )
+    np.testing.assert_allclose(ExtractValue(ad).ravel(), ref, rtol=1e-12)
+    np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+    sym = xdot(loop.ToSymbolic(), x0, Expression)
+    np.testing.assert_allclose([e.Evaluate() for e in sym], ref, rtol=1e-12)
