@@ -30,6 +30,36 @@ a ground direction alpha is the smaller of the planes' limits over the
 direction's component (:func:`walking_push_limit_by_direction`). Errors: ZOH
 inputs and a finite horizon make it a lower bound on the linear model's limit;
 the support resets and push are placed on the nearest sample (dt).
+
+Two models (``model=``)
+-----------------------
+``"linear"``: the linearised LIPPFM above, with the hip a rigid stop at its angle
+limit and its motor's torque limit. It is the tight reference of the linear
+model, but not a bound on the plant: a walker pushed forward or backward leans to
+|theta_a| ~ 0.49 rad, where the nonlinear pendulum is more forgiving than the
+linear one, and survives 2–6 % more.
+
+``"relaxed"`` (the default): an upper bound on the nonlinear plant. Every
+nonlinear term of Eq. 1 and of the support reset is replaced by a set that
+contains it for every state the plant can be in without falling
+(|theta_a| <= fall_angle), so any motion of the plant is a feasible point:
+
+* gravity mu g sin(theta_a) = mu g theta_a + r, with (theta, theta + r/(mu g))
+  in the convex hull of the sine over [-fall_angle, fall_angle]
+  (:func:`sine_hull_cuts`; theta at the middle of each sample interval);
+* the support reset sin(theta+) = sin(theta) - l/L: S = sin(theta) and
+  S+ = S - l/L with (theta, S) and (theta+, S+) in the same hull; the reach on
+  the true COM, |L S - l| <= L sin(fall_angle) (rates theta_dot carried over);
+* the push's arm F d cos(theta_a): a push torque between F d cos(fall_angle)
+  and F d;
+* the hip: past its angle limit the compliant stop acts (Hunt–Crossley, stiff):
+  theta_w within the limit plus the stop's largest penetration s_max and the
+  hip torque within the motor's limit plus the stop's largest torque
+  k s_max (1 + d v_max) (v_max = :func:`~drake_lippfm.model.closed_loop.hip_speed_bound`,
+  s_max as :func:`~drake_lippfm.model.closed_loop.loop_eigenvalues` bounds it).
+
+It is looser than ``"linear"`` (measured in ``docs/walking.md``), and remains
+subject to the discretisation (ZOH inputs, constraints at samples, dt).
 """
 
 from __future__ import annotations
@@ -44,7 +74,8 @@ from pydrake.systems.primitives import LinearSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.closed_loop import hip_speed_bound
+from drake_lippfm.model.params import RobotParams, check_choice
 from drake_lippfm.model.step_geometry import (
     STEPPING_PLANES,
     lateral_params,
@@ -52,7 +83,16 @@ from drake_lippfm.model.step_geometry import (
 )
 from drake_lippfm.walking.footsteps import FootstepPlan
 
-__all__ = ["WalkingPushLimit", "walking_push_limit", "walking_push_limit_by_direction"]
+__all__ = [
+    "LP_MODELS",
+    "WalkingPushLimit",
+    "sine_hull_cuts",
+    "walking_push_limit",
+    "walking_push_limit_by_direction",
+]
+
+#: The plant models of the LP (see the module docstring).
+LP_MODELS = ("relaxed", "linear")
 
 
 @dataclass(frozen=True)
@@ -67,6 +107,41 @@ class WalkingPushLimit:
     force: float
     landings: np.ndarray
     solver: str
+
+
+def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, bool]]:
+    """Half-planes (slope, offset, upper) whose intersection with
+    |theta| <= ``limit`` [rad] (< pi/2) contains the sine's graph
+    {(theta, sin theta)} and is (up to the tangents' spacing) its convex hull:
+    S <= slope·theta + offset when ``upper``, else S >= slope·theta + offset.
+
+    The sine is concave on [0, limit] and odd, so the hull's upper edge is the
+    line from (-limit, -sin limit) tangent to the sine at t*, then the sine up to
+    ``limit``; the tangents at ``count`` points of [t*, limit] lie above the
+    whole graph (each passes above both ends of the convex part [-limit, 0]) and
+    the lower edge is their mirror image.
+    """
+    lo, hi = 0.0, limit
+    for _ in range(60):  # bisection for t*: cos t (t + limit) = sin t + sin limit
+        t = 0.5 * (lo + hi)
+        if math.cos(t) * (t + limit) > math.sin(t) + math.sin(limit):
+            lo = t
+        else:
+            hi = t
+    out = []
+    for tj in np.linspace(0.5 * (lo + hi), limit, count):
+        s, co = math.sin(tj), math.cos(tj)
+        out += [(co, s - co * tj, True), (co, co * tj - s, False)]
+    return out
+
+
+def _add_hull(prog, cuts, coeffs, theta_coeffs, variables):
+    """For each cut, S - slope·theta against its offset, with S = coeffs·variables
+    and theta = theta_coeffs·variables (S <= ... for an upper cut)."""
+    for slope, off, upper in cuts:
+        row = np.asarray(coeffs, float) - slope * np.asarray(theta_coeffs, float)
+        lo, hi = (-np.inf, off) if upper else (off, np.inf)
+        prog.AddLinearConstraint(row.reshape(1, -1), [lo], [hi], np.asarray(variables))
 
 
 def _zoh(a, b, dt):
@@ -88,13 +163,18 @@ def walking_push_limit(
     dt: float | None = None,
     horizon: float = 2.0,
     step_durations=None,
+    model: str = "relaxed",
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
     the module docstring). ``dt`` defaults to half the adjuster tick.
     ``step_durations`` (n_steps,) replaces the plan's durations of steps
     ``step`` .. ``step + n_steps - 1`` [s] (free timing: the first is the pushed
-    step's, from its start; it must end after the push starts)."""
+    step's, from its start; it must end after the push starts). ``model`` is
+    ``"relaxed"`` (an upper bound on the nonlinear plant) or ``"linear"``
+    (the linearised plant), see the module docstring."""
+    check_choice("model", model, LP_MODELS)
+    relaxed = model == "relaxed"
     if plane not in STEPPING_PLANES:
         raise ParameterError("plane", plane, f"one of {list(STEPPING_PLANES)}")
     if not (isinstance(step, int) and 0 <= step < plan.num_steps):
@@ -133,6 +213,17 @@ def walking_push_limit(
     mirror = -1.0 if plane == "lateral" else 1.0
     lo, hi = plane_step_limits(params.stepping, plane)
     reach = lever * math.sin(pp.fall_angle)
+    (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
+    hip_angle = pp.hip.angle_limit
+    if relaxed:
+        k_s, d_s = pp.hip.stop_stiffness, pp.hip.stop_damping
+        v_max = hip_speed_bound(pp)
+        i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
+        s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
+        stop = k_s * s_max * (1.0 + d_s * v_max)
+        hip_angle, tw_lo, tw_hi = hip_angle + s_max, tw_lo - stop, tw_hi + stop
+        cuts = sine_hull_cuts(pp.fall_angle)
+        k_g = c.mu * c.g
 
     prog = MathematicalProgram()
     f = prog.NewContinuousVariables(1, "F")[0]
@@ -144,12 +235,25 @@ def walking_push_limit(
     prog.AddBoundingBoxConstraint(x0, x0, x[0])
     e_theta = np.array([1.0, 0.0, 0.0, 0.0])
     reset = {m: j for j, m in enumerate(marks)}
+    if relaxed:
+        r = prog.NewContinuousVariables(n, "r")  # gravity's nonlinear part [N·m]
+        q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
+        prog.AddLinearConstraint(float(sign) * f >= 0.0)
+        cmin = math.cos(pp.fall_angle)
+        for k in range(n_push):  # sign·q in [cmin sign·F, sign·F]
+            prog.AddLinearConstraint(float(sign) * (q[k] - f) <= 0.0)
+            prog.AddLinearConstraint(float(sign) * (q[k] - cmin * f) >= 0.0)
+        for k in range(n):  # (theta_mid, theta_mid + r/(mu g)) in the sine's hull
+            _add_hull(
+                prog, cuts, [0.5, 0.5, 1.0 / k_g], [0.5, 0.5, 0.0], [x[k, 0], x[k + 1, 0], r[k]]
+            )
     eye = np.eye(4)
     frame = 1.0  # the push's sign in the current stance frame (flips with a lateral reset)
     for k in range(n):
         if k in reset:
             frame *= mirror
         push = frame * e_d if k < n_push else np.zeros(4)
+        push_var = q[k] if relaxed and k < n_push else f
         if k in reset:
             j = reset[k]
             # x_{k+1} = A_d s (x_k - l_j/L e_theta) + B_d u_k (+ push)
@@ -162,22 +266,40 @@ def walking_push_limit(
                     -eye,
                 ]
             )
-            vars_ = np.concatenate([x[k], [land[j]], u[k], [f], x[k + 1]])
+            if relaxed:
+                # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
+                # (theta, S) and (theta - delta, S - l/L) in the sine's hull
+                s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
+                _add_hull(prog, cuts, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+                _add_hull(
+                    prog,
+                    cuts,
+                    [0.0, 0.0, 1.0, -1.0 / lever],
+                    [1.0, -1.0, 0.0, 0.0],
+                    [x[k, 0], delta, s_pre, land[j]],
+                )
+                coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
+                jump, com = delta, s_pre
+            else:
+                jump, com = land[j], x[k, 0]
+            vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
             # the landing in reach of the COM at touchdown
             prog.AddLinearConstraint(
-                np.array([[lever, -1.0]]), [-reach], [reach], np.array([x[k, 0], land[j]])
+                np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
             )
         else:
             coeffs = np.hstack([a_d, b_d, push.reshape(4, 1), -eye])
-            vars_ = np.concatenate([x[k], u[k], [f], x[k + 1]])
+            vars_ = np.concatenate([x[k], u[k], [push_var], x[k + 1]])
+        if relaxed:
+            coeffs = np.hstack([coeffs, b_d[:, :1]])
+            vars_ = np.concatenate([vars_, [r[k]]])
         prog.AddLinearEqualityConstraint(coeffs, np.zeros(4), vars_)
     prog.AddLinearEqualityConstraint(np.hstack([a, b]), np.zeros(4), np.concatenate([x[n], u[n]]))
-    (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
     prog.AddBoundingBoxConstraint(
         np.tile([ta_lo, tw_lo], (n + 1, 1)), np.tile([ta_hi, tw_hi], (n + 1, 1)), u
     )
     prog.AddBoundingBoxConstraint(-pp.fall_angle, pp.fall_angle, x[:, 0])
-    prog.AddBoundingBoxConstraint(-pp.hip.angle_limit, pp.hip.angle_limit, x[:, 1])
+    prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
     prog.AddBoundingBoxConstraint(lo, hi, land)
     prog.AddLinearCost(-float(sign) * f)
     clarabel = ClarabelSolver()
