@@ -179,7 +179,7 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     short-side term (G, c, s) is given.
 
     ``error`` holds the four state entries e = x - x_d (floats, arrays of cases,
-    or Expressions); the result is an array (2, ...) of the broadcast shape. The
+    or Expressions), ``feedforward`` (2,) or per case (2, N); the result is an array (2, ...) of the broadcast shape. The
     gain may carry extra trailing axes that broadcast against the entries (a
     stack of candidate designs: K (2, 4, D, 1) against entries (D, V)).
     """
@@ -188,7 +188,9 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     ndim = max(v.ndim for v in e)
     with np.errstate(invalid="ignore"):  # spurious on object arrays
         v = -sum(_along(K, j, ndim, True) * e[j] for j in range(4))
-        ff = np.asarray(feedforward, dtype=float).reshape((2,) + (1,) * max(0, np.ndim(v) - 1))
+        ff = np.asarray(feedforward, dtype=float)
+        if ff.ndim <= 1:  # one feed-forward for every case; else (2, N) per case
+            ff = ff.reshape((2,) + (1,) * max(0, np.ndim(v) - 1))
         v = ff + v
         if short_side_gain is not None:
             c = np.asarray(short_side_row)

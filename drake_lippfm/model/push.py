@@ -9,7 +9,13 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.exceptions import ParameterError
 
-__all__ = ["Push", "check_pushes_within", "push_direction_vector", "push_trajectory"]
+__all__ = [
+    "Push",
+    "check_pushes_within",
+    "mean_push_force",
+    "push_direction_vector",
+    "push_trajectory",
+]
 
 
 @dataclass(frozen=True)
@@ -51,6 +57,15 @@ class Push:
     def trajectory(self, size: int = 1, direction=None) -> PiecewisePolynomial:
         """Zero-order-hold force profile (see :func:`push_trajectory`)."""
         return push_trajectory([self], size, direction)
+
+
+def mean_push_force(force, start, end, t0, t1):
+    """Mean force [N] of rectangular pushes ``force`` on [start, end) over the
+    interval [t0, t1] (its exact impulse / (t1 - t0)); arrays broadcast. A
+    fixed-step integrator that holds it over the interval gets each push's
+    impulse exactly."""
+    overlap = np.clip(np.minimum(end, t1) - np.maximum(start, t0), 0.0, None)
+    return force * overlap / (t1 - t0)
 
 
 def push_trajectory(pushes, size: int = 1, direction=None) -> PiecewisePolynomial:

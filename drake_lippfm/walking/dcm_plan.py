@@ -148,12 +148,15 @@ class DcmPlan:
 
     def evaluate(self, i, s) -> PlaneReference:
         """The reference ``s`` [s] into phase ``i``, about that phase's stance
-        ankle in the plant frame (arrays broadcast)."""
+        ankle in the plant frame (arrays broadcast). Phases after the plan's
+        last (extra steps) stand at rest over their ankle: all zero."""
         i = np.asarray(i, dtype=int)
         s = np.asarray(s, dtype=float)
+        after = i > self.num_steps
+        i = np.minimum(i, self.num_steps)
         x, xi, p = self._world(i, s)
         sg, f, w = self.signs[i], self.footholds[i], self.omega
-        x, xi, p = sg * (x - f), sg * (xi - f), sg * (p - f)
+        x, xi, p = (np.where(after, 0.0, sg * (v - f)) for v in (x, xi, p))
         xi_dot = w * (xi - p)
         x_dot = w * (xi - x)
         return PlaneReference(x, x_dot, w * w * (x - p), xi, xi_dot, p)

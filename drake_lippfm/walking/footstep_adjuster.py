@@ -9,11 +9,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.step_geometry import capture_region, lateral_params
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.step_law import (
     ADJUST_TOLERANCE,
     WalkingAdjusterState,
+    extra_step_due,
     walking_offsets,
+    walking_reach,
     walking_touchdown,
 )
 
@@ -47,13 +50,18 @@ class WalkingFootstepAdjuster(LeafSystem):
     Every ``stepping.update_period`` (the plants' touchdown period) a periodic
     unrestricted update: at the scheduled touchdown of step i+1 (phase start +
     the plan's duration, or the time ``timing`` chose) the stance ankle moves by
-    sign · offset, the lateral frame flips, the phase advances. Outputs:
+    sign · offset, the lateral frame flips, the phase advances. After the plan's
+    last step, a DCM outside a plane's 0-step capture region lifts an extra
+    step that lands ``stepping.swing_time`` later (zero nominal step), up to
+    ``stepping.max_steps`` of them (:func:`~drake_lippfm.walking.step_law.extra_step_due`).
+    Outputs:
     ``<plane>_touchdown`` [switch, landing_offset, mirror] for each
     :class:`~drake_lippfm.systems.plant.LippfmPlant`'s ``touchdown``;
     ``landing_position`` (k) where the swing foot would land now, in the world
     [m]; ``stance_position`` (k) [m]; ``stance_sign`` (k); ``step_clock``
     [phase, phase start [s]] for the :class:`~drake_lippfm.walking.gait_reference.GaitReference`;
-    ``steps_taken`` [touchdowns, time of the last [s], adjusted steps].
+    ``steps_taken`` [touchdowns, time of the last [s], adjusted steps] (touchdowns
+    past the plan's number are extra steps; adjusted counts planned steps only).
 
     Args:
         timing: None (the plan's step times) or a step-timing policy with
@@ -80,8 +88,12 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._timing = timing
         k = self._k = len(planes)
         self._stepping = params.stepping
-        self._reach = params.com_height * math.sin(params.fall_angle)
+        self._reach = walking_reach(params)
         self._mirror = np.array([p == "lateral" for p in planes])
+        self._max_extra = int(params.stepping.max_steps)
+        self._regions = np.array(
+            [capture_region(params if p == "sagittal" else lateral_params(params)) for p in planes]
+        )
         first = plan.durations[0] if plan.num_steps > 0 else math.inf
         s0 = WalkingAdjusterState(
             0.0,
@@ -127,7 +139,8 @@ class WalkingFootstepAdjuster(LeafSystem):
 
     @property
     def reach(self) -> float:
-        """Leg reach around the COM, L·sin(fall_angle) [m]."""
+        """Landing window around the COM, L·sin(fall_angle) - REACH_MARGIN [m]
+        (:func:`~drake_lippfm.walking.step_law.walking_reach`)."""
         return self._reach
 
     def get_state(self, context) -> WalkingAdjusterState:
@@ -165,14 +178,24 @@ class WalkingFootstepAdjuster(LeafSystem):
         return self._timing.decide(self, context, s)
 
     # ----- events and outputs -----
+    @property
+    def max_extra_steps(self) -> int:
+        """Extra steps allowed after the plan (``stepping.max_steps``)."""
+        return self._max_extra
+
     def _update(self, context, state):
         s = self.get_state(context)
         t = context.get_time()
+        n = self._plan.num_steps
         td, offsets = self._decide(context, s)
         s.touchdown_time = float(td)
-        if walking_touchdown(s, t, self._plan.num_steps):
+        if not walking_touchdown(s, t, n, self._max_extra):
+            zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0]
+            if extra_step_due(s, n, self._max_extra, zeta, self._regions):
+                s.touchdown_time = t + self._stepping.swing_time
+        else:
             i = int(s.phase)
-            if np.any(np.abs(offsets - self.nominal(i)) > ADJUST_TOLERANCE):
+            if i < n and np.any(np.abs(offsets - self.nominal(i)) > ADJUST_TOLERANCE):
                 s.adjusted += 1
             s.stance = s.stance + s.sign * offsets
             s.sign = np.where(self._mirror, -s.sign, s.sign)
@@ -189,7 +212,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         s = self.get_state(context)
         td, offsets = self._decide(context, s)
         s.touchdown_time = td
-        now = walking_touchdown(s, context.get_time(), self._plan.num_steps)
+        now = walking_touchdown(s, context.get_time(), self._plan.num_steps, self._max_extra)
         output.SetFromVector([1.0 if now else 0.0, offsets[i] if now else 0.0, self._mirror[i]])
 
     def _calc_landing(self, context, output):

@@ -24,6 +24,7 @@ from drake_lippfm.model.step_geometry import capture_region
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.step_law import WALK_CLASSES, classify_walk
 
 __all__ = ["WalkingPush", "WalkingResult", "simulate_walking"]
 
@@ -124,12 +125,24 @@ class WalkingResult:
         return len(self.touchdown_times)
 
     @property
+    def extra_steps(self) -> int:
+        """Steps taken after the plan's last one (to stop a pushed robot)."""
+        return max(0, self.steps - self.plan.num_steps)
+
+    @property
+    def walk_class(self) -> str:
+        """One of :data:`~drake_lippfm.walking.step_law.WALK_CLASSES`."""
+        code = classify_walk(self.verdict == "fell", self.adjusted_steps, self.extra_steps)
+        return WALK_CLASSES[int(code)]
+
+    @property
     def retimed_steps(self) -> int:
         """Steps whose duration differs from the plan's by more than half a millisecond."""
         if self.steps == 0:
             return 0
-        actual = np.diff(np.concatenate([[0.0], self.touchdown_times]))
-        return int(np.sum(np.abs(actual - self.plan.durations[: self.steps]) > 5e-4))
+        n = min(self.steps, self.plan.num_steps)
+        actual = np.diff(np.concatenate([[0.0], self.touchdown_times[:n]]))
+        return int(np.sum(np.abs(actual - self.plan.durations[:n]) > 5e-4))
 
     @property
     def distance(self) -> float:
@@ -152,6 +165,8 @@ class WalkingResult:
             "steps": self.steps,
             "planned_steps": self.plan.num_steps,
             "adjusted_steps": self.adjusted_steps,
+            "extra_steps": self.extra_steps,
+            "class": self.walk_class,
             "retimed_steps": self.retimed_steps,
             "distance": self.distance,
             "mean_speed": self.mean_speed,
@@ -233,8 +248,9 @@ def simulate_walking(
     k = len(planes)
     err = data["dcm"].reshape(-1, k, 2)[:, :, 0] - data["dcm_reference"].reshape(-1, k, 2)[:, :, 0]
     rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
-    planned = plan.positions[: len(footholds), :k]
-    fh_err = float(np.max(np.linalg.norm(footholds - planned, axis=1)))
+    m = min(len(footholds), plan.num_steps + 1)  # extra steps have no plan
+    planned = plan.positions[:m, :k]
+    fh_err = float(np.max(np.linalg.norm(footholds[:m] - planned, axis=1)))
     message = status.message() if fell else ""
     if not fell and len(tds) < plan.num_steps:
         message = "not every step was taken"

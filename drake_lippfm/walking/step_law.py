@@ -15,6 +15,14 @@ Because the plan ahead is expressed relative to the stance ankle, a step that
 lands elsewhere re-anchors everything after it on where it landed. With kp = 1
 and the DCM error e at touchdown, the foot moves by exactly e: the DCM then
 has its planned offset from the new ankle (the deadbeat choice for the LIPM).
+
+Extra steps: once the plan's last step has landed, the robot stands on it; if
+then a plane's DCM leaves that plane's 0-step capture region
+(:func:`~drake_lippfm.model.step_geometry.capture_region`), the adjuster lifts
+the other foot and lands it ``stepping.swing_time`` later by the same law with a
+zero nominal step (:func:`extra_step_due`), up to ``stepping.max_steps`` extra
+steps. Every function here takes floats or numpy arrays of cases (the last axis
+the lanes of the fast walking sweep).
 """
 
 from __future__ import annotations
@@ -26,10 +34,47 @@ import numpy as np
 from drake_lippfm.model.params import SteppingParams
 from drake_lippfm.model.step_geometry import landing_offset, plane_step_limits
 
-__all__ = ["ADJUST_TOLERANCE", "WalkingAdjusterState", "walking_offsets", "walking_touchdown"]
+__all__ = [
+    "ADJUST_TOLERANCE",
+    "WALK_CLASSES",
+    "classify_walk",
+    "WalkingAdjusterState",
+    "REACH_MARGIN",
+    "extra_step_due",
+    "walking_offsets",
+    "walking_reach",
+    "walking_touchdown",
+]
 
 #: A step counts as adjusted when it lands this far [m] from its (re-anchored) plan.
 ADJUST_TOLERANCE = 1e-3
+#: Classes of a pushed walk, codes 0..3: walked with every step where planned
+#: ("tracked"), walked with adjusted steps ("adjusted"), walked with extra steps
+#: after the plan ("extra_steps"), fell ("fell").
+WALK_CLASSES = ("tracked", "adjusted", "extra_steps", "fell")
+
+
+def classify_walk(fell, adjusted_steps, extra_steps):
+    """The :data:`WALK_CLASSES` code (0..3) of walks (floats or arrays)."""
+    fell = np.asarray(fell, dtype=bool)
+    code = np.where(
+        np.asarray(extra_steps) > 0, 2, np.where(np.asarray(adjusted_steps) > 0, 1, 0)
+    )
+    return np.where(fell, 3, code).astype(int)
+
+
+#: How far [m] inside the leg's reach L·sin(fall_angle) a landing stays: a step
+#: clipped to the reach itself would land with the lean exactly at the fall
+#: angle, where a rounding error decides whether the robot fell.
+REACH_MARGIN = 1e-3
+
+
+def walking_reach(params) -> float:
+    """The landing window's half-width around the COM [m]: L·sin(fall_angle)
+    minus :data:`REACH_MARGIN` (L the COM height)."""
+    return params.com_height * float(np.sin(params.fall_angle)) - REACH_MARGIN
+
+
 #: Time slack when comparing a tick time with a scheduled touchdown [s].
 _TIME_EPS = 1e-9
 
@@ -69,9 +114,29 @@ class WalkingAdjusterState:
         return cls(*v[:n], v[n : n + k].copy(), v[n + k : n + 2 * k].copy())
 
 
-def walking_touchdown(state: WalkingAdjusterState, t: float, num_steps: int) -> bool:
-    """Whether step phase+1 lands at tick time ``t``."""
-    return state.phase < num_steps and t >= state.touchdown_time - _TIME_EPS
+def walking_touchdown(state: WalkingAdjusterState, t, num_steps: int, max_extra: int = 0):
+    """Whether step phase+1 lands at tick time ``t``: a planned step
+    (phase < ``num_steps``) or one of ``max_extra`` extra steps, at its
+    touchdown time (arrays of lanes ok)."""
+    return np.logical_and(
+        state.phase < num_steps + max_extra, t >= state.touchdown_time - _TIME_EPS
+    )
+
+
+def extra_step_due(state: WalkingAdjusterState, num_steps: int, max_extra: int, zeta, regions):
+    """Whether an extra step is lifted now: the plan is done, no extra swing is
+    pending (``touchdown_time`` is inf), fewer than ``max_extra`` extra steps
+    were taken, and some plane's DCM ``zeta`` (k, ...) [m] is outside its
+    0-step capture region ``regions`` (k, 2) [m]."""
+    z = np.asarray(zeta, dtype=float)
+    reg = np.asarray(regions, dtype=float).reshape((-1, 2) + (1,) * (z.ndim - 1))
+    outside = np.any((z < reg[:, 0]) | (z > reg[:, 1]), axis=0)
+    return (
+        (state.phase >= num_steps)
+        & (state.phase < num_steps + max_extra)
+        & np.isinf(state.touchdown_time)
+        & outside
+    )
 
 
 def walking_offsets(
@@ -86,13 +151,19 @@ def walking_offsets(
     """Landing offset per plane [m] (plant frames) for the PD law around ``nominal``.
 
     ``dcm``/``dcm_ref`` are [zeta, zeta_dot] per plane stacked, ``com`` the
-    plants' [x_c, z_c, x_c_dot, z_c_dot] per plane stacked.
+    plants' [x_c, z_c, x_c_dot, z_c_dot] per plane stacked (each along the
+    first axis, lanes of cases along a second one); ``nominal`` (k,) or (k, N).
+    Returns (k,) or (k, N).
     """
     k = len(planes)
-    d = np.asarray(dcm, dtype=float).reshape(k, 2)
-    r = np.asarray(dcm_ref, dtype=float).reshape(k, 2)
-    xc = np.asarray(com, dtype=float).reshape(k, 4)[:, 0]
+    dcm = np.asarray(dcm, dtype=float)
+    lanes = dcm.shape[1:]
+    d = dcm.reshape((k, 2) + lanes)
+    r = np.asarray(dcm_ref, dtype=float).reshape((k, 2) + lanes)
+    xc = np.asarray(com, dtype=float).reshape((k, 4) + lanes)[:, 0]
+    col = (k,) + (1,) * len(lanes)
     lim = np.array([plane_step_limits(stepping, p) for p in planes])
+    nominal = np.asarray(nominal, dtype=float)
     return landing_offset(
         d[:, 0],
         d[:, 1],
@@ -100,9 +171,9 @@ def walking_offsets(
         r[:, 1],
         kp=stepping.kp,
         kd=stepping.kd,
-        nominal=np.asarray(nominal, dtype=float),
-        lower=lim[:, 0],
-        upper=lim[:, 1],
+        nominal=nominal.reshape(col) if nominal.ndim == 1 else nominal,
+        lower=lim[:, 0].reshape(col),
+        upper=lim[:, 1].reshape(col),
         com=xc,
         reach=reach,
     )

@@ -9,7 +9,7 @@ every tick of a swing; it returns the touchdown time and the landing offsets
   foothold i; b_nom = xi_ref(T_i) - u_nom, the planned DCM at touchdown
   about the next foothold), and the stance CoP of the plan,
 * the footstep box of :func:`~drake_lippfm.model.step_law.plane_step_limits`
-  intersected with the leg-reach window L·sin(fall_angle) around the current
+  intersected with the leg-reach window (the adjuster's ``reach``) around the current
   COM (the window the PD law is clipped to),
 * the duration in [max(min_step_time, s), max(max_step_time, ...)], s the time
   into the step (the foot cannot land in the past); the touchdown is the
