@@ -49,6 +49,7 @@ COMMANDS = (
     "robustness",
     "layout",
     "walk",
+    "walk_map",
     "design",
 )
 

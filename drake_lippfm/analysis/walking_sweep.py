@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +70,15 @@ from drake_lippfm.walking.step_law import (
     walking_touchdown,
 )
 
-__all__ = ["WalkingSweepResult", "fast_walking_push", "walking_case_array"]
+__all__ = [
+    "WALK_MAP_KINDS",
+    "WalkingPushMap",
+    "WalkingSweepResult",
+    "fast_walking_push",
+    "random_walking_pushes",
+    "walking_case_array",
+    "walking_push_map",
+]
 
 #: Columns of a case row.
 _CASE_COLUMNS = ("force", "duration", "phase", "angle_deg", "step")
@@ -156,6 +165,22 @@ def walking_case_array(plan: FootstepPlan, force, duration, phase, angle_deg, st
     return cases
 
 
+def random_walking_pushes(plan: FootstepPlan, n: int, seed: int):
+    """Seeded random pushes spread over every class (for agreement checks):
+    direction uniform in [0, 360) deg, duration in [0.05, 0.2] s, phase in [0, 1),
+    pushed step in [1, N-1], magnitude up to 1.3 x a rough limit scale
+    (0.1 s / duration x 1500 N forward/backward, 650 N sideways, an ellipse
+    between). Returns (force, duration, phase, angle_deg, step) arrays."""
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(0.0, 360.0, n)
+    dur = rng.uniform(0.05, 0.2, n)
+    ph = rng.uniform(0.0, 1.0, n)
+    step = rng.integers(1, plan.num_steps, n)
+    a = np.radians(ang)
+    scale = 0.1 / dur / np.sqrt((np.cos(a) / 1500.0) ** 2 + (np.sin(a) / 650.0) ** 2)
+    return rng.uniform(0.0, 1.3, n) * scale, dur, ph, ang, step
+
+
 @dataclass
 class WalkingSweepResult:
     """Per-walk outcome: ``codes`` (indices into
@@ -240,12 +265,26 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
     any_push = bool(np.any(cases[:, 0] > 0))
     gone = np.zeros(n_cases, dtype=bool)  # finished (fallen) lanes, compacted away
 
+    cache: dict = {}
+
+    def reference(j, phase, sv):
+        """model.reference, remembered for a phase and time shared by every lane
+        (the RK4 stages come back to the same times)."""
+        if np.ndim(sv) or np.ndim(phase):
+            return model.reference(j, phase, sv)
+        key = (j, int(phase), round(float(sv), 12))
+        if key not in cache:
+            if len(cache) > 4096:
+                cache.clear()
+            cache[key] = model.reference(j, phase, sv)
+        return cache[key]
+
     def controls(yy, phase, phase_start):
         """[(u, u*) per plane] at the stacked state yy (9, N); the time is yy[8]."""
         sv = (yy[8, 0] if np.ndim(phase_start) == 0 else yy[8]) - phase_start
         res = []
         for j in range(2):
-            xd, uff, _ = model.reference(j, phase, sv)
+            xd, uff, _ = reference(j, phase, sv)
             xj = yy[4 * j : 4 * j + 4]
             res.append(model.laws[j](xj - xd, uff))
         return res
@@ -273,7 +312,7 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             zj, zdj = estimate_dcm(
                 c, xj, uu[j][0], lever=lever, omega=model.omega, angle=model.angle
             )
-            _, _, (xi, xid) = model.reference(j, ph, t - ps)
+            _, _, (xi, xid) = reference(j, ph, t - ps)
             dcm[2 * j], dcm[2 * j + 1] = zj, zdj
             dcm_ref[2 * j], dcm_ref[2 * j + 1] = xi, xid
             zeta[j] = zj
@@ -479,4 +518,91 @@ def fast_walking_push(
         adjusted_steps=rows[:, 3].astype(int),
         extra_steps=np.maximum(steps - plan.num_steps, 0),
         fall_time=np.where(fell, rows[:, 4], np.nan),
+    )
+
+
+#: The two kinds of walking push map: magnitude × gait phase, magnitude × direction.
+WALK_MAP_KINDS = ("phase", "direction")
+
+
+@dataclass
+class WalkingPushMap:
+    """A walking push map: ``codes`` (len(axis), len(forces)) of
+    :data:`~drake_lippfm.walking.step_law.WALK_CLASSES` over push magnitude
+    ``forces`` [N] and ``axis``: the push's phase of single support (``kind``
+    ``"phase"``, at direction ``angle_deg``) or its direction [deg] (``kind``
+    ``"direction"``, at ``phase``); pushes of ``duration`` [s] during ``step``."""
+
+    kind: str
+    forces: np.ndarray
+    axis: np.ndarray
+    codes: np.ndarray
+    step: int
+    duration: float
+    phase: float
+    angle_deg: float
+    seconds: float = math.nan
+
+    def counts(self) -> dict[str, int]:
+        return {name: int(np.sum(self.codes == i)) for i, name in enumerate(WALK_CLASSES)}
+
+    def to_json(self) -> dict:
+        return {
+            "kind": self.kind,
+            "classes": list(WALK_CLASSES),
+            "forces": self.forces.tolist(),
+            "axis": self.axis.tolist(),
+            "codes": self.codes.tolist(),
+            "step": self.step,
+            "duration": self.duration,
+            "phase": self.phase,
+            "angle_deg": self.angle_deg,
+            "seconds": self.seconds,
+            "counts": self.counts(),
+        }
+
+
+def walking_push_map(
+    params: RobotParams,
+    plan: FootstepPlan,
+    kind: str = "phase",
+    *,
+    forces,
+    axis=None,
+    size: int = 101,
+    duration: float = 0.1,
+    phase: float = 0.5,
+    angle_deg: float = 0.0,
+    step: int | None = None,
+    **kwargs,
+) -> WalkingPushMap:
+    """The walking push map of ``kind`` (see :class:`WalkingPushMap`) by
+    :func:`fast_walking_push`; ``axis`` defaults to ``size`` phases in [0, 1)
+    or ``size`` directions in [0, 360) deg; ``kwargs`` go to :func:`fast_walking_push`."""
+    if kind not in WALK_MAP_KINDS:
+        raise ParameterError("kind", kind, f"one of {list(WALK_MAP_KINDS)}")
+    forces = np.asarray(forces, dtype=float).ravel()
+    if axis is None:
+        end = 1.0 if kind == "phase" else 360.0
+        axis = np.linspace(0.0, end, int(size), endpoint=False)
+    axis = np.asarray(axis, dtype=float).ravel()
+    step = plan.num_steps // 2 if step is None else int(step)
+    a_grid, f_grid = np.meshgrid(axis, forces, indexing="ij")
+    push = dict(duration=duration, step=step)
+    if kind == "phase":
+        push.update(phase=a_grid.ravel(), angle_deg=angle_deg)
+    else:
+        push.update(phase=phase, angle_deg=a_grid.ravel())
+    t0 = time.perf_counter()
+    r = fast_walking_push(params, plan, force=f_grid.ravel(), **push, **kwargs)
+    return WalkingPushMap(
+        kind,
+        forces,
+        axis,
+        r.codes.reshape(a_grid.shape),
+        step,
+        float(duration),
+        float(phase),
+        float(angle_deg),
+        time.perf_counter() - t0,
     )
