@@ -74,7 +74,13 @@ def main() -> None:
         f, d, ph, a, st = random_walking_pushes(plan, args.cases, args.seed)
         t0, c0 = time.perf_counter(), _cpu()
         fast = fast_walking_push(
-            params, plan, force=f, duration=d, phase=ph, angle_deg=a, step=st,
+            params,
+            plan,
+            force=f,
+            duration=d,
+            phase=ph,
+            angle_deg=a,
+            step=st,
             max_workers=args.workers,
         )
         t_fast, c_fast = time.perf_counter() - t0, _cpu() - c0
@@ -106,10 +112,13 @@ def main() -> None:
         boundary = 0
         if bad:
             near = fast_walking_push(
-                params, plan,
+                params,
+                plan,
                 force=np.concatenate([0.98 * f[bad], 1.02 * f[bad]]),
-                duration=np.tile(d[bad], 2), phase=np.tile(ph[bad], 2),
-                angle_deg=np.tile(a[bad], 2), step=np.tile(st[bad], 2),
+                duration=np.tile(d[bad], 2),
+                phase=np.tile(ph[bad], 2),
+                angle_deg=np.tile(a[bad], 2),
+                step=np.tile(st[bad], 2),
                 max_workers=args.workers,
             ).classes
             m = len(bad)
@@ -140,7 +149,9 @@ def main() -> None:
         forces = np.linspace(0.0, 2000.0, n)
         for kind in ("phase", "direction"):
             t0, c0 = time.perf_counter(), _cpu()
-            m = walking_push_map(params, plan, kind, forces=forces, size=n, max_workers=args.workers)
+            m = walking_push_map(
+                params, plan, kind, forces=forces, size=n, max_workers=args.workers
+            )
             wall, cpu = time.perf_counter() - t0, _cpu() - c0
             print(
                 f"\n{n} x {n} map, magnitude x {kind} (step {m.step}, {m.duration} s pushes): "

@@ -3,6 +3,8 @@ flags reported as errors naming the flag."""
 
 import json
 
+import pytest
+
 from drake_lippfm.cli import main
 
 
@@ -21,7 +23,7 @@ def test_walk_map_json_and_files(tmp_path, capsys):
     data = json.loads((out / "walk_map.json").read_text())["data"]
     assert [d["kind"] for d in data] == ["phase", "direction"]
     assert all(len(d["codes"]) == 4 and len(d["codes"][0]) == 4 for d in data)
-    assert data[0]["forces"][-1] == 3.0 * 70.0 * 9.81
+    assert data[0]["forces"][-1] == pytest.approx(3.0 * 70.0 * 9.81)  # 3 x body weight
 
 
 def test_walk_map_bad_input(tmp_path, capsys):

@@ -38,7 +38,13 @@ def test_fast_path_agrees_with_the_simulator(default_params, plan4):
     and at most one."""
     f, d, ph, a, st = random_walking_pushes(plan4, CASES, seed=7)
     fast = fast_walking_push(
-        default_params, plan4, force=f, duration=d, phase=ph, angle_deg=a, step=st,
+        default_params,
+        plan4,
+        force=f,
+        duration=d,
+        phase=ph,
+        angle_deg=a,
+        step=st,
         max_workers=1,
     ).classes
     tasks = [
@@ -52,8 +58,14 @@ def test_fast_path_agrees_with_the_simulator(default_params, plan4):
     assert len(bad) <= 1, [(i, fast[i], drake[i]) for i in bad]
     for i in bad:
         near = fast_walking_push(
-            default_params, plan4, force=[0.98 * f[i], 1.02 * f[i]], duration=d[i],
-            phase=ph[i], angle_deg=a[i], step=st[i], max_workers=1,
+            default_params,
+            plan4,
+            force=[0.98 * f[i], 1.02 * f[i]],
+            duration=d[i],
+            phase=ph[i],
+            angle_deg=a[i],
+            step=st[i],
+            max_workers=1,
         ).classes
         assert near[0] != near[1], (i, near, drake[i])
 

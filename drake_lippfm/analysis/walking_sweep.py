@@ -154,7 +154,9 @@ def walking_case_array(plan: FootstepPlan, force, duration, phase, angle_deg, st
     if not np.all(np.isfinite(cases)):
         raise ParameterError("cases", "non-finite", "finite pushes")
     if np.any(f < 0) or np.any(f > 1.0e5):
-        raise ParameterError("push.force", float(f[(f < 0) | (f > 1e5)][0]), "0 <= value <= 1e5 [N]")
+        raise ParameterError(
+            "push.force", float(f[(f < 0) | (f > 1e5)][0]), "0 <= value <= 1e5 [N]"
+        )
     if np.any(d <= 0):
         raise ParameterError("push.duration", float(d[d <= 0][0]), "a value > 0 [s]")
     if np.any((ph < 0) | (ph >= 1)):
@@ -237,7 +239,6 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
     n_cases = len(cases)
     num = plan.num_steps
     period = p.stepping.update_period
-    dt = period / substeps
     t_end = float(plan.end_time)
     n_ticks = int(math.ceil(t_end / period - 1e-9))  # ticks at k·period < t_end
     idx = np.arange(n_cases)
@@ -369,7 +370,14 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             out[j, 5] = hip_rate[fell]
             gone[j] = True
             keep = ~fell
-            idx, y, fx, fy, start, end = idx[keep], y[:, keep], fx[keep], fy[keep], start[keep], end[keep]
+            idx, y, fx, fy, start, end = (
+                idx[keep],
+                y[:, keep],
+                fx[keep],
+                fy[keep],
+                start[keep],
+                end[keep],
+            )
             fell, t_fall, hip_rate = fell[keep], t_fall[keep], hip_rate[keep]
             s = WalkingAdjusterState(
                 *(getattr(s, f)[keep] for f in WalkingAdjusterState._SCALARS),
@@ -393,7 +401,7 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             else:
                 fs = fl = 0.0
 
-            def rhs(yy, fs=fs, fl=fl):
+            def rhs(yy, fs=fs, fl=fl, ph=ph, ps=ps):
                 uu = controls(yy, ph, ps)
                 d = np.empty_like(yy)
                 for j, f in ((0, fs), (1, fl)):
@@ -475,7 +483,9 @@ def fast_walking_push(
     auto = substeps is None
 
     def needed(r):
-        return max(2, *(stable_substeps(pp, lqr, r) for pp, lqr in zip(pps, model.lqrs, strict=True)))
+        return max(
+            2, *(stable_substeps(pp, lqr, r) for pp, lqr in zip(pps, model.lqrs, strict=True))
+        )
 
     if auto:
         substeps = needed(rate)
@@ -492,7 +502,11 @@ def fast_walking_push(
         order = np.concatenate([np.arange(i, len(subset), k) for i in range(k)])
         fn = functools.partial(_run, model, int(n_sub), branch)
         got = map_chunks(
-            fn, subset[order], executor=executor, max_workers=max_workers, chunks=k,
+            fn,
+            subset[order],
+            executor=executor,
+            max_workers=max_workers,
+            chunks=k,
             progress=progress,
         )
         rows = np.empty((len(subset), len(_OUT)))

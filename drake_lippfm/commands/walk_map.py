@@ -42,9 +42,7 @@ def register(sub) -> None:
     p.add_argument(
         "--phase", type=float, default=0.5, help="push phase of the direction map (0..1)"
     )
-    p.add_argument(
-        "--angle", type=float, default=0.0, help="push direction of the phase map [deg]"
-    )
+    p.add_argument("--angle", type=float, default=0.0, help="push direction of the phase map [deg]")
     p.add_argument(
         "--kind", choices=["both", "phase", "direction"], default="both", help="which maps"
     )
@@ -56,9 +54,7 @@ def register(sub) -> None:
         help="largest push magnitude [N] (default 3 x body weight)",
     )
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument(
-        "--force-workers", action="store_true", help="allow more --workers than cores"
-    )
+    p.add_argument("--force-workers", action="store_true", help="allow more --workers than cores")
     p.add_argument("--force", action="store_true", help=f"allow --size above {MAX_SIZE}")
     p.add_argument("--out", default="out/walk_map", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")

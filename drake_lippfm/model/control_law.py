@@ -179,9 +179,10 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     short-side term (G, c, s) is given.
 
     ``error`` holds the four state entries e = x - x_d (floats, arrays of cases,
-    or Expressions), ``feedforward`` (2,) or per case (2, N); the result is an array (2, ...) of the broadcast shape. The
-    gain may carry extra trailing axes that broadcast against the entries (a
-    stack of candidate designs: K (2, 4, D, 1) against entries (D, V)).
+    or Expressions), ``feedforward`` (2,) or per case (2, N); the result is an
+    array (2, ...) of the broadcast shape. The gain may carry extra trailing
+    axes that broadcast against the entries (a stack of candidate designs:
+    K (2, 4, D, 1) against entries (D, V)).
     """
     K = np.asarray(K)
     e = [np.asarray(v) for v in error]

@@ -64,7 +64,8 @@ def plot_walking_push_maps(
             ax.set_yticks(np.arange(0, 361, 45))
             ax.set_title(f"magnitude x direction (phase {m.phase:g}, step {m.step})")
     handles = [
-        Patch(color=c, label=_LABELS[n]) for c, n in zip(WALK_CLASS_COLORS, WALK_CLASSES, strict=True)
+        Patch(color=c, label=_LABELS[n])
+        for c, n in zip(WALK_CLASS_COLORS, WALK_CLASSES, strict=True)
     ]
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=9, frameon=False)
     if title:
