@@ -66,6 +66,48 @@ def _largest(task):
     return angle, timing, lo, sims
 
 
+def _verdict(task):
+    params, plan, force, angle, args = task
+    push = WalkingPush(force, args.duration, args.phase, angle, step=args.push_step)
+    return simulate_walking(params, plan, push=push).verdict
+
+
+def _bound_check(params, plan, args, kw):
+    """The relaxed LP (every remaining step) and the linear LP (best of N <= 3)
+    per direction, and the Simulator's verdict at 1.0 x each."""
+    rest = plan.num_steps - args.push_step
+    t0 = time.perf_counter()
+    relaxed = walking_push_limit_by_direction(params, plan, ANGLES, n_steps=rest, **kw)
+    t_relaxed = time.perf_counter() - t0
+    linear = np.max(
+        [
+            walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, model="linear", **kw)
+            for n in (1, 2, 3)
+        ],
+        axis=0,
+    )
+    tasks = [(params, plan, float(f), a, args) for f, a in zip(relaxed, ANGLES, strict=True)]
+    tasks += [(params, plan, float(f), a, args) for f, a in zip(linear, ANGLES, strict=True)]
+    with ProcessPoolExecutor(args.workers) as ex:
+        verdicts = list(ex.map(_verdict, tasks))
+    n = len(ANGLES)
+    print(
+        f"\nbound check, push {args.duration} s at {100 * args.phase:.0f} % of step "
+        f"{args.push_step} of {args.steps}: relaxed LP with all {rest} remaining steps "
+        f"({t_relaxed:.1f} s for its 4 LPs), linear LP best of N <= 3; the Simulator "
+        f"(fixed timing) pushed with 1.0 x each"
+    )
+    sim = "sim at 1.0x"
+    print(f"{'dir':>4} {'relaxed [N]':>11} {sim:>11} {'linear [N]':>10} {sim:>11}")
+    for j, a in enumerate(ANGLES):
+        print(
+            f"{a:>4} {relaxed[j]:>11.0f} {verdicts[j]:>11} {linear[j]:>10.0f} "
+            f"{verdicts[n + j]:>11}"
+        )
+    exceeded = [a for j, a in enumerate(ANGLES) if verdicts[j] == "walked"]
+    print(f"relaxed limit exceeded by the simulated controller in: {exceeded or 'no direction'}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default="default")
@@ -78,6 +120,12 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=default_workers())
     ap.add_argument("--grid2", type=int, default=5, help="free-timing grid per duration (N>=2)")
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
+    ap.add_argument(
+        "--bound-check",
+        action="store_true",
+        help="only: the relaxed and linear LP limits per direction and the Simulator's "
+        "verdict at 1.0 x each (is either exceeded?)",
+    )
     args = ap.parse_args()
     params = load_params(args.params)
     mg = params.vertical_force
@@ -112,6 +160,9 @@ def main() -> None:
     plan = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=args.steps))
     tm = plan.walking.timing
     kw = dict(step=args.push_step, phase=args.phase, duration=args.duration)
+    if args.bound_check:
+        _bound_check(params, plan, args, kw)
+        return
     t0 = time.perf_counter()
     lp = {
         n: walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, **kw) for n in (1, 2, 3)
