@@ -26,7 +26,13 @@ from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.step_law import WALK_CLASSES, classify_walk
 
-__all__ = ["WalkingPush", "WalkingResult", "simulate_walking"]
+__all__ = [
+    "WalkingPush",
+    "WalkingResult",
+    "dcm_tracking_rms",
+    "final_dcm_message",
+    "simulate_walking",
+]
 
 
 @dataclass(frozen=True)
@@ -246,8 +252,7 @@ def simulate_walking(
         footholds = np.vstack([footholds, adj.stance])
         tds = np.append(tds, adj.last_touchdown)
     k = len(planes)
-    err = data["dcm"].reshape(-1, k, 2)[:, :, 0] - data["dcm_reference"].reshape(-1, k, 2)[:, :, 0]
-    rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
+    rms = dcm_tracking_rms(data["dcm"], data["dcm_reference"], k)
     m = min(len(footholds), plan.num_steps + 1)  # extra steps have no plan
     planned = plan.positions[:m, :k]
     fh_err = float(np.max(np.linalg.norm(footholds[:m] - planned, axis=1)))
@@ -255,15 +260,8 @@ def simulate_walking(
     if not fell and len(tds) < plan.num_steps:
         message = "not every step was taken"
     if not fell and not message:
-        final = handles.diagram.GetOutputPort("dcm").Eval(ctx).reshape(k, 2)[:, 0]
-        for plane, z in zip(planes, final, strict=True):
-            lo, hi = capture_region(handles.plane_params[plane])
-            if not lo <= z <= hi:
-                message = (
-                    f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
-                    f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at "
-                    f"t = {ctx.get_time():.4f} s"
-                )
+        final = handles.diagram.GetOutputPort("dcm").Eval(ctx)
+        message = final_dcm_message(planes, handles.plane_params, final, ctx.get_time())
     walked = not message
     return WalkingResult(
         verdict="walked" if walked else "fell",
@@ -280,6 +278,28 @@ def simulate_walking(
         times=times,
         logs=data,
     )
+
+
+def dcm_tracking_rms(dcm, dcm_reference, k: int) -> float:
+    """RMS over the log of |zeta - zeta_ref| (k planes together) [m]; ``dcm`` and
+    ``dcm_reference`` are (n, 2k) logs of [zeta, zeta_dot] per plane."""
+    err = np.reshape(dcm, (-1, k, 2))[:, :, 0] - np.reshape(dcm_reference, (-1, k, 2))[:, :, 0]
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
+
+
+def final_dcm_message(planes, plane_params, final_dcm, t: float) -> str:
+    """Why a walk that took every step still falls ("" if it does not): a final
+    DCM (``final_dcm`` [zeta, zeta_dot] per plane) outside the last stance's
+    0-step capture region of some plane, at time ``t`` [s]."""
+    final = np.reshape(final_dcm, (len(planes), 2))[:, 0]
+    for plane, z in zip(planes, final, strict=True):
+        lo, hi = capture_region(plane_params[plane])
+        if not lo <= z <= hi:
+            return (
+                f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
+                f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at t = {t:.4f} s"
+            )
+    return ""
 
 
 def _footholds(steps_taken, stance, plan, planes):
