@@ -90,7 +90,9 @@ class MultibodyBalanceDiagram:
         controller: the :class:`~drake_lippfm.systems.controller.BalanceController`.
         dcm_estimator: the :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator`.
         state_estimator, actuation_adapter, step_sequencer, push,
-        fall_detector: the multibody-side systems.
+        fall_detector: the multibody-side systems (``step_sequencer`` is a
+            :class:`StepSequencer`, or the walking diagram's
+            ``WalkingStepSequencer``).
         loggers: VectorLogSinks by name (see ``_LOGGED``).
         visualizer: the MeshcatVisualizer when built with ``meshcat``.
         swing_foot_adjuster: the ``SwingFootAdjuster`` with
