@@ -34,8 +34,16 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    before the limit. The chosen weights put the hip at its stop (at most
    ``stop_tolerance`` past it) just at the limit. a and s_w are chosen for the longer
    edge's direction, s_s (the direction-aware term of ``Q_short_side``) for the other;
-   among the (a, s_w) within 2 % of the best on the long side, the pair with the best
-   worst direction (each as a fraction of the upper bound edge + kappa theta_max) wins.
+   the (a, s_w) within 2 % of the best on the long side (the best two s_w per a), each
+   with s_s refined around its best, are compared again on initial rates 16 times
+   finer, each direction scored as a fraction of the best limit any candidate reaches
+   in it. Among those whose worse direction is within ``loose`` (1 %) of the best, the
+   one with the **largest a** (the loosest lean weight) wins: after a touchdown the
+   robot stands on the new foot with a large lean and its DCM near the ankle (the
+   stable manifold), and a tight lean weight answers that lean with the hip, swinging
+   it to its opposite stop, which gives the DCM back and forces a second step. Many
+   (a, s_w) recover from upright almost equally well; the loosest a among them recovers
+   after a step too.
 
 Everything is a deterministic function of the robot; ``drake-lippfm design`` prints it.
 """
@@ -64,12 +72,19 @@ class WeightRule:
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
-        keep: long-side candidates kept for the short-side search.
+        theta_a_grid: the grid of a, in units of ``theta_a``.
+        keep: long-side values of s_w kept per value of a for the short-side search.
+        window: kept are those within this fraction of the best long-side limit.
+        loose: among the final candidates whose score (the worse direction, each as a
+            fraction of the best any candidate reaches there) is within this of the
+            best, the one with the largest a wins.
         speeds: initial rates per candidate in the calibration's simulations.
         stop_tolerance: how far past its stop the hip may go in them [rad].
         duration: simulated time of each run [s].
         max_steps: most RK4 steps a run may take (the step is 1/(the fastest closed-loop
             or hip-stop frequency)); a robot that needs more keeps part 1 of the rule.
+        refine: how much finer the rates of the final comparison are than those of the
+            grids.
     """
 
     theta_a: float = 0.0807
@@ -79,12 +94,16 @@ class WeightRule:
     theta_w: float = 0.2
     theta_w_dot: float = 1.86
     short_theta_a: float = 0.775
-    theta_w_grid: tuple = (0.08, 0.9, 23)
-    keep: int = 8
+    theta_w_grid: tuple = (0.08, 1.6, 27)
+    theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
+    keep: int = 2
+    window: float = 0.98
+    loose: float = 0.01
     speeds: int = 32
     stop_tolerance: float = 0.015
     duration: float = 6.0
     max_steps: int = 6000
+    refine: int = 16
 
 
 def robot_scales(params: RobotParams) -> dict:
@@ -263,28 +282,63 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
     tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
-    ta_grid = r.theta_a * np.array([1.0, 1.5, 2.25, 3.4, 5.0])
+    ta_grid = r.theta_a * np.array(r.theta_a_grid)
     long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
     cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
     j = limits(cands, long_speeds, False)
-    order = np.argsort(-j, kind="stable")[: r.keep]
-    order = [i for i in order if j[i] >= 0.98 * j[order[0]]]
+    # kept: for each a, its best `keep` values of s_w within `window` of the best overall
+    n_w = len(tw_grid)
+    order = [
+        int(i)
+        for g in range(len(ta_grid))
+        for i in g * n_w + np.argsort(-j[g * n_w : (g + 1) * n_w], kind="stable")[: r.keep]
+        if j[i] >= r.window * j.max()
+    ]
     if params.foot.toe == params.foot.heel:
-        tw, ta, _ = cands[order[0]]
+        near = [i for i in order if j[i] >= (1.0 - r.loose) * j.max()]
+        i = max(near, key=lambda i: (cands[i][1], j[i]))
+        tw, ta, _ = cands[i]
         q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
-        return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[order[0]], j[order[0]])
+        return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
     sh = np.geomspace(0.5, 1.6, 13)
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
     both = [(cands[i][0], cands[i][1], x) for i in order for x in sh]
     js = limits(both, short_speeds, True).reshape(len(order), len(sh))
-    score = np.minimum(j[order] / long_top, js.max(axis=1) / short_top)
-    k = int(np.argmax(score))
-    tw, ta, _ = cands[order[k]]
-    b = int(np.argmax(js[k]))
-    fine = sh[b] * np.geomspace(1 / 1.12, 1.12, 9)
-    fine = fine[np.argsort(np.abs(np.log(fine / sh[b])))]
-    jf = limits([(tw, ta, x) for x in fine], short_speeds, True)
-    b = int(np.argmax(jf))
-    q, rr, qs, _ = bryson_weights(params, tw, fine[b], replace(r, theta_a=ta))
-    return CalibratedWeights(q, rr, qs, tw, float(fine[b]), float(j[order[k]]), float(jf[b]))
+    # Refinement: every kept pair with a fine grid of s_s around its best, both
+    # directions again with rates 16 times finer around the coarse limits, so that
+    # the choice between near-equal candidates is not left to the coarse grid.
+    fine = np.geomspace(1 / 1.12, 1.12, 9)
+    fine = fine[np.argsort(np.abs(np.log(fine)))]
+    pairs = [cands[i][:2] for i in order]
+    scales = [sh[int(np.argmax(js[k]))] * fine for k in range(len(order))]
+
+    def refined(cands, coarse, speeds, short):
+        # the coarse limit where the fine window misses it (a failure below the window)
+        step = abs(speeds[1] - speeds[0])
+        lo = max(float(np.max(coarse)) - 2.0 * step, step / r.refine)
+        fine_rates = np.sign(speeds[0]) * np.arange(lo, lo + 4.0 * step, step / r.refine)
+        got = limits(cands, fine_rates, short)
+        coarse = np.ravel(coarse)
+        return np.where((got > 0) & (coarse >= lo - step), got, coarse)
+
+    jl = refined([(tw, ta, 1.0) for tw, ta in pairs], j[order], long_speeds, False)
+    jsf = refined(
+        [(tw, ta, x) for (tw, ta), xs in zip(pairs, scales, strict=True) for x in xs],
+        np.repeat(js.max(axis=1), len(fine)),
+        short_speeds,
+        True,
+    ).reshape(len(order), len(fine))
+    # each direction as a fraction of the best any candidate reaches in it (the bounds
+    # edge + kappa theta_max are not equally tight on the two sides)
+    best_short = jsf.max(axis=1)
+    score = np.minimum(jl / max(jl.max(), 1e-12), best_short / max(best_short.max(), 1e-12))
+    # the loosest lean weight (largest a) among the candidates within `loose` of the best
+    # score: a large lean with the DCM on the ankle, as after a touchdown, is then
+    # answered gently, without swinging the hip to its opposite stop
+    near = [i for i in range(len(pairs)) if score[i] >= score.max() - r.loose]
+    k = max(near, key=lambda i: (pairs[i][1], score[i]))
+    b = int(np.argmax(jsf[k]))
+    (tw, ta), ss = pairs[k], float(scales[k][b])
+    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta))
+    return CalibratedWeights(q, rr, qs, tw, ss, float(jl[k]), float(jsf[k, b]))
