@@ -19,9 +19,10 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import os
 import resource
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
@@ -39,9 +40,33 @@ from drake_lippfm.walking.step_law import WALK_CLASSES
 
 
 def _drake(task):
-    params, plan, f, d, ph, a, st = task
+    i, params, plan, f, d, ph, a, st = task
     r = simulate_walking(params, plan, push=WalkingPush(f, d, ph, a, step=st))
-    return r.walk_class
+    return i, r.walk_class
+
+
+def drake_classes(tasks, workers, cache):
+    """The Simulator's class of every task; with ``cache`` (a JSON-lines file of
+    {"key", "class"}) finished walks are read back and new ones appended as they
+    finish, so an interrupted run resumes."""
+    done = {}
+    if cache and os.path.exists(cache):
+        with open(cache) as fh:
+            for line in fh:
+                row = json.loads(line)
+                done[row["key"]] = row["class"]
+    keys = [json.dumps([round(float(v), 12) for v in t[3:]]) for t in tasks]
+    todo = [t for t, k in zip(tasks, keys, strict=True) if k not in done]
+    if todo:
+        with ProcessPoolExecutor(workers) as ex:
+            futures = [ex.submit(_drake, t) for t in todo]
+            for fut in as_completed(futures):
+                i, c = fut.result()
+                done[keys[i]] = c
+                if cache:
+                    with open(cache, "a") as fh:
+                        fh.write(json.dumps({"key": keys[i], "class": c}) + "\n")
+    return [done[k] for k in keys]
 
 
 def _cpu():
@@ -62,6 +87,12 @@ def main() -> None:
     ap.add_argument("--skip-agreement", action="store_true")
     ap.add_argument("--skip-map", action="store_true")
     ap.add_argument("--json", default=None, help="write the numbers to this file")
+    ap.add_argument(
+        "--drake-cache",
+        default=None,
+        metavar="FILE",
+        help="JSON-lines file of finished Simulator walks (read back, appended: resumable)",
+    )
     args = ap.parse_args()
     params = load_params(args.params)
     plan = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=args.steps))
@@ -85,12 +116,11 @@ def main() -> None:
         )
         t_fast, c_fast = time.perf_counter() - t0, _cpu() - c0
         tasks = [
-            (params, plan, float(f[i]), float(d[i]), float(ph[i]), float(a[i]), int(st[i]))
+            (i, params, plan, float(f[i]), float(d[i]), float(ph[i]), float(a[i]), int(st[i]))
             for i in range(args.cases)
         ]
         t0, c0 = time.perf_counter(), _cpu()
-        with ProcessPoolExecutor(args.workers) as ex:
-            drake = list(ex.map(_drake, tasks, chunksize=4))
+        drake = drake_classes(tasks, args.workers, args.drake_cache)
         t_drake, c_drake = time.perf_counter() - t0, _cpu() - c0
         fc = fast.classes
         agree = sum(x == y for x, y in zip(fc, drake, strict=True))
