@@ -204,22 +204,39 @@ class _TooStiff(Exception):
     """The candidates' closed loop needs more than ``max_steps`` RK4 steps."""
 
 
+def _lanes(law, cand):
+    """The stacked ``law`` (:func:`_stack`) with one entry per lane: the gains of
+    candidate ``cand[i]`` for lane i (trailing axis N), for errors of shape (N,)."""
+    out = SimpleNamespace(K=law.K[:, :, cand, 0], short_side_gain=None)
+    if law.short_side_gain is not None:
+        out.short_side_gain = law.short_side_gain[:, cand, 0]
+        out.short_side_row = law.short_side_row[:, cand, 0]
+        out.short_side_sign = law.short_side_sign
+    return out
+
+
 def _largest_recovered(params, lqrs, speeds, rule):
     """Largest speed of ``speeds`` (signed, increasing in magnitude) below which every
-    speed is recovered, for each candidate design (numpy RK4 of the nonlinear plant)."""
+    speed is recovered, for each candidate design (numpy RK4 of the nonlinear plant).
+
+    Every (candidate, speed) pair is a lane; a lane is dropped once it has failed, or
+    once a slower lane of its candidate has (only the first failure counts)."""
     c = dynamics.constants_from_params(params)
-    law = _stack(lqrs)
+    stacked = _stack(lqrs)
     d, v = len(lqrs), len(speeds)
-    x = np.zeros((4, d, v))
-    x[2] = speeds[None, :]
+    cand = np.repeat(np.arange(d), v)
+    speed = np.tile(np.arange(v), d)
+    x = np.zeros((4, d * v))
+    x[2] = np.asarray(speeds, dtype=float)[speed]
     lo, hi = params.actuation_limits
     lim = params.hip.angle_limit
     fa = params.fall_angle
     dt = _time_step(params, lqrs)
     if rule.duration / dt > rule.max_steps:
         raise _TooStiff
-    alive = np.ones((d, v), bool)
-    peak = np.zeros((d, v))
+    first_bad = np.full(d, v)  # the slowest failed speed of each candidate so far
+    peak = np.zeros(d * v)
+    law = _lanes(stacked, cand)
 
     def f(x):
         u = unsaturated_command(law, x)
@@ -232,14 +249,20 @@ def _largest_recovered(params, lqrs, speeds, rule):
         k2 = f(x + 0.5 * dt * k1)
         k3 = f(x + 0.5 * dt * k2)
         k4 = f(x + dt * k3)
-        x = np.where(alive, x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), x)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         peak = np.maximum(peak, np.abs(x[1]))
-        alive &= (np.abs(x[0]) < fa) & (peak - lim <= rule.stop_tolerance)
+        alive = (np.abs(x[0]) < fa) & (peak - lim <= rule.stop_tolerance)
+        if not alive.all():
+            np.minimum.at(first_bad, cand[~alive], speed[~alive])
+        keep = alive & (speed < first_bad[cand])
+        if not keep.all():
+            cand, speed, x, peak = cand[keep], speed[keep], x[:, keep], peak[keep]
+            law = _lanes(stacked, cand)
         settled = (np.abs(x[0]) < 1e-3) & (np.abs(x[2]) < 1e-2)
-        if not np.any(alive & ~settled):
+        if settled.all():
             break
-    ok = alive & (np.abs(x[0]) <= 0.01) & (np.abs(x[2]) <= 0.05)
-    first_bad = np.where(ok.all(axis=1), v, np.argmin(ok, axis=1))
+    ok = (np.abs(x[0]) <= 0.01) & (np.abs(x[2]) <= 0.05)
+    np.minimum.at(first_bad, cand[~ok], speed[~ok])
     return np.array([speeds[i - 1] if i > 0 else 0.0 for i in first_bad])
 
 
