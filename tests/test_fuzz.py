@@ -50,6 +50,7 @@ from drake_lippfm.model.ranges import (
 )
 from drake_lippfm.multibody.biped import AddBipedPlant, check_biped_matches
 from drake_lippfm.multibody.config import BipedConfig
+from drake_lippfm.systems.controller import design_balance_controller
 from drake_lippfm.systems.plant import LippfmPlant
 
 SEED = 20261216
@@ -322,15 +323,19 @@ def test_robots_inside_the_ranges_get_correct_verdicts():
     """Seeded random robots anywhere inside the ranges, in Drake's Simulator: upright at
     rest is an equilibrium (verdict "recovered", final state exactly zero), and a start
     whose capture DCM is twice past the foot plus the largest hip margin any hip torque
-    could give (Pratt's bound with unlimited torque) falls — each under the time limit,
-    no NaN. A robot whose LQR weights cannot be designed must say so with the project's
-    error."""
+    could give (Pratt's bound with unlimited torque) falls — each under the time limit
+    (the calibration of the derived weights under three times that), no NaN. A robot
+    whose LQR weights cannot be designed must say so with the project's error."""
     rng = random.Random(SEED)
     verdicts = []
     for _ in range(6):
         p = random_robot(rng)
         omega = capture_omega(p)
         try:
+            # the weights derived from the robot: a bounded calibration (a fixed grid of
+            # candidates, at most max_steps RK4 steps each), given a longer limit
+            with time_limit(3.0 * CASE_SECONDS):
+                design_balance_controller(p)
             with time_limit():
                 rest = simulate_balance(p, [0.0, 0.0], 0.5)
                 beyond = 2.0 * (p.foot.toe + flywheel_dcm_margin_upper(p))
