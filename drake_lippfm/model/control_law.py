@@ -154,7 +154,8 @@ class ControlLaw:
         """Step 3: v + C (sat(v) - v) (v itself without a coupling), (2, ...)."""
         if self.coupling is None:
             return v
-        return v + self.coupling @ (self.saturate(v) - v)
+        with np.errstate(invalid="ignore"):  # spurious on object arrays (Expressions)
+            return v + self.coupling @ (self.saturate(v) - v)
 
     def __call__(self, error, feedforward=None):
         """(u, u*) [N·m]: the saturated command and the command before the final
