@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from reference_models import reference_reach_boxes, reference_tube_bound
 
 from drake_lippfm.analysis.executors import SerialExecutor
 from drake_lippfm.analysis.reach import (
@@ -228,3 +229,39 @@ def test_tube_centres_are_the_closed_loop_rk4(terminal):
     hip_locked = design_balance_controller(PARAMS, design="hip_locked")
     with pytest.raises(ParameterError, match="lqr"):
         tube_bound(PARAMS, hip_locked, terminal, centres[:2], [0.005, 0.02], SMALL)
+
+
+def test_restructured_tubes_equal_the_first_implementation(terminal):
+    """The stacked tube kernel (lanes refilled from a queue, norms through the
+    Cholesky factor, one table lookup per saturation pattern) gives every box
+    the same verdict, reason and entry time as the first implementation
+    (tests/reference_models.py) run in the test, on boxes on and off the strip
+    at two time steps; the tracked tube's radii agree to 1e-12 relative."""
+    rng = np.random.default_rng(7)
+    th = rng.uniform(-0.45, 0.45, 600)
+    rate = np.where(rng.uniform(size=600) < 0.7, -3.0 * th, 0.0) + rng.uniform(-0.4, 0.4, 600)
+    centres = np.column_stack([th, rate])
+    for opts, half in (
+        (SMALL, [0.004, 0.02]),
+        (ReachOptions(time_step=5e-4, horizon=1.5), [0.0025, 0.0075]),
+    ):
+        new = tube_bound(PARAMS, LQR, terminal, centres, half, opts)
+        ok, entry, reason, times, cs, radii = reference_tube_bound(
+            PARAMS, LQR, terminal, centres, half, opts
+        )
+        np.testing.assert_array_equal(new.certified, ok)
+        np.testing.assert_array_equal(new.entry_time, entry)
+        np.testing.assert_array_equal(new.reason, reason)
+        assert 0 < ok.sum() < len(ok)
+        np.testing.assert_array_equal(new.times, times)
+        np.testing.assert_allclose(new.centres, cs, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(new.radii, radii, rtol=1e-12)
+
+
+def test_refinement_equals_the_first_implementation(terminal, reach):
+    """certify_reach, which refines each first-level box in the worker that
+    owns it, returns the same boxes in the same order and the same per-level
+    counts and areas as the first implementation's level-by-level loop."""
+    boxes, levels = reference_reach_boxes(PARAMS, LQR, terminal, SMALL)
+    np.testing.assert_array_equal(reach.boxes, boxes)
+    assert reach.levels == levels

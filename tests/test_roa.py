@@ -159,6 +159,34 @@ def test_recoverable_grid_agrees_with_simulator():
     assert diag.any() and not diag.all()
 
 
+def test_recoverable_grid_equals_every_lane_integrated_to_the_end():
+    """recoverable_grid, which drops fallen points from its stack, gives the
+    same map as integrating every point to the end (RK4 of closed_loop_rhs,
+    fallen points frozen at rest), saturated (hip stop on) and unsaturated."""
+    from drake_lippfm.model.closed_loop import closed_loop_rhs
+    from drake_lippfm.model.integrators import rk4_step
+
+    for saturated, span, rate, fall in (
+        (True, PARAMS.fall_angle, 3.0, PARAMS.fall_angle),
+        (False, 1.5, 8.0, 0.5 * math.pi * 0.999),
+    ):
+        ta, td = np.linspace(-span, span, 41), np.linspace(-rate, rate, 41)
+        limits = None if saturated else (np.full(2, -np.inf), np.full(2, np.inf))
+        f = closed_loop_rhs(PARAMS, LQR.K, limits=limits, hip_stop=saturated)
+        TA, TD = np.meshgrid(ta, td, indexing="ij")
+        x = np.zeros((4, TA.size))
+        x[0], x[2] = TA.ravel(), TD.ravel()
+        alive = np.abs(x[0]) < fall
+        for _ in range(3000):
+            x = rk4_step(f, x, 1e-3)
+            alive &= np.abs(x[0]) < fall
+            x[:, ~alive] = 0.0
+        want = (alive & (np.max(np.abs(x), axis=0) <= 1e-2)).reshape(TA.shape)
+        got = recoverable_grid(PARAMS, ta, td, lqr=LQR, saturated=saturated)
+        np.testing.assert_array_equal(got, want)
+        assert 0 < got.sum() < got.size
+
+
 def test_bad_options_raise_parameter_error():
     """Invalid settings name the field."""
     with pytest.raises(ParameterError, match="taylor_order"):

@@ -84,7 +84,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.analysis.executors import default_workers, map_chunks
+from drake_lippfm.analysis.executors import SerialExecutor, default_workers, map_chunks
 from drake_lippfm.analysis.recoverable import recoverable_grid
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
@@ -191,12 +191,16 @@ def closed_loop_jacobian(params: RobotParams, K, cos_theta_a, slopes) -> np.ndar
 
 class _Norms:
     """Tables of logarithmic and induced norms (terminal norm) per slope pair
-    over a grid of cos(theta_a), and the constants of the tube update."""
+    over a grid of cos(theta_a), and the constants of the tube update.
+
+    ``R`` is the Cholesky factor of the terminal matrix (P = Rᵀ R), so the
+    terminal norm of e is the Euclidean length of R e."""
 
     def __init__(self, params: RobotParams, K, P):
         self.P = np.asarray(P, float)
         R = np.linalg.cholesky(self.P).T  # P = Rᵀ R, ‖e‖ = |R e|
         Ri = np.linalg.inv(R)
+        self.R = R
         self.cos = np.linspace(-1.0, 1.0, _COS_POINTS)
         self.mu = np.empty((len(SLOPES), _COS_POINTS))
         self.lip = np.empty_like(self.mu)
@@ -208,23 +212,60 @@ class _Norms:
         # Global constants (any theta_a, any slopes): the a-priori radius.
         self.mu_all = float(self.mu.max())
         self.lip_all = float(self.lip.max())
-        Pinv = np.linalg.inv(self.P)
-        self.dual = lambda row: float(np.sqrt(row @ Pinv @ row))
+        self._P_inv = np.linalg.inv(self.P)
 
-    def bounds(self, cos_lo, cos_hi, admissible):
-        """(mu, L) upper bounds over cos in [cos_lo, cos_hi] and the admissible
-        slope pairs (a (4, N) boolean array)."""
+        # Per pattern of possible saturation states (bits: ankle linear, ankle
+        # saturated, hip linear, hip saturated), the largest mu and L over the
+        # slope pairs it admits, at every cos point: rows of ``pattern_table``.
+        self.pattern_table = np.empty((16, _COS_POINTS, 2))
+        for bits in range(16):
+            lin_a, sat_a, lin_w, sat_w = ((bits >> i) & 1 for i in range(4))
+            flags = {1: (lin_a, lin_w), 0: (sat_a, sat_w)}
+            adm = [bool(flags[sa][0] and flags[sw][1]) for sa, sw in SLOPES]
+            mu = self.mu[adm].max(axis=0) if any(adm) else np.full(_COS_POINTS, -np.inf)
+            lip = self.lip[adm].max(axis=0) if any(adm) else np.zeros(_COS_POINTS)
+            self.pattern_table[bits] = np.column_stack([mu, lip])
+        self._mu_table = np.ascontiguousarray(self.pattern_table[:, :, 0]).ravel()
+        self._lip_table = np.ascontiguousarray(self.pattern_table[:, :, 1]).ravel()
+
+    def dual(self, row) -> float:
+        """The dual norm of a row vector: the largest row·e over ‖e‖ <= 1."""
+        return float(np.sqrt(row @ self._P_inv @ row))
+
+    def bounds(self, cos_lo, cos_hi, pattern):
+        """(mu, L) upper bounds over cos in [cos_lo, cos_hi] and the slope pairs
+        ``pattern`` admits (an integer per lane, see ``pattern_table``)."""
         dc = self.cos[1] - self.cos[0]
         i_lo = np.clip(np.floor((cos_lo + 1.0) / dc).astype(int), 0, _COS_POINTS - 1)
         i_hi = np.clip(np.ceil((cos_hi + 1.0) / dc).astype(int), 0, _COS_POINTS - 1)
-        mu = np.full(np.shape(cos_lo), -np.inf)
-        lip = np.zeros(np.shape(cos_lo))
-        for i in range(len(SLOPES)):
-            m = np.maximum(self.mu[i, i_lo], self.mu[i, i_hi])
-            ell = np.maximum(self.lip[i, i_lo], self.lip[i, i_hi])
-            mu = np.where(admissible[i], np.maximum(mu, m), mu)
-            lip = np.where(admissible[i], np.maximum(lip, ell), lip)
+        row = pattern * _COS_POINTS
+        i_lo += row
+        i_hi += row
+        mu = np.maximum(self._mu_table.take(i_lo), self._mu_table.take(i_hi))
+        lip = np.maximum(self._lip_table.take(i_lo), self._lip_table.take(i_hi))
         return mu, lip
+
+
+def _times(M, v):
+    """M v column-wise for v (4, N), entry by entry (each lane's bits do not
+    depend on the other lanes, as a BLAS product's may)."""
+    return ((M[:, 0:1] * v[0] + M[:, 1:2] * v[1]) + M[:, 2:3] * v[2]) + M[:, 3:4] * v[3]
+
+
+def _upper_times(R, v):
+    """R v column-wise for an upper triangular R (4×4) and v (4, N): the sums of
+    :func:`_times` without its products by zero (the same bits)."""
+    out = np.empty(v.shape)
+    out[3] = R[3, 3] * v[3]
+    out[2] = R[2, 2] * v[2] + R[2, 3] * v[3]
+    out[1] = (R[1, 1] * v[1] + R[1, 2] * v[2]) + R[1, 3] * v[3]
+    out[0] = ((R[0, 0] * v[0] + R[0, 1] * v[1]) + R[0, 2] * v[2]) + R[0, 3] * v[3]
+    return out
+
+
+def _length(z):
+    """Euclidean length of each column of z (4, N)."""
+    return np.sqrt(((z[0] * z[0] + z[1] * z[1]) + z[2] * z[2]) + z[3] * z[3])
 
 
 @dataclass(frozen=True)
@@ -248,6 +289,252 @@ class TubeResult:
     radii: np.ndarray
 
 
+#: Boxes whose tubes one worker integrates together: a (4, n) stack of this
+#: many lanes stays in the processor's cache. A finished box's lane goes to the
+#: next queued box (its children, if it failed), so the stack stays full.
+_LANES = 2048
+
+
+#: Finished lanes are compacted out of the stack (and queued boxes moved in)
+#: once they are this fraction of it, or this many: copying every array for one
+#: lane costs more than carrying it.
+_COMPACT_FRACTION, _COMPACT_MIN = 0.125, 32
+
+
+#: Work chunks per worker in :func:`certify_reach` (each a share of the first
+#: level's boxes with all their refinements; more chunks, a finer progress bar,
+#: but one more short stack at each chunk's end).
+_CHUNKS_PER_WORKER = 4
+
+
+#: Outcome codes of a tube (index into this tuple).
+_REASONS = ("certified", "limits", "radius", "horizon")
+
+
+#: The four quarters of a split box, in the order the refinement lists them.
+_QUARTERS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
+
+
+class _Lanes:
+    """The stacked state of the tubes being integrated: per lane the centre y,
+    f(y), R y, R f(y) (R: the terminal norm's factor), the spans S of
+    (-K y, theta_a, theta_w), the radius r, the steps taken k, and the box
+    (its first-level index root, refinement depth, ordering key, centre)."""
+
+    STACKED = ("y", "f", "Ry", "Rf", "S", "cen")
+    FLAT = ("r", "k", "root", "depth", "key")
+    __slots__ = STACKED + FLAT
+
+    def __len__(self):
+        return len(self.r)
+
+    def take(self, keep):
+        """The lanes where ``keep`` (a boolean mask) is True."""
+        j = np.flatnonzero(keep)
+        out = _Lanes()
+        for name in self.STACKED:
+            setattr(out, name, getattr(self, name).take(j, axis=1))
+        for name in self.FLAT:
+            setattr(out, name, getattr(self, name).take(j))
+        return out
+
+    def join(self, other):
+        out = _Lanes()
+        for name in self.STACKED:
+            setattr(out, name, np.concatenate([getattr(self, name), getattr(other, name)], axis=1))
+        for name in self.FLAT:
+            setattr(out, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+        return out
+
+
+class _Tubes:
+    """The tube bound of the module docstring for one robot, LQR and terminal
+    region, run on a queue of boxes (:meth:`run`)."""
+
+    def __init__(self, params: RobotParams, lqr: LqrDesign, terminal, options: ReachOptions):
+        if lqr.saturation_coupling is not None or lqr.short_side_gain is not None:
+            raise ParameterError(
+                "lqr", lqr.design, "a design whose law is u = sat(-K x) (no short-side term, "
+                "no saturation coupling): the tube bound's Jacobians model that law only"
+            )
+        self.opts = options
+        self.K = np.asarray(lqr.K, float)
+        self.norms = _Norms(params, self.K, terminal.P / terminal.rho)
+        self.f = closed_loop_rhs(params, lqr)
+        lo, hi = params.actuation_limits
+        self.u_lo = np.asarray(lo, float).reshape(2, 1)
+        self.u_hi = np.asarray(hi, float).reshape(2, 1)
+        e = np.eye(4)
+        rows = (-self.K[0], -self.K[1], e[0], e[1])  # ankle, hip, theta_a, theta_w
+        self.dual = np.array([self.norms.dual(row) for row in rows]).reshape(4, 1)
+        self.fall_angle = params.fall_angle
+        self.hip_limit = params.hip.angle_limit
+        self.steps = int(math.ceil(options.horizon / options.time_step))
+        self.grow_all = math.exp(self.norms.mu_all * options.time_step)
+
+    def _spans(self, y):
+        """(-K y, theta_a, theta_w) per lane, (4, n)."""
+        s = np.empty((4, y.shape[1]))
+        s[:2] = -_times(self.K, y)
+        s[2], s[3] = y[0], y[1]
+        return s
+
+    def _start(self, cen, depth, key, root, half0):
+        """Lanes for boxes centred at cen (2, n) of refinement ``depth`` (n,)."""
+        n = cen.shape[1]
+        lanes = _Lanes()
+        y = np.zeros((4, n))
+        y[0], y[2] = cen
+        lanes.y, lanes.f, lanes.cen = y, self.f(y), cen
+        R = self.norms.R
+        lanes.Ry, lanes.Rf = _upper_times(R, y), _upper_times(R, lanes.f)
+        lanes.S = self._spans(y)
+        hw = half0[:, None] * np.ldexp(1.0, -depth)
+        corner = np.zeros((4, n))
+        corner[0], corner[2] = hw
+        r0 = _length(_upper_times(R, corner))
+        corner[2] = -hw[1]
+        lanes.r = np.maximum(r0, _length(_upper_times(R, corner)))
+        lanes.k = np.zeros(n, dtype=np.int64)
+        lanes.root, lanes.depth, lanes.key = root, depth, key
+        return lanes
+
+    def _step(self, L: _Lanes):
+        """One RK4 step and radius update of every lane, in place. Returns the
+        outcome code per lane (index into :data:`_REASONS`, -1: still running),
+        or None when no lane finished."""
+        h, norms = self.opts.time_step, self.norms
+        y1 = rk4_step(self.f, L.y, h, k1=L.f)
+        # f(y1) from the law's u and u* at y1; u* = -K y1 is also the spans' torque rows.
+        u, u_star = self.f.law(y1)
+        f1 = self.f(y1, 0.0, (np.sin(y1[0]), 0.0, (u[0], u[1])))
+        Ry1, Rf1 = _upper_times(norms.R, y1), _upper_times(norms.R, f1)
+        dY = Ry1 - L.Ry
+        Rv = dY / h  # R v, v the chord's velocity
+        a, b, dy = _length(L.Rf - Rv), _length(Rf1 - Rv), _length(dY)
+        ab = a + b
+        r_hat = (L.r + h * (0.5 * (ab + norms.lip_all * dy) + DEFECT_INFLATION)) * self.grow_all
+        S1 = np.empty((4, y1.shape[1]))
+        S1[:2], S1[2], S1[3] = u_star, y1[0], y1[1]
+        width = self.dual * r_hat
+        lo = np.minimum(L.S, S1)
+        lo -= width
+        hi = np.maximum(L.S, S1)
+        hi += width
+        t_lo, t_hi = lo[2], hi[2]
+        abs_ext = np.empty((2, len(r_hat)))  # max and min of |theta_a| on the tube
+        np.maximum(-t_lo, t_hi, out=abs_ext[0])
+        limits = (abs_ext[0] >= self.fall_angle) | (np.maximum(-lo[3], hi[3]) >= self.hip_limit)
+        lin = (hi[:2] > self.u_lo) & (lo[:2] < self.u_hi)
+        sat = (lo[:2] < self.u_lo) | (hi[:2] > self.u_hi)
+        pattern = (lin[0] + 2 * sat[0]) + (4 * lin[1] + 8 * sat[1])
+        abs_ext[1] = np.where(t_lo > 0.0, t_lo, np.where(t_hi < 0.0, -t_hi, 0.0))
+        np.minimum(abs_ext, math.pi, out=abs_ext)
+        cos_ext = np.cos(abs_ext)
+        mu, lip = norms.bounds(cos_ext[0], cos_ext[1], pattern)
+        d = 0.5 * (ab + lip * dy) + DEFECT_INFLATION
+        mh = mu * h
+        phi = np.where(np.abs(mu) > 1e-12, np.expm1(mh) / np.where(mu == 0.0, 1.0, mu), h)
+        r = L.r * np.exp(mh) + d * phi
+        L.y, L.f, L.Ry, L.Rf, L.S, L.r = y1, f1, Ry1, Rf1, S1, r
+        L.k += 1
+        inside = (_length(Ry1) + r <= 1.0 - TERMINAL_MARGIN) & ~limits
+        wide = ~limits & ~inside & (r > self.opts.max_radius)
+        late = L.k >= self.steps
+        if not (inside | limits | wide | late).any():
+            return None
+        return np.where(
+            inside, 0, np.where(limits, 1, np.where(wide, 2, np.where(late, 3, -1)))
+        )
+
+    def run(self, cen, root, half0, *, n_root, max_depth=0, prune=None, track=False):
+        """Tubes of the boxes centred at cen (2, n) (first level: half-widths
+        ``half0``, indices ``root`` among ``n_root``) and, up to ``max_depth``,
+        of the quarters of each box that fails and has a recovering point of
+        ``prune`` = (theta grid, rate grid, map) near it (all quarters if None).
+
+        Returns records (m, 7): [root, depth, key, theta centre, rate centre,
+        code, steps taken] (code: index into :data:`_REASONS`) and entry times (m,) [s]
+        (NaN unless certified); with ``track``, also (times, centres, radii) of
+        box ``root[0]``'s tube at every step."""
+        h = self.opts.time_step
+        queue = [(cen, np.zeros(len(root), np.int64), np.asarray(root, np.int64),
+                  np.asarray(root, np.int64))]
+        lanes, live = None, np.zeros(0, bool)
+        records, entries = [], []
+        tracked = [] if track else None
+        while True:
+            n_dead = len(live) - int(np.count_nonzero(live))
+            if n_dead and (n_dead >= _COMPACT_MIN or n_dead >= _COMPACT_FRACTION * len(live)):
+                lanes, live = lanes.take(live), np.ones(int(len(live) - n_dead), bool)
+            room = _LANES - len(live)
+            if queue and (n_dead or len(live) == 0 or room >= _LANES // 2) and room > 0:
+                parts, got = [], 0
+                while queue and got < room:
+                    c, d, k, r = queue[0]
+                    m = min(room - got, len(r))
+                    parts.append((c[:, :m], d[:m], k[:m], r[:m]))
+                    got += m
+                    if m == len(r):
+                        queue.pop(0)
+                    else:
+                        queue[0] = (c[:, m:], d[m:], k[m:], r[m:])
+                new = self._start(
+                    np.concatenate([p[0] for p in parts], axis=1),
+                    np.concatenate([p[1] for p in parts]),
+                    np.concatenate([p[2] for p in parts]),
+                    np.concatenate([p[3] for p in parts]),
+                    half0,
+                )
+                lanes = new if lanes is None or len(lanes) == 0 else lanes.join(new)
+                live = np.concatenate([live, np.ones(len(new), bool)])
+            if not np.any(live):
+                break
+            if tracked is not None and not tracked:
+                tracked.append((0.0, lanes.y[:, 0].copy(), lanes.r[0]))
+            code = self._step(lanes)
+            if tracked is not None and live[0] and lanes.root[0] == root[0]:
+                tracked.append((lanes.k[0] * h, lanes.y[:, 0].copy(), lanes.r[0]))
+            if code is None:
+                continue
+            fin = live & (code >= 0)
+            if not np.any(fin):
+                continue
+            live = live & ~fin
+            j = np.flatnonzero(fin)
+            rec = np.column_stack(
+                [lanes.root[j], lanes.depth[j], lanes.key[j], lanes.cen[0, j], lanes.cen[1, j],
+                 code[j], lanes.k[j]]
+            )
+            records.append(rec)
+            entries.append(np.where(code[j] == 0, lanes.k[j] * h, np.nan))
+            fail = j[(code[j] != 0) & (lanes.depth[j] < max_depth)]
+            for d in np.unique(lanes.depth[fail]):
+                jd = fail[lanes.depth[fail] == d]
+                c = lanes.cen[:, jd]
+                half = half0 * math.ldexp(1.0, -int(d))
+                if prune is not None:
+                    near = _near_recoverable(c.T, half, *prune)
+                    jd, c = jd[near], c[:, near]
+                if len(jd) == 0:
+                    continue
+                hc = 0.5 * half
+                for q, (sa, sr) in enumerate(_QUARTERS):
+                    queue.append(
+                        (
+                            c + np.array([[sa * hc[0]], [sr * hc[1]]]),
+                            lanes.depth[jd] + 1,
+                            lanes.key[jd] + q * 4 ** int(d) * int(n_root),
+                            lanes.root[jd],
+                        )
+                    )
+        out = (
+            np.concatenate(records) if records else np.zeros((0, 7)),
+            np.concatenate(entries) if entries else np.zeros(0),
+        )
+        return out + (tracked,) if track else out
+
+
 def tube_bound(
     params: RobotParams,
     lqr: LqrDesign,
@@ -259,103 +546,32 @@ def tube_bound(
     """Prove, for boxes centred at ``centres`` ((N, 2) theta_a [rad],
     theta_a_dot [rad/s]) with ``half_widths`` (2,), that every trajectory
     enters ``terminal`` (a QuadraticCertificate of the saturated loop), by the
-    tube bound of the module docstring. Vectorised over the boxes."""
+    tube bound of the module docstring. Vectorised over the boxes (stacks of
+    :data:`_LANES`)."""
     opts = (ReachOptions() if options is None else options).validate()
-    K = np.asarray(lqr.K, float)
-    lo, hi = params.actuation_limits
-    norms = _Norms(params, K, terminal.P / terminal.rho)
-    if lqr.saturation_coupling is not None or lqr.short_side_gain is not None:
-        raise ParameterError(
-            "lqr", lqr.design, "a design whose law is u = sat(-K x) (no short-side term, "
-            "no saturation coupling): the tube bound's Jacobians model that law only"
-        )
-    f = closed_loop_rhs(params, lqr)
+    tubes = _Tubes(params, lqr, terminal, opts)
     centres = np.asarray(centres, float).reshape(-1, 2)
     hw = np.asarray(half_widths, float).reshape(2)
     if np.any(hw < 0) or not np.all(np.isfinite(hw)):
         raise ParameterError("half_widths", half_widths, "two finite values >= 0")
     n = len(centres)
-    y = np.zeros((4, n))
-    y[0], y[2] = centres[:, 0], centres[:, 1]
-    corners = np.array([[hw[0], 0, hw[1], 0], [hw[0], 0, -hw[1], 0]]).T
-    r = np.full(n, float(np.max(_pnorm(norms.P, corners))))
-    rows = {
-        "ankle": (-K[0], norms.dual(-K[0])),
-        "hip": (-K[1], norms.dual(-K[1])),
-        "theta_a": (np.eye(4)[0], norms.dual(np.eye(4)[0])),
-        "theta_w": (np.eye(4)[1], norms.dual(np.eye(4)[1])),
-    }
     certified = np.zeros(n, bool)
     entry = np.full(n, np.nan)
     reason = np.full(n, "horizon", dtype=object)
-    idx = np.arange(n)
-    h = opts.time_step
-    fk = f(y)
-    track = [(0.0, y[:, 0].copy(), r[0])] if n else []
-    steps = int(math.ceil(opts.horizon / h))
-    grow_all = math.exp(norms.mu_all * h)
-    for k in range(steps):
-        if len(idx) == 0:
-            break
-        y1 = rk4_step(f, y, h, k1=fk)
-        f1 = f(y1)
-        v = (y1 - y) / h
-        a, b, dy = _pnorm(norms.P, fk - v), _pnorm(norms.P, f1 - v), _pnorm(norms.P, y1 - y)
-        d_all = 0.5 * (a + b + norms.lip_all * dy) + DEFECT_INFLATION
-        r_hat = (r + h * d_all) * grow_all
-
-        def span(name, y=y, y1=y1, r_hat=r_hat):
-            row, dual = rows[name]
-            v0, v1 = row @ y, row @ y1
-            return np.minimum(v0, v1) - dual * r_hat, np.maximum(v0, v1) + dual * r_hat
-
-        ua_lo, ua_hi = span("ankle")
-        uw_lo, uw_hi = span("hip")
-        t_lo, t_hi = span("theta_a")
-        w_lo, w_hi = span("theta_w")
-        abs_max = np.maximum(-t_lo, t_hi)
-        limits = (abs_max >= params.fall_angle) | (
-            np.maximum(-w_lo, w_hi) >= params.hip.angle_limit
-        )
-        lin_a = (ua_hi > lo[0]) & (ua_lo < hi[0])
-        sat_a = (ua_lo < lo[0]) | (ua_hi > hi[0])
-        lin_w = (uw_hi > lo[1]) & (uw_lo < hi[1])
-        sat_w = (uw_lo < lo[1]) | (uw_hi > hi[1])
-        admissible = np.array(
-            [(lin_a if sa else sat_a) & (lin_w if sw else sat_w) for sa, sw in SLOPES]
-        )
-        abs_min = np.where(t_lo > 0.0, t_lo, np.where(t_hi < 0.0, -t_hi, 0.0))
-        cos_lo = np.cos(np.minimum(abs_max, math.pi))
-        cos_hi = np.cos(np.minimum(abs_min, math.pi))
-        mu, lip = norms.bounds(cos_lo, cos_hi, admissible)
-        d = 0.5 * (a + b + lip * dy) + DEFECT_INFLATION
-        grow = np.exp(mu * h)
-        phi = np.where(np.abs(mu) > 1e-12, np.expm1(mu * h) / np.where(mu == 0.0, 1.0, mu), h)
-        r = r * grow + d * phi
-        y, fk = y1, f1
-        t = (k + 1) * h
-        if track and idx[0] == 0:
-            track.append((t, y[:, 0].copy(), r[0]))
-        inside = (_pnorm(norms.P, y) + r <= 1.0 - TERMINAL_MARGIN) & ~limits
-        wide = ~limits & ~inside & (r > opts.max_radius)
-        fin = inside | limits | wide
-        if np.any(fin):
-            certified[idx[inside]] = True
-            entry[idx[inside]] = t
-            reason[idx[inside]] = "certified"
-            reason[idx[limits]] = "limits"
-            reason[idx[wide]] = "radius"
-            keep = ~fin
-            idx, y, fk, r = idx[keep], y[:, keep], fk[:, keep], r[keep]
+    track = []
+    if n:
+        with np.errstate(over="ignore", invalid="ignore"):
+            rec, ent, track = tubes.run(
+                np.ascontiguousarray(centres.T), np.arange(n), hw, n_root=n, track=True
+            )
+        box, code = rec[:, 0].astype(int), rec[:, 5].astype(int)
+        certified[box] = code == 0
+        entry[box] = ent
+        reason[box] = np.asarray(_REASONS, dtype=object)[code]
     times = np.array([tr[0] for tr in track])
     cs = np.array([tr[1] for tr in track]).reshape(-1, 4)
     rs = np.array([tr[2] for tr in track])
     return TubeResult(certified, entry, reason.astype(str), times, cs, rs)
-
-
-def _pnorm(P, v):
-    """sqrt(vᵀ P v) column-wise for v (4, N)."""
-    return np.sqrt(np.maximum(np.sum(v * (P @ v), axis=0), 0.0))
 
 
 @dataclass(frozen=True)
@@ -495,8 +711,25 @@ class ReachCertificate:
         }
 
 
-def _tube_chunk(centres, params, lqr, terminal, half_widths, options):
-    return list(tube_bound(params, lqr, terminal, centres, half_widths, options).certified)
+def _reach_chunk(roots, tubes, centres, half, n_root, max_depth, prune):
+    """Tubes of the first-level boxes ``roots`` and of all their refinements:
+    per root, the records of its boxes (see :meth:`_Tubes.run`)."""
+    roots = np.asarray(roots, dtype=np.int64)
+    if len(roots) == 0:
+        return []
+    with np.errstate(over="ignore", invalid="ignore"):
+        rec, _ = tubes.run(
+            np.ascontiguousarray(centres[roots].T),
+            roots,
+            half,
+            n_root=n_root,
+            max_depth=max_depth,
+            prune=prune,
+        )
+    rec = rec[np.argsort(rec[:, 0], kind="stable")]
+    cut = np.searchsorted(rec[:, 0], roots, side="left")
+    end = np.searchsorted(rec[:, 0], roots, side="right")
+    return [rec[a:b] for a, b in zip(cut, end, strict=True)]
 
 
 def certify_reach(
@@ -508,15 +741,21 @@ def certify_reach(
     executor=None,
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    recovery_map=None,
 ) -> ReachCertificate:
     """Boxes of the (theta_a, theta_a_dot) plane proven to reach ``terminal``.
 
     Level 0 tiles ``theta_range`` × ``rate_range`` with ``options.grid``
     boxes; each failed box is split into four for the next level (if a state
     of a coarse simulated recovery map lies in or next to it), ``depth``
-    times. Tubes run on ``executor`` (see
-    :mod:`drake_lippfm.analysis.executors`). ``progress(n)`` after each chunk.
-    ``lqr`` must be the plain ``sat(-K x)`` loop (no short-side term).
+    times. Each worker of ``executor`` (see :mod:`drake_lippfm.analysis.executors`)
+    takes a share of the first level's boxes and refines them itself, a failed
+    box's quarters queued behind the boxes in its stack. ``progress(n)`` counts
+    first-level boxes done (with all their refinements); ``grid[0]·grid[1]`` in
+    all. ``lqr`` must be the plain ``sat(-K x)`` loop (no short-side term).
+    ``recovery_map`` = (theta grid, rate grid, map): the map that chooses the
+    boxes to split, if already computed (:func:`recoverable_grid` of this loop
+    on the ``prune_grid`` grids; otherwise it is computed here).
     """
 
     opts = (ReachOptions() if options is None else options).validate()
@@ -535,33 +774,49 @@ def certify_reach(
     ct = t_lo + half[0] * (2 * np.arange(nt) + 1)
     cr = r_lo + half[1] * (2 * np.arange(nr) + 1)
     centres = np.array([(a, b) for a in ct for b in cr])
-    rec = None
+    prune = None
     if opts.prune_grid:
         ga = np.linspace(t_lo, t_hi, opts.prune_grid)
         gd = np.linspace(r_lo, r_hi, opts.prune_grid)
-        rec = (ga, gd, recoverable_grid(params, ga, gd, lqr=lqr))
+        if recovery_map is not None:
+            if not (
+                np.array_equal(recovery_map[0], ga) and np.array_equal(recovery_map[1], gd)
+            ):
+                raise ParameterError(
+                    "recovery_map", "other grids", f"the {opts.prune_grid}-point prune grids"
+                )
+            prune = (ga, gd, np.asarray(recovery_map[2], dtype=bool))
+        else:
+            prune = (ga, gd, recoverable_grid(params, ga, gd, lqr=lqr))
+    n = len(centres)
+    fn = functools.partial(
+        _reach_chunk,
+        tubes=_Tubes(params, lqr, terminal, opts),
+        centres=centres,
+        half=half,
+        n_root=n,
+        max_depth=int(opts.depth),
+        prune=prune,
+    )
+    # Chunks of first-level boxes, each taking every k-th one (long and short
+    # subtrees are shared out evenly); one chunk on one worker.
+    workers = int(max_workers or default_workers())
+    serial = workers == 1 or isinstance(executor, SerialExecutor)
+    k = max(1, min(n, 1 if serial else _CHUNKS_PER_WORKER * workers))
+    order = np.concatenate([np.arange(i, n, k) for i in range(k)])
+    got = map_chunks(
+        fn, list(order), executor=executor, max_workers=max_workers, chunks=k, progress=progress
+    )
+    rec = np.concatenate(got) if got else np.zeros((0, 7))
+    depth, key = rec[:, 1].astype(np.int64), rec[:, 2].astype(np.int64)
+    rec = rec[np.lexsort((key, depth))]
+    depth, ok = rec[:, 1].astype(np.int64), rec[:, 5] == 0
     boxes, levels, area = [], [], 0.0
-    for _ in range(opts.depth + 1):
-        if len(centres) == 0:
+    for d in range(int(opts.depth) + 1):
+        at = depth == d
+        if not np.any(at):
             break
-        fn = functools.partial(
-            _tube_chunk, params=params, lqr=lqr, terminal=terminal, half_widths=half, options=opts
-        )
-        # One chunk per worker, each taking every k-th box (so long and short
-        # tubes are shared out evenly; chunk results come back in box order).
-        k = max(1, min(len(centres), int(max_workers or default_workers())))
-        order = np.concatenate([np.arange(i, len(centres), k) for i in range(k)])
-        got = map_chunks(
-            fn,
-            list(centres[order]),
-            executor=executor,
-            max_workers=max_workers,
-            chunks=k,
-            progress=progress,
-        )
-        ok = np.zeros(len(centres), dtype=bool)
-        ok[order] = np.asarray(got, dtype=bool)
-        good = centres[ok]
+        good = rec[at & ok][:, 3:5]
         boxes.append(
             np.column_stack(
                 [
@@ -573,22 +828,8 @@ def certify_reach(
             )
         )
         area += len(good) * 4.0 * half[0] * half[1]
-        levels.append((int(len(centres)), int(ok.sum()), float(area)))
-        failed = centres[~ok]
-        if rec is not None and len(failed):
-            failed = failed[_near_recoverable(failed, half, *rec)]
+        levels.append((int(np.count_nonzero(at)), int(len(good)), float(area)))
         half = 0.5 * half
-        centres = (
-            np.concatenate(
-                [
-                    failed + np.array([sa * half[0], sr * half[1]])
-                    for sa in (-1, 1)
-                    for sr in (-1, 1)
-                ]
-            )
-            if len(failed)
-            else failed
-        )
     return ReachCertificate(
         "reach",
         terminal,

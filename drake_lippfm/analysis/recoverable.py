@@ -111,6 +111,10 @@ def simulate_recovery(
     )
 
 
+#: recoverable_grid drops its fallen points once they are 1/this of its lanes.
+_DROP_FRACTION = 8
+
+
 def recoverable_grid(
     params: RobotParams,
     theta_a,
@@ -137,12 +141,23 @@ def recoverable_grid(
     x = np.zeros((4, TA.size))
     x[0], x[2] = TA.ravel(), TD.ravel()
     f = closed_loop_rhs(params, lqr.K, limits=limits, hip_stop=saturated)
-    alive = np.abs(x[0]) < fall
+    ok = np.zeros(TA.size, dtype=bool)
+    lanes = np.flatnonzero(np.abs(x[0]) < fall)  # the points still up
+    x = x[:, lanes]
     for _ in range(int(round(duration / dt))):
+        if len(lanes) == 0:
+            break
         x = rk4_step(f, x, dt)
-        alive &= np.abs(x[0]) < fall
-        x[:, ~alive] = 0.0  # frozen once fallen (keeps the arithmetic finite)
-    ok = alive & (np.max(np.abs(x), axis=0) <= tolerance)
+        up = (np.abs(x[0]) < fall) & (lanes >= 0)
+        if np.count_nonzero(~up) * _DROP_FRACTION >= len(lanes):
+            # Fallen points are final: drop them once they are worth a copy
+            # (each lane's arithmetic is its own, so the others are unchanged).
+            lanes, x = lanes[up], x[:, up]
+        else:
+            x[:, ~up] = 0.0  # frozen once fallen (keeps the arithmetic finite)
+            lanes = np.where(up, lanes, -1)
+    kept = lanes >= 0
+    ok[lanes[kept]] = np.max(np.abs(x[:, kept]), axis=0) <= tolerance
     return ok.reshape(TA.shape)
 
 

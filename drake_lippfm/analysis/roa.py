@@ -154,6 +154,7 @@ def compute_regions_of_attraction(
     max_workers: int | None = None,
     progress: Callable[[int], None] | None = None,
     reach_progress: Callable[[int], None] | None = None,
+    recovery_map=None,
 ) -> RoaResult:
     """The certificates of the module docstring for ``params``' LQR loop
     (its short-side term removed).
@@ -165,8 +166,9 @@ def compute_regions_of_attraction(
     ``options.iterations`` per alternation (an alternation that converges
     early reports the rest when it ends), so ``options.iterations`` in all,
     ``2·options.iterations`` with ``drake``. ``reach_progress(n)`` (default
-    ``progress``) is called with the number of boxes of each chunk of tubes
-    (their count is only known as the certificate refines).
+    ``progress``) counts the reach certificate's first-level boxes, each with
+    its refinements (``reach.grid[0]·reach.grid[1]`` in all). ``recovery_map``
+    is passed to :func:`certify_reach`.
     """
     if reach_progress is None:
         reach_progress = progress
@@ -192,6 +194,7 @@ def compute_regions_of_attraction(
             executor=executor,
             max_workers=max_workers,
             progress=reach_progress,
+            recovery_map=recovery_map,
         )
     if not drake:
         return out

@@ -49,7 +49,13 @@ def register(sub) -> None:
     )
     p.add_argument("--samples", type=int, default=1000, help="Simulator samples per certificate")
     p.add_argument("--seed", type=int, default=0, help="sampling seed")
-    p.add_argument("--grid", type=int, default=121, help="points per axis of the recovery map")
+    p.add_argument(
+        "--grid",
+        type=int,
+        default=161,
+        help="points per axis of the recovery map (161: the same map also chooses the "
+        "reach certificate's boxes to split)",
+    )
     drake = p.add_mutually_exclusive_group()
     drake.add_argument(
         "--drake-roa",
@@ -146,14 +152,10 @@ def run(args) -> int:
     map_fig = Path(scratch.name) / "roa_on_push_map.png"
     drake = bool(args.drake_roa)
     n_cert = (4 if drake else 2) + (reach is not None)
-    # Alternation steps and checked samples; the reach certificate's box count is
-    # only known as it refines, so its boxes are counted in the bar's postfix.
-    total = (2 if drake else 1) * opts.iterations + n_cert * args.samples
-    boxes = [0]
-
-    def reach_progress(n: int) -> None:
-        boxes[0] += n
-        bar.set_postfix(reach_boxes=boxes[0])
+    # Alternation steps, the reach certificate's first-level boxes (each counted
+    # with its refinements) and the checked samples.
+    n_reach = 0 if reach is None else reach.grid[0] * reach.grid[1]
+    total = (2 if drake else 1) * opts.iterations + n_reach + n_cert * args.samples
 
     with tqdm(total=total, desc="roa", unit="step", disable=args.json) as bar:
         summary = roa_report(
@@ -168,7 +170,6 @@ def run(args) -> int:
             push_map_figure_path=map_fig,
             max_workers=workers,
             progress=bar.update,
-            reach_progress=reach_progress,
         )
     summary["figure"] = str(out / "roa.png")
     with scratch, staged_outputs(out) as stage:

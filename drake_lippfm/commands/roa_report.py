@@ -14,6 +14,7 @@ from drake_lippfm.analysis.roa import compute_regions_of_attraction
 from drake_lippfm.analysis.roa_types import RoaOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.plotting.roa import plot_certificates, plot_certificates_on_push_map
+from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
     "roa_report",
@@ -26,7 +27,7 @@ def roa_report(
     *,
     samples: int = 1000,
     seed: int = 0,
-    grid: int = 121,
+    grid: int = 161,
     drake: bool = True,
     reach: ReachOptions | None = None,
     figure_path=None,
@@ -46,23 +47,33 @@ def roa_report(
     stepping controller's initial-state push-recovery map. ``reach`` (None:
     skipped) adds the reach certificate (:func:`certify_reach`), checked like
     the others (its samples all lie in the plane). ``progress`` counts the
-    alternation steps and the checked samples, ``reach_progress`` the reach
-    certificate's boxes (see :func:`compute_regions_of_attraction`).
+    alternation steps, the reach certificate's first-level boxes (unless
+    ``reach_progress`` is given) and the checked samples (see
+    :func:`compute_regions_of_attraction`). The ``grid`` map also chooses the
+    reach boxes to split when it is the reach's prune grid (the defaults).
     """
+    lqr = design_balance_controller(params, design="four_state").without_short_side()
+    ta = np.linspace(-params.fall_angle, params.fall_angle, grid)
+    td = np.linspace(-3.0, 3.0, grid)
+    rec = recoverable_grid(params, ta, td, lqr=lqr)
+    # The same map chooses the reach certificate's boxes to split when its grids
+    # are the reach's prune grids (the defaults: 161 points over the same plane).
+    shared = None
+    if reach is not None and reach.theta_range is None and reach.prune_grid == grid:
+        if tuple(reach.rate_range) == (-3.0, 3.0):
+            shared = (ta, td, rec)
     result = compute_regions_of_attraction(
         params,
         options,
+        lqr=lqr,
         drake=drake,
         reach=reach,
         executor=executor,
         max_workers=max_workers,
         progress=progress,
         reach_progress=reach_progress,
+        recovery_map=shared,
     )
-    lqr = result.lqr
-    ta = np.linspace(-params.fall_angle, params.fall_angle, grid)
-    td = np.linspace(-3.0, 3.0, grid)
-    rec = recoverable_grid(params, ta, td, lqr=lqr)
     areas = {True: grid_area(ta, td, rec)}
     if drake:
         ta_u = np.linspace(-math.pi / 2, math.pi / 2, grid)

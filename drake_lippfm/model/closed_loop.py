@@ -119,12 +119,17 @@ class ClosedLoop:
         ``pieces`` = (sin theta_a, cos theta_a, applied torques) already
         computed at the same x (not computed again)."""
         if pieces is None:
-            sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
+            sin_a = np.sin(x[0])
+            # cos(theta_a) only weighs the push: not computed without one.
+            pushed = np.ndim(force) or force != 0.0
+            cos_a = np.cos(x[0]) if pushed else 0.0
             applied = self.actuation(x)[0]
         else:
             sin_a, cos_a, applied = pieces
-        add, wdd = self.accelerations(x, applied, sin_a, cos_a, force)
-        return np.stack([x[2], x[3], add, wdd])
+        out = np.empty(np.shape(x))
+        out[0], out[1] = x[2], x[3]
+        out[2], out[3] = self.accelerations(x, applied, sin_a, cos_a, force)
+        return out
 
 
 def closed_loop_rhs(params: RobotParams, lqr, *, limits=None, hip_stop: bool = False):

@@ -184,6 +184,13 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     stack of candidate designs: K (2, 4, D, 1) against entries (D, V)).
     """
     K = np.asarray(K)
+    if (
+        K.ndim == 2
+        and isinstance(error, np.ndarray)
+        and error.ndim == 2
+        and error.dtype.kind == "f"
+    ):
+        return _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign)
     e = [np.asarray(v) for v in error]
     ndim = max(v.ndim for v in e)
     with np.errstate(invalid="ignore"):  # spurious on object arrays
@@ -201,6 +208,22 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
                 - g.reshape(g.shape[:1] + (1,) * max(0, np.ndim(d) - (g.ndim - 1)) + g.shape[1:])
                 * d
             )
+    return v
+
+
+def _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign):
+    """:func:`lqr_feedback` for one 2×4 gain and a float stack of states ``error``
+    (4, N): the same sums, entry by entry on the (2, N) rows (each lane's value
+    is the same bits whatever the other lanes; a BLAS product may round a lane
+    differently by its position)."""
+    k = K[:, :, None]
+    s = ((k[:, 0] * error[0] + k[:, 1] * error[1]) + k[:, 2] * error[2]) + k[:, 3] * error[3]
+    v = np.asarray(feedforward, dtype=float).reshape(2, 1) - s
+    if short_side_gain is not None:
+        c = np.asarray(short_side_row, dtype=float)
+        d = ((c[0] * error[0] + c[1] * error[1]) + c[2] * error[2]) + c[3] * error[3]
+        d = sign * np.maximum(sign * d, 0.0)
+        v = v - np.asarray(short_side_gain, dtype=float).reshape(2, 1) * d
     return v
 
 
