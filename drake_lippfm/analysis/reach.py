@@ -247,20 +247,10 @@ class _Norms:
 
 
 def _times(M, v):
-    """M v column-wise for v (4, N), entry by entry (each lane's bits do not
-    depend on the other lanes, as a BLAS product's may)."""
-    return ((M[:, 0:1] * v[0] + M[:, 1:2] * v[1]) + M[:, 2:3] * v[2]) + M[:, 3:4] * v[3]
-
-
-def _upper_times(R, v):
-    """R v column-wise for an upper triangular R (4×4) and v (4, N): the sums of
-    :func:`_times` without its products by zero (the same bits)."""
-    out = np.empty(v.shape)
-    out[3] = R[3, 3] * v[3]
-    out[2] = R[2, 2] * v[2] + R[2, 3] * v[3]
-    out[1] = (R[1, 1] * v[1] + R[1, 2] * v[2]) + R[1, 3] * v[3]
-    out[0] = ((R[0, 0] * v[0] + R[0, 1] * v[1]) + R[0, 2] * v[2]) + R[0, 3] * v[3]
-    return out
+    """M v column-wise for v (4, N): each lane's four products added in order
+    (``einsum``; each lane's bits do not depend on the other lanes, as a BLAS
+    product's may)."""
+    return np.einsum("ij,jn->in", M, v)
 
 
 def _length(z):
@@ -387,14 +377,14 @@ class _Tubes:
         y[0], y[2] = cen
         lanes.y, lanes.f, lanes.cen = y, self.f(y), cen
         R = self.norms.R
-        lanes.Ry, lanes.Rf = _upper_times(R, y), _upper_times(R, lanes.f)
+        lanes.Ry, lanes.Rf = _times(R, y), _times(R, lanes.f)
         lanes.S = self._spans(y)
         hw = half0[:, None] * np.ldexp(1.0, -depth)
         corner = np.zeros((4, n))
         corner[0], corner[2] = hw
-        r0 = _length(_upper_times(R, corner))
+        r0 = _length(_times(R, corner))
         corner[2] = -hw[1]
-        lanes.r = np.maximum(r0, _length(_upper_times(R, corner)))
+        lanes.r = np.maximum(r0, _length(_times(R, corner)))
         lanes.k = np.zeros(n, dtype=np.int64)
         lanes.root, lanes.depth, lanes.key = root, depth, key
         return lanes
@@ -408,7 +398,7 @@ class _Tubes:
         # f(y1) from the law's u and u* at y1; u* = -K y1 is also the spans' torque rows.
         u, u_star = self.f.law(y1)
         f1 = self.f(y1, 0.0, (np.sin(y1[0]), 0.0, (u[0], u[1])))
-        Ry1, Rf1 = _upper_times(norms.R, y1), _upper_times(norms.R, f1)
+        Ry1, Rf1 = _times(norms.R, y1), _times(norms.R, f1)
         dY = Ry1 - L.Ry
         Rv = dY / h  # R v, v the chord's velocity
         a, b, dy = _length(L.Rf - Rv), _length(Rf1 - Rv), _length(dY)

@@ -213,15 +213,14 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
 
 def _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign):
     """:func:`lqr_feedback` for one 2×4 gain and a float stack of states ``error``
-    (4, N): the same sums, entry by entry on the (2, N) rows (each lane's value
-    is the same bits whatever the other lanes; a BLAS product may round a lane
+    (4, N): the same sums in the same order (``einsum`` adds the four products
+    of each lane one after the other: the same bits as the entry-by-entry
+    form, whatever the other lanes; a BLAS product may round a lane
     differently by its position)."""
-    k = K[:, :, None]
-    s = ((k[:, 0] * error[0] + k[:, 1] * error[1]) + k[:, 2] * error[2]) + k[:, 3] * error[3]
+    s = np.einsum("ij,jn->in", K, error)
     v = np.asarray(feedforward, dtype=float).reshape(2, 1) - s
     if short_side_gain is not None:
-        c = np.asarray(short_side_row, dtype=float)
-        d = ((c[0] * error[0] + c[1] * error[1]) + c[2] * error[2]) + c[3] * error[3]
+        d = np.einsum("j,jn->n", np.asarray(short_side_row, dtype=float), error)
         d = sign * np.maximum(sign * d, 0.0)
         v = v - np.asarray(short_side_gain, dtype=float).reshape(2, 1) * d
     return v

@@ -206,6 +206,12 @@ def relu(x):
 def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     """Torque of the compliant hip stop on theta_w [N·m] (zero inside the range)."""
     lim = c.hip_angle_limit
+    if isinstance(theta_w, np.ndarray) and theta_w.dtype.kind == "f":
+        # The same values for float arrays in fewer passes: over - under is the
+        # penetration s, over + under is |s| (bit for bit).
+        s = theta_w - np.clip(theta_w, -lim, lim)
+        k = c.hip_stop_stiffness
+        return -k * s - k * c.hip_stop_damping * np.abs(s) * theta_w_dot
     over, under = relu(theta_w - lim), relu(-theta_w - lim)
     # |s| = over + under (at most one side is past its limit), with no kink
     # inside the range: Drake's symbolic derivative of abs(s) is NaN where s = 0.
