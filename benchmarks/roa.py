@@ -1,12 +1,17 @@
-"""Region-of-attraction certificates on the default robot (the four quadratic
-ones and the reach certificate): areas, Simulator soundness (1000 samples per
-certificate) and tightness; writes
-docs/figures/roa_certificates.png and docs/figures/roa_on_push_map.png.
+"""Region-of-attraction certificates on the default robot, as ``drake-lippfm roa``
+computes them with its defaults (the sound certificates: unsaturated region,
+saturation-aware ellipse, reach boxes; ``--drake-roa`` adds Drake's
+RegionOfAttraction on the unsaturated Taylor surrogate): areas, Simulator
+soundness (1000 samples per certificate), tightness, the reach certificate's
+refinement levels, and the wall and CPU time of the whole run (children
+included); writes docs/figures/roa_certificates.png and
+docs/figures/roa_on_push_map.png.
 
-Run: PYTHONPATH=. python benchmarks/roa.py [--quick]
+Run: PYTHONPATH=. python benchmarks/roa.py [--quick] [--drake-roa]
 """
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -17,25 +22,31 @@ from drake_lippfm.commands.roa_report import roa_report
 from drake_lippfm.model.params import load_params
 
 
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
+    drake = "--drake-roa" in sys.argv
     params = load_params("default")
     fig = Path(__file__).resolve().parent.parent / "docs" / "figures" / "roa_certificates.png"
     fig.parent.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     report = roa_report(
         params,
         RoaOptions(taylor_order=3, iterations=5 if quick else 30),
         samples=100 if quick else 1000,
         seed=0,
         grid=61 if quick else 161,
-        drake=not quick,
-        reach=ReachOptions(depth=2, time_step=1e-3) if quick else ReachOptions(),
+        drake=drake,
+        reach=ReachOptions(depth=2, time_step=1e-3, prune_grid=61) if quick else ReachOptions(),
         figure_path=fig,
         push_map_figure_path=fig.with_name("roa_on_push_map.png"),
     )
-    wall = time.perf_counter() - t0
-    print(f"robot {params.name}, Taylor order 3, wall time {wall:.1f} s")
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    print(f"robot {params.name}, Taylor order 3: wall {wall:.1f} s, CPU {cpu:.1f} s (2 cores)")
     areas = report["recoverable_area"]
     print(f"simulated recoverable area, saturated loop: {areas['saturated']:.4f} rad²/s")
     if areas["unsaturated"] is not None:
@@ -46,7 +57,14 @@ def main() -> None:
             f"{name:>20} {c['certified_area']:9.4f} {100 * c['tightness']:9.1f}% "
             f"{c['unsound']:>4}/{c['samples']:<4} {c['seconds']:8.1f}"
         )
-    if "reach_gain" in report:
+    reach = report["certificates"].get("reach")
+    if reach is not None:
+        rec = areas["saturated"]
+        for d, lv in enumerate(reach["levels"]):
+            print(
+                f"  reach level {d}: {lv['tried']:7d} tubes, {lv['certified']:6d} certified, "
+                f"boxes' tightness {100 * lv['area'] / rec:.1f}%"
+            )
         print(f"reach certificate gain over the saturated ellipse: {report['reach_gain']:.2f}x")
     gain = report["saturation_gain"]
     print(f"saturation-aware gain over the unsaturated-region level set: {gain:.1f}x")
@@ -56,7 +74,7 @@ def main() -> None:
         )
     out = Path("out/benchmarks")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "roa.json").write_text(json.dumps(report, indent=2))
+    (out / "roa.json").write_text(json.dumps({**report, "wall": wall, "cpu": cpu}, indent=2))
     print(f"figure {fig}; summary out/benchmarks/roa.json")
 
 

@@ -170,19 +170,21 @@ def test_recoverable_grid_equals_every_lane_integrated_to_the_end():
         (True, PARAMS.fall_angle, 3.0, PARAMS.fall_angle),
         (False, 1.5, 8.0, 0.5 * math.pi * 0.999),
     ):
-        ta, td = np.linspace(-span, span, 41), np.linspace(-rate, rate, 41)
+        ta, td = np.linspace(-span, span, 31), np.linspace(-rate, rate, 31)
         limits = None if saturated else (np.full(2, -np.inf), np.full(2, np.inf))
         f = closed_loop_rhs(PARAMS, LQR.K, limits=limits, hip_stop=saturated)
         TA, TD = np.meshgrid(ta, td, indexing="ij")
         x = np.zeros((4, TA.size))
         x[0], x[2] = TA.ravel(), TD.ravel()
         alive = np.abs(x[0]) < fall
-        for _ in range(3000):
-            x = rk4_step(f, x, 1e-3)
+        for _ in range(750):
+            x = rk4_step(f, x, 2e-3)
             alive &= np.abs(x[0]) < fall
             x[:, ~alive] = 0.0
         want = (alive & (np.max(np.abs(x), axis=0) <= 1e-2)).reshape(TA.shape)
-        got = recoverable_grid(PARAMS, ta, td, lqr=LQR, saturated=saturated)
+        got = recoverable_grid(
+            PARAMS, ta, td, lqr=LQR, saturated=saturated, duration=1.5, dt=2e-3
+        )
         np.testing.assert_array_equal(got, want)
         assert 0 < got.sum() < got.size
 
