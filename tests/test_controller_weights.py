@@ -142,3 +142,59 @@ def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
     q, r, qs, _ = bryson_weights(p)
     assert not w.calibrated and math.isnan(w.long_limit)
     assert np.array_equal(w.Q, q) and np.array_equal(w.R, r) and np.array_equal(w.Q_short_side, qs)
+
+
+@pytest.mark.parametrize("direction", ["forward", "backward"])
+def test_best_scored_weights_beat_the_shipped_hand_tuned_ones(default_params, direction):
+    """For the shipped adult with its controller block left out and the calibration's
+    final choice made on the score alone (``loose`` = 0, no preference for a loose lean
+    weight), Drake's Simulator recovers, from upright, an initial lean rate that the
+    file's hand-tuned weights fail (the first failure of their bisection), in both
+    directions: the refined comparison finds weights better than the hand-tuned ones."""
+    from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
+    from drake_lippfm.systems.controller import linearize_plant
+    from drake_lippfm.systems.plant import LippfmPlant
+
+    p = _untuned(default_params)
+    ab = linearize_plant(LippfmPlant(p))
+
+    def design(q, r, qs):
+        c = ControllerParams(Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
+        return design_balance_controller(p.replace(controller=c), linearization=ab)
+
+    w = calibrate_weights(p, design, WeightRule(loose=0.0))
+    best = p.replace(
+        controller=ControllerParams(
+            Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
+        )
+    )
+    tuned = largest_recovered_theta_a_dot(default_params, direction=direction, tolerance=2e-3)
+    assert not recovers(default_params, 0.0, tuned.failed_at)[0]
+    assert recovers(best, 0.0, tuned.failed_at)[0]
+
+
+def test_the_loosest_lean_weight_recovers_after_a_step():
+    """A small robot with a nearly symmetric foot (family0-05: heel/toe 0.93), weights
+    and step settings derived: Drake's Simulator recovers a 0.1 s push of 95 % of
+    Koolen's 1-step bound plus the hip margin with one step. With the tightest lean
+    weight of the calibration's grid (a = 0.0807, with the s_w and s_s it chose) the
+    same push needs a second step (or the robot falls): the choice of the loosest a is
+    what the one step needs."""
+    from drake_lippfm.builders.push_recovery import simulate_push_recovery
+    from drake_lippfm.model import capture
+    from drake_lippfm.model.push import Push
+
+    p = robot_family(6, seed=0)[5]
+    st = p.stepping
+    bound = capture.n_step_dcm_bound(p, 1, st.swing_time, st.max_step_length, with_flywheel=True)
+    push = Push(0.95 * float(capture.push_capture_force(p, 0.1, bound)), 0.1)
+    w = derived_weights(p)
+    assert w.Q[0, 0] < bryson_weights(p, w.theta_w_scale)[0][0, 0]  # looser than a = 0.0807
+    r = simulate_push_recovery(p, push=push, duration=4.0)
+    assert r.verdict == "recovered" and len(r.steps) == 1
+    q, rr, qs, _ = bryson_weights(p, w.theta_w_scale, w.short_scale)
+    tight = p.replace(
+        controller=ControllerParams(Q=q.tolist(), R=rr.tolist(), Q_short_side=qs.tolist())
+    )
+    r = simulate_push_recovery(tight, push=push, duration=4.0)
+    assert r.verdict != "recovered" or len(r.steps) > 1

@@ -24,8 +24,15 @@ from drake_lippfm.model.step_geometry import capture_region
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.step_law import WALK_CLASSES, classify_walk
 
-__all__ = ["WalkingPush", "WalkingResult", "simulate_walking"]
+__all__ = [
+    "WalkingPush",
+    "WalkingResult",
+    "dcm_tracking_rms",
+    "final_dcm_message",
+    "simulate_walking",
+]
 
 
 @dataclass(frozen=True)
@@ -124,12 +131,24 @@ class WalkingResult:
         return len(self.touchdown_times)
 
     @property
+    def extra_steps(self) -> int:
+        """Steps taken after the plan's last one (to stop a pushed robot)."""
+        return max(0, self.steps - self.plan.num_steps)
+
+    @property
+    def walk_class(self) -> str:
+        """One of :data:`~drake_lippfm.walking.step_law.WALK_CLASSES`."""
+        code = classify_walk(self.verdict == "fell", self.adjusted_steps, self.extra_steps)
+        return WALK_CLASSES[int(code)]
+
+    @property
     def retimed_steps(self) -> int:
         """Steps whose duration differs from the plan's by more than half a millisecond."""
         if self.steps == 0:
             return 0
-        actual = np.diff(np.concatenate([[0.0], self.touchdown_times]))
-        return int(np.sum(np.abs(actual - self.plan.durations[: self.steps]) > 5e-4))
+        n = min(self.steps, self.plan.num_steps)
+        actual = np.diff(np.concatenate([[0.0], self.touchdown_times[:n]]))
+        return int(np.sum(np.abs(actual - self.plan.durations[:n]) > 5e-4))
 
     @property
     def distance(self) -> float:
@@ -152,6 +171,8 @@ class WalkingResult:
             "steps": self.steps,
             "planned_steps": self.plan.num_steps,
             "adjusted_steps": self.adjusted_steps,
+            "extra_steps": self.extra_steps,
+            "class": self.walk_class,
             "retimed_steps": self.retimed_steps,
             "distance": self.distance,
             "mean_speed": self.mean_speed,
@@ -231,23 +252,16 @@ def simulate_walking(
         footholds = np.vstack([footholds, adj.stance])
         tds = np.append(tds, adj.last_touchdown)
     k = len(planes)
-    err = data["dcm"].reshape(-1, k, 2)[:, :, 0] - data["dcm_reference"].reshape(-1, k, 2)[:, :, 0]
-    rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
-    planned = plan.positions[: len(footholds), :k]
-    fh_err = float(np.max(np.linalg.norm(footholds - planned, axis=1)))
+    rms = dcm_tracking_rms(data["dcm"], data["dcm_reference"], k)
+    m = min(len(footholds), plan.num_steps + 1)  # extra steps have no plan
+    planned = plan.positions[:m, :k]
+    fh_err = float(np.max(np.linalg.norm(footholds[:m] - planned, axis=1)))
     message = status.message() if fell else ""
     if not fell and len(tds) < plan.num_steps:
         message = "not every step was taken"
     if not fell and not message:
-        final = handles.diagram.GetOutputPort("dcm").Eval(ctx).reshape(k, 2)[:, 0]
-        for plane, z in zip(planes, final, strict=True):
-            lo, hi = capture_region(handles.plane_params[plane])
-            if not lo <= z <= hi:
-                message = (
-                    f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
-                    f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at "
-                    f"t = {ctx.get_time():.4f} s"
-                )
+        final = handles.diagram.GetOutputPort("dcm").Eval(ctx)
+        message = final_dcm_message(planes, handles.plane_params, final, ctx.get_time())
     walked = not message
     return WalkingResult(
         verdict="walked" if walked else "fell",
@@ -264,6 +278,28 @@ def simulate_walking(
         times=times,
         logs=data,
     )
+
+
+def dcm_tracking_rms(dcm, dcm_reference, k: int) -> float:
+    """RMS over the log of |zeta - zeta_ref| (k planes together) [m]; ``dcm`` and
+    ``dcm_reference`` are (n, 2k) logs of [zeta, zeta_dot] per plane."""
+    err = np.reshape(dcm, (-1, k, 2))[:, :, 0] - np.reshape(dcm_reference, (-1, k, 2))[:, :, 0]
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else math.nan
+
+
+def final_dcm_message(planes, plane_params, final_dcm, t: float) -> str:
+    """Why a walk that took every step still falls ("" if it does not): a final
+    DCM (``final_dcm`` [zeta, zeta_dot] per plane) outside the last stance's
+    0-step capture region of some plane, at time ``t`` [s]."""
+    final = np.reshape(final_dcm, (len(planes), 2))[:, 0]
+    for plane, z in zip(planes, final, strict=True):
+        lo, hi = capture_region(plane_params[plane])
+        if not lo <= z <= hi:
+            return (
+                f"fell after the plan: the {plane} DCM {z:.4f} m is outside the 0-step "
+                f"capture region [{lo:.4f}, {hi:.4f}] m of the last stance at t = {t:.4f} s"
+            )
+    return ""
 
 
 def _footholds(steps_taken, stance, plan, planes):
