@@ -209,6 +209,7 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
         and isinstance(error, np.ndarray)
         and error.ndim == 2
         and error.dtype.kind == "f"
+        and np.asarray(feedforward).dtype != object
     ):
         return _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign)
     e = [np.asarray(v) for v in error]
@@ -242,7 +243,8 @@ def _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, si
     form, whatever the other lanes; a BLAS product may round a lane
     differently by its position)."""
     s = np.einsum("ij,jn->in", K, error)
-    v = np.asarray(feedforward, dtype=float).reshape(2, 1) - s
+    ff = np.asarray(feedforward, dtype=float)
+    v = (ff.reshape(2, 1) if ff.ndim <= 1 else ff) - s  # one feed-forward, or (2, N)
     if short_side_gain is not None:
         d = np.einsum("j,jn->n", np.asarray(short_side_row, dtype=float), error)
         d = sign * np.maximum(sign * d, 0.0)
