@@ -205,6 +205,14 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     K (2, 4, D, 1) against entries (D, V)).
     """
     K = np.asarray(K)
+    if (
+        K.ndim == 2
+        and isinstance(error, np.ndarray)
+        and error.ndim == 2
+        and error.dtype.kind == "f"
+        and np.asarray(feedforward).dtype != object
+    ):
+        return _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign)
     e = [np.asarray(v) for v in error]
     ndim = max(v.ndim for v in e)
     with np.errstate(invalid="ignore"):  # spurious on object arrays
@@ -226,6 +234,22 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
                 - g.reshape(g.shape[:1] + (1,) * max(0, np.ndim(d) - (g.ndim - 1)) + g.shape[1:])
                 * d
             )
+    return v
+
+
+def _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign):
+    """:func:`lqr_feedback` for one 2×4 gain and a float stack of states ``error``
+    (4, N): the same sums in the same order (``einsum`` adds the four products
+    of each lane one after the other: the same bits as the entry-by-entry
+    form, whatever the other lanes; a BLAS product may round a lane
+    differently by its position)."""
+    s = np.einsum("ij,jn->in", K, error)
+    ff = np.asarray(feedforward, dtype=float)
+    v = (ff.reshape(2, 1) if ff.ndim <= 1 else ff) - s  # one feed-forward, or (2, N)
+    if short_side_gain is not None:
+        d = np.einsum("j,jn->n", np.asarray(short_side_row, dtype=float), error)
+        d = sign * np.maximum(sign * d, 0.0)
+        v = v - np.asarray(short_side_gain, dtype=float).reshape(2, 1) * d
     return v
 
 
