@@ -9,8 +9,8 @@ from pathlib import Path
 __all__ = ["JOBS", "README_FIGURES", "register", "run"]
 
 
-def _balance(params, out: Path, grid: int) -> dict:
-    del grid
+def _balance(params, out: Path, grid: int, source: str) -> dict:
+    del grid, source
     from drake_lippfm.builders.balance import simulate_balance
     from drake_lippfm.plotting.balance import plot_balance_result
 
@@ -23,13 +23,14 @@ def _balance(params, out: Path, grid: int) -> dict:
     return files
 
 
-def _push_maps(params, out: Path, grid: int) -> dict:
+def _push_maps(params, out: Path, grid: int, source: str) -> dict:
     """The paper's Fig. 2 for this robot, ``grid`` x ``grid``: over initial states and over
     pushes, with the capture bounds and the numerical (LP) limit."""
     from drake_lippfm.analysis import map_bounds
     from drake_lippfm.analysis.push_map import initial_state_map, push_map
     from drake_lippfm.plotting.push_map import plot_push_map
 
+    del source
     files = {}
     for kind in ("initial-state", "push"):
         if kind == "initial-state":
@@ -45,21 +46,48 @@ def _push_maps(params, out: Path, grid: int) -> dict:
     return files
 
 
-def _layout(params, out: Path, grid: int) -> dict:
+def _layout(params, out: Path, grid: int, source: str) -> dict:
     """The package's layers and imports, read from the code (robot-independent)."""
     from drake_lippfm.commands.layout import write_layout_figure
 
-    del params, grid
+    del params, grid, source
     path = out / "layout.png"
     edges = write_layout_figure(path)
     return {"figure": str(path), "imports_between_parts": sum(edges.values())}
 
 
-#: (name, function(params, out_dir, grid) -> JSON-able dict), run in order.
-JOBS = [("balance", _balance), ("push_maps", _push_maps), ("layout", _layout)]
+def _walking(params, out: Path, grid: int, source: str) -> dict:
+    """The walking push maps (magnitude x phase, magnitude x direction) at the robot's
+    default walking command, at most 61 x 61 cells (``drake-lippfm walk-map`` for more)."""
+    import argparse
+    import contextlib
+    import io
+
+    from drake_lippfm.commands import walk_map
+
+    parser = argparse.ArgumentParser()
+    walk_map.register(parser.add_subparsers())
+    args = parser.parse_args(
+        ["walk-map", "--params", source, "--size", str(min(grid, 61)), "--out", str(out)]
+        + ["--json"]
+    )
+    with contextlib.redirect_stdout(io.StringIO()) as text:
+        walk_map.run(args)
+    summary = json.loads(text.getvalue())
+    return {"figure": summary["figure"], "maps": summary["maps"], "speed": summary["speed"]}
+
+
+#: (name, function(params, out_dir, grid, source) -> JSON-able dict), run in order;
+#: ``source`` is the robot as given on the command line (a shipped name or a path).
+JOBS = [
+    ("balance", _balance),
+    ("push_maps", _push_maps),
+    ("walking", _walking),
+    ("layout", _layout),
+]
 
 #: The figures the README shows, all written by this command.
-README_FIGURES = ("push_map_push.png", "layout.png")
+README_FIGURES = ("push_map_push.png", "walk_map.png", "layout.png")
 
 
 def register(sub) -> None:
@@ -91,7 +119,7 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     report = {"robot": params.name}
     for name, job in tqdm(JOBS, desc="report", unit="job", disable=args.json):
-        report[name] = job(params, out, args.grid)
+        report[name] = job(params, out, args.grid, str(args.params))
     (out / "report.json").write_text(json.dumps(report, indent=2))
     if args.json:
         print(json.dumps(report, indent=2))
