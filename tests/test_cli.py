@@ -108,6 +108,9 @@ def test_ctrl_c_exits_130_without_traceback_or_partial_outputs(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A test runner's worker may ignore SIGINT, and an ignored signal is inherited:
+        # the command must see it as a user's terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     time.sleep(6.0)  # imports and the start of the sweep
     proc.send_signal(signal.SIGINT)
