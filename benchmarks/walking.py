@@ -205,7 +205,8 @@ def main() -> None:
     print(
         f"\npush {args.duration} s at {100 * args.phase:.0f} % of single support of step "
         f"{args.push_step} of {args.steps} ({plan.stance_sides[args.push_step]} stance), "
-        f"walking at {args.speed} m/s; limits: walking LP (relaxed: a true bound on the nonlinear plant, steps at the "
+        f"walking at {args.speed} m/s; limits: walking LP (relaxed: a true bound on the "
+        f"nonlinear plant, steps at the "
         f"gait's times; free timing: the best over {len(combos)} combinations of the first "
         f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
     )
