@@ -25,6 +25,7 @@ from drake_lippfm.model.dcm import (
 from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.push import mean_push_force
 from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, stable_substeps
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.systems.controller import design_balance_controller
@@ -118,12 +119,6 @@ class _FastModel:
             linear=o.linear,
             angle=o.angle,
         )
-
-
-def _push_force(force, start, end, t0, t1):
-    """Mean of a rectangular push over [t0, t1] (its exact impulse / (t1 - t0))."""
-    overlap = np.clip(np.minimum(end, t1) - np.maximum(start, t0), 0.0, None)
-    return force * overlap / (t1 - t0)
 
 
 #: A case is "settled" (and dropped from the sweep, its class final) once the
@@ -267,7 +262,7 @@ def _simulate(
             stats["lane_steps"] = stats.get("lane_steps", 0) + x.shape[1] * substeps
         for j in range(substeps):
             t0 = t + j * dt
-            f = _push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
+            f = mean_push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
             k1 = None
             if j == 0 and pieces is not None:
                 acc = pieces[3]
