@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from similar_robots import geometrically_scaled
 
 from drake_lippfm import load_params
 from drake_lippfm.analysis.recovery import recovers
@@ -62,22 +63,7 @@ def test_bryson_part_is_scale_free():
     absolute unit."""
     p = _untuned(load_params("default"))
     lam = 0.3
-    s = p.replace(
-        m=p.m * lam**3,
-        h=p.h * lam,
-        Ip=p.Ip * lam**5,
-        M=p.M * lam**3,
-        H=p.H * lam,
-        Iw=p.Iw * lam**5,
-        foot=dataclasses.replace(
-            p.foot, **{k: getattr(p.foot, k) * lam for k in ("toe", "heel", "inner", "outer")}
-        ),
-        hip=dataclasses.replace(
-            p.hip,
-            torque_limit=p.hip.torque_limit * lam**4,
-            stop_stiffness=p.hip.stop_stiffness * lam**4,
-        ),
-    )
+    s = geometrically_scaled(p, lam)
 
     def eig(robot):
         q, r, _, _ = bryson_weights(robot, 0.2)

@@ -1,10 +1,10 @@
 """Step settings derived from the robot when its file leaves them out."""
 
-import dataclasses
 import math
 import textwrap
 
 import pytest
+from similar_robots import geometrically_scaled
 
 from drake_lippfm import load_params
 from drake_lippfm.model.params import SteppingParams
@@ -62,22 +62,7 @@ def test_similar_robots_get_similar_settings(default_params):
     """Scaling every length by lambda (masses by lambda³, inertias by lambda⁵) scales
     the derived lengths by lambda and the times by sqrt(lambda)."""
     p, lam = default_params, 0.25
-    s = p.replace(
-        m=p.m * lam**3,
-        h=p.h * lam,
-        Ip=p.Ip * lam**5,
-        M=p.M * lam**3,
-        H=p.H * lam,
-        Iw=p.Iw * lam**5,
-        foot=dataclasses.replace(
-            p.foot, **{k: getattr(p.foot, k) * lam for k in ("toe", "heel", "inner", "outer")}
-        ),
-        hip=dataclasses.replace(
-            p.hip,
-            torque_limit=p.hip.torque_limit * lam**4,
-            stop_stiffness=p.hip.stop_stiffness * lam**4,
-        ),
-    )
+    s = geometrically_scaled(p, lam)
     a, b = derived_step_settings(p), derived_step_settings(s)
     for k in ("swing_time", "capture_horizon"):
         assert b[k] == pytest.approx(a[k] * math.sqrt(lam), rel=1e-12)
