@@ -37,6 +37,7 @@ from drake_lippfm.systems.implementation import (
     AddLippfmPlant,
     check_implementation,
 )
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.symbolic_balance_loop import SymbolicBalanceLoop
@@ -201,9 +202,7 @@ def MakeBalanceDiagram(
         ("dcm", est.GetOutputPort("dcm")),
         ("center_of_pressure", plant.GetOutputPort("center_of_pressure")),
     ):
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
     diagram = None
     if own:
         if not pushes:
@@ -258,9 +257,7 @@ def _make_fused(b, own, params, scenario, design, pushes, reference, plant_param
     loggers = {}
     for name in ("state", "actuation", "unsaturated_actuation", "dcm", "center_of_pressure"):
         port = loop.GetOutputPort(name)
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), scenario.log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, scenario.log_period)
     diagram = None
     if own:
         if not pushes:

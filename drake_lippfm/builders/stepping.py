@@ -37,6 +37,7 @@ from drake_lippfm.systems.implementation import (
     AddLippfmPlant,
     AddStanceFrameForce,
 )
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
@@ -243,9 +244,7 @@ def MakeSteppingDiagram(
         "steps_taken": adjuster.GetOutputPort("steps_taken"),
     }
     for name, port in outputs.items():
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
         if name != "unsaturated_actuation" and name != "actuation":
             b.ExportOutput(port, name)
     diagram = b.Build()

@@ -39,6 +39,7 @@ from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.implementation import AddDcmEstimator, check_implementation
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -307,9 +308,7 @@ def AddMultibodyBalanceLoop(
     loggers = {}
     for name, (sys_name, port_name) in _LOGGED.items():
         port = systems[sys_name].GetOutputPort(port_name)
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
     visualizer = None
     if meshcat is not None:
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)

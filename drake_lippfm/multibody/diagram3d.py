@@ -35,6 +35,7 @@ from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.multibody.whole_body_controller import QP_STATS, WholeBodyController
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
 __all__ = [
@@ -142,9 +143,7 @@ def MakeBiped3dBalanceDiagram(
         logged["swing_target"] = executor.GetOutputPort("swing_target")
     loggers = {}
     for name, port in logged.items():
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
     visualizer = None
     if meshcat is not None:
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)

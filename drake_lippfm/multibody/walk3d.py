@@ -45,6 +45,7 @@ from drake_lippfm.multibody.push3d import TorsoPush3d
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.multibody.whole_body_controller import QP_STATS, WholeBodyController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
@@ -183,9 +184,7 @@ def MakeBiped3dWalkingDiagram(
     }
     loggers = {}
     for name, port in logged.items():
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
     visualizer = None
     if meshcat is not None:
         visualizer = AddBipedVisualizer(b, biped, meshcat, meshcat_fps)

@@ -47,6 +47,7 @@ from drake_lippfm.multibody.diagram import (
     advance_multibody,
 )
 from drake_lippfm.multibody.walking_sequencer import WalkingStepSequencer
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
@@ -222,9 +223,7 @@ def MakeMultibodyWalkingDiagram(
         ("steps_taken", adj.GetOutputPort("steps_taken")),
         ("touchdowns", seq.GetOutputPort("touchdowns")),
     ):
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
     for name, port in (
         ("state", loop.state_estimator.GetOutputPort("state")),
         ("dcm", loop.dcm_estimator.GetOutputPort("dcm")),

@@ -35,6 +35,7 @@ from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
@@ -166,9 +167,7 @@ def MakeWalkingDiagram(
     }
     loggers = {}
     for name, port in outputs.items():
-        sink = b.AddNamedSystem(f"{name}_logger", VectorLogSink(port.size(), log_period))
-        b.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
         if name in (
             "state",
             "dcm",
