@@ -75,6 +75,7 @@ read in one place.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import functools
 import math
@@ -86,11 +87,10 @@ import numpy as np
 
 from drake_lippfm.analysis.executors import SerialExecutor, default_workers, map_chunks
 from drake_lippfm.analysis.recoverable import recoverable_grid
+from drake_lippfm.analysis.tube_lanes import CROSSED, TubeLanes
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.closed_loop import closed_loop_rhs
 from drake_lippfm.model.control_law import LqrDesign
-from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import RobotParams
 
 __all__ = [
@@ -246,18 +246,6 @@ class _Norms:
         return mu, lip
 
 
-def _times(M, v):
-    """M v column-wise for v (4, N): each lane's four products added in order
-    (``einsum``; each lane's bits do not depend on the other lanes, as a BLAS
-    product's may)."""
-    return np.einsum("ij,jn->in", M, v)
-
-
-def _length(z):
-    """Euclidean length of each column of z (4, N)."""
-    return np.sqrt(((z[0] * z[0] + z[1] * z[1]) + z[2] * z[2]) + z[3] * z[3])
-
-
 @dataclass(frozen=True)
 class TubeResult:
     """Per-box outcome of :func:`tube_bound`.
@@ -279,16 +267,29 @@ class TubeResult:
     radii: np.ndarray
 
 
-#: Boxes whose tubes one worker integrates together: a (4, n) stack of this
-#: many lanes stays in the processor's cache. A finished box's lane goes to the
-#: next queued box (its children, if it failed), so the stack stays full.
+#: Boxes whose tubes one worker integrates together (:class:`TubeLanes`): the
+#: rows of this many lanes stay in the processor's cache. A finished box's
+#: column goes to the next queued box (its children, if it failed), so the
+#: stack stays full.
 _LANES = 2048
 
 
-#: Finished lanes are compacted out of the stack (and queued boxes moved in)
-#: once they are this fraction of it, or this many: copying every array for one
-#: lane costs more than carrying it.
+#: Queued boxes are moved into finished columns once this many are free (or
+#: the stack is half empty): starting lanes in tiny batches costs more than
+#: carrying a few finished columns.
+_REFILL_MIN = 64
+
+
+#: With nothing queued, finished columns are compacted out once they are this
+#: fraction of the used ones, or this many.
 _COMPACT_FRACTION, _COMPACT_MIN = 0.125, 32
+
+
+#: How long [s] a failed box's centre is followed further (as a point tube)
+#: to prove that it falls, which settles its quarters at the last level
+#: without integrating them (most falling centres cross a limit within 0.04 s
+#: of their box's failure).
+_POINT_TIME = 0.2
 
 
 #: Work chunks per worker in :func:`certify_reach` (each a share of the first
@@ -305,38 +306,6 @@ _REASONS = ("certified", "limits", "radius", "horizon")
 _QUARTERS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
 
 
-class _Lanes:
-    """The stacked state of the tubes being integrated: per lane the centre y,
-    f(y), R y, R f(y) (R: the terminal norm's factor), the spans S of
-    (-K y, theta_a, theta_w), the radius r, the steps taken k, and the box
-    (its first-level index root, refinement depth, ordering key, centre)."""
-
-    STACKED = ("y", "f", "Ry", "Rf", "S", "cen")
-    FLAT = ("r", "k", "root", "depth", "key")
-    __slots__ = STACKED + FLAT
-
-    def __len__(self):
-        return len(self.r)
-
-    def take(self, keep):
-        """The lanes where ``keep`` (a boolean mask) is True."""
-        j = np.flatnonzero(keep)
-        out = _Lanes()
-        for name in self.STACKED:
-            setattr(out, name, getattr(self, name).take(j, axis=1))
-        for name in self.FLAT:
-            setattr(out, name, getattr(self, name).take(j))
-        return out
-
-    def join(self, other):
-        out = _Lanes()
-        for name in self.STACKED:
-            setattr(out, name, np.concatenate([getattr(self, name), getattr(other, name)], axis=1))
-        for name in self.FLAT:
-            setattr(out, name, np.concatenate([getattr(self, name), getattr(other, name)]))
-        return out
-
-
 class _Tubes:
     """The tube bound of the module docstring for one robot, LQR and terminal
     region, run on a queue of boxes (:meth:`run`)."""
@@ -348,93 +317,38 @@ class _Tubes:
                 "no saturation coupling): the tube bound's Jacobians model that law only"
             )
         self.opts = options
+        self.params = params
         self.K = np.asarray(lqr.K, float)
         self.norms = _Norms(params, self.K, terminal.P / terminal.rho)
-        self.f = closed_loop_rhs(params, lqr)
-        lo, hi = params.actuation_limits
-        self.u_lo = np.asarray(lo, float).reshape(2, 1)
-        self.u_hi = np.asarray(hi, float).reshape(2, 1)
         e = np.eye(4)
         rows = (-self.K[0], -self.K[1], e[0], e[1])  # ankle, hip, theta_a, theta_w
-        self.dual = np.array([self.norms.dual(row) for row in rows]).reshape(4, 1)
-        self.fall_angle = params.fall_angle
-        self.hip_limit = params.hip.angle_limit
+        self.dual = np.array([self.norms.dual(row) for row in rows])
         self.steps = int(math.ceil(options.horizon / options.time_step))
-        self.grow_all = math.exp(self.norms.mu_all * options.time_step)
+        self.point_steps = int(math.ceil(_POINT_TIME / options.time_step))
 
-    def _spans(self, y):
-        """(-K y, theta_a, theta_w) per lane, (4, n)."""
-        s = np.empty((4, y.shape[1]))
-        s[:2] = -_times(self.K, y)
-        s[2], s[3] = y[0], y[1]
-        return s
-
-    def _start(self, cen, depth, key, root, half0):
-        """Lanes for boxes centred at cen (2, n) of refinement ``depth`` (n,)."""
-        n = cen.shape[1]
-        lanes = _Lanes()
-        y = np.zeros((4, n))
-        y[0], y[2] = cen
-        lanes.y, lanes.f, lanes.cen = y, self.f(y), cen
-        R = self.norms.R
-        lanes.Ry, lanes.Rf = _times(R, y), _times(R, lanes.f)
-        lanes.S = self._spans(y)
-        hw = half0[:, None] * np.ldexp(1.0, -depth)
-        corner = np.zeros((4, n))
-        corner[0], corner[2] = hw
-        r0 = _length(_times(R, corner))
-        corner[2] = -hw[1]
-        lanes.r = np.maximum(r0, _length(_times(R, corner)))
-        lanes.k = np.zeros(n, dtype=np.int64)
-        lanes.root, lanes.depth, lanes.key = root, depth, key
-        return lanes
-
-    def _step(self, L: _Lanes):
-        """One RK4 step and radius update of every lane, in place. Returns the
-        outcome code per lane (index into :data:`_REASONS`, -1: still running),
-        or None when no lane finished."""
-        h, norms = self.opts.time_step, self.norms
-        y1 = rk4_step(self.f, L.y, h, k1=L.f)
-        # f(y1) from the law's u and u* at y1; u* = -K y1 is also the spans' torque rows.
-        u, u_star = self.f.law(y1)
-        f1 = self.f(y1, 0.0, (np.sin(y1[0]), 0.0, (u[0], u[1])))
-        Ry1, Rf1 = _times(norms.R, y1), _times(norms.R, f1)
-        dY = Ry1 - L.Ry
-        Rv = dY / h  # R v, v the chord's velocity
-        a, b, dy = _length(L.Rf - Rv), _length(Rf1 - Rv), _length(dY)
-        ab = a + b
-        r_hat = (L.r + h * (0.5 * (ab + norms.lip_all * dy) + DEFECT_INFLATION)) * self.grow_all
-        S1 = np.empty((4, y1.shape[1]))
-        S1[:2], S1[2], S1[3] = u_star, y1[0], y1[1]
-        width = self.dual * r_hat
-        lo = np.minimum(L.S, S1)
-        lo -= width
-        hi = np.maximum(L.S, S1)
-        hi += width
-        t_lo, t_hi = lo[2], hi[2]
-        abs_ext = np.empty((2, len(r_hat)))  # max and min of |theta_a| on the tube
-        np.maximum(-t_lo, t_hi, out=abs_ext[0])
-        limits = (abs_ext[0] >= self.fall_angle) | (np.maximum(-lo[3], hi[3]) >= self.hip_limit)
-        lin = (hi[:2] > self.u_lo) & (lo[:2] < self.u_hi)
-        sat = (lo[:2] < self.u_lo) | (hi[:2] > self.u_hi)
-        pattern = (lin[0] + 2 * sat[0]) + (4 * lin[1] + 8 * sat[1])
-        abs_ext[1] = np.where(t_lo > 0.0, t_lo, np.where(t_hi < 0.0, -t_hi, 0.0))
-        np.minimum(abs_ext, math.pi, out=abs_ext)
-        cos_ext = np.cos(abs_ext)
-        mu, lip = norms.bounds(cos_ext[0], cos_ext[1], pattern)
-        d = 0.5 * (ab + lip * dy) + DEFECT_INFLATION
-        mh = mu * h
-        phi = np.where(np.abs(mu) > 1e-12, np.expm1(mh) / np.where(mu == 0.0, 1.0, mu), h)
-        r = L.r * np.exp(mh) + d * phi
-        L.y, L.f, L.Ry, L.Rf, L.S, L.r = y1, f1, Ry1, Rf1, S1, r
-        L.k += 1
-        inside = (_length(Ry1) + r <= 1.0 - TERMINAL_MARGIN) & ~limits
-        wide = ~limits & ~inside & (r > self.opts.max_radius)
-        late = L.k >= self.steps
-        if not (inside | limits | wide | late).any():
-            return None
-        return np.where(
-            inside, 0, np.where(limits, 1, np.where(wide, 2, np.where(late, 3, -1)))
+    def lanes(self, capacity: int = _LANES) -> TubeLanes:
+        """An empty stack of tube lanes for this loop and terminal region."""
+        p, norms = self.params, self.norms
+        return TubeLanes(
+            capacity,
+            K=self.K,
+            u_lo=p.actuation_limits[0],
+            u_hi=p.actuation_limits[1],
+            c=dynamics.constants_from_params(p),
+            R=norms.R,
+            h=self.opts.time_step,
+            steps=self.steps,
+            max_radius=self.opts.max_radius,
+            dual=self.dual,
+            fall_angle=p.fall_angle,
+            hip_limit=p.hip.angle_limit,
+            cos_points=norms.cos,
+            mu_table=norms._mu_table,
+            lip_table=norms._lip_table,
+            mu_all=norms.mu_all,
+            lip_all=norms.lip_all,
+            inflation=DEFECT_INFLATION,
+            margin=TERMINAL_MARGIN,
         )
 
     def run(self, cen, root, half0, *, n_root, max_depth=0, prune=None, track=False):
@@ -443,81 +357,127 @@ class _Tubes:
         of the quarters of each box that fails and has a recovering point of
         ``prune`` = (theta grid, rate grid, map) near it (all quarters if None).
 
+        A failed box one level above ``max_depth`` goes on as a point tube of
+        its centre (:class:`TubeLanes`) for up to :data:`_POINT_TIME`: if the
+        centre provably crosses the fall angle or the hip stop, each quarter
+        holds a state whose trajectory meets a limit before it could enter
+        the terminal region (which is invariant and inside the limits), so no
+        tube can certify it and the quarters are recorded as failed
+        ("limits", 0 steps) without being integrated.
+
         Returns records (m, 7): [root, depth, key, theta centre, rate centre,
         code, steps taken] (code: index into :data:`_REASONS`) and entry times (m,) [s]
         (NaN unless certified); with ``track``, also (times, centres, radii) of
         box ``root[0]``'s tube at every step."""
         h = self.opts.time_step
-        queue = [(cen, np.zeros(len(root), np.int64), np.asarray(root, np.int64),
-                  np.asarray(root, np.int64))]
-        lanes, live = None, np.zeros(0, bool)
+        lanes = self.lanes()
+        queue = collections.deque(
+            [(cen, np.zeros(len(root), np.int64), np.asarray(root, np.int64),
+              np.asarray(root, np.int64))]
+        )
+        queued = len(root)
+        near = None if prune is None else _NearRecoverable(*prune)
         records, entries = [], []
         tracked = [] if track else None
+        root0 = int(root[0]) if len(root) else -1
+
+        def split(j, doomed):
+            """Queue (or, when doomed at the last level, record) the quarters of
+            the boxes in columns j."""
+            nonlocal queued
+            for d in np.unique(lanes.depth[j]):
+                jd = j[lanes.depth[j] == d]
+                dd = doomed[lanes.depth[j] == d]
+                c = lanes.cen[:, jd]
+                hc = 0.5 * half0 * math.ldexp(1.0, -int(d))
+                for q, (sa, sr) in enumerate(_QUARTERS):
+                    cq = c + np.array([[sa * hc[0]], [sr * hc[1]]])
+                    depth = lanes.depth[jd] + 1
+                    key = lanes.key[jd] + q * 4 ** int(d) * int(n_root)
+                    rt = lanes.root[jd]
+                    if dd.any():
+                        records.append(
+                            np.column_stack(
+                                [rt[dd], depth[dd], key[dd], cq[0, dd], cq[1, dd],
+                                 np.ones(int(dd.sum())), np.zeros(int(dd.sum()))]
+                            )
+                        )
+                        entries.append(np.full(int(dd.sum()), np.nan))
+                    keep = ~dd
+                    if keep.any():
+                        queue.append((cq[:, keep], depth[keep], key[keep], rt[keep]))
+                        queued += int(keep.sum())
+
         while True:
-            n_dead = len(live) - int(np.count_nonzero(live))
-            if n_dead and (n_dead >= _COMPACT_MIN or n_dead >= _COMPACT_FRACTION * len(live)):
-                lanes, live = lanes.take(live), np.ones(int(len(live) - n_dead), bool)
-            room = _LANES - len(live)
-            if queue and (n_dead or len(live) == 0 or room >= _LANES // 2) and room > 0:
+            n_live = lanes.n_live
+            free = lanes.cap - n_live
+            if queued and free and (free >= _REFILL_MIN or 2 * n_live <= lanes.cap):
                 parts, got = [], 0
-                while queue and got < room:
+                while queue and got < free:
                     c, d, k, r = queue[0]
-                    m = min(room - got, len(r))
+                    m = min(free - got, len(r))
                     parts.append((c[:, :m], d[:m], k[:m], r[:m]))
                     got += m
                     if m == len(r):
-                        queue.pop(0)
+                        queue.popleft()
                     else:
                         queue[0] = (c[:, m:], d[m:], k[m:], r[m:])
-                new = self._start(
+                queued -= got
+                lanes.add(
                     np.concatenate([p[0] for p in parts], axis=1),
                     np.concatenate([p[1] for p in parts]),
                     np.concatenate([p[2] for p in parts]),
                     np.concatenate([p[3] for p in parts]),
                     half0,
                 )
-                lanes = new if lanes is None or len(lanes) == 0 else lanes.join(new)
-                live = np.concatenate([live, np.ones(len(new), bool)])
-            if not np.any(live):
+                n_live += got
+            elif not queued:
+                dead = lanes.n - n_live
+                if dead and (dead >= _COMPACT_MIN or dead >= _COMPACT_FRACTION * lanes.n):
+                    lanes.compact()
+            if n_live == 0:
                 break
             if tracked is not None and not tracked:
                 tracked.append((0.0, lanes.y[:, 0].copy(), lanes.r[0]))
-            code = self._step(lanes)
-            if tracked is not None and live[0] and lanes.root[0] == root[0]:
+            follow = tracked is not None and lanes.live[0] and lanes.root[0] == root0
+            code = lanes.step()
+            if follow:
                 tracked.append((lanes.k[0] * h, lanes.y[:, 0].copy(), lanes.r[0]))
             if code is None:
                 continue
-            fin = live & (code >= 0)
+            fin = lanes.live[: lanes.n] & (code >= 0)
             if not np.any(fin):
                 continue
-            live = live & ~fin
             j = np.flatnonzero(fin)
-            rec = np.column_stack(
-                [lanes.root[j], lanes.depth[j], lanes.key[j], lanes.cen[0, j], lanes.cen[1, j],
-                 code[j], lanes.k[j]]
+            lanes.live[j] = False
+            point = lanes.point[j] == 1
+            jp, j = j[point], j[~point]
+            if len(jp):  # point tubes of failed boxes: their quarters, doomed or not
+                split(jp, code[jp] == CROSSED)
+            if len(j) == 0:
+                continue
+            cj = code[j]
+            records.append(
+                np.column_stack(
+                    [lanes.root[j], lanes.depth[j], lanes.key[j], lanes.cen[0, j],
+                     lanes.cen[1, j], cj, lanes.k[j]]
+                )
             )
-            records.append(rec)
-            entries.append(np.where(code[j] == 0, lanes.k[j] * h, np.nan))
-            fail = j[(code[j] != 0) & (lanes.depth[j] < max_depth)]
-            for d in np.unique(lanes.depth[fail]):
-                jd = fail[lanes.depth[fail] == d]
-                c = lanes.cen[:, jd]
-                half = half0 * math.ldexp(1.0, -int(d))
-                if prune is not None:
-                    near = _near_recoverable(c.T, half, *prune)
-                    jd, c = jd[near], c[:, near]
-                if len(jd) == 0:
-                    continue
-                hc = 0.5 * half
-                for q, (sa, sr) in enumerate(_QUARTERS):
-                    queue.append(
-                        (
-                            c + np.array([[sa * hc[0]], [sr * hc[1]]]),
-                            lanes.depth[jd] + 1,
-                            lanes.key[jd] + q * 4 ** int(d) * int(n_root),
-                            lanes.root[jd],
-                        )
-                    )
+            entries.append(np.where(cj == 0, lanes.k[j] * h, np.nan))
+            fail = j[(cj != 0) & (lanes.depth[j] < max_depth)]
+            if near is not None and len(fail):
+                half = half0[None, :] * np.ldexp(1.0, -lanes.depth[fail])[:, None]
+                fail = fail[near(lanes.cen[:, fail].T, half)]
+            if len(fail) == 0:
+                continue
+            # One level above the last, follow the centre of a box whose tube
+            # met a limit or grew too wide (not one that ran out of time).
+            ext = (lanes.depth[fail] == max_depth - 1) & (code[fail] != 3)
+            if np.any(ext):
+                lanes.to_point(fail[ext], self.point_steps)
+            if not np.all(ext):
+                rest = fail[~ext]
+                split(rest, np.zeros(len(rest), bool))
         out = (
             np.concatenate(records) if records else np.zeros((0, 7)),
             np.concatenate(entries) if entries else np.zeros(0),
@@ -866,14 +826,30 @@ def _box_min_quadratic(boxes, M):
     return np.where(holds_origin, 0.0, np.min(edges, axis=0))
 
 
+class _NearRecoverable:
+    """Which boxes have a recovering point of a map (theta grid ``ga``, rate
+    grid ``gd``, boolean map ``rec``) within one map cell of them (the map's
+    2-D cumulative sums formed once)."""
+
+    def __init__(self, ga, gd, rec):
+        self.ga, self.gd = ga, gd
+        self.da, self.dd = ga[1] - ga[0], gd[1] - gd[0]
+        self.csum = np.zeros((rec.shape[0] + 1, rec.shape[1] + 1))
+        self.csum[1:, 1:] = np.cumsum(np.cumsum(rec, axis=0), axis=1)
+
+    def __call__(self, centres, half):
+        """True for boxes centred at ``centres`` (n, 2) with half-widths
+        ``half`` ((2,) or (n, 2))."""
+        half = np.broadcast_to(half, centres.shape)
+        ga, gd, csum = self.ga, self.gd, self.csum
+        ia = np.searchsorted(ga, centres[:, 0] - half[:, 0] - self.da, side="left")
+        ib = np.searchsorted(ga, centres[:, 0] + half[:, 0] + self.da, side="right")
+        ja = np.searchsorted(gd, centres[:, 1] - half[:, 1] - self.dd, side="left")
+        jb = np.searchsorted(gd, centres[:, 1] + half[:, 1] + self.dd, side="right")
+        count = csum[ib, jb] - csum[ia, jb] - csum[ib, ja] + csum[ia, ja]
+        return count > 0
+
+
 def _near_recoverable(centres, half, ga, gd, rec):
-    """True for boxes with a recovering map point within one map cell of them."""
-    da, dd = ga[1] - ga[0], gd[1] - gd[0]
-    ia = np.searchsorted(ga, centres[:, 0] - half[0] - da, side="left")
-    ib = np.searchsorted(ga, centres[:, 0] + half[0] + da, side="right")
-    ja = np.searchsorted(gd, centres[:, 1] - half[1] - dd, side="left")
-    jb = np.searchsorted(gd, centres[:, 1] + half[1] + dd, side="right")
-    csum = np.zeros((rec.shape[0] + 1, rec.shape[1] + 1))
-    csum[1:, 1:] = np.cumsum(np.cumsum(rec, axis=0), axis=1)
-    count = csum[ib, jb] - csum[ia, jb] - csum[ib, ja] + csum[ia, ja]
-    return count > 0
+    """True for boxes with a recovering point of the map within one map cell of them."""
+    return _NearRecoverable(ga, gd, rec)(centres, half)
