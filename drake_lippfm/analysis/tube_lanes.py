@@ -149,7 +149,9 @@ class TubeLanes:
         self.key, self.point = self.I[_KEY], self.I[_POINT]
         self.live = np.zeros(self.cap, dtype=bool)
         self.n = 0  # columns in use (live or finished, not yet reused)
-        self._scratch = np.empty((24, self.cap))
+        self._scratch = np.empty((41, self.cap))
+        self._bools = np.empty((5, self.cap), dtype=bool)
+        self._ints = np.empty((3, self.cap), dtype=np.int64)
         self._any_point = False
 
     # ----- lane bookkeeping ---------------------------------------------
@@ -206,9 +208,10 @@ class TubeLanes:
         hw = half0[:, None] * np.ldexp(1.0, -depth)
         corner = np.zeros((4, m))
         corner[0], corner[2] = hw
-        r0 = _length(self._times_r(corner, np.empty((4, m))))
+        rc, t = np.empty((4, m)), np.empty(m)
+        r0 = _length(self._times_r(corner, rc), np.empty(m), t)
         corner[2] = -hw[1]
-        F[_R] = np.maximum(r0, _length(self._times_r(corner, np.empty((4, m)))))
+        F[_R] = np.maximum(r0, _length(self._times_r(corner, rc), np.empty(m), t))
         F[_RP] = 0.0
         self.F[:, cols] = F
         self.I[:, cols] = np.stack(
@@ -265,8 +268,7 @@ class TubeLanes:
         np.add(u0, q, out=q)  # qa = tau_a + mu g sin(theta_a); qw = tau_w
         np.subtract(q, u1, out=a2)
         np.divide(a2, self.gamma, out=a2)
-        np.negative(q, out=q)
-        np.divide(q, self.gamma, out=q)
+        np.divide(q, -self.gamma, out=q)  # -qa / gamma
         np.multiply(u1, self.w_num, out=a3)
         np.divide(a3, self.w_den, out=a3)
         np.add(q, a3, out=a3)
@@ -322,50 +324,84 @@ class TubeLanes:
         Ry, Rf = F[a + _RY : a + _RY + 4, :n], F[a + _RF : a + _RF + 4, :n]
         dY = np.subtract(Ry1, Ry, out=S[0:4])
         Rv = np.divide(dY, h, out=S[4:8])  # R v, v the chord's velocity
-        ab = _length(np.subtract(Rf, Rv, out=S[8:12]))
-        ab += _length(np.subtract(Rf1, Rv, out=S[8:12]))
-        dy = _length(dY)
+        t0 = t[0]
+        ab = _length(np.subtract(Rf, Rv, out=S[8:12]), S[24], t0)
+        ab += _length(np.subtract(Rf1, Rv, out=S[8:12]), S[25], t0)
+        dy = _length(dY, S[26], t0)
         r, rp = F[_R, :n], F[_RP, :n]
-        r_hat = (r + h * (0.5 * (ab + self.lip_all * dy) + self.inflation)) * self.grow_all
+        # r_hat = (r + h (0.5 (ab + L_all dy) + inflation)) e^{mu_all h}
+        r_hat = np.multiply(dy, self.lip_all, out=S[27])
+        r_hat += ab
+        r_hat *= 0.5
+        r_hat += self.inflation
+        r_hat *= h
+        np.add(r, r_hat, out=r_hat)
+        r_hat *= self.grow_all
         # Spans of (-K y, theta_a, theta_w) over the step, widened by the tube.
         us0 = F[a + _US : a + _US + 2, :n]
-        lo = np.empty((4, n))
-        hi = np.empty((4, n))
+        lo, hi, w = S[28:32], S[32:36], t0
         for i, (p, q) in enumerate(((us0[0], us1[0]), (us0[1], us1[1]), (y[0], y1[0]),
                                     (y[1], y1[1]))):
-            w = self.dual[i] * r_hat
+            np.multiply(r_hat, self.dual[i], out=w)
             np.minimum(p, q, out=lo[i])
             lo[i] -= w
             np.maximum(p, q, out=hi[i])
             hi[i] += w
+        B = self._bools[:, :n]
         t_lo, t_hi = lo[2], hi[2]
-        abs_hi = np.maximum(-t_lo, t_hi)  # largest |theta_a| on the tube
-        limits = (abs_hi >= self.fall_angle) | (np.maximum(-lo[3], hi[3]) >= self.hip_limit)
-        lin_a = (hi[0] > self.u_lo[0]) & (lo[0] < self.u_hi[0])
-        sat_a = (lo[0] < self.u_lo[0]) | (hi[0] > self.u_hi[0])
-        lin_w = (hi[1] > self.u_lo[1]) & (lo[1] < self.u_hi[1])
-        sat_w = (lo[1] < self.u_lo[1]) | (hi[1] > self.u_hi[1])
-        pattern = (lin_a + 2 * sat_a) + (4 * lin_w + 8 * sat_w)
-        abs_lo = np.where(t_lo > 0.0, t_lo, np.where(t_hi < 0.0, -t_hi, 0.0))
-        np.minimum(abs_hi, math.pi, out=abs_hi)
-        np.minimum(abs_lo, math.pi, out=abs_lo)
+        ext = S[36:38]  # largest and least |theta_a| on the tube
+        np.negative(t_lo, out=ext[0])
+        np.maximum(ext[0], t_hi, out=ext[0])
+        limits = np.greater_equal(ext[0], self.fall_angle, out=B[0])
+        np.negative(lo[3], out=w)
+        np.maximum(w, hi[3], out=w)
+        limits |= np.greater_equal(w, self.hip_limit, out=B[1])
+        # Saturation states each torque may take on the tube: the pattern
+        # lin_a + 2 sat_a + 4 lin_w + 8 sat_w, then its table row.
+        pattern = self._ints[0, :n]
+        pattern[:] = 0
+        for i, weight in ((0, 1), (1, 4)):
+            lin = np.greater(hi[i], self.u_lo[i], out=B[1])
+            lin &= np.less(lo[i], self.u_hi[i], out=B[2])
+            sat = np.less(lo[i], self.u_lo[i], out=B[2])
+            sat |= np.greater(hi[i], self.u_hi[i], out=B[3])
+            pattern += np.multiply(lin, weight, out=self._ints[1, :n])
+            pattern += np.multiply(sat, 2 * weight, out=self._ints[1, :n])
+        pattern *= self.n_cos
+        ext[1] = 0.0
+        np.negative(t_hi, out=ext[1], where=np.less(t_hi, 0.0, out=B[1]))
+        np.copyto(ext[1], t_lo, where=np.greater(t_lo, 0.0, out=B[1]))
+        np.minimum(ext, math.pi, out=ext)
         # (mu, L) over the cos interval and the admitted slope pairs: table rows.
-        last = self.n_cos - 1
-        row = pattern * self.n_cos
-        i_lo = np.clip(np.floor((np.cos(abs_hi) + 1.0) / self.dc).astype(int), 0, last)
-        i_hi = np.clip(np.ceil((np.cos(abs_lo) + 1.0) / self.dc).astype(int), 0, last)
-        i_lo += row
-        i_hi += row
-        pick = np.where(self.mu_table.take(i_hi) > self.mu_table.take(i_lo), i_hi, i_lo)
-        lip = np.maximum(self.lip_table.take(i_lo), self.lip_table.take(i_hi))
-        d = 0.5 * (ab + lip * dy) + self.inflation
-        grow, phi = self.exp_table.take(pick), self.phi_table.take(pick)
+        np.cos(ext, out=ext)
+        ext += 1.0
+        ext /= self.dc
+        np.floor(ext[0], out=ext[0])
+        np.ceil(ext[1], out=ext[1])
+        idx = self._ints[1:3, :n]  # i_lo, i_hi
+        np.copyto(idx, ext, casting="unsafe")
+        np.maximum(idx, 0, out=idx)
+        np.minimum(idx, self.n_cos - 1, out=idx)
+        idx += pattern
+        lip, t1 = S[38], S[39]
+        self.lip_table.take(idx[0], out=lip)
+        np.maximum(lip, self.lip_table.take(idx[1], out=t1), out=lip)
+        self.mu_table.take(idx[0], out=t0)
+        self.mu_table.take(idx[1], out=t1)
+        pick = idx[0]  # the end with the larger mu
+        np.copyto(pick, idx[1], where=np.greater(t1, t0, out=B[1]))
+        # d = 0.5 (ab + L dy) + inflation; r <- r e^{mu h} + d (e^{mu h} - 1)/mu
+        d = np.multiply(lip, dy, out=lip)
+        d += ab
+        d *= 0.5
+        d += self.inflation
+        grow, phi = self.exp_table.take(pick, out=t0), self.phi_table.take(pick, out=t1)
         d *= phi
-        r1 = r * grow
-        r1 += d
+        r *= grow
+        r += d
         rp *= grow
         rp += d
-        F[_R, :n] = r1
+        r1 = r
         self._set = 1 - self._set
         kk = self.I[_K, :n]
         kk += 1
@@ -380,10 +416,17 @@ class TubeLanes:
             stop = np.where(point, crossed, limits)
             late = (kk >= self.steps) | (point & (kk >= self.I[_PSTEPS, :n]))
         else:
-            stop, late = limits, kk >= self.steps
-        inside = (_length(Ry1) + r1 <= 1.0 - self.margin) & ~stop
-        wide = ~stop & ~inside & (r1 > self.max_radius)
-        if not (inside | stop | wide | late).any():
+            stop = limits
+            late = np.greater_equal(kk, self.steps, out=B[4])
+        size = _length(Ry1, S[40], t0)
+        size += r1
+        go_on = np.logical_not(stop, out=B[2])
+        inside = np.less_equal(size, 1.0 - self.margin, out=B[1])
+        inside &= go_on
+        wide = np.greater(r1, self.max_radius, out=B[3])
+        wide &= go_on
+        wide &= ~inside
+        if not (inside.any() or (~go_on).any() or wide.any() or late.any()):
             return None
         code = np.where(inside, 0, np.where(stop, 1, np.where(wide, 2, np.where(late, 3, -1))))
         if self._any_point:
@@ -391,6 +434,11 @@ class TubeLanes:
         return code
 
 
-def _length(z):
-    """Euclidean length of each column of z (4, N), the squares added in order."""
-    return np.sqrt(((z[0] * z[0] + z[1] * z[1]) + z[2] * z[2]) + z[3] * z[3])
+def _length(z, out, t):
+    """out = the Euclidean length of each column of z (4, N), the squares
+    added in order (t: a scratch row)."""
+    np.multiply(z[0], z[0], out=out)
+    for i in (1, 2, 3):
+        np.multiply(z[i], z[i], out=t)
+        out += t
+    return np.sqrt(out, out=out)
