@@ -4,8 +4,10 @@ saturation-aware ellipse, reach boxes; ``--drake-roa`` adds Drake's
 RegionOfAttraction on the unsaturated Taylor surrogate): areas, Simulator
 soundness (1000 samples per certificate), tightness, the reach certificate's
 refinement levels, and the wall and CPU time of the whole run (children
-included); writes docs/figures/roa_certificates.png and
-docs/figures/roa_on_push_map.png.
+included) and of the reach certificate, beside their targets (the whole
+command within 3 minutes on 2 cores, the reach certificate at depth 5 within
+60 s) and the load average (on a shared machine read the CPU times); writes
+docs/figures/roa_certificates.png and docs/figures/roa_on_push_map.png.
 
 Run: PYTHONPATH=. python benchmarks/roa.py [--quick] [--drake-roa]
 """
@@ -46,7 +48,10 @@ def main() -> None:
         push_map_figure_path=fig.with_name("roa_on_push_map.png"),
     )
     wall, cpu = time.perf_counter() - t0, _cpu() - c0
-    print(f"robot {params.name}, Taylor order 3: wall {wall:.1f} s, CPU {cpu:.1f} s (2 cores)")
+    print(
+        f"robot {params.name}, Taylor order 3: whole run wall {wall:.1f} s (target <= 180 s "
+        f"on 2 cores), CPU {cpu:.1f} s; load average {os.getloadavg()[0]:.1f}"
+    )
     areas = report["recoverable_area"]
     print(f"simulated recoverable area, saturated loop: {areas['saturated']:.4f} rad²/s")
     if areas["unsaturated"] is not None:
@@ -66,6 +71,10 @@ def main() -> None:
                 f"boxes' tightness {100 * lv['area'] / rec:.1f}%"
             )
         print(f"reach certificate gain over the saturated ellipse: {report['reach_gain']:.2f}x")
+        print(
+            f"reach certificate: wall {reach['seconds']:.1f} s (target <= 60 s at depth 5), "
+            f"CPU {reach['cpu_seconds']:.1f} s ({reach['boxes']} boxes)"
+        )
     gain = report["saturation_gain"]
     print(f"saturation-aware gain over the unsaturated-region level set: {gain:.1f}x")
     if "candidate_gain" in report:

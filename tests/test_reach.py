@@ -18,6 +18,7 @@ from drake_lippfm.analysis.reach import (
 from drake_lippfm.analysis.recoverable import recoverable_grid, simulate_recovery
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.closed_loop import closed_loop_rhs
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import load_params
 from drake_lippfm.systems.controller import design_balance_controller
 
@@ -214,8 +215,6 @@ def test_tube_centres_are_the_closed_loop_rk4(terminal):
     the first box's sampled centres agree to 1e-12 while 30 boxes run together;
     a coupled (hip_locked) design is refused (the tube Jacobians model
     u = sat(-K x) only)."""
-    from drake_lippfm.model.integrators import rk4_step
-
     rng = np.random.default_rng(4)
     centres = np.column_stack([rng.uniform(-0.3, 0.3, 30), rng.uniform(-2, 2, 30)])
     r = tube_bound(PARAMS, LQR, terminal, centres, [0.005, 0.02], SMALL)
@@ -260,8 +259,70 @@ def test_restructured_tubes_equal_the_first_implementation(terminal):
 
 def test_refinement_equals_the_first_implementation(terminal, reach):
     """certify_reach, which refines each first-level box in the worker that
-    owns it, returns the same boxes in the same order and the same per-level
-    counts and areas as the first implementation's level-by-level loop."""
+    owns it and settles last-level quarters whose parent's centre provably
+    crosses a limit without integrating them, returns the same boxes in the
+    same order and the same per-level counts and areas as the first
+    implementation's level-by-level loop (which integrates every box); some
+    boxes were settled that way."""
     boxes, levels = reference_reach_boxes(PARAMS, LQR, terminal, SMALL)
     np.testing.assert_array_equal(reach.boxes, boxes)
     assert reach.levels == levels
+    assert 0 < reach.settled < levels[-1][0]
+
+
+def test_point_radius_bounds_the_centre_and_a_crossing_is_real(terminal):
+    """The point radius every tube lane carries bounds the distance (terminal
+    norm) from the centre's true trajectory (fine RK4, 20 substeps) to the
+    lane's centre while the box's tube runs, and is smaller than the box's
+    radius; a point lane that reports CROSSED has a centre whose true
+    trajectory is past the fall angle or the hip limit at that step, and one
+    that reports entry is inside the terminal region."""
+    from drake_lippfm.analysis.reach import _Tubes
+    from drake_lippfm.analysis.tube_lanes import CROSSED
+
+    opts = ReachOptions(time_step=2e-3, horizon=2.0)
+    tubes = _Tubes(PARAMS, LQR, terminal, opts)
+    cen = np.array([[0.45, 0.3, -0.4, 0.05, 0.2], [2.5, -2.4, 0.5, 0.2, -0.3]])
+    m = cen.shape[1]
+    lanes = tubes.lanes(8)
+    lanes.add(cen, np.zeros(m, np.int64), np.arange(m), np.arange(m), np.array([0.004, 0.02]))
+    f = closed_loop_rhs(PARAMS, LQR)
+    x = np.zeros((4, m))
+    x[0], x[2] = cen
+    P = terminal.P / terminal.rho
+    sub, fine = 20, opts.time_step / 20
+
+    def advance(x):
+        for _ in range(sub):
+            x = rk4_step(f, x, fine)
+        return x
+
+    def dist(x):
+        e = x - lanes.y[:, :m]
+        return np.sqrt(np.einsum("in,ij,jn->n", e, P, e))
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(40):  # box tubes (verdicts ignored: every column is stepped)
+            lanes.step()
+            x = advance(x)
+            rp = lanes.rp[:m]
+            assert np.all(dist(x) <= rp) and np.all(rp > 0) and np.all(rp < lanes.r[:m])
+        lanes.to_point(np.arange(m), 10**6)
+        done = np.full(m, -1)
+        for _ in range(1000):
+            code = lanes.step()
+            x = advance(x)
+            assert np.all(dist(x)[done < 0] <= lanes.r[:m][done < 0])
+            if code is None:
+                continue
+            new = (done < 0) & (code[:m] >= 0)
+            for j in np.flatnonzero(new):
+                if code[j] == CROSSED:
+                    past = abs(x[0, j]) >= PARAMS.fall_angle
+                    assert past or abs(x[1, j]) >= PARAMS.hip.angle_limit
+                elif code[j] == 0:
+                    assert x[:, j] @ P @ x[:, j] <= 1.0
+            done[new] = code[:m][new]
+            if np.all(done >= 0):
+                break
+    assert CROSSED in done and 0 in done

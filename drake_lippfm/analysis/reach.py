@@ -79,6 +79,7 @@ import collections
 import dataclasses
 import functools
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -535,8 +536,13 @@ class ReachCertificate:
         boxes: (n, 4) [theta_lo, theta_hi, rate_lo, rate_hi] [rad, rad/s].
         levels: per refinement level, (boxes tried, boxes certified, area of
             the boxes certified so far [rad²/s]).
+        settled: boxes of the last level recorded as failed without a tube,
+            their parent's centre having provably crossed a limit (see
+            :meth:`_Tubes.run`; they are among the boxes ``levels`` counts as tried).
         options: the settings used (``theta_range`` resolved).
         proven_for, seconds: as for QuadraticCertificate.
+        cpu_seconds: processor time of the computation [s], this process and
+            the local worker processes it waited for (not a remote executor's).
     """
 
     name: str
@@ -547,6 +553,8 @@ class ReachCertificate:
     proven_for: str
     seconds: float = 0.0
     saturated: bool = True
+    cpu_seconds: float = 0.0
+    settled: int = 0
 
     @property
     def box_areas(self) -> np.ndarray:
@@ -658,6 +666,8 @@ class ReachCertificate:
             "time_step": self.options.time_step,
             "depth": self.options.depth,
             "seconds": self.seconds,
+            "cpu_seconds": self.cpu_seconds,
+            "settled_without_tube": self.settled,
         }
 
 
@@ -715,7 +725,7 @@ def certify_reach(
         )
     if not getattr(terminal, "saturated", False):
         raise ParameterError("terminal", terminal.name, "a certificate of the saturated loop")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_time()
     t_lo, t_hi = opts.theta_range or (-params.fall_angle, params.fall_angle)
     opts = dataclasses.replace(opts, theta_range=(t_lo, t_hi))
     r_lo, r_hi = opts.rate_range
@@ -761,6 +771,7 @@ def certify_reach(
     depth, key = rec[:, 1].astype(np.int64), rec[:, 2].astype(np.int64)
     rec = rec[np.lexsort((key, depth))]
     depth, ok = rec[:, 1].astype(np.int64), rec[:, 5] == 0
+    settled = int(np.count_nonzero(rec[:, 6] == 0))
     boxes, levels, area = [], [], 0.0
     for d in range(int(opts.depth) + 1):
         at = depth == d
@@ -791,7 +802,15 @@ def certify_reach(
         "itself sound for true sin): every state of every box, in the plane "
         "theta_w = theta_w_dot = 0",
         seconds=time.perf_counter() - t0,
+        cpu_seconds=_cpu_time() - c0,
+        settled=settled,
     )
+
+
+def _cpu_time() -> float:
+    """Processor time [s] of this process and of its children it waited for."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _box_max_quadratic(boxes, M):

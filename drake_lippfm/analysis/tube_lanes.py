@@ -144,7 +144,7 @@ class TubeLanes:
         self._set = 0  # the set of per-step rows holding the current step
         # Views of the rows the caller reads (per column).
         self.cen = self.F[_CEN : _CEN + 2]
-        self.r = self.F[_R]
+        self.r, self.rp = self.F[_R], self.F[_RP]
         self.k, self.root, self.depth = self.I[_K], self.I[_ROOT], self.I[_DEPTH]
         self.key, self.point = self.I[_KEY], self.I[_POINT]
         self.live = np.zeros(self.cap, dtype=bool)
