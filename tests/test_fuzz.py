@@ -319,17 +319,24 @@ def random_robot(rng: random.Random) -> RobotParams:
             continue
 
 
-def test_robots_inside_the_ranges_get_correct_verdicts():
+def _fuzz_robots(count: int = 6) -> list[RobotParams]:
+    """The seeded random robots of the verdict test, in their draw order."""
+    rng = random.Random(SEED)
+    return [random_robot(rng) for _ in range(count)]
+
+
+@pytest.mark.parametrize("half", [0, 1])
+def test_robots_inside_the_ranges_get_correct_verdicts(half):
     """Seeded random robots anywhere inside the ranges, in Drake's Simulator: upright at
     rest is an equilibrium (verdict "recovered", final state exactly zero), and a start
     whose capture DCM is twice past the foot plus the largest hip margin any hip torque
     could give (Pratt's bound with unlimited torque) falls — each under the time limit
     (the calibration of the derived weights under three times that), no NaN. A robot
-    whose LQR weights cannot be designed must say so with the project's error."""
-    rng = random.Random(SEED)
+    whose LQR weights cannot be designed must say so with the project's error; at
+    least two of each half's three robots (four of the six) get verdicts. (Two halves
+    so that the two test workers share the calibrations.)"""
     verdicts = []
-    for _ in range(6):
-        p = random_robot(rng)
+    for p in _fuzz_robots()[3 * half : 3 * half + 3]:
         omega = capture_omega(p)
         try:
             # the weights derived from the robot: a bounded calibration (a fixed grid of
@@ -351,7 +358,7 @@ def test_robots_inside_the_ranges_get_correct_verdicts():
         for r in (rest, fall):
             assert np.all(np.isfinite(r.logs["state"])), p
         verdicts.append(fall.verdict)
-    assert len(verdicts) >= 4
+    assert len(verdicts) >= 2
 
 
 # ----- the public builders -----
