@@ -10,24 +10,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Box, SceneGraph, Sphere
-from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
+from pydrake.geometry import SceneGraph, Sphere
 from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    CoulombFriction,
     MultibodyPlant,
-    MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import Body, JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
-from drake_lippfm.model.params import RobotParams, models_dir
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.config import STANCE_FEET, BipedConfig
+from drake_lippfm.multibody.urdf_robot import AddUrdfRobot
 
 __all__ = [
     "LEG_JOINTS",
@@ -123,12 +118,6 @@ class BipedPlant:
         return np.concatenate([q, v])
 
 
-def _resolve_url(model_url: str) -> tuple[str | None, str | None]:
-    if model_url.startswith("package://"):
-        return model_url, None
-    return None, model_url
-
-
 def AddBipedPlant(
     builder: DiagramBuilder,
     config: BipedConfig | None = None,
@@ -147,31 +136,15 @@ def AddBipedPlant(
             ``base_x``, ``base_z``, ``base_pitch``, ``{left,right}_{hip,knee,ankle}``).
     """
     config = (BipedConfig() if config is None else config).validate()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            contact_model="point",
-            discrete_contact_approximation=config.discrete_contact_approximation,
-            use_sampled_output_ports=False,
-        ),
+    robot = AddUrdfRobot(
         builder,
+        model_url=config.model_url,
+        time_step=config.time_step,
+        discrete_contact_approximation=config.discrete_contact_approximation,
+        ground_friction=config.ground_friction,
+        ground_size=_GROUND_BOX,
     )
-    parser = Parser(plant)
-    # Drake's warnings (a negative mass, principal moments that violate the
-    # triangle inequality, ...) become errors: Drake would otherwise substitute
-    # placeholder inertias and simulate another robot than the file describes.
-    parser.SetStrictParsing()
-    parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
-    url, path = _resolve_url(config.model_url)
-    if path is not None and not Path(path).is_file():
-        raise ModelFileError(path, "no such URDF file")
-    try:
-        instances = parser.AddModels(url=url) if url else parser.AddModels(file_name=str(path))
-    except (RuntimeError, ValueError) as e:  # Drake's parser: malformed file, bad package
-        raise ModelFileError(config.model_url, f"could not parse the biped model: {e}") from e
-    if len(instances) != 1:
-        raise ModelFileError(config.model_url, f"expected one robot, got {len(instances)}")
-    (instance,) = instances
+    plant, scene_graph, instance = robot.plant, robot.scene_graph, robot.instance
 
     def body(name):
         if not plant.HasBodyNamed(name, instance):
@@ -187,15 +160,6 @@ def AddBipedPlant(
     for side in STANCE_FEET:
         for link in ("thigh", "shank", "foot"):
             body(f"{side}_{link}")
-    # The ground: a thick box whose top face is z = 0 (a HalfSpace works as
-    # well but makes Drake warn about deformable contact at every build).
-    plant.RegisterCollisionGeometry(
-        plant.world_body(),
-        RigidTransform([0.0, 0.0, -0.5 * _GROUND_BOX[2]]),
-        Box(*_GROUND_BOX),
-        "ground",
-        CoulombFriction(config.ground_friction, config.ground_friction),
-    )
     actuator_of = {}
     for side in STANCE_FEET:
         for name in LEG_JOINTS:

@@ -4,25 +4,19 @@ discrete MultibodyPlant, with named handles and a balanced standing state."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Box, SceneGraph, Sphere
-from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
+from pydrake.geometry import SceneGraph, Sphere
 from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    CoulombFriction,
     MultibodyPlant,
-    MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import Body, JointActuatorIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm.exceptions import ModelFileError, ParameterError
-from drake_lippfm.model.params import models_dir
 from drake_lippfm.multibody.biped3d_config import Biped3dConfig
 from drake_lippfm.multibody.config import STANCE_FEET
+from drake_lippfm.multibody.urdf_robot import AddUrdfRobot
 
 __all__ = ["LEG_JOINTS_3D", "AddBiped3dPlant", "Biped3dPlant", "Leg3d"]
 
@@ -172,30 +166,16 @@ def AddBiped3dPlant(builder: DiagramBuilder, config: Biped3dConfig | None = None
             or lacks a link, joint or actuator the biped needs.
     """
     config = (Biped3dConfig() if config is None else config).validate()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            contact_model="point",
-            discrete_contact_approximation=config.discrete_contact_approximation,
-            use_sampled_output_ports=False,
-        ),
-        builder,
-    )
-    parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
     url = config.model_url
-    if not url.startswith("package://") and not Path(url).is_file():
-        raise ModelFileError(url, "no such URDF file")
-    try:
-        if url.startswith("package://"):
-            instances = parser.AddModels(url=url)
-        else:
-            instances = parser.AddModels(file_name=url)
-    except (RuntimeError, ValueError) as e:
-        raise ModelFileError(url, f"could not parse the biped model: {e}") from e
-    if len(instances) != 1:
-        raise ModelFileError(url, f"expected one robot, got {len(instances)}")
-    (instance,) = instances
+    robot = AddUrdfRobot(
+        builder,
+        model_url=url,
+        time_step=config.time_step,
+        discrete_contact_approximation=config.discrete_contact_approximation,
+        ground_friction=config.ground_friction,
+        ground_size=_GROUND_BOX,
+    )
+    plant, scene_graph, instance = robot.plant, robot.scene_graph, robot.instance
 
     def need(has, name, what):
         if not has(name, instance):
@@ -206,13 +186,6 @@ def AddBiped3dPlant(builder: DiagramBuilder, config: Biped3dConfig | None = None
         need(plant.HasBodyNamed, f"{side}_foot", "link")
         for name in LEG_JOINTS_3D:
             need(plant.HasJointNamed, f"{side}_{name}", "joint")
-    plant.RegisterCollisionGeometry(
-        plant.world_body(),
-        RigidTransform([0.0, 0.0, -0.5 * _GROUND_BOX[2]]),
-        Box(*_GROUND_BOX),
-        "ground",
-        CoulombFriction(config.ground_friction, config.ground_friction),
-    )
     plant.Finalize()
     torso = plant.GetBodyByName("torso", instance)
     if not torso.is_floating_base_body():
