@@ -268,11 +268,12 @@ class TubeResult:
     radii: np.ndarray
 
 
-#: Boxes whose tubes one worker integrates together (:class:`TubeLanes`): the
-#: rows of this many lanes stay in the processor's cache. A finished box's
-#: column goes to the next queued box (its children, if it failed), so the
-#: stack stays full.
-_LANES = 2048
+#: Boxes whose tubes one worker integrates together (:class:`TubeLanes`). A
+#: finished box's column goes to the next queued box (its children, if it
+#: failed), so the stack stays full. Per lane-step, 4096 lanes cost 8 % less
+#: than 2048 (each numpy call's fixed cost is shared by more lanes) and 1024
+#: 34 % more (measured on full stacks).
+_LANES = 4096
 
 
 #: Queued boxes are moved into finished columns once this many are free (or
@@ -295,8 +296,10 @@ _POINT_TIME = 0.2
 
 #: Work chunks per worker in :func:`certify_reach` (each a share of the first
 #: level's boxes with all their refinements; more chunks, a finer progress bar,
-#: but one more short stack at each chunk's end).
-_CHUNKS_PER_WORKER = 4
+#: but one more short stack at each chunk's end, and less full stacks: a
+#: chunk of 400 first-level boxes fills 4096 lanes to 80 % on average, one of
+#: 200 to 56 %).
+_CHUNKS_PER_WORKER = 2
 
 
 #: Outcome codes of a tube (index into this tuple).
