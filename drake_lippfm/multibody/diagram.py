@@ -35,6 +35,9 @@ from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
+from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
+from drake_lippfm.multibody.symbolic_step_sequencer import SymbolicStepSequencer
+from drake_lippfm.multibody.symbolic_torso_push import SymbolicTorsoPush
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
@@ -170,7 +173,11 @@ def MakeMultibodyBalanceDiagram(
         b,
         params,
         config,
-        lambda biped: StepSequencer(params, biped),
+        lambda biped: (
+            StepSequencer(params, biped)
+            if check_implementation(implementation) == "python"
+            else SymbolicStepSequencer(params, biped)
+        ),
         design=design,
         push=push,
         dcm_options=MULTIBODY_DCM,
@@ -248,15 +255,22 @@ def AddMultibodyBalanceLoop(
     biped = AddBipedPlant(b, config)
     check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
-    est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
+    python = check_implementation(implementation) == "python"
+    est = b.AddNamedSystem(
+        "state_estimator",
+        LippfmStateEstimator(biped) if python else SymbolicLippfmStateEstimator(biped),
+    )
     act = b.AddNamedSystem(
         "actuation_adapter",
         LippfmActuationAdapter(params, biped)
-        if check_implementation(implementation) == "python"
+        if python
         else SymbolicLippfmActuationAdapter(params, biped),
     )
     seq = b.AddNamedSystem("step_sequencer", make_sequencer(biped))
-    pusher = b.AddNamedSystem("push", TorsoPush(params, biped, push))
+    pusher = b.AddNamedSystem(
+        "push",
+        TorsoPush(params, biped, push) if python else SymbolicTorsoPush(params, biped, push),
+    )
     fall = b.AddNamedSystem("fall_detector", MultibodyFallDetector(params, biped))
     lo, hi = params.actuation_limits
     margin = config.ankle_torque_margin
@@ -297,7 +311,17 @@ def AddMultibodyBalanceLoop(
         act.GetOutputPort("desired_state"),
         plant.get_desired_state_input_port(biped.model_instance),
     )
-    b.Connect(pusher.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    if python:
+        b.Connect(
+            pusher.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port()
+        )
+    else:
+        b.Connect(x_port, pusher.GetInputPort("multibody_state"))
+        b.Connect(
+            pusher.GetOutputPort("generalized_forces"),
+            plant.get_applied_generalized_force_input_port(),
+        )
+        b.Connect(est.GetOutputPort("com_height"), fall.GetInputPort("com_height"))
     systems = {
         "state_estimator": est,
         "balance_controller": ctrl,

@@ -23,6 +23,7 @@ class MultibodyFallDetector(LeafSystem):
         - multibody_state
         - contact_results
         - state
+        - com_height (optional)
         output_ports:
         - fallen
 
@@ -39,6 +40,9 @@ class MultibodyFallDetector(LeafSystem):
         contact_results: the plant's ContactResults.
         state: the LIPPFM state estimate [theta_a, theta_w, theta_a_dot,
             theta_w_dot].
+        com_height: [z_c], the whole-body COM's height [m] (optional: when
+            connected, e.g. to the C++ state estimator's, it is read instead
+            of computing the COM from ``multibody_state`` with the plant).
         fallen: [0 or 1, time of the fall (NaN if none)].
     """
 
@@ -54,6 +58,7 @@ class MultibodyFallDetector(LeafSystem):
             "contact_results", AbstractValue.Make(ContactResults())
         )
         self._lippfm_state = self.DeclareVectorInputPort("state", 4)
+        self._com_height = self.DeclareVectorInputPort("com_height", 1)
         self._state = self.DeclareDiscreteState(BasicVector([0.0, np.nan]))
         self.DeclarePeriodicDiscreteUpdateEvent(biped.config.fall_check_period, 0.0, self._update)
         self.DeclareStateOutputPort("fallen", self._state)
@@ -66,9 +71,12 @@ class MultibodyFallDetector(LeafSystem):
             info = results.point_pair_contact_info(i)
             if self._torso in (info.bodyA_index(), info.bodyB_index()):
                 return "the torso touches the ground"
-        plant = self._biped.plant
-        plant.SetPositionsAndVelocities(self._plant_context, self._x.Eval(context))
-        z = plant.CalcCenterOfMassPositionInWorld(self._plant_context)[2]
+        if self._com_height.HasValue(context):
+            z = self._com_height.Eval(context)[0]
+        else:
+            plant = self._biped.plant
+            plant.SetPositionsAndVelocities(self._plant_context, self._x.Eval(context))
+            z = plant.CalcCenterOfMassPositionInWorld(self._plant_context)[2]
         if z < self._min_height:
             return f"COM height {z:.3f} m < fall_com_height {self._min_height} m"
         theta_a = self._lippfm_state.Eval(context)[0]

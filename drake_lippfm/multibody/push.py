@@ -13,7 +13,19 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.biped import BipedPlant
 
-__all__ = ["TorsoPush"]
+__all__ = ["TorsoPush", "push_pulse"]
+
+
+def push_pulse(force, duration, start) -> np.ndarray:
+    """[force, duration, start] of a push pulse [N, s, s], checked."""
+    v = np.array([force, duration, start], dtype=float)
+    if not np.isfinite(v[0]):
+        raise ParameterError("push.force", force, "a finite force [N]")
+    if not (np.isfinite(v[1]) and v[1] >= 0.0):
+        raise ParameterError("push.duration", duration, "a finite value >= 0 [s]")
+    if not (np.isfinite(v[2]) and v[2] >= 0.0):
+        raise ParameterError("push.start", start, "a finite value >= 0 [s]")
+    return v
 
 
 class TorsoPush(LeafSystem):
@@ -50,7 +62,7 @@ class TorsoPush(LeafSystem):
         # Torso frame origin = hip axis = torso COM, H above the ankle upright.
         self._point = np.array([0.0, 0.0, params.effective_push_height - params.H])
         self._param = self.DeclareNumericParameter(
-            BasicVector(self._checked(force, duration, start))
+            BasicVector(push_pulse(force, duration, start))
         )
         self.DeclareAbstractOutputPort(
             "spatial_forces",
@@ -65,21 +77,10 @@ class TorsoPush(LeafSystem):
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()},
         )
 
-    @staticmethod
-    def _checked(force, duration, start) -> np.ndarray:
-        v = np.array([force, duration, start], dtype=float)
-        if not np.isfinite(v[0]):
-            raise ParameterError("push.force", force, "a finite force [N]")
-        if not (np.isfinite(v[1]) and v[1] >= 0.0):
-            raise ParameterError("push.duration", duration, "a finite value >= 0 [s]")
-        if not (np.isfinite(v[2]) and v[2] >= 0.0):
-            raise ParameterError("push.start", start, "a finite value >= 0 [s]")
-        return v
-
     def SetPush(self, context, push: Push) -> None:
         """Write ``push`` into ``context``."""
         context.get_mutable_numeric_parameter(self._param).SetFromVector(
-            self._checked(push.force, push.duration, push.start)
+            push_pulse(push.force, push.duration, push.start)
         )
 
     def GetPush(self, context) -> tuple[float, float, float]:

@@ -59,18 +59,26 @@ SequencerState = namedview(
 )
 
 
-def swing_trajectory(s, x0, z0, x1, z1, duration, apex):
+def _select(condition, if_true, if_false):
+    return if_true if condition else if_false
+
+
+def swing_trajectory(
+    s, x0, z0, x1, z1, duration, apex, *, minimum=min, maximum=max, select=_select
+):
     """Swing ankle point at phase s ∈ [0, 1] and its velocity [m, m/s].
 
     Minimum-jerk in x and in the straight z line, plus a lift 4·apex·s(1 - s);
-    s is clipped to [0, 1] (the end point is held).
+    s is clipped to [0, 1] (the end point is held). Any scalar type
+    (``minimum``, ``maximum`` and ``select(condition, a, b)`` for it, e.g.
+    ``if_then_else`` for symbolic expressions).
     """
-    s = min(max(s, 0.0), 1.0)
+    s = minimum(maximum(s, 0.0), 1.0)
     b = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
     db = 30.0 * s * s * (1.0 - s) ** 2 / duration
     lift, dlift = 4.0 * apex * s * (1.0 - s), 4.0 * apex * (1.0 - 2.0 * s) / duration
-    if s >= 1.0:
-        db, dlift = 0.0, 0.0
+    held = s >= 1.0
+    db, dlift = select(held, 0.0, db), select(held, 0.0, dlift)
     return (
         np.array([x0 + (x1 - x0) * b, z0 + (z1 - z0) * b + lift]),
         np.array([(x1 - x0) * db, (z1 - z0) * db + dlift]),
@@ -109,6 +117,7 @@ class StepSequencer(LeafSystem):
         - swing_foot_target
         - landing_position
         - step_count
+        - sequencer_state
 
     Standing, the swing foot is held level beside the stance foot,
     ``swing_clearance`` above the ground. When the DCM zeta (relative to the
@@ -155,6 +164,9 @@ class StepSequencer(LeafSystem):
         landing_position: world x of the last planned landing point [m]
             (NaN before the first step).
         step_count: [number of touchdowns].
+        sequencer_state: the discrete state (:data:`SequencerState` order),
+            for the C++ outputs of
+            :class:`~drake_lippfm.multibody.symbolic_step_sequencer.SymbolicStepSequencer`.
     """
 
     def __init__(self, params: RobotParams, biped: BipedPlant):
@@ -208,6 +220,7 @@ class StepSequencer(LeafSystem):
             lambda ctx, o: o.SetFromVector([self._x(ctx).count]),
             prerequisites_of_calc=deps,
         )
+        self.DeclareStateOutputPort("sequencer_state", self._state)
 
     @property
     def omega(self) -> float:
