@@ -89,13 +89,15 @@ def _joint_motion(joint, q, url: str) -> PlanarPose:
         a = np.asarray(joint.translation_axis(), float)
         if abs(a[1]) > _PLANAR_TOLERANCE:
             raise ModelFileError(url, f"joint {joint.name()!r}: axis {a.tolist()} leaves x-z")
-        return PlanarPose(0.0, float(a[0]) * q if a[0] != 0.0 else 0.0,
-                          float(a[2]) * q if a[2] != 0.0 else 0.0)
+        return PlanarPose(
+            0.0, float(a[0]) * q if a[0] != 0.0 else 0.0, float(a[2]) * q if a[2] != 0.0 else 0.0
+        )
     if kind == "weld":
         return _fixed_pose(joint.X_FM(), f"weld {joint.name()!r}", url)
     raise ModelFileError(
-        url, f"joint {joint.name()!r} of type {kind!r}: a planar model has revolute, "
-        "prismatic and weld joints only"
+        url,
+        f"joint {joint.name()!r} of type {kind!r}: a planar model has revolute, "
+        "prismatic and weld joints only",
     )
 
 
@@ -134,8 +136,11 @@ def planar_body_poses(plant, q, url: str = "the model") -> dict:
         motion = _joint_motion(joint, q_joint, url)
         # X_WC = X_WP X_PF X_FM X_MC, X_MC the inverse of X_CM.
         c, s = math.cos(X_CM.theta), math.sin(X_CM.theta)
-        X_MC = PlanarPose(-X_CM.theta if X_CM.theta != 0.0 else 0.0,
-                          -(c * X_CM.x - s * X_CM.z), -(s * X_CM.x + c * X_CM.z))
+        X_MC = PlanarPose(
+            -X_CM.theta if X_CM.theta != 0.0 else 0.0,
+            -(c * X_CM.x - s * X_CM.z),
+            -(s * X_CM.x + c * X_CM.z),
+        )
         poses[body_index] = parent.compose(X_PF).compose(motion).compose(X_MC)
         return poses[body_index]
 
@@ -152,7 +157,7 @@ def planar_point(poses: dict, body, p_B) -> tuple:
 def planar_com(plant, poses: dict) -> tuple:
     """World (x, z) of the whole-body COM (the bodies' default masses and COMs)."""
     total, sx, sz = 0.0, 0.0, 0.0
-    for index, pose in poses.items():
+    for index in poses:
         body = plant.get_body(index)
         m = body.default_mass()
         if index == plant.world_body().index() or m == 0.0:

@@ -61,9 +61,7 @@ class TorsoPush(LeafSystem):
         self._torso = biped.torso.index()
         # Torso frame origin = hip axis = torso COM, H above the ankle upright.
         self._point = np.array([0.0, 0.0, params.effective_push_height - params.H])
-        self._param = self.DeclareNumericParameter(
-            BasicVector(push_pulse(force, duration, start))
-        )
+        self._param = self.DeclareNumericParameter(BasicVector(push_pulse(force, duration, start)))
         self.DeclareAbstractOutputPort(
             "spatial_forces",
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),

@@ -92,9 +92,7 @@ class SymbolicLippfmStateEstimator(Diagram):
         out = [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot]
         out += [dx, dz, dvx, dvz] + list(k[4:8]) + [zc]
         b = DiagramBuilder()
-        kinematics = b.AddNamedSystem(
-            "planar_kinematics", symbolic_function(x, kin, time_period)
-        )
+        kinematics = b.AddNamedSystem("planar_kinematics", symbolic_function(x, kin, time_period))
         inputs = b.AddNamedSystem("lippfm_state_inputs", Multiplexer([len(kin), 1]))
         lippfm = b.AddNamedSystem(
             "lippfm_state", symbolic_function(np.concatenate([k, [stance]]), out, time_period)
