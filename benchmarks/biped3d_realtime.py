@@ -42,7 +42,9 @@ def scenarios(params):
         "two steps (400 N, 180 deg)": lambda cfg: simulate_biped3d(
             params, 3.0, push=Push(400.0, 0.1, 0.2), direction=180.0, stepping=True, config=cfg
         ),
-        "walk 12 steps at 0.4 m/s": lambda cfg: simulate_biped3d_walking(params, walk, config=cfg),
+        "walk 12 steps at 0.4 m/s": lambda cfg: simulate_biped3d_walking(
+            params, walk, config=cfg
+        ),
     }
 
 

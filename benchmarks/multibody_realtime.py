@@ -85,9 +85,8 @@ def main() -> None:
             f"{w_sym / w_py:>7.2f}x{c_sym / c_py:>10.2f}x{TARGETS[kind]:>7.0f}x{met:>5}"
         )
     steps = sorted({r[2] for i in IMPLEMENTATIONS for r in runs["multibody", i]})
-    lp, mb = (
-        med(r[0] for r in runs["lippfm", "symbolic"]),
-        med(r[0] for r in runs["multibody", "symbolic"]),
+    lp, mb = med(r[0] for r in runs["lippfm", "symbolic"]), med(
+        r[0] for r in runs["multibody", "symbolic"]
     )
     print(f"multibody steps taken per run: {steps}; LIPPFM / multibody (C++) = {lp / mb:.0f}x")
 

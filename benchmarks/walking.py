@@ -101,7 +101,8 @@ def _bound_check(params, plan, args, kw):
     print(f"{'dir':>4} {'relaxed [N]':>11} {sim:>11} {'linear [N]':>10} {sim:>11}")
     for j, a in enumerate(ANGLES):
         print(
-            f"{a:>4} {relaxed[j]:>11.0f} {verdicts[j]:>11} {linear[j]:>10.0f} {verdicts[n + j]:>11}"
+            f"{a:>4} {relaxed[j]:>11.0f} {verdicts[j]:>11} {linear[j]:>10.0f} "
+            f"{verdicts[n + j]:>11}"
         )
     exceeded = [a for j, a in enumerate(ANGLES) if verdicts[j] == "walked"]
     print(f"relaxed limit exceeded by the simulated controller in: {exceeded or 'no direction'}")

@@ -154,12 +154,16 @@ def record_biped3d_walking_replay(
     meshcat = Meshcat() if meshcat is None else meshcat
     meshcat.Delete()
     plan = biped3d_walking_plan(params, walking)
-    h = MakeBiped3dWalkingDiagram(params, plan, config, push=push, meshcat=meshcat, meshcat_fps=fps)
+    h = MakeBiped3dWalkingDiagram(
+        params, plan, config, push=push, meshcat=meshcat, meshcat_fps=fps
+    )
     animation = h.visualizer.StartRecording(set_transforms_while_recording=False)
     result = run_biped3d_walking(h, push=push)
     height = params.sagittal.H + h.biped.ankle_height + 0.1
     as_push = None if push is None else push.as_push(plan)
     direction = 0.0 if push is None else push.angle_deg
-    _add_markers(meshcat, animation, fps, result, as_push, direction, height, 0.5 * plan.distance)
+    _add_markers(
+        meshcat, animation, fps, result, as_push, direction, height, 0.5 * plan.distance
+    )
     h.visualizer.PublishRecording()
     return Replay3d(result, *_write(meshcat, out))
