@@ -11,6 +11,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.actuation import joint_commands
 from drake_lippfm.multibody.biped import BipedPlant
+from drake_lippfm.multibody.discrete_function import discrete_function
 from drake_lippfm.systems.symbolic_form import RobotConstants, SymbolicConstants, symbolic_function
 
 __all__ = ["SymbolicLippfmActuationAdapter"]
@@ -43,17 +44,17 @@ class SymbolicLippfmActuationAdapter(Diagram):
     ``if_then_else(stance_foot > 0.5, right, left)`` (the Python system's
     ``round``). The hip stop's constants are numeric parameters of the context
     (:class:`~drake_lippfm.systems.symbolic_form.RobotConstants`,
-    :meth:`SetRobotParams`). ``time_period`` (default: the plant's step, for
-    the discrete multibody diagram; 0 in a continuous diagram) is that of the
-    function's placeholder state
-    (:func:`~drake_lippfm.systems.symbolic_form.symbolic_function`).
+    :meth:`SetRobotParams`). With ``time_period`` None (default, for the
+    discrete multibody diagrams) the function is stateless
+    (:func:`~drake_lippfm.multibody.discrete_function.discrete_function`);
+    otherwise it carries the placeholder state of
+    :func:`~drake_lippfm.systems.symbolic_form.symbolic_function` at that
+    period (0: continuous, for a continuous diagram).
     """
 
     def __init__(self, params: RobotParams, biped: BipedPlant, time_period: float | None = None):
         Diagram.__init__(self)
         params.validate()
-        if time_period is None:
-            time_period = biped.plant.time_step()
         plant, cfg = biped.plant, biped.config
         nx, nu = plant.num_multibody_states(), plant.num_actuators()
         x = MakeVectorVariable(nx, "x")
@@ -84,13 +85,14 @@ class SymbolicLippfmActuationAdapter(Diagram):
         ]
         right = stance > 0.5
         outputs = [if_then_else(right, r, left) for left, r in zip(*cases, strict=True)]
+        inputs = np.concatenate([u, x, [stance], target, c.variables()])
         b = DiagramBuilder()
         self._constants = RobotConstants(b, params, c)
         fn = b.AddNamedSystem(
             "actuation_expression",
-            symbolic_function(
-                np.concatenate([u, x, [stance], target, c.variables()]), outputs, time_period
-            ),
+            discrete_function(inputs, outputs)
+            if time_period is None
+            else symbolic_function(inputs, outputs, time_period),
         )
         mux = b.AddNamedSystem("actuation_inputs", Multiplexer([2, nx, 1, 4, len(c.names)]))
         split = b.AddNamedSystem("actuation_outputs", Demultiplexer([nu, 2 * nu]))

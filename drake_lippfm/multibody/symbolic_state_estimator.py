@@ -10,8 +10,8 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
+from drake_lippfm.multibody.discrete_function import discrete_function
 from drake_lippfm.multibody.planar_kinematics import planar_body_poses, planar_com
-from drake_lippfm.systems.symbolic_form import symbolic_function
 
 __all__ = ["SymbolicLippfmStateEstimator", "planar_estimator_kinematics"]
 
@@ -70,14 +70,13 @@ class SymbolicLippfmStateEstimator(Diagram):
     system's ``round``), so each kinematic expression is evaluated once per
     state. A ``Demultiplexer`` splits the result into the ports; the extra
     ``com_height`` [z_c] (world COM height [m]) serves the fall detector.
-    ``time_period`` (default: the plant's step) is that of the functions'
-    placeholder state (:func:`~drake_lippfm.systems.symbolic_form.symbolic_function`).
+    The functions are stateless
+    (:func:`~drake_lippfm.multibody.discrete_function.discrete_function`: for
+    diagrams without continuous state, as the multibody ones).
     """
 
-    def __init__(self, biped: BipedPlant, time_period: float | None = None):
+    def __init__(self, biped: BipedPlant):
         Diagram.__init__(self)
-        if time_period is None:
-            time_period = biped.plant.time_step()
         x, kin = planar_estimator_kinematics(biped)
         k = MakeVectorVariable(len(kin), "kinematics")
         stance = Variable("stance_foot")
@@ -92,10 +91,10 @@ class SymbolicLippfmStateEstimator(Diagram):
         out = [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot]
         out += [dx, dz, dvx, dvz] + list(k[4:8]) + [zc]
         b = DiagramBuilder()
-        kinematics = b.AddNamedSystem("planar_kinematics", symbolic_function(x, kin, time_period))
+        kinematics = b.AddNamedSystem("planar_kinematics", discrete_function(x, kin))
         inputs = b.AddNamedSystem("lippfm_state_inputs", Multiplexer([len(kin), 1]))
         lippfm = b.AddNamedSystem(
-            "lippfm_state", symbolic_function(np.concatenate([k, [stance]]), out, time_period)
+            "lippfm_state", discrete_function(np.concatenate([k, [stance]]), out)
         )
         split = b.AddNamedSystem("estimator_outputs", Demultiplexer([4, 4, 4, 1]))
         b.Connect(kinematics.get_output_port(), inputs.get_input_port(0))

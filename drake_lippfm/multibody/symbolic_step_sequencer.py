@@ -9,8 +9,8 @@ from pydrake.systems.primitives import Demultiplexer
 
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.multibody.biped import BipedPlant
+from drake_lippfm.multibody.discrete_function import discrete_function
 from drake_lippfm.multibody.step_sequencer import SequencerState, StepSequencer, swing_trajectory
-from drake_lippfm.multibody.symbolic_torso_push import timed_symbolic_function
 
 __all__ = ["SymbolicStepSequencer"]
 
@@ -70,7 +70,7 @@ class SymbolicStepSequencer(Diagram):
         outputs = [*p, *v, state.stance, state.landing, state.count]
         fn = b.AddNamedSystem(
             "sequencer_outputs",
-            timed_symbolic_function(t, state[:], outputs, biped.plant.time_step()),
+            discrete_function(state[:], outputs, time=t),
         )
         split = b.AddNamedSystem("sequencer_split", Demultiplexer([4, 1, 1, 1]))
         b.Connect(self._logic.GetOutputPort("sequencer_state"), fn.get_input_port())

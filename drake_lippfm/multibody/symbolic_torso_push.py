@@ -12,36 +12,16 @@ from pydrake.symbolic import (
     logical_and,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import (
-    ConstantVectorSource,
-    Demultiplexer,
-    Multiplexer,
-    SymbolicVectorSystem,
-)
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
 
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.biped import BipedPlant
+from drake_lippfm.multibody.discrete_function import discrete_function
 from drake_lippfm.multibody.planar_kinematics import planar_body_poses
 from drake_lippfm.multibody.push import push_pulse
 
-__all__ = ["SymbolicTorsoPush", "timed_symbolic_function"]
-
-
-def timed_symbolic_function(time, inputs, outputs, time_period: float) -> SymbolicVectorSystem:
-    """A C++ system y = outputs(time, inputs) in a discrete diagram: as
-    :func:`~drake_lippfm.systems.symbolic_form.symbolic_function` (one
-    placeholder state entry, discrete at ``time_period`` [s] > 0), with
-    ``time`` the symbolic ``Variable`` that stands for the context's time."""
-    unused = MakeVectorVariable(1, "unused")
-    return SymbolicVectorSystem(
-        time=time,
-        state=unused,
-        input=np.asarray(inputs, dtype=object),
-        dynamics=np.array([Expression(0.0)]),
-        output=np.array([e if isinstance(e, Expression) else Expression(e) for e in outputs]),
-        time_period=float(time_period),
-    )
+__all__ = ["SymbolicTorsoPush"]
 
 
 class SymbolicTorsoPush(Diagram):
@@ -98,9 +78,7 @@ class SymbolicTorsoPush(Diagram):
         inputs = b.AddNamedSystem("push_inputs", Multiplexer([3, len(x)]))
         fn = b.AddNamedSystem(
             "push_expression",
-            timed_symbolic_function(
-                t, np.concatenate([[f, d, s], x]), [*tau, now], plant.time_step()
-            ),
+            discrete_function(np.concatenate([[f, d, s], x]), [*tau, now], time=t),
         )
         split = b.AddNamedSystem("push_outputs", Demultiplexer([plant.num_velocities(), 1]))
         b.Connect(self._pulse.get_output_port(), inputs.get_input_port(0))
