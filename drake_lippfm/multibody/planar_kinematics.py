@@ -27,43 +27,96 @@ import pydrake.math as drake_math
 
 from drake_lippfm.exceptions import ModelFileError
 
-__all__ = ["PlanarPose", "planar_body_poses", "planar_com", "planar_point"]
+__all__ = ["PlanarPose", "planar_body_poses", "planar_com", "planar_point", "position"]
 
 #: tolerance on a fixed rotation being about y only / an axis being in the plane
 _PLANAR_TOLERANCE = 1e-12
 
 
+def _is_zero(theta) -> bool:
+    return isinstance(theta, float) and theta == 0.0
+
+
+def _key(theta):
+    return theta if isinstance(theta, float) else str(theta)
+
+
+def _rotate(theta, px, pz):
+    """R_y(theta) (px, pz): world components of a vector given in a frame
+    pitched by theta."""
+    if _is_zero(theta):
+        return px, pz
+    c, s = drake_math.cos(theta), drake_math.sin(theta)
+    return c * px + s * pz, -s * px + c * pz
+
+
 class PlanarPose:
-    """A pose in the x–z plane: pitch ``theta`` [rad], origin (``x``, ``z``) [m]
-    (floats or symbolic expressions)."""
+    """A pose in the x–z plane: pitch ``theta`` [rad] and an origin kept as a
+    sum of rotated vectors, Σ_j R_y(theta_j) (vx_j, vz_j) [m] (floats or
+    symbolic expressions), one term per distinct absolute angle theta_j.
 
-    __slots__ = ("theta", "x", "z")
+    Composing a chain adds a term to the parent frame's angle instead of
+    multiplying out sines and cosines, so a whole-body sum (the COM) has one
+    sin/cos pair per distinct angle (one per leg for the biped): small
+    expressions, and few trigonometric evaluations in C++.
+    """
 
-    def __init__(self, theta, x, z):
-        self.theta, self.x, self.z = theta, x, z
+    __slots__ = ("terms", "theta")
 
-    def rotate(self, px, pz):
-        """World components of the body-frame vector (px, pz)."""
-        if isinstance(self.theta, float) and self.theta == 0.0:
-            return px, pz
-        c, s = drake_math.cos(self.theta), drake_math.sin(self.theta)
-        return c * px + s * pz, -s * px + c * pz
+    def __init__(self, theta, terms=None):
+        self.theta = theta
+        self.terms = {} if terms is None else terms
+
+    @staticmethod
+    def local(theta, x, z) -> PlanarPose:
+        """A pose given in a parent frame: pitch ``theta``, origin (x, z)."""
+        return PlanarPose(theta, {0.0: (0.0, x, z)})
+
+    def _with(self, theta, px, pz) -> dict:
+        terms = dict(self.terms)
+        k = _key(theta)
+        _, vx, vz = terms.get(k, (theta, 0.0, 0.0))
+        terms[k] = (theta, vx + px, vz + pz)
+        return terms
+
+    def point_terms(self, px, pz) -> dict:
+        """The rotated-vector terms of the body-frame point (px, pz)."""
+        return self._with(self.theta, px, pz)
 
     def point(self, px, pz):
         """World (x, z) of the body-frame point (px, pz)."""
-        wx, wz = self.rotate(px, pz)
-        return self.x + wx, self.z + wz
+        return position(self.point_terms(px, pz))
+
+    @property
+    def x(self):
+        return position(self.terms)[0]
+
+    @property
+    def z(self):
+        return position(self.terms)[1]
 
     def compose(self, other: PlanarPose) -> PlanarPose:
-        """This pose followed by ``other`` (expressed in this pose's frame)."""
-        x, z = self.point(other.x, other.z)
-        if isinstance(other.theta, float) and other.theta == 0.0:
+        """This pose followed by the local pose ``other`` (given in this pose's
+        frame, a single term at angle 0)."""
+        (_, ox, oz), *rest = other.terms.values()
+        if rest:
+            raise ValueError("compose takes a local pose (one term)")
+        if _is_zero(other.theta):
             theta = self.theta
-        elif isinstance(self.theta, float) and self.theta == 0.0:
+        elif _is_zero(self.theta):
             theta = other.theta
         else:
             theta = self.theta + other.theta
-        return PlanarPose(theta, x, z)
+        return PlanarPose(theta, self._with(self.theta, ox, oz))
+
+
+def position(terms: dict):
+    """World (x, z) of a sum of rotated vectors Σ_j R_y(theta_j) (vx_j, vz_j)."""
+    x, z = 0.0, 0.0
+    for theta, vx, vz in terms.values():
+        wx, wz = _rotate(theta, vx, vz)
+        x, z = x + wx, z + wz
+    return x, z
 
 
 def _fixed_pose(X, what: str, url: str) -> PlanarPose:
@@ -74,7 +127,7 @@ def _fixed_pose(X, what: str, url: str) -> PlanarPose:
         raise ModelFileError(url, f"{what} rotates out of the x-z plane (rotation {R.tolist()})")
     p = X.translation()
     theta = math.atan2(R[0, 2], R[0, 0])
-    return PlanarPose(theta if theta != 0.0 else 0.0, float(p[0]), float(p[2]))
+    return PlanarPose.local(theta if theta != 0.0 else 0.0, float(p[0]), float(p[2]))
 
 
 def _joint_motion(joint, q, url: str) -> PlanarPose:
@@ -84,12 +137,12 @@ def _joint_motion(joint, q, url: str) -> PlanarPose:
         a = np.asarray(joint.revolute_axis(), float)
         if abs(abs(a[1]) - 1.0) > _PLANAR_TOLERANCE:
             raise ModelFileError(url, f"joint {joint.name()!r}: axis {a.tolist()} is not ±y")
-        return PlanarPose(q if a[1] > 0 else -q, 0.0, 0.0)
+        return PlanarPose.local(q if a[1] > 0 else -q, 0.0, 0.0)
     if kind == "prismatic":
         a = np.asarray(joint.translation_axis(), float)
         if abs(a[1]) > _PLANAR_TOLERANCE:
             raise ModelFileError(url, f"joint {joint.name()!r}: axis {a.tolist()} leaves x-z")
-        return PlanarPose(
+        return PlanarPose.local(
             0.0, float(a[0]) * q if a[0] != 0.0 else 0.0, float(a[2]) * q if a[2] != 0.0 else 0.0
         )
     if kind == "weld":
@@ -116,7 +169,7 @@ def planar_body_poses(plant, q, url: str = "the model") -> dict:
         joint = plant.get_joint(index)
         child_joint[joint.child_body().index()] = joint
     world = plant.world_body().index()
-    poses = {world: PlanarPose(0.0, 0.0, 0.0)}
+    poses = {world: PlanarPose(0.0)}
 
     def pose(body_index):
         if body_index in poses:
@@ -136,7 +189,7 @@ def planar_body_poses(plant, q, url: str = "the model") -> dict:
         motion = _joint_motion(joint, q_joint, url)
         # X_WC = X_WP X_PF X_FM X_MC, X_MC the inverse of X_CM.
         c, s = math.cos(X_CM.theta), math.sin(X_CM.theta)
-        X_MC = PlanarPose(
+        X_MC = PlanarPose.local(
             -X_CM.theta if X_CM.theta != 0.0 else 0.0,
             -(c * X_CM.x - s * X_CM.z),
             -(s * X_CM.x + c * X_CM.z),
@@ -155,14 +208,18 @@ def planar_point(poses: dict, body, p_B) -> tuple:
 
 
 def planar_com(plant, poses: dict) -> tuple:
-    """World (x, z) of the whole-body COM (the bodies' default masses and COMs)."""
-    total, sx, sz = 0.0, 0.0, 0.0
-    for index in poses:
+    """World (x, z) of the whole-body COM (the bodies' default masses and COMs):
+    Σ_i m_i p_i / Σ_i m_i, summed per rotated-vector term (one sin/cos pair
+    per distinct angle)."""
+    total, weighted = 0.0, {}
+    for index, pose in poses.items():
         body = plant.get_body(index)
         m = body.default_mass()
         if index == plant.world_body().index() or m == 0.0:
             continue
-        x, z = planar_point(poses, body, body.default_com())
+        p = body.default_com()
         total += m
-        sx, sz = sx + m * x, sz + m * z
-    return sx / total, sz / total
+        for key, (theta, vx, vz) in pose.point_terms(float(p[0]), float(p[2])).items():
+            _, sx, sz = weighted.get(key, (theta, 0.0, 0.0))
+            weighted[key] = (theta, sx + m * vx, sz + m * vz)
+    return position({k: (th, sx / total, sz / total) for k, (th, sx, sz) in weighted.items()})
