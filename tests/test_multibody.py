@@ -333,10 +333,12 @@ def test_actuation_adapter_applies_the_lippfm_hip_stop(biped, default_params):
         assert -(u[st.u[0]] + u[sw.u[0]]) == pytest.approx(expected, abs=1e-9)
 
 
-def test_fall_detector_reasons(default_params):
+@pytest.mark.parametrize("implementation", ["python", "symbolic"])
+def test_fall_detector_reasons(default_params, implementation):
     """The fall detector names each criterion: a torso resting on the ground,
-    a low COM, a lean past fall_angle; an upright robot is not fallen."""
-    h = MakeMultibodyBalanceDiagram(default_params)
+    a low COM, a lean past fall_angle; an upright robot is not fallen (with the
+    plant's COM, and with the C++ estimator's com_height)."""
+    h = MakeMultibodyBalanceDiagram(default_params, implementation=implementation)
     ctx = h.diagram.CreateDefaultContext()
     plant, fall = h.plant, h.fall_detector
     pc, fc = plant.GetMyMutableContextFromRoot(ctx), fall.GetMyContextFromRoot(ctx)

@@ -34,7 +34,8 @@ def planar_estimator_kinematics(biped: BipedPlant) -> tuple[np.ndarray, np.ndarr
         foot = poses[biped.legs[side].foot.index()]
         positions += [foot.x, foot.z]
     p = np.array([e if isinstance(e, Expression) else Expression(e) for e in positions])
-    rates = Jacobian(p, q) @ v
+    with np.errstate(invalid="ignore"):  # spurious on object arrays (Expressions)
+        rates = Jacobian(p, q) @ v
     com, feet = p[:2], p[2:]
     out = np.concatenate(
         [com, rates[:2], feet, rates[2:], [x[biped.base_q[2]], x[nq + biped.base_v[2]]]]

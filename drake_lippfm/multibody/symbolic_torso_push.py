@@ -72,7 +72,8 @@ class SymbolicTorsoPush(Diagram):
         # Torso frame origin = hip axis = torso COM, H above the ankle upright.
         px, _ = torso.point(0.0, params.effective_push_height - params.H)
         px = px if isinstance(px, Expression) else Expression(px)
-        tau = now * Jacobian(np.array([px]), x[:nq])[0]
+        with np.errstate(invalid="ignore"):  # spurious on object arrays (Expressions)
+            tau = now * Jacobian(np.array([px]), x[:nq])[0]
         b = DiagramBuilder()
         self._pulse = b.AddNamedSystem("push_pulse", ConstantVectorSource(pulse))
         inputs = b.AddNamedSystem("push_inputs", Multiplexer([3, len(x)]))
