@@ -22,25 +22,34 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
 from drake_lippfm.model.scenario import Scenario
 from drake_lippfm.model.step_geometry import lateral_params
-from drake_lippfm.systems.controller import AddBalanceController, BalanceController
+from drake_lippfm.systems.controller import (
+    AddBalanceController,
+    BalanceController,
+    design_balance_controller,
+)
 from drake_lippfm.systems.dcm_edge_ankle import DcmEdgeAnkle
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.fall_detector import FallDetector, locate_fall
 from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.implementation import (
     AddDcmEdgeAnkle,
     AddDcmEstimator,
     AddLippfmPlant,
     AddStanceFrameForce,
+    check_implementation,
 )
 from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
+from drake_lippfm.systems.symbolic_form import AddOptionalInput
+from drake_lippfm.systems.symbolic_stepping_loop import SymbolicSteppingLoop
+from drake_lippfm.systems.symbolic_swing_foot_adjuster import SymbolicSwingFootAdjuster
 
 __all__ = [
     "SteppingDiagram",
@@ -56,15 +65,24 @@ class SteppingDiagram:
     when a push source drives it) and outputs ``state`` (stacked plane states),
     ``dcm``, ``landing_position``, ``step_request``, ``stance_position``,
     ``steps_taken``.
+
+    In the fused C++ form (see :func:`MakeSteppingDiagram`) ``plants``,
+    ``controllers``, ``dcm_estimators`` and ``dcm_edge_ankles`` of a plane are
+    that plane's one
+    :class:`~drake_lippfm.systems.symbolic_stepping_loop.SymbolicSteppingLoop`,
+    ``adjuster`` is a
+    :class:`~drake_lippfm.systems.symbolic_swing_foot_adjuster.SymbolicSwingFootAdjuster`
+    and ``fall_detectors`` is empty when every step is logged: the verdict is
+    then located in the log (:meth:`fell_in_log`).
     """
 
     diagram: Diagram
     planes: tuple[str, ...]
-    plants: dict[str, LippfmPlant]
-    controllers: dict[str, BalanceController]
-    dcm_estimators: dict[str, DcmEstimator]
+    plants: dict[str, LippfmPlant | SymbolicSteppingLoop]
+    controllers: dict[str, BalanceController | SymbolicSteppingLoop]
+    dcm_estimators: dict[str, DcmEstimator | SymbolicSteppingLoop]
     fall_detectors: dict[str, FallDetector]
-    adjuster: SwingFootAdjuster
+    adjuster: SwingFootAdjuster | SymbolicSwingFootAdjuster
     loggers: dict[str, VectorLogSink]
     params: RobotParams
     plane_params: dict[str, RobotParams]
@@ -79,6 +97,21 @@ class SteppingDiagram:
         ctx = self.plants[plane].GetMyMutableContextFromRoot(root_context)
         ctx.SetContinuousState(np.asarray(x0, dtype=float))
 
+    def fell_in_log(self, root_context):
+        """Where the lean first reached the fall angle in any plane's logged
+        state (:func:`~drake_lippfm.systems.fall_detector.locate_fall`, as
+        ``BalanceDiagram.fell_in_log``) — (t_fall [s], theta_a [rad], sample
+        index) of the earliest, or None. Needs the state logged at every step
+        (``log_period`` 0)."""
+        log = self.loggers["state"].FindLog(root_context)
+        t, x = log.sample_times(), log.data()
+        found = [
+            locate_fall(t, x[4 * i], x[4 * i + 2], self.plane_params[p].fall_angle)
+            for i, p in enumerate(self.planes)
+        ]
+        found = [f for f in found if f is not None]
+        return min(found, key=lambda f: f[0]) if found else None
+
 
 def MakeSteppingDiagram(
     params: RobotParams,
@@ -89,6 +122,7 @@ def MakeSteppingDiagram(
     capture_regions=None,
     plant_params: RobotParams | None = None,
     implementation: str = "symbolic",
+    fused: bool | None = None,
 ) -> SteppingDiagram:
     """Build the stepping diagram for ``params``.
 
@@ -125,10 +159,21 @@ def MakeSteppingDiagram(
     Drake ``Saturation``). Each is inserted only when set, so the default
     diagram is unchanged.
 
-    ``implementation``: ``"symbolic"`` (default) builds the plants, DCM
-    estimators, DCM-edge rules and the stance-frame push evaluated in C++,
-    ``"python"`` the Python reference systems
-    (:mod:`~drake_lippfm.systems.implementation`).
+    ``implementation``: ``"symbolic"`` (default) evaluates the diagram in
+    C++, ``"python"`` builds the Python reference systems
+    (:mod:`~drake_lippfm.systems.implementation`). With ``"symbolic"`` and no
+    imperfections the diagram is fused (docs/performance.md): per plane one
+    :class:`~drake_lippfm.systems.symbolic_stepping_loop.SymbolicSteppingLoop`
+    (plant, law, DCM, DCM-edge rule, push, landing readout) and one
+    :class:`~drake_lippfm.systems.symbolic_swing_foot_adjuster.SymbolicSwingFootAdjuster`
+    (the tick and the support switch), no Python per step; the fall verdict
+    is located in the per-step state log after the run
+    (:meth:`SteppingDiagram.fell_in_log`; with ``log_period`` > 0 the Python
+    ``FallDetector`` witness instead). With imperfections, the separate C++
+    plants (support switch as a held offset), DCM estimators, DCM-edge rules
+    and stance-frame push with the Python adjuster and fall witness.
+    ``fused``: force the fused form (True; refused with imperfections or
+    ``"python"``) or the separate systems (False); None chooses as above.
     """
     scenario = Scenario() if scenario is None else scenario.validate()
     planes = tuple(scenario.planes)
@@ -152,6 +197,18 @@ def MakeSteppingDiagram(
         p: true_robot if p == "sagittal" else lateral_params(true_robot) for p in planes
     }
     signs = [1.0 if p == "sagittal" else float(lateral_swing_side) for p in planes]
+    perfect = not imp.noise_std and imp.actuation_delay == 0.0 and imp.actuator_limit_scale == 1.0
+    if fused and (check_implementation(implementation) != "symbolic" or not perfect):
+        raise ParameterError(
+            "fused", fused, "False or None with imperfections or implementation='python'"
+        )
+    if fused is None:
+        fused = check_implementation(implementation) == "symbolic" and perfect
+    if fused:
+        return _make_fused(
+            b, params, planes, plane_params, plant_plane_params, signs, design, pushes,
+            push_direction, capture_regions, dcm, log_period,
+        )
     adjuster = b.AddNamedSystem(
         "swing_foot_adjuster",
         SwingFootAdjuster(
@@ -255,6 +312,101 @@ def MakeSteppingDiagram(
         plants,
         ctrls,
         ests,
+        falls,
+        adjuster,
+        loggers,
+        params,
+        plane_params,
+        plant_plane_params,
+        edges,
+    )
+
+
+def _make_fused(
+    b, params, planes, plane_params, plant_plane_params, signs, design, pushes, push_direction,
+    capture_regions, dcm, log_period,
+) -> SteppingDiagram:
+    """MakeSteppingDiagram's fused C++ form (a SymbolicSteppingLoop per plane,
+    a SymbolicSwingFootAdjuster)."""
+    k = len(planes)
+    adjuster = b.AddNamedSystem(
+        "swing_foot_adjuster",
+        SymbolicSwingFootAdjuster(
+            params, planes=planes, capture_regions=capture_regions, initial_sign=signs
+        ),
+    )
+    law = adjuster.step_law
+    names = ("state", "dcm", "actuation", "unsaturated_actuation", "landing_position")
+    adjuster_inputs = (
+        ("dcm", "dcm", 2),
+        ("com", "com", 4),
+        ("actuation", "actuation", 2),
+        ("unsaturated_actuation", "unsaturated_actuation", 2),
+        ("integrated_state", "integrated_state", 4),
+        ("robot_constants", "robot_constants", None),
+    )
+    loops, falls = {}, {}
+    for i, plane in enumerate(planes):
+        pp = plane_params[plane]
+        loop = b.AddNamedSystem(
+            f"{plane}_plant",
+            SymbolicSteppingLoop(
+                pp,
+                design_balance_controller(pp, design=design),
+                law,
+                i,
+                plant_params=plant_plane_params[plane],
+                dcm_options=dcm,
+                dcm_edge=params.stepping.dcm_edge_ankle,
+            ),
+        )
+        for name in ("stance_offset", "stance_position", "stance_sign"):
+            b.Connect(adjuster.GetOutputPort(f"{plane}_{name}"), loop.GetInputPort(name))
+        if log_period > 0.0:  # the logged verdict needs every step's state
+            falls[plane] = b.AddNamedSystem(f"{plane}_fall_detector", FallDetector(pp))
+            b.Connect(loop.GetOutputPort("state"), falls[plane].GetInputPort("state"))
+        loops[plane] = loop
+
+    def stacked(name, size=None):
+        """The planes' ``name`` outputs, stacked (a Multiplexer for two planes)."""
+        if k == 1:
+            return loops[planes[0]].GetOutputPort(name)
+        size = loops[planes[0]].GetOutputPort(name).size() if size is None else size
+        mux = b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
+        for i, plane in enumerate(planes):
+            b.Connect(loops[plane].GetOutputPort(name), mux.get_input_port(i))
+        return mux.get_output_port()
+
+    for name, out, _ in adjuster_inputs:
+        b.Connect(stacked(out), adjuster.GetInputPort(name))
+    if k == 1:
+        force_port = loops[planes[0]].GetInputPort("external_force")
+    else:
+        demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
+        for i, plane in enumerate(planes):
+            b.Connect(demux.get_output_port(i), loops[plane].GetInputPort("external_force"))
+        force_port = demux.get_input_port()
+    if pushes:
+        AddPushSource(b, pushes, force_port, direction=push_direction)
+    else:
+        AddOptionalInput(b, "external_force", k, "optional", [force_port])
+    outputs = {name: stacked(name) for name in names}
+    for name in ("step_request", "stance_position", "steps_taken", "adjuster_state"):
+        outputs[name] = adjuster.GetOutputPort(name)
+    loggers = {}
+    for name, port in outputs.items():
+        loggers[name] = AddNamedLogger(b, name, port, log_period)
+        if name not in ("unsaturated_actuation", "actuation", "adjuster_state"):
+            b.ExportOutput(port, name)
+    diagram = b.Build()
+    diagram.set_name("stepping_diagram")
+    edges = dict(loops) if params.stepping.dcm_edge_ankle else {}
+    return SteppingDiagram(
+        diagram,
+        planes,
+        dict(loops),
+        dict(loops),
+        dict(loops),
         falls,
         adjuster,
         loggers,

@@ -61,6 +61,7 @@ import numpy as np
 import pydrake.math as drake_math
 
 from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model import elementwise as ew
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -407,16 +408,17 @@ def switch_support(c: LippfmConstants, x, landing_offset, mirror=False):
         The new state as a list of four entries. If the new ankle is farther
         than L from the COM the lean is clamped at ±pi/2 (a fallen robot).
 
-    Unlike the rest of this module it is numeric only (float and numpy
-    arrays): it is a discrete reset map, evaluated in events and sweeps.
+    A discrete reset map, evaluated in events and sweeps (float and numpy
+    arrays) and, on symbolic Expressions, in the C++ stepping adjuster
+    (``mirror`` is then a number).
     """
     lever = c.com_height
     sign = 1.0 - 2.0 * np.asarray(mirror, dtype=float)
     xc = lever * _sin(x[0]) - landing_offset
     xc_dot = lever * _cos(x[0]) * x[2]
-    ratio = np.clip(sign * xc / lever, -1.0, 1.0)
-    theta_a = np.arcsin(ratio)
-    cos_new = np.maximum(np.cos(theta_a), 1e-9)
+    ratio = ew.clip(sign * xc / lever, -1.0, 1.0)
+    theta_a = ew.arcsin(ratio)
+    cos_new = ew.maximum(ew.cos(theta_a), 1e-9)
     theta_a_dot = sign * xc_dot / (lever * cos_new)
     return [theta_a, sign * x[1], theta_a_dot, sign * x[3]]
 

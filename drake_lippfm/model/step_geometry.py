@@ -6,10 +6,9 @@ from __future__ import annotations
 import copy
 import dataclasses
 
-import numpy as np
-
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import capture
+from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.params import (
     CAPTURE_REGIONS,
     RobotParams,
@@ -88,7 +87,7 @@ def landing_offset(
     com=None,
     reach=None,
 ):
-    """The paper's PD landing law, clipped [m] (floats or numpy arrays).
+    """The paper's PD landing law, clipped [m] (floats, numpy arrays or Expressions).
 
     offset = clip(nominal + kp (zeta - zeta_ref) + kd (zeta_dot - zeta_ref_dot),
     lower, upper), all from the stance ankle in the plane's frame. With ``com``
@@ -99,20 +98,20 @@ def landing_offset(
     raw = nominal + kp * (zeta - zeta_ref) + kd * (zeta_dot - zeta_ref_dot)
     lo, hi = lower, upper
     if com is not None and reach is not None:
-        lo = np.maximum(lo, com - reach)
-        hi = np.minimum(hi, com + reach)
-        lo = np.minimum(lo, hi)
-    return np.clip(raw, lo, hi)
+        lo = ew.maximum(lo, com - reach)
+        hi = ew.minimum(hi, com + reach)
+        lo = ew.minimum(lo, hi)
+    return ew.clip(raw, lo, hi)
 
 
 def saturated_components(u, u_star, tol: float = _SATURATION_TOL):
     """True where the saturation clipped u* [N·m], element-wise:
     |u - u*| > tol (1 + |u*|), tol = 1e-9 by default. The one saturation check
     (the adjuster, the sweeps and the runners' saturated time all use it)."""
-    u_star = np.asarray(u_star)
-    return np.abs(np.asarray(u) - u_star) > tol * (1.0 + np.abs(u_star))
+    u_star = ew.as_array(u_star)
+    return ew.greater(ew.absolute(ew.as_array(u) - u_star), tol * (1.0 + ew.absolute(u_star)))
 
 
 def is_saturated(u, u_star, axis=None):
     """True where :func:`saturated_components` holds for any component along ``axis``."""
-    return np.any(saturated_components(u, u_star), axis=axis)
+    return ew.any_of(saturated_components(u, u_star), axis=axis)

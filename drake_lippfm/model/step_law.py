@@ -38,6 +38,7 @@ import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
+from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.params import (
     RobotParams,
     SteppingParams,
@@ -114,11 +115,11 @@ class AdjusterState:
             for triple in zip(self.stance, self.sign, self.previous_dcm, strict=True)
             for v in triple
         ]
-        return np.array(head + tail, dtype=float)
+        return np.array(head + tail, dtype=object if ew.is_symbolic(*head, *tail) else float)
 
     @classmethod
     def from_vector(cls, v) -> AdjusterState:
-        v = np.asarray(v, dtype=float)
+        v = ew.as_float(v)
         k = (len(v) - cls.SCALARS) // 3
         return cls(
             *v[: cls.SCALARS],
@@ -168,7 +169,10 @@ def swing_may_abort(stepping: SteppingParams) -> bool:
 
 
 def _swing_due(state: AdjusterState, t):
-    return (np.asarray(state.swing) > 0.5) & (t >= np.asarray(state.touchdown_time) - _TIME_EPS)
+    return ew.logical_and(
+        ew.greater(ew.as_array(state.swing), 0.5),
+        ew.greater_equal(t, ew.as_array(state.touchdown_time) - _TIME_EPS),
+    )
 
 
 def touchdown_now(
@@ -186,7 +190,7 @@ def touchdown_now(
         return due
     if dcm_outside is None:
         raise ParameterError("dcm_outside", None, "a bool (or array) with stepping.abort_swing")
-    return due & np.asarray(dcm_outside, dtype=bool)
+    return ew.logical_and(due, ew.as_truth(dcm_outside))
 
 
 def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
@@ -199,14 +203,14 @@ def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
     rate also carries the touchdown transient and the hip's return, and looking
     ahead with it made needless second steps).
     """
-    zeta = np.asarray(zeta, dtype=float)
+    zeta = ew.as_float(zeta)
     h = stepping.capture_horizon
     if h == 0.0:
         return zeta
-    prev = np.asarray(state.previous_dcm, dtype=float)
-    rate = (zeta - np.where(np.isfinite(prev), prev, zeta)) / stepping.update_period
-    first = np.asarray(state.steps) < 0.5
-    return np.where(first, zeta + h * rate, zeta)
+    prev = ew.as_float(state.previous_dcm)
+    rate = (zeta - ew.where(ew.isfinite(prev), prev, zeta)) / stepping.update_period
+    first = ew.less(ew.as_array(state.steps), 0.5)
+    return ew.where(first, zeta + h * rate, zeta)
 
 
 def adjuster_update(
@@ -251,41 +255,50 @@ def adjuster_update(
         land: :func:`touchdown_now` of this tick if the caller has it.
     """
     period = stepping.update_period
-    saturated = np.asarray(saturated, dtype=bool)
-    sat_time = np.where(saturated, np.asarray(state.saturated_time) + period, 0.0)
-    sat_ticks = np.asarray(state.saturated_ticks) + saturated
+    saturated = ew.as_truth(saturated)
+    sat_time = ew.where(saturated, ew.as_array(state.saturated_time) + period, 0.0)
+    sat_ticks = ew.as_array(state.saturated_ticks) + ew.count(saturated)
     land = touchdown_now(state, t, stepping, dcm_outside) if land is None else land
     if swing_may_abort(stepping):
-        abort = _swing_due(state, t) & ~land & ~np.asarray(outside_capture, dtype=bool)
+        abort = ew.logical_and(
+            ew.logical_and(_swing_due(state, t), ew.logical_not(land)),
+            ew.logical_not(ew.as_truth(outside_capture)),
+        )
     else:
-        abort = np.zeros_like(land)
-    stance = np.asarray(state.stance, dtype=float)
-    sign = np.asarray(state.sign, dtype=float)
-    z = None if dcm is None else np.asarray(dcm, dtype=float)
-    any_land, any_abort = bool(np.any(land)), bool(np.any(abort))
+        abort = ew.false_like(land)
+    stance = ew.as_float(state.stance)
+    sign = ew.as_float(state.sign)
+    z = None if dcm is None else ew.as_float(dcm)
+    any_land, any_abort = ew.possibly(land), ew.possibly(abort)
     if any_land:
-        offsets = np.asarray(offsets, dtype=float)
+        offsets = ew.as_float(offsets)
         flip = np.asarray(mirror, dtype=bool).reshape((-1,) + (1,) * (stance.ndim - 1))
-        new_stance = np.where(land, stance + sign * offsets, stance)
-        new_sign = np.where(land & flip, -sign, sign)
+        new_stance = ew.where(land, stance + sign * offsets, stance)
+        new_sign = ew.where(ew.logical_and(land, flip), -sign, sign)
         if z is not None:
-            z = np.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
-        steps = np.asarray(state.steps) + land
-        sat_time = np.where(land, 0.0, sat_time)
-        last = np.where(land, t, state.last_touchdown)
+            z = ew.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
+        steps = ew.as_array(state.steps) + ew.count(land)
+        sat_time = ew.where(land, 0.0, sat_time)
+        last = ew.where(land, t, state.last_touchdown)
     else:  # the same values without the array passes (most ticks)
         new_stance, new_sign = stance, sign
-        steps, last = np.asarray(state.steps, dtype=float), state.last_touchdown
-    prev = np.asarray(state.previous_dcm, dtype=float) if z is None else z
-    swing = np.where(land | abort, 0.0, state.swing) if any_land or any_abort else state.swing
-    aborted = np.asarray(state.aborted) + abort if any_abort else state.aborted
-    if stepping.trigger == "saturation":
-        trig = sat_time >= stepping.saturation_time - _TIME_EPS
+        steps, last = ew.as_float(state.steps), state.last_touchdown
+    prev = ew.as_float(state.previous_dcm) if z is None else z
+    if any_land or any_abort:
+        swing = ew.where(ew.logical_or(land, abort), 0.0, state.swing)
     else:
-        trig = np.asarray(outside_capture, dtype=bool)
-    start = ~land & (swing < 0.5) & trig & (steps < stepping.max_steps)
-    swing = np.where(start, 1.0, swing)
-    td = np.where(start, t + stepping.swing_time, state.touchdown_time)
+        swing = state.swing
+    aborted = ew.as_array(state.aborted) + ew.count(abort) if any_abort else state.aborted
+    if stepping.trigger == "saturation":
+        trig = ew.greater_equal(sat_time, stepping.saturation_time - _TIME_EPS)
+    else:
+        trig = ew.as_truth(outside_capture)
+    start = ew.logical_and(
+        ew.logical_and(ew.logical_and(ew.logical_not(land), ew.less(swing, 0.5)), trig),
+        ew.less(steps, stepping.max_steps),
+    )
+    swing = ew.where(start, 1.0, swing)
+    td = ew.where(start, t + stepping.swing_time, state.touchdown_time)
     return AdjusterState(
         sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
     )
@@ -373,9 +386,16 @@ class StepLaw:
             params.com_height * math.sin(params.fall_angle),
         )
 
-    def offsets(self, zeta, zeta_dot, zeta_ref=0.0, zeta_ref_dot=0.0, *, com_x):
-        """The landing law per plane (:func:`landing_offset`) [m], (k, ...)."""
+    def offsets(self, zeta, zeta_dot, zeta_ref=0.0, zeta_ref_dot=0.0, *, com_x, plane=None):
+        """The landing law per plane (:func:`landing_offset`) [m], (k, ...); with
+        ``plane`` (an index), that plane's law for its values alone."""
         st = self.stepping
+        if plane is None:
+            nominal, lower, upper = (
+                _per_plane(v, zeta) for v in (self.nominal, self.lower, self.upper)
+            )
+        else:
+            nominal, lower, upper = self.nominal[plane], self.lower[plane], self.upper[plane]
         return landing_offset(
             zeta,
             zeta_dot,
@@ -383,9 +403,9 @@ class StepLaw:
             zeta_ref_dot,
             kp=st.kp,
             kd=st.kd,
-            nominal=_per_plane(self.nominal, zeta),
-            lower=_per_plane(self.lower, zeta),
-            upper=_per_plane(self.upper, zeta),
+            nominal=nominal,
+            lower=lower,
+            upper=upper,
             com=com_x,
             reach=self.reach,
         )
@@ -394,8 +414,8 @@ class StepLaw:
         """Whether the DCM ``zeta`` (k, ...) is outside its capture region in any plane."""
         lo = _per_plane(self.capture[:, 0], zeta)
         hi = _per_plane(self.capture[:, 1], zeta)
-        out = (zeta < lo) | (zeta > hi)
-        return out[0] if len(self.capture) == 1 else np.any(out, axis=0)
+        out = ew.logical_or(ew.less(zeta, lo), ew.greater(zeta, hi))
+        return out[0] if len(self.capture) == 1 else ew.any_of(out, axis=0)
 
     def touchdown(self, state: AdjusterState, t, zeta):
         """True where a swing lands at this tick (:func:`touchdown_now`)."""
@@ -425,14 +445,14 @@ class StepLaw:
         Drake diagram the plant applies it at the same tick).
         """
         st = self.stepping
-        zeta = np.asarray(zeta, dtype=float)
+        zeta = ew.as_float(zeta)
         outside = self.outside(trigger_dcm(st, state, zeta))
         outside_now = self.outside(zeta)
         saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
         land = touchdown_now(state, t, st, outside_now)
         offsets = (
             self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
-            if np.any(land)
+            if ew.possibly(land)
             else None
         )
         new = adjuster_update(
@@ -453,9 +473,9 @@ class StepLaw:
         """The state of ``plane`` after the tick (x stacked (4, ...)):
         :func:`~drake_lippfm.model.dynamics.switch_support` where ``tick.land``,
         else ``x`` unchanged."""
-        if not np.any(tick.land):
+        if not ew.possibly(tick.land):
             return x
-        new = np.asarray(
+        new = ew.as_array(
             dynamics.switch_support(c, x, tick.offsets[plane], mirror=self.mirror[plane])
         )
-        return np.where(tick.land, new, x)
+        return ew.where(tick.land, new, x)
