@@ -30,7 +30,12 @@ from drake_lippfm.systems.controller import (
     design_balance_controller,
 )
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
-from drake_lippfm.systems.fall_detector import FallDetector, fall_message, locate_fall
+from drake_lippfm.systems.fall_detector import (
+    FallDetector,
+    fall_message,
+    locate_fall,
+    state_in_step,
+)
 from drake_lippfm.systems.imperfections import AddImperfections
 from drake_lippfm.systems.implementation import (
     AddDcmEstimator,
@@ -385,7 +390,7 @@ def simulate_balance(
     if found is not None:  # the run ends at the fall, as the witness ends it
         t_end, theta, k = found
         fell, message = True, fall_message(t_end, theta, params.fall_angle)
-        xf = _state_at(times, data["state"], k, t_end)
+        xf = state_in_step(times, data["state"], k, t_end)
         times, data = times[:k].copy(), {n: v[:k] for n, v in data.items()}
     u = data["actuation"]
     return BalanceResult(
@@ -402,22 +407,3 @@ def simulate_balance(
         final_state=xf,
         params=params,
     )
-
-
-def _state_at(times, states, k, t):
-    """The logged state at t in the step (times[k-1], times[k]]: cubic Hermite
-    for the angles (their rates are logged), linear for the rates."""
-    if k == 0:
-        return states[0].copy()
-    t0, t1 = times[k - 1], times[k]
-    h, s = t1 - t0, (t - t0) / (t1 - t0)
-    a, b = states[k - 1], states[k]
-    x = a + s * (b - a)
-    for i, r in ((0, 2), (1, 3)):
-        x[i] = (
-            (2 * s**3 - 3 * s**2 + 1) * a[i]
-            + (s**3 - 2 * s**2 + s) * h * a[r]
-            + (-2 * s**3 + 3 * s**2) * b[i]
-            + (s**3 - s**2) * h * b[r]
-        )
-    return x

@@ -24,6 +24,7 @@ from drake_lippfm.model.outcome import (
 from drake_lippfm.model.params import RobotParams, check_field
 from drake_lippfm.model.push import Push, check_pushes_within
 from drake_lippfm.model.scenario import Scenario, as_state
+from drake_lippfm.systems.fall_detector import fall_message, state_in_step
 
 __all__ = [
     "PushRecoveryResult",
@@ -152,25 +153,39 @@ def simulate_push_recovery(
         handles.set_initial_state(ctx, p, x)
     status = sim.AdvanceTo(duration)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+    message = status.message() if fell else ""
+    t_end = float(ctx.get_time())
     logs = {n: s.FindLog(ctx) for n, s in handles.loggers.items()}
     times = logs["state"].sample_times().copy()
     data = {n: v.data().T.copy() for n, v in logs.items()}
     adj_state = handles.adjuster.get_state(handles.adjuster.GetMyContextFromRoot(ctx))
-    steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
     finals = {
         p: handles.plants[p].GetOutputPort("state").Eval(
             handles.plants[p].GetMyContextFromRoot(ctx)
         ).copy()
         for p in planes
     }
+    found = handles.fell_in_log(ctx) if not handles.fall_detectors else None
+    if found is not None:  # the run ends at the fall, as the witness ends it
+        t_end, theta, k = found
+        fell = True
+        message = fall_message(t_end, theta, handles.plane_params[planes[0]].fall_angle)
+        finals = {
+            p: state_in_step(times, data["state"][:, 4 * i : 4 * i + 4], k, t_end)
+            for i, p in enumerate(planes)
+        }
+        # the adjuster in the step of the fall (sample k is logged before the tick at its end)
+        adj_state = handles.adjuster.state_from_held(data["adjuster_state"][k])
+        times, data = times[:k].copy(), {n: v[:k] for n, v in data.items()}
+    steps = _steps_from_logs(data["steps_taken"], data["stance_position"])
     outcome = verdict(fell, finals.values(), scenario.recovery_tolerance)
     code = classify_recovery(fell, len(steps), adj_state.saturated_ticks)
     return PushRecoveryResult(
         verdict=outcome,
         map_class=class_name(code),
         steps=steps,
-        message=status.message() if fell else "",
-        t_end=float(ctx.get_time()),
+        message=message,
+        t_end=t_end,
         saturated_ticks=int(adj_state.saturated_ticks),
         times=times,
         logs=data,

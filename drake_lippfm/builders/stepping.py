@@ -338,12 +338,12 @@ def _make_fused(
     law = adjuster.step_law
     names = ("state", "dcm", "actuation", "unsaturated_actuation", "landing_position")
     adjuster_inputs = (
-        ("dcm", "dcm", 2),
-        ("com", "com", 4),
-        ("actuation", "actuation", 2),
-        ("unsaturated_actuation", "unsaturated_actuation", 2),
-        ("integrated_state", "integrated_state", 4),
-        ("robot_constants", "robot_constants", None),
+        "dcm",
+        "com",
+        "actuation",
+        "unsaturated_actuation",
+        "integrated_state",
+        "robot_constants",
     )
     loops, falls = {}, {}
     for i, plane in enumerate(planes):
@@ -367,18 +367,21 @@ def _make_fused(
             b.Connect(loop.GetOutputPort("state"), falls[plane].GetInputPort("state"))
         loops[plane] = loop
 
-    def stacked(name, size=None):
-        """The planes' ``name`` outputs, stacked (a Multiplexer for two planes)."""
+    muxes = {}
+
+    def stacked(name):
+        """The planes' ``name`` outputs, stacked (one Multiplexer for two planes)."""
         if k == 1:
             return loops[planes[0]].GetOutputPort(name)
-        size = loops[planes[0]].GetOutputPort(name).size() if size is None else size
-        mux = b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
-        for i, plane in enumerate(planes):
-            b.Connect(loops[plane].GetOutputPort(name), mux.get_input_port(i))
-        return mux.get_output_port()
+        if name not in muxes:
+            size = loops[planes[0]].GetOutputPort(name).size()
+            muxes[name] = mux = b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
+            for i, plane in enumerate(planes):
+                b.Connect(loops[plane].GetOutputPort(name), mux.get_input_port(i))
+        return muxes[name].get_output_port()
 
-    for name, out, _ in adjuster_inputs:
-        b.Connect(stacked(out), adjuster.GetInputPort(name))
+    for name in adjuster_inputs:
+        b.Connect(stacked(name), adjuster.GetInputPort(name))
     if k == 1:
         force_port = loops[planes[0]].GetInputPort("external_force")
     else:

@@ -74,7 +74,13 @@ def is_symbolic(*values) -> bool:
 
 
 def _vectorized(fn):
-    return np.vectorize(fn, otypes=[object])
+    vectorized = np.vectorize(fn, otypes=[object])
+
+    def apply(*args):
+        with np.errstate(invalid="ignore"):  # spurious on object arrays
+            return vectorized(*args)
+
+    return apply
 
 
 def as_array(x):

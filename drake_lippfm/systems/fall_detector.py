@@ -18,6 +18,7 @@ __all__ = [
     "FallDetector",
     "fall_message",
     "locate_fall",
+    "state_in_step",
 ]
 
 #: Every fall's termination message starts with this.
@@ -77,6 +78,27 @@ def locate_fall(times, theta_a, theta_a_dot, fall_angle: float, *, tolerance: fl
         else:
             hi = mid
     return float(hi), float(side * (fall_angle - margin(hi))), k
+
+
+def state_in_step(times, states, k: int, t: float):
+    """The state [theta_a, theta_w, theta_a_dot, theta_w_dot] at ``t`` in the
+    logged step (times[k-1], times[k]] (``states`` (n, 4), e.g. at the fall
+    :func:`locate_fall` found): cubic Hermite for the angles (their rates are
+    logged), linear for the rates."""
+    if k == 0:
+        return states[0].copy()
+    t0, t1 = times[k - 1], times[k]
+    h, s = t1 - t0, (t - t0) / (t1 - t0)
+    a, b = states[k - 1], states[k]
+    x = a + s * (b - a)
+    for i, r in ((0, 2), (1, 3)):
+        x[i] = (
+            (2 * s**3 - 3 * s**2 + 1) * a[i]
+            + (s**3 - 2 * s**2 + s) * h * a[r]
+            + (-2 * s**3 + 3 * s**2) * b[i]
+            + (s**3 - s**2) * h * b[r]
+        )
+    return x
 
 
 class FallDetector(LeafSystem):

@@ -21,6 +21,7 @@ from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams, SteppingParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
+from drake_lippfm.systems.symbolic_form import symbolic_function
 
 __all__ = [
     "SymbolicSwingFootAdjuster",
@@ -129,41 +130,32 @@ class SymbolicSwingFootAdjuster(Diagram):
         n = self._size = 1 + _SCALARS + _PER_PLANE * k
         t = Variable("t")
         held, init = MakeVectorVariable(n, "held"), MakeVectorVariable(n, "initial")
-        ticked = ew.greater(held[0], 0.5)
-        cur = ew.where(ticked, held, init)
-        state, d = self._unpack(cur)
+        current = MakeVectorVariable(n, "current")
+        state, d = self._unpack(current)
         dcm, com = MakeVectorVariable(2 * k, "dcm"), MakeVectorVariable(4 * k, "com")
         u, u_star = MakeVectorVariable(2 * k, "u"), MakeVectorVariable(2 * k, "u_star")
         y = MakeVectorVariable(4 * k, "y")
-        raw = MakeVectorVariable(len(PARAMETER_NAMES) * k, "c")
-        tick = law.tick(
-            t,
-            state,
-            zeta=dcm[0::2],
-            zeta_dot=dcm[1::2],
-            com_x=com[0::4],
-            actuation=u,
-            unsaturated_actuation=u_star,
-        )
         m = len(PARAMETER_NAMES)
-        new_d = []
-        for i in range(k):
-            c = LippfmConstants(*raw[m * i : m * (i + 1)])
-            yi, di = y[4 * i : 4 * i + 4], d[i]
-            x = [yi[j] + di[j] for j in range(4)]
-            switched = ew.as_array(
-                dynamics.switch_support(c, x, tick.offsets[i], mirror=law.mirror[i])
-            )
-            new_d.append(ew.where(tick.land, switched - yi, di))
+        raw = MakeVectorVariable(m * k, "c")
+        tick, new_d = self._tick_expressions(law, t, state, d, dcm, com, u, u_star, y, raw)
         nxt = self._pack(tick.state, new_d)
         b = DiagramBuilder()
         self._initial = b.AddNamedSystem(
             "initial_state",
             ConstantVectorSource(self._held_vector(AdjusterState.initial(stance0, sign0))),
         )
+        readout = b.AddNamedSystem(
+            "readout",
+            symbolic_function(
+                np.concatenate([held, init]),
+                [_expression(e) for e in ew.where(ew.greater(held[0], 0.5), held, init)],
+            ),
+        )
+        held_and_initial = b.AddNamedSystem("readout_inputs", Multiplexer([n, n]))
+        b.Connect(held_and_initial.get_output_port(), readout.get_input_port())
+        b.Connect(self._initial.get_output_port(), held_and_initial.get_input_port(1))
         inputs = [
-            ("held", n, held),
-            ("initial", n, init),
+            ("current", n, current),
             ("dcm", 2 * k, dcm),
             ("com", 4 * k, com),
             ("actuation", 2 * k, u),
@@ -185,15 +177,15 @@ class SymbolicSwingFootAdjuster(Diagram):
         mux = b.AddNamedSystem("tick_inputs", Multiplexer([size for _, size, _ in inputs]))
         b.Connect(mux.get_output_port(), fn.get_input_port())
         b.Connect(fn.get_output_port(), hold.get_input_port())
-        b.Connect(hold.get_output_port(), mux.get_input_port(0))
-        b.Connect(self._initial.get_output_port(), mux.get_input_port(1))
-        for i, (name, _, _) in enumerate(inputs[2:], start=2):
+        b.Connect(hold.get_output_port(), held_and_initial.get_input_port(0))
+        b.Connect(readout.get_output_port(), mux.get_input_port(0))
+        for i, (name, _, _) in enumerate(inputs[1:], start=1):
             b.ExportInput(mux.get_input_port(i), name)
         # held = [ticked, sat_time, sat_ticks | swing | touchdown_time | steps, last | aborted]
         #        + per plane [d (4) | stance | sign | previous_dcm]
         sizes = [3, 1, 1, 2, 1] + [4, 1, 1, 1] * k
         split = b.AddNamedSystem("held_state", Demultiplexer(sizes))
-        b.Connect(hold.get_output_port(), split.get_input_port())
+        b.Connect(readout.get_output_port(), split.get_input_port())
         b.ExportOutput(split.get_output_port(1), "step_request")
         b.ExportOutput(split.get_output_port(3), "steps_taken")
         for name, j in (("stance_position", 1), ("stance_sign", 2)):
@@ -205,12 +197,35 @@ class SymbolicSwingFootAdjuster(Diagram):
                 for i, port in enumerate(ports):
                     b.Connect(port, both.get_input_port(i))
                 b.ExportOutput(both.get_output_port(), name)
-        b.ExportOutput(hold.get_output_port(), "adjuster_state")
+        b.ExportOutput(readout.get_output_port(), "adjuster_state")
         for i, plane in enumerate(planes):
             b.ExportOutput(split.get_output_port(5 + 4 * i), f"{plane}_stance_offset")
             b.ExportOutput(split.get_output_port(6 + 4 * i), f"{plane}_stance_position")
             b.ExportOutput(split.get_output_port(7 + 4 * i), f"{plane}_stance_sign")
         b.BuildInto(self)
+
+    def _tick_expressions(self, law, t, state, d, dcm, com, u, u_star, y, raw):
+        """The tick (:meth:`StepLaw.tick`) and the planes' new offsets d⁺, as expressions."""
+        tick = law.tick(
+            t,
+            state,
+            zeta=dcm[0::2],
+            zeta_dot=dcm[1::2],
+            com_x=com[0::4],
+            actuation=u,
+            unsaturated_actuation=u_star,
+        )
+        m = len(PARAMETER_NAMES)
+        new_d = []
+        for i in range(self._k):
+            c = LippfmConstants(*raw[m * i : m * (i + 1)])
+            yi, di = y[4 * i : 4 * i + 4], d[i]
+            x = [yi[j] + di[j] for j in range(4)]
+            switched = ew.as_array(
+                dynamics.switch_support(c, x, tick.offsets[i], mirror=law.mirror[i])
+            )
+            new_d.append(ew.where(tick.land, switched - yi, di))
+        return tick, new_d
 
     # ----- the held vector -----
     def _unpack(self, v):
