@@ -14,6 +14,7 @@ from pydrake.systems.primitives import Linearize
 from drake_lippfm import ParameterError, load_params
 from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, configure_accuracy
 from drake_lippfm.builders.balance import MakeBalanceDiagram, simulate_balance
+from drake_lippfm.builders.push_recovery import simulate_push_recovery
 from drake_lippfm.builders.stepping import MakeSteppingDiagram
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.push import Push
@@ -28,11 +29,14 @@ from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import locate_fall
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 from drake_lippfm.systems.symbolic_balance_loop import SymbolicBalanceLoop
 from drake_lippfm.systems.symbolic_dcm_edge_ankle import SymbolicDcmEdgeAnkle
 from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
 from drake_lippfm.systems.symbolic_plant import LippfmSymbolicPlant
 from drake_lippfm.systems.symbolic_stance_frame_force import SymbolicStanceFrameForce
+from drake_lippfm.systems.symbolic_stepping_loop import SymbolicSteppingLoop
+from drake_lippfm.systems.symbolic_swing_foot_adjuster import SymbolicSwingFootAdjuster
 
 RNG_SEED = 7
 
@@ -308,27 +312,89 @@ def test_fall_verdict_localised_like_reference(default_params, x0):
     assert r.times[-1] < r.t_end
 
 
-def test_stepping_trajectories_equal_reference(default_params):
-    """The stepping diagram built from the symbolic systems (support switch by a
-    held offset) takes the same steps and touchdowns as the Python-systems
-    diagram; states agree within 1e-9 over 2 s of a push that forces a step."""
-    runs = []
-    for implementation in ("python", "symbolic"):
-        h = MakeSteppingDiagram(
-            default_params, push=Push(600.0, 0.1, 0.2), implementation=implementation
-        )
-        sim = Simulator(h.diagram)
-        ctx = sim.get_mutable_context()
-        ctx.SetAccuracy(1e-6)
-        sim.AdvanceTo(2.0)
-        logs = {n: h.loggers[n].FindLog(ctx) for n in ("state", "steps_taken", "stance_position")}
-        runs.append({n: (v.sample_times().copy(), v.data().copy()) for n, v in logs.items()})
-    a, b = runs
+def _stepping_run(params, implementation, push, scenario=None, duration=2.0):
+    """(handles, context, integrator steps, {log name: (times, data)}) of one run."""
+    h = MakeSteppingDiagram(params, scenario, push=push, implementation=implementation)
+    sim = Simulator(h.diagram)
+    ctx = sim.get_mutable_context()
+    ctx.SetAccuracy(1e-6)
+    sim.AdvanceTo(duration)
+    names = ("state", "dcm", "actuation", "unsaturated_actuation", "landing_position")
+    names += ("step_request", "steps_taken", "stance_position")
+    logs = {n: h.loggers[n].FindLog(ctx) for n in names}
+    logs = {n: (v.sample_times().copy(), v.data().copy()) for n, v in logs.items()}
+    return h, ctx, sim.get_integrator().get_num_steps_taken(), logs
+
+
+@pytest.mark.parametrize(
+    "planes, direction, force",
+    [(["sagittal"], None, 600.0), (["sagittal", "lateral"], [0.94, 0.34], 800.0)],
+)
+def test_stepping_trajectories_equal_reference(default_params, planes, direction, force):
+    """The fused C++ stepping diagram (a SymbolicSteppingLoop per plane, the
+    adjuster's tick and support switch in a SymbolicSwingFootAdjuster) takes
+    the same integrator steps, steps and touchdowns as the Python-systems
+    diagram: every logged signal agrees within 1e-9 over 2 s of a push that
+    forces a step (one plane, and two planes pushed diagonally), and the
+    adjusters end in the same state (counts and times exactly)."""
+    scenario = Scenario(planes=planes, push_direction=direction or [])
+    push = Push(force, 0.1, 0.2)
+    ha, ca, na, a = _stepping_run(default_params, "python", push, scenario)
+    hb, cb, nb, b = _stepping_run(default_params, "symbolic", push, scenario)
+    assert isinstance(hb.plants["sagittal"], SymbolicSteppingLoop) and not hb.fall_detectors
     assert a["steps_taken"][1][0, -1] >= 1, "the push should force a step"
+    assert na == nb
     for name in a:
-        assert a[name][0].shape == b[name][0].shape
+        assert a[name][0].shape == b[name][0].shape, name
         np.testing.assert_allclose(b[name][0], a[name][0], atol=1e-12, rtol=0)
-        np.testing.assert_allclose(b[name][1], a[name][1], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(b[name][1], a[name][1], atol=1e-9, rtol=0, err_msg=name)
+    sa = ha.adjuster.get_state(ha.adjuster.GetMyContextFromRoot(ca))
+    sb = hb.adjuster.get_state(hb.adjuster.GetMyContextFromRoot(cb))
+    for field in ("saturated_ticks", "steps", "last_touchdown", "aborted", "swing", "sign"):
+        np.testing.assert_array_equal(getattr(sb, field), getattr(sa, field), err_msg=field)
+    np.testing.assert_allclose(sb.stance, sa.stance, atol=1e-9, rtol=0)
+
+
+def test_symbolic_adjuster_reads_its_initial_state_before_the_first_tick(default_params):
+    """Before any tick the C++ adjuster's state and readouts are the initial
+    state the Python adjuster starts from (no steps, the given stance and
+    signs, previous DCM NaN), also after set_initial_stance."""
+    planes = ("sagittal", "lateral")
+    ref = SwingFootAdjuster(default_params, planes=planes, initial_sign=[1.0, -1.0])
+    fast = SymbolicSwingFootAdjuster(default_params, planes=planes, initial_sign=[1.0, -1.0])
+    for stance, sign in ((None, None), ([0.3, -0.1], [1.0, 1.0])):
+        ca, cb = ref.CreateDefaultContext(), fast.CreateDefaultContext()
+        if stance is not None:
+            ref.set_initial_stance(ca, stance, sign)
+            fast.set_initial_stance(cb, stance, sign)
+        np.testing.assert_array_equal(
+            fast.get_state(cb).to_vector(), ref.get_state(ca).to_vector()
+        )
+        for name in ("stance_position", "stance_sign", "steps_taken", "step_request"):
+            np.testing.assert_array_equal(
+                fast.GetOutputPort(name).Eval(cb), ref.GetOutputPort(name).Eval(ca)
+            )
+
+
+@pytest.mark.parametrize("force", [1600.0, 2500.0])
+def test_stepping_fall_verdict_localised_like_reference(default_params, force):
+    """A push that fells the robot: the Python diagram's fall detector ends the
+    run, the fused C++ diagram's fall is located in its per-step state log
+    (SteppingDiagram.fell_in_log); simulate_push_recovery gives the same
+    verdict, class, steps and saturated ticks, and fall times within 1e-5 s."""
+    push = Push(force, 0.1, 0.2)
+    runs = {}
+    for implementation in ("python", "symbolic"):
+        h = MakeSteppingDiagram(default_params, push=push, implementation=implementation)
+        runs[implementation] = simulate_push_recovery(
+            default_params, duration=2.0, push=push, handles=h
+        )
+    a, b = runs["python"], runs["symbolic"]
+    assert a.verdict == b.verdict == "fell" and b.message.startswith("fell")
+    assert b.t_end == pytest.approx(a.t_end, abs=1e-5)
+    assert (b.map_class, b.saturated_ticks, b.steps) == (a.map_class, a.saturated_ticks, a.steps)
+    assert b.times[-1] < b.t_end
+    assert abs(b.final_state["sagittal"][0]) == pytest.approx(default_params.fall_angle, abs=1e-9)
 
 
 def test_multibody_actuation_adapter_matches_reference(default_params):

@@ -164,7 +164,8 @@ class SymbolicSteppingLoop(Diagram):
         )
         com = dynamics.com_state(cp, x[0], x[2])
         cop = dynamics.center_of_pressure(cp, applied[0], 0.0)
-        offset = step_law.offsets(zeta[0], zeta[1], com_x=com[0], plane=self._plane)
+        with np.errstate(invalid="ignore"):  # numpy's spurious warnings on object arrays
+            offset = step_law.offsets(zeta[0], zeta[1], com_x=com[0], plane=self._plane)
         landing = stance + sign * _expression(offset)
         outputs = [x, u, u_star, applied, zeta, com, [cop], [landing], y]
         b = DiagramBuilder()

@@ -137,7 +137,8 @@ class SymbolicSwingFootAdjuster(Diagram):
         y = MakeVectorVariable(4 * k, "y")
         m = len(PARAMETER_NAMES)
         raw = MakeVectorVariable(m * k, "c")
-        tick, new_d = self._tick_expressions(law, t, state, d, dcm, com, u, u_star, y, raw)
+        with np.errstate(invalid="ignore"):  # numpy's spurious warnings on object arrays
+            tick, new_d = self._tick_expressions(law, t, state, d, dcm, com, u, u_star, y, raw)
         nxt = self._pack(tick.state, new_d)
         b = DiagramBuilder()
         self._initial = b.AddNamedSystem(
