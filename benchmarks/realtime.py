@@ -18,9 +18,16 @@ default accuracy). Rows:
   Python fall witness (the form used with imperfections), against the same
   Python reference.
 * ``stepping``: ``MakeSteppingDiagram`` with a 600 N x 0.1 s push at 0.2 s (one
-  step): plants (support switch as a held offset), DCM estimators, DCM-edge
-  rules and stance-frame push in C++; the swing-foot adjuster, the support
-  switch and the fall witness stay Python in both.
+  step); the C++ form is fused: one ``SymbolicSteppingLoop`` per plane (plant,
+  law, DCM, DCM-edge rule, push, landing readout) and the
+  ``SymbolicSwingFootAdjuster`` (the adjuster's tick and the support switch,
+  ``StepLaw.tick`` on symbolic variables, held by a ``ZeroOrderHold``), its
+  fall verdict located in the per-step log after the run
+  (``SteppingDiagram.fell_in_log``, timed with the run).
+* ``stepping-sep``: the same with ``fused=False``: C++ plants (support switch
+  as a held offset), DCM estimators, DCM-edge rules and stance-frame push; the
+  Python swing-foot adjuster and fall witness (the form used with
+  imperfections).
 * ``multibody``: ``MakeMultibodyBalanceDiagram`` (the planar URDF biped,
   discrete MultibodyPlant) with a 650 N x 0.1 s torso push at 0.3 s (one step),
   run by ``run_multibody_balance``; only its DCM estimator has a C++ form (the
@@ -51,7 +58,13 @@ from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
 #: ratio targets (symbolic / python realtime factor)
-TARGETS = {"balance": 4.0, "balance-sep": 4.0, "stepping": 3.0, "multibody": 1.5}
+TARGETS = {
+    "balance": 4.0,
+    "balance-sep": 4.0,
+    "stepping": 3.0,
+    "stepping-sep": 3.0,
+    "multibody": 1.5,
+}
 
 
 def _build(kind: str, params, implementation: str):
@@ -60,7 +73,10 @@ def _build(kind: str, params, implementation: str):
         return MakeBalanceDiagram(
             params, push=Push(150.0, 0.1, 0.3), implementation=implementation, fused=fused
         )
-    return MakeSteppingDiagram(params, push=Push(600.0, 0.1, 0.2), implementation=implementation)
+    fused = None if kind == "stepping" or implementation == "python" else False
+    return MakeSteppingDiagram(
+        params, push=Push(600.0, 0.1, 0.2), implementation=implementation, fused=fused
+    )
 
 
 def _run_multibody(params, implementation: str, duration: float):
@@ -80,8 +96,8 @@ def _run(kind: str, params, implementation: str, duration: float):
     sim.Initialize()
     wall, cpu = time.perf_counter(), time.process_time()
     sim.AdvanceTo(duration)
-    if getattr(h, "fall_detector", True) is None:  # the fused loop's verdict, after the run
-        h.fell_in_log(ctx)
+    if getattr(h, "fall_detector", True) is None or getattr(h, "fall_detectors", True) == {}:
+        h.fell_in_log(ctx)  # the fused loop's verdict, after the run
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     log = h.loggers["state"].FindLog(ctx)
     steps = sim.get_integrator().get_num_steps_taken()
@@ -99,7 +115,7 @@ def main() -> None:
     print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
     head = f"{'diagram':<12}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
     print(head + f"{'target':>8}{'met':>5}{'steps':>12}{'max |dx|':>11}")
-    for kind in ("balance", "balance-sep", "stepping", "multibody"):
+    for kind in ("balance", "balance-sep", "stepping", "stepping-sep", "multibody"):
         res = {"python": [], "symbolic": []}
         for _ in range(args.repeats):
             for impl in res:
