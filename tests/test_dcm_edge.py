@@ -76,8 +76,9 @@ def test_system_matches_estimator_dcm_and_pure_function(default_params):
 
 def test_stepping_diagram_and_fast_sweep_apply_the_same_torques(default_params):
     """On 40 random states (seed 5, many with the DCM past an edge) the torques
-    the stepping diagram's plant receives (its ``actuation`` input, evaluated in
-    the Drake diagram) equal the fast sweep's applied torques to 1e-9 N·m; with
+    the stepping diagram's plant receives (evaluated in the Drake diagram: the
+    separate plant's ``actuation`` input, the fused loop's ``applied_actuation``
+    output) equal the fast sweep's applied torques to 1e-9 N·m; with
     the rule off they are the BalanceController's saturated command, and the
     two settings differ exactly where the DCM is past an edge."""
     from drake_lippfm.analysis.fast_sweep import _FastModel
@@ -85,16 +86,19 @@ def test_stepping_diagram_and_fast_sweep_apply_the_same_torques(default_params):
     rng = np.random.default_rng(5)
     xs = rng.uniform([-0.3, -0.4, -1.5, -2.0], [0.3, 0.4, 1.5, 2.0], (40, 4))
     applied = {}
-    for on in (True, False):
+    for on, fused in ((True, True), (True, False), (False, True), (False, False)):
         p = _edge(default_params, on)
-        h = MakeSteppingDiagram(p)
+        h = MakeSteppingDiagram(p, fused=fused)
         assert ("sagittal" in h.dcm_edge_ankles) == on
         ctx = h.diagram.CreateDefaultContext()
         plant = h.plants["sagittal"]
+        port = (
+            plant.GetOutputPort("applied_actuation") if fused else plant.GetInputPort("actuation")
+        )
         rows = []
         for x in xs:
             h.set_initial_state(ctx, "sagittal", x)
-            rows.append(plant.GetInputPort("actuation").Eval(plant.GetMyContextFromRoot(ctx)))
+            rows.append(port.Eval(plant.GetMyContextFromRoot(ctx)))
         drake = np.array(rows)
         fast = np.array(_FastModel.build(p).applied(list(xs.T))).T
         np.testing.assert_allclose(drake, fast, atol=1e-9, rtol=0)
@@ -161,7 +165,9 @@ def test_setting_is_validated_and_shipped_on():
 def test_two_plane_diagram_has_one_rule_per_plane(default_params):
     """With two planes each plane gets its own rule with its own foot edges: the
     lateral one uses the inner/outer edges of the stance frame."""
-    h = MakeSteppingDiagram(default_params, Scenario(planes=["sagittal", "lateral"]))
+    h = MakeSteppingDiagram(
+        default_params, Scenario(planes=["sagittal", "lateral"]), fused=False
+    )
     assert set(h.dcm_edge_ankles) == {"sagittal", "lateral"}
     lat = h.dcm_edge_ankles["lateral"]
     ctx = lat.CreateDefaultContext()

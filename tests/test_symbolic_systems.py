@@ -376,6 +376,41 @@ def test_symbolic_adjuster_reads_its_initial_state_before_the_first_tick(default
             )
 
 
+def test_one_built_stepping_diagram_swept_over_robots(default_params):
+    """One built fused stepping diagram, its plane loop swept over two true
+    robots with SetRobotParams, gives exactly the trajectories, steps and
+    touchdowns of two diagrams built for them (the support switch at the
+    touchdown reads the swept robot too; the controller and the adjuster keep
+    the believed robot)."""
+    p = default_params
+    robots = [p.replace(M=p.M * 1.3), p.replace(M=p.M * 0.8, Iw=p.Iw * 1.5)]
+    push = Push(900.0, 0.1, 0.2)
+
+    def run(h, robot=None):
+        sim = Simulator(h.diagram)
+        configure_accuracy(sim, DEFAULT_ACCURACY)
+        ctx = sim.get_mutable_context()
+        if robot is not None:
+            loop = h.plants["sagittal"]
+            loop.SetRobotParams(loop.GetMyMutableContextFromRoot(ctx), robot)
+        sim.AdvanceTo(1.5)
+        logs = [h.loggers[n].FindLog(ctx) for n in ("state", "steps_taken", "stance_position")]
+        return logs[0].sample_times().copy(), [v.data().copy() for v in logs]
+
+    swept = MakeSteppingDiagram(p, push=push)
+    assert isinstance(swept.plants["sagittal"], SymbolicSteppingLoop)
+    finals = []
+    for robot in robots:
+        a = run(swept, robot)
+        b = run(MakeSteppingDiagram(p, push=push, plant_params=robot))
+        np.testing.assert_array_equal(a[0], b[0])
+        for x, y in zip(a[1], b[1], strict=True):
+            np.testing.assert_array_equal(x, y)
+        assert a[1][1][0, -1] >= 1, "the push should force a step"
+        finals.append(a[1][0][:, -1])
+    assert np.abs(finals[0] - finals[1]).max() > 1e-3, "the robots should differ"
+
+
 @pytest.mark.parametrize("force", [1600.0, 2500.0])
 def test_stepping_fall_verdict_localised_like_reference(default_params, force):
     """A push that fells the robot: the Python diagram's fall detector ends the
