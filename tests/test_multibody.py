@@ -381,14 +381,18 @@ def test_step_decider_is_validated(default_params):
 
 def test_swing_foot_adjuster_decides_the_multibody_step(default_params):
     """With step_decider='adjuster' the LIPPFM stepping diagram's own
-    SwingFootAdjuster class decides the step (the sequencer only executes it):
-    a 650 N push is still recovered with one forward step."""
+    SwingFootAdjuster class decides the step (the sequencer only executes it;
+    in the C++ form its tick on symbolic variables, SymbolicStepDecider): a
+    650 N push is still recovered with one forward step."""
+    from drake_lippfm.multibody.symbolic_step_decider import SymbolicStepDecider
     from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
+    reference = MakeMultibodyBalanceDiagram(default_params, implementation="python")
+    assert type(reference.swing_foot_adjuster) is SwingFootAdjuster
     h = MakeMultibodyBalanceDiagram(
         default_params, push=Push(650.0, 0.1, 0.3), step_decider="adjuster"
     )
-    assert type(h.swing_foot_adjuster) is SwingFootAdjuster
+    assert type(h.swing_foot_adjuster) is SymbolicStepDecider
     r = run_multibody_balance(h, 2.5)
     assert r.verdict == "stepped" and r.steps == 1
     assert 0.1 < r.footsteps[0][2] < 0.6

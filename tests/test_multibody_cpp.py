@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, RevoluteJoint, SpatialInertia
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_lippfm import ModelFileError
@@ -160,7 +161,7 @@ def test_symbolic_sequencer_outputs_equal_reference(biped, default_params):
 
 
 def _runs(params, push, decider="adjuster", duration=2.5):
-    runs = []
+    runs, handles = [], []
     for implementation in ("python", "symbolic"):
         h = MakeMultibodyBalanceDiagram(
             params,
@@ -170,7 +171,8 @@ def _runs(params, push, decider="adjuster", duration=2.5):
             step_decider=decider,
         )
         runs.append(run_multibody_balance(h, duration))
-    return runs
+        handles.append(h)
+    return runs, handles
 
 
 @pytest.mark.parametrize("decider", ["adjuster", "sequencer"])
@@ -179,7 +181,7 @@ def test_multibody_cpp_form_equals_reference_through_a_step(default_params, deci
     the same time, and every logged signal (LIPPFM state, DCM, actuation,
     feet, COM, stance, push) agrees with the Python reference at every plant
     step within 1e-9 over 2.5 s."""
-    a, b = _runs(default_params, Push(650.0, 0.1, 0.3), decider)
+    (a, b), _ = _runs(default_params, Push(650.0, 0.1, 0.3), decider)
     assert a.verdict == b.verdict == "stepped"
     assert a.steps == b.steps == 1
     assert [(t, foot) for t, foot, _ in a.footsteps] == [(t, foot) for t, foot, _ in b.footsteps]
@@ -191,9 +193,34 @@ def test_multibody_cpp_form_equals_reference_through_a_step(default_params, deci
 def test_multibody_cpp_form_falls_as_reference(default_params):
     """A push beyond recovery: both forms fall at the same check with the same
     message, and their logs agree within 1e-9 up to the fall."""
-    a, b = _runs(default_params, Push(1200.0, 0.1, 0.3), duration=1.5)
+    (a, b), _ = _runs(default_params, Push(1200.0, 0.1, 0.3), duration=1.5)
     assert a.verdict == b.verdict == "fell"
     assert a.message == b.message and a.message.startswith("fell")
     assert a.t_end == b.t_end < 1.5
     for name, log in a.logs.items():
         np.testing.assert_allclose(b.logs[name], log, atol=1e-9, rtol=0, err_msg=name)
+
+
+def test_symbolic_step_decider_keeps_the_adjusters_state(default_params):
+    """Through a 650 N push and its step, the C++ step decider's state (the
+    StepLaw tick on symbolic variables, held between ticks) equals the Python
+    SwingFootAdjuster's at the end of the run, field by field (1e-9; NaN where
+    the reference's is NaN), and its public ports read the same values."""
+    states, ports = [], []
+    for implementation in ("python", "symbolic"):
+        h = MakeMultibodyBalanceDiagram(
+            default_params, push=Push(650.0, 0.1, 0.3), implementation=implementation
+        )
+        sim = Simulator(h.diagram)
+        ctx = sim.get_mutable_context()
+        h.set_initial_state(ctx)
+        sim.AdvanceTo(1.5)
+        adj = h.swing_foot_adjuster
+        sub = adj.GetMyContextFromRoot(ctx)
+        states.append(adj.get_state(sub).to_vector())
+        names = ("step_request", "landing_position", "steps_taken", "stance_position")
+        ports.append(np.concatenate([adj.GetOutputPort(n).Eval(sub) for n in names]))
+    a, b = states
+    assert a[4] == 1.0, "one touchdown"
+    np.testing.assert_allclose(b, a, atol=1e-9, rtol=0, equal_nan=True)
+    np.testing.assert_allclose(ports[1], ports[0], atol=1e-9, rtol=0, equal_nan=True)

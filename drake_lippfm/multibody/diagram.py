@@ -36,6 +36,7 @@ from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
 from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
+from drake_lippfm.multibody.symbolic_step_decider import SymbolicStepDecider
 from drake_lippfm.multibody.symbolic_step_sequencer import SymbolicStepSequencer
 from drake_lippfm.multibody.symbolic_torso_push import SymbolicTorsoPush
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
@@ -189,7 +190,9 @@ def MakeMultibodyBalanceDiagram(
     est, dcm, ctrl, seq = h.state_estimator, h.dcm_estimator, h.controller, h.step_sequencer
     b.Connect(dcm.GetOutputPort("dcm"), seq.GetInputPort("dcm"))
     if step_decider == "adjuster":
-        h.swing_foot_adjuster = _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq)
+        h.swing_foot_adjuster = _add_swing_foot_adjuster(
+            b, params, config, est, dcm, ctrl, seq, implementation
+        )
     if own:
         b.ExportOutput(est.GetOutputPort("state"), "state")
         b.ExportOutput(dcm.GetOutputPort("dcm"), "dcm")
@@ -341,7 +344,7 @@ def AddMultibodyBalanceLoop(
     )
 
 
-def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
+def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq, implementation):
     """The LIPPFM stepping diagram's SwingFootAdjuster deciding the steps.
 
     The multibody swing is a real foot motion that reaches the ground by
@@ -349,29 +352,32 @@ def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
     be aborted as the LIPPFM's massless swing can (``stepping.abort_swing``):
     the adjuster here lifts off on the DCM itself (``capture_horizon`` = 0) and
     every lift-off is a step. Its ``steps_taken`` still goes to the sequencer,
-    which cancels a swing whose request falls without a touchdown.
+    which cancels a swing whose request falls without a touchdown. The C++
+    form is :class:`SymbolicStepDecider` (the same tick on symbolic
+    variables); the sequencer reads its ``decided_*`` ports, the decision of
+    the tick at the sequencer's own update time.
     """
 
     m = config.step_trigger_margin
     stepping = dataclasses.replace(
         params.stepping, update_period=config.sequencer_period, capture_horizon=0.0
     )
+    regions = [(-m * params.foot.heel, m * params.foot.toe)]
+    python = check_implementation(implementation) == "python"
+    decider = SwingFootAdjuster if python else SymbolicStepDecider
     adj = b.AddNamedSystem(
         "swing_foot_adjuster",
-        SwingFootAdjuster(
-            params.replace(stepping=stepping),
-            capture_regions=[(-m * params.foot.heel, m * params.foot.toe)],
-        ),
+        decider(params.replace(stepping=stepping), capture_regions=regions),
     )
+    prefix = "" if python else "decided_"
     b.Connect(dcm.GetOutputPort("dcm"), adj.GetInputPort("dcm"))
     b.Connect(est.GetOutputPort("com"), adj.GetInputPort("com"))
     b.Connect(ctrl.GetOutputPort("actuation"), adj.GetInputPort("actuation"))
     b.Connect(
         ctrl.GetOutputPort("unsaturated_actuation"), adj.GetInputPort("unsaturated_actuation")
     )
-    b.Connect(adj.GetOutputPort("step_request"), seq.GetInputPort("step_request"))
-    b.Connect(adj.GetOutputPort("landing_position"), seq.GetInputPort("landing_position"))
-    b.Connect(adj.GetOutputPort("steps_taken"), seq.GetInputPort("steps_taken"))
+    for name in ("step_request", "landing_position", "steps_taken"):
+        b.Connect(adj.GetOutputPort(prefix + name), seq.GetInputPort(name))
     return adj
 
 
