@@ -6,15 +6,20 @@ reference systems, measured side by side in one run.
 
 Multibody: the URDF biped, pushed 650 N x 0.1 s so that it takes a step
 (discrete MultibodyPlant, BipedConfig defaults), 2.5 s simulated, built by
-``MakeMultibodyBalanceDiagram`` with ``implementation="symbolic"`` (DCM
-estimator and actuation adapter in C++) and ``"python"``, run by
-``run_multibody_balance``. LIPPFM: ``MakeBalanceDiagram`` with a 150 N x 0.1 s
-push, simulated as ``simulate_balance`` does (default error-controlled
-integrator at the runners' default accuracy), 2.5 s; its C++ form is the fused
-``SymbolicBalanceLoop`` (its fall verdict, located in the log, is timed with
-the run). Realtime factor = simulated time / time of ``Simulator.AdvanceTo``
-(wall, and this process's CPU; construction excluded), median of N
-interleaved runs. On a loaded machine read the CPU columns.
+``MakeMultibodyBalanceDiagram`` with ``implementation="symbolic"`` (state
+estimator, DCM estimator, actuation adapter, step decider, swing target and
+torso push in C++; the sequencer's decisions and the fall check in Python)
+and ``"python"``, run by ``run_multibody_balance``. LIPPFM: ``MakeBalanceDiagram``
+with a 150 N x 0.1 s push, simulated as ``simulate_balance`` does (default
+error-controlled integrator at the runners' default accuracy), 2.5 s; its C++
+form is the fused ``SymbolicBalanceLoop`` (its fall verdict, located in the
+log, is timed with the run). Realtime factor = simulated time / time of
+``Simulator.AdvanceTo`` (wall, and this process's CPU; construction
+excluded), median of N interleaved runs; the ratio is C++ form / Python
+reference (target: >= 1.5x for the multibody biped), and the multibody
+C++ form's absolute factor is compared with the README's 5x. The last
+pair of multibody runs also gives the largest difference of the logged
+LIPPFM state between the two forms. On a loaded machine read the CPU columns.
 """
 
 from __future__ import annotations
@@ -31,8 +36,10 @@ from drake_lippfm.builders.balance import MakeBalanceDiagram
 from drake_lippfm.model.push import Push
 from drake_lippfm.multibody.diagram import MakeMultibodyBalanceDiagram, run_multibody_balance
 
-#: absolute realtime-factor targets of the C++ forms (wall)
+#: absolute realtime-factor claims of the C++ forms (wall, the README's)
 TARGETS = {"multibody": 5.0, "lippfm": 200.0}
+#: ratio targets, C++ form / Python reference (side by side in one run)
+RATIO_TARGETS = {"multibody": 1.5}
 IMPLEMENTATIONS = ("python", "symbolic")
 
 
@@ -41,7 +48,7 @@ def _multibody(params, implementation: str, duration: float):
         params, push=Push(650.0, 0.1, 0.3), implementation=implementation
     )
     r = run_multibody_balance(h, duration)
-    return r.realtime_factor, r.cpu_realtime_factor, r.steps
+    return r.realtime_factor, r.cpu_realtime_factor, r.steps, r.logs["state"]
 
 
 def _lippfm(params, implementation: str, duration: float):
@@ -54,7 +61,11 @@ def _lippfm(params, implementation: str, duration: float):
     if h.fall_detector is None:
         h.fell_in_log(ctx)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return ctx.get_time() / wall, ctx.get_time() / cpu, 0
+    return ctx.get_time() / wall, ctx.get_time() / cpu, 0, None
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "not met"
 
 
 def main() -> None:
@@ -73,22 +84,30 @@ def main() -> None:
     print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
     print(
         f"{'diagram':<11}{'python':>9}{'(cpu)':>8}{'symbolic':>10}{'(cpu)':>8}"
-        f"{'ratio':>8}{'cpu ratio':>11}{'target':>8}{'met':>5}"
+        f"{'ratio':>8}{'cpu ratio':>11}   ratio target    README claim (wall)"
     )
     for kind in TARGETS:
         py, sym = runs[kind, "python"], runs[kind, "symbolic"]
         w_py, c_py = med(r[0] for r in py), med(r[1] for r in py)
         w_sym, c_sym = med(r[0] for r in sym), med(r[1] for r in sym)
-        met = "yes" if w_sym >= TARGETS[kind] else "no"
+        target = RATIO_TARGETS.get(kind)
+        ratio = "" if target is None else f">= {target:.1f}x {_met(c_sym / c_py >= target)}"
+        claim = f"{TARGETS[kind]:.0f}x {_met(w_sym >= TARGETS[kind])}"
         print(
             f"{kind:<11}{w_py:>8.1f}x{c_py:>7.1f}x{w_sym:>9.1f}x{c_sym:>7.1f}x"
-            f"{w_sym / w_py:>7.2f}x{c_sym / c_py:>10.2f}x{TARGETS[kind]:>7.0f}x{met:>5}"
+            f"{w_sym / w_py:>7.2f}x{c_sym / c_py:>10.2f}x   {ratio:<16}{claim}"
         )
     steps = sorted({r[2] for i in IMPLEMENTATIONS for r in runs["multibody", i]})
-    lp, mb = med(r[0] for r in runs["lippfm", "symbolic"]), med(
-        r[0] for r in runs["multibody", "symbolic"]
+    diff = abs(runs["multibody", "python"][-1][3] - runs["multibody", "symbolic"][-1][3]).max()
+    lp, mb = (
+        med(r[0] for r in runs["lippfm", "symbolic"]),
+        med(r[0] for r in runs["multibody", "symbolic"]),
     )
-    print(f"multibody steps taken per run: {steps}; LIPPFM / multibody (C++) = {lp / mb:.0f}x")
+    print(
+        f"multibody steps taken per run: {steps}; largest logged LIPPFM-state difference "
+        f"between the forms: {diff:.1e}; LIPPFM / multibody (C++) = {lp / mb:.0f}x"
+    )
+    print("the ratio target reads the CPU ratio (less sensitive to other processes)")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@ The controller systems are the LIPPFM diagram's own classes —
 :class:`~drake_lippfm.systems.controller.BalanceController` (with the ankle-torque limit
 scaled by ``BipedConfig.ankle_torque_margin``) and
 :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` (``hip_stop=False``) — fed by
-:class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`.
+:class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`. In the C++
+form (``implementation="symbolic"``, the default) the multibody-side systems are
+their C++-evaluated counterparts with the same names and ports (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -98,21 +100,25 @@ class MultibodyBalanceDiagram:
         state_estimator, actuation_adapter, step_sequencer, push,
         fall_detector: the multibody-side systems (``step_sequencer`` is a
             :class:`StepSequencer`, or the walking diagram's
-            ``WalkingStepSequencer``).
+            ``WalkingStepSequencer``; in the C++ form the estimator, adapter,
+            sequencer and push are :class:`SymbolicLippfmStateEstimator`,
+            :class:`SymbolicLippfmActuationAdapter`,
+            :class:`SymbolicStepSequencer`, :class:`SymbolicTorsoPush`).
         loggers: VectorLogSinks by name (see ``_LOGGED``).
         visualizer: the MeshcatVisualizer when built with ``meshcat``.
         swing_foot_adjuster: the ``SwingFootAdjuster`` with
-            ``step_decider="adjuster"``.
+            ``step_decider="adjuster"`` (its C++ form
+            :class:`~drake_lippfm.multibody.symbolic_step_decider.SymbolicStepDecider`).
     """
 
     diagram: Diagram | None
     biped: BipedPlant
     controller: BalanceController
     dcm_estimator: DcmEstimator
-    state_estimator: LippfmStateEstimator
-    actuation_adapter: LippfmActuationAdapter
-    step_sequencer: StepSequencer
-    push: TorsoPush
+    state_estimator: LippfmStateEstimator | SymbolicLippfmStateEstimator
+    actuation_adapter: LippfmActuationAdapter | SymbolicLippfmActuationAdapter
+    step_sequencer: StepSequencer | SymbolicStepSequencer
+    push: TorsoPush | SymbolicTorsoPush
     fall_detector: MultibodyFallDetector
     loggers: dict[str, VectorLogSink]
     params: RobotParams
@@ -146,10 +152,11 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    ``implementation`` chooses the DCM estimator's and the actuation
-    adapter's (``"symbolic"``, evaluated in C++, or the ``"python"``
-    references; :mod:`~drake_lippfm.systems.implementation`; the state
-    estimator stays Python, see docs/performance.md).
+    ``implementation`` chooses the forms of the state estimator, DCM
+    estimator, actuation adapter, step sequencer's outputs, step decider and
+    torso push (``"symbolic"``, evaluated in C++, or the ``"python"``
+    references; :mod:`~drake_lippfm.systems.implementation`; the sequencer's
+    decisions and the fall check stay Python, see docs/performance.md).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
