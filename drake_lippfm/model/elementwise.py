@@ -11,7 +11,11 @@ where numpy selects and Drake's ``min``/``max`` where numpy clips.
 
 Numpy cannot compare or combine object arrays of Expressions (a comparison
 asks ``bool`` of a ``Formula``), so comparisons and logic are functions here
-too. Two functions exist for the branches numpy takes to skip work:
+too. A law that makes many calls asks once for the :func:`namespace` of its
+inputs — :data:`NUMPY` (the numpy functions and operators themselves, no
+dispatch per call) or :data:`SYMBOLIC` — and calls its members; single calls
+may use the module's functions, which dispatch on their arguments. Two
+functions exist for the branches numpy takes to skip work:
 :func:`possibly` is ``bool(np.any(b))`` on numpy and always True on
 Expressions (both branches must be in the expression), and :func:`count` is
 a boolean added as 0/1.
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 
 import numpy as np
 import pydrake.math as drake_math
@@ -35,6 +40,9 @@ from pydrake.symbolic import logical_not as _formula_not
 from pydrake.symbolic import logical_or as _formula_or
 
 __all__ = [
+    "NUMPY",
+    "SYMBOLIC",
+    "namespace",
     "absolute",
     "any_of",
     "arcsin",
@@ -59,16 +67,18 @@ __all__ = [
     "where",
 ]
 
-_SYMBOLIC = (Expression, Variable, Formula)
+_SYMBOLIC = frozenset((Expression, Variable, Formula))
+_ARRAY = np.ndarray
 
 
 def is_symbolic(*values) -> bool:
     """True if any value is a symbolic scalar or an object array (of Expressions)."""
-    for v in values:
-        if isinstance(v, np.ndarray):
-            if v.dtype == object:
+    for v in values:  # exact type tests: the numpy path pays ~0.1 µs a call
+        t = type(v)
+        if t is _ARRAY:
+            if v.dtype.hasobject:
                 return True
-        elif isinstance(v, _SYMBOLIC):
+        elif t in _SYMBOLIC:
             return True
     return False
 
@@ -232,3 +242,48 @@ def arcsin(a):
 def cos(a):
     """``np.cos``; Drake's ``cos`` element-wise if symbolic."""
     return _vectorized(drake_math.cos)(a) if is_symbolic(a) else np.cos(a)
+
+
+class _Namespace:
+    """The element-wise functions of one scalar kind, as attributes."""
+
+    def __init__(self, **functions):
+        self.__dict__.update(functions)
+
+
+def _identity(b):
+    return b
+
+
+#: The numpy functions and operators themselves (bit for bit numpy's results).
+NUMPY = _Namespace(
+    as_array=np.asarray,
+    as_float=functools.partial(np.asarray, dtype=float),
+    as_truth=functools.partial(np.asarray, dtype=bool),
+    where=np.where,
+    less=operator.lt,
+    greater=operator.gt,
+    greater_equal=operator.ge,
+    logical_and=operator.and_,
+    logical_or=operator.or_,
+    logical_not=operator.invert,
+    any_of=np.any,
+    false_like=np.zeros_like,
+    count=_identity,
+    possibly=lambda b: bool(np.any(b)),
+    maximum=np.maximum,
+    minimum=np.minimum,
+    clip=np.clip,
+    absolute=np.abs,
+    isfinite=np.isfinite,
+    arcsin=np.arcsin,
+    cos=np.cos,
+)
+
+#: The same functions on symbolic Expressions (this module's functions).
+SYMBOLIC = _Namespace(**{name: globals()[name] for name in vars(NUMPY)})
+
+
+def namespace(*values) -> _Namespace:
+    """:data:`SYMBOLIC` if any value :func:`is_symbolic`, else :data:`NUMPY`."""
+    return SYMBOLIC if is_symbolic(*values) else NUMPY

@@ -98,9 +98,11 @@ def landing_offset(
     raw = nominal + kp * (zeta - zeta_ref) + kd * (zeta_dot - zeta_ref_dot)
     lo, hi = lower, upper
     if com is not None and reach is not None:
-        lo = ew.maximum(lo, com - reach)
-        hi = ew.minimum(hi, com + reach)
-        lo = ew.minimum(lo, hi)
+        xp = ew.namespace(raw, com)
+        lo = xp.maximum(lo, com - reach)
+        hi = xp.minimum(hi, com + reach)
+        lo = xp.minimum(lo, hi)
+        return xp.clip(raw, lo, hi)
     return ew.clip(raw, lo, hi)
 
 
@@ -108,8 +110,9 @@ def saturated_components(u, u_star, tol: float = _SATURATION_TOL):
     """True where the saturation clipped u* [N·m], element-wise:
     |u - u*| > tol (1 + |u*|), tol = 1e-9 by default. The one saturation check
     (the adjuster, the sweeps and the runners' saturated time all use it)."""
-    u_star = ew.as_array(u_star)
-    return ew.greater(ew.absolute(ew.as_array(u) - u_star), tol * (1.0 + ew.absolute(u_star)))
+    xp = ew.namespace(u, u_star)
+    u_star = xp.as_array(u_star)
+    return xp.greater(xp.absolute(xp.as_array(u) - u_star), tol * (1.0 + xp.absolute(u_star)))
 
 
 def is_saturated(u, u_star, axis=None):

@@ -168,15 +168,16 @@ def swing_may_abort(stepping: SteppingParams) -> bool:
     return stepping.trigger == "capture" and stepping.abort_swing and stepping.capture_horizon > 0
 
 
-def _swing_due(state: AdjusterState, t):
-    return ew.logical_and(
-        ew.greater(ew.as_array(state.swing), 0.5),
-        ew.greater_equal(t, ew.as_array(state.touchdown_time) - _TIME_EPS),
+def _swing_due(state: AdjusterState, t, xp=None):
+    xp = ew.namespace(t, state.swing, state.touchdown_time) if xp is None else xp
+    return xp.logical_and(
+        xp.greater(xp.as_array(state.swing), 0.5),
+        xp.greater_equal(t, xp.as_array(state.touchdown_time) - _TIME_EPS),
     )
 
 
 def touchdown_now(
-    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None
+    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None, *, xp=None
 ):
     """True where a swing lands at this tick (floats or arrays of cases).
 
@@ -185,15 +186,16 @@ def touchdown_now(
     look-ahead) is outside the 0-step capture region (``dcm_outside``, any
     plane). This is the landing decision of :func:`adjuster_update`.
     """
-    due = _swing_due(state, t)
+    xp = ew.namespace(t, state.swing, state.touchdown_time, dcm_outside) if xp is None else xp
+    due = _swing_due(state, t, xp)
     if stepping is None or not swing_may_abort(stepping):
         return due
     if dcm_outside is None:
         raise ParameterError("dcm_outside", None, "a bool (or array) with stepping.abort_swing")
-    return ew.logical_and(due, ew.as_truth(dcm_outside))
+    return xp.logical_and(due, xp.as_truth(dcm_outside))
 
 
-def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
+def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta, *, xp=None):
     """The DCM the ``"capture"`` trigger tests, per plane [m] (floats or arrays).
 
     Before the first step (``state.steps`` = 0) and with ``capture_horizon`` h > 0:
@@ -203,14 +205,15 @@ def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
     rate also carries the touchdown transient and the hip's return, and looking
     ahead with it made needless second steps).
     """
-    zeta = ew.as_float(zeta)
+    xp = ew.namespace(zeta, state.previous_dcm, state.steps) if xp is None else xp
+    zeta = xp.as_float(zeta)
     h = stepping.capture_horizon
     if h == 0.0:
         return zeta
-    prev = ew.as_float(state.previous_dcm)
-    rate = (zeta - ew.where(ew.isfinite(prev), prev, zeta)) / stepping.update_period
-    first = ew.less(ew.as_array(state.steps), 0.5)
-    return ew.where(first, zeta + h * rate, zeta)
+    prev = xp.as_float(state.previous_dcm)
+    rate = (zeta - xp.where(xp.isfinite(prev), prev, zeta)) / stepping.update_period
+    first = xp.less(xp.as_array(state.steps), 0.5)
+    return xp.where(first, zeta + h * rate, zeta)
 
 
 def adjuster_update(
@@ -225,6 +228,7 @@ def adjuster_update(
     dcm=None,
     dcm_outside=None,
     land=None,
+    xp=None,
 ) -> AdjusterState:
     """One update tick of the adjuster (floats or arrays of cases).
 
@@ -253,52 +257,56 @@ def adjuster_update(
             ``previous_dcm`` (re-expressed in the new stance frame where a
             touchdown happens) for :func:`trigger_dcm`; None keeps it NaN.
         land: :func:`touchdown_now` of this tick if the caller has it.
+        xp: the :func:`~drake_lippfm.model.elementwise.namespace` of the
+            values if the caller has it (numpy, or symbolic Expressions).
     """
+    if xp is None:
+        xp = ew.namespace(t, state.saturated_time, state.swing, saturated, outside_capture, dcm)
     period = stepping.update_period
-    saturated = ew.as_truth(saturated)
-    sat_time = ew.where(saturated, ew.as_array(state.saturated_time) + period, 0.0)
-    sat_ticks = ew.as_array(state.saturated_ticks) + ew.count(saturated)
+    saturated = xp.as_truth(saturated)
+    sat_time = xp.where(saturated, xp.as_array(state.saturated_time) + period, 0.0)
+    sat_ticks = xp.as_array(state.saturated_ticks) + xp.count(saturated)
     land = touchdown_now(state, t, stepping, dcm_outside) if land is None else land
     if swing_may_abort(stepping):
-        abort = ew.logical_and(
-            ew.logical_and(_swing_due(state, t), ew.logical_not(land)),
-            ew.logical_not(ew.as_truth(outside_capture)),
+        abort = xp.logical_and(
+            xp.logical_and(_swing_due(state, t, xp), xp.logical_not(land)),
+            xp.logical_not(xp.as_truth(outside_capture)),
         )
     else:
-        abort = ew.false_like(land)
-    stance = ew.as_float(state.stance)
-    sign = ew.as_float(state.sign)
-    z = None if dcm is None else ew.as_float(dcm)
-    any_land, any_abort = ew.possibly(land), ew.possibly(abort)
+        abort = xp.false_like(land)
+    stance = xp.as_float(state.stance)
+    sign = xp.as_float(state.sign)
+    z = None if dcm is None else xp.as_float(dcm)
+    any_land, any_abort = xp.possibly(land), xp.possibly(abort)
     if any_land:
-        offsets = ew.as_float(offsets)
+        offsets = xp.as_float(offsets)
         flip = np.asarray(mirror, dtype=bool).reshape((-1,) + (1,) * (stance.ndim - 1))
-        new_stance = ew.where(land, stance + sign * offsets, stance)
-        new_sign = ew.where(ew.logical_and(land, flip), -sign, sign)
+        new_stance = xp.where(land, stance + sign * offsets, stance)
+        new_sign = xp.where(xp.logical_and(land, flip), -sign, sign)
         if z is not None:
-            z = ew.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
-        steps = ew.as_array(state.steps) + ew.count(land)
-        sat_time = ew.where(land, 0.0, sat_time)
-        last = ew.where(land, t, state.last_touchdown)
+            z = xp.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
+        steps = xp.as_array(state.steps) + xp.count(land)
+        sat_time = xp.where(land, 0.0, sat_time)
+        last = xp.where(land, t, state.last_touchdown)
     else:  # the same values without the array passes (most ticks)
         new_stance, new_sign = stance, sign
-        steps, last = ew.as_float(state.steps), state.last_touchdown
-    prev = ew.as_float(state.previous_dcm) if z is None else z
+        steps, last = xp.as_float(state.steps), state.last_touchdown
+    prev = xp.as_float(state.previous_dcm) if z is None else z
     if any_land or any_abort:
-        swing = ew.where(ew.logical_or(land, abort), 0.0, state.swing)
+        swing = xp.where(xp.logical_or(land, abort), 0.0, state.swing)
     else:
         swing = state.swing
-    aborted = ew.as_array(state.aborted) + ew.count(abort) if any_abort else state.aborted
+    aborted = xp.as_array(state.aborted) + xp.count(abort) if any_abort else state.aborted
     if stepping.trigger == "saturation":
-        trig = ew.greater_equal(sat_time, stepping.saturation_time - _TIME_EPS)
+        trig = xp.greater_equal(sat_time, stepping.saturation_time - _TIME_EPS)
     else:
-        trig = ew.as_truth(outside_capture)
-    start = ew.logical_and(
-        ew.logical_and(ew.logical_and(ew.logical_not(land), ew.less(swing, 0.5)), trig),
-        ew.less(steps, stepping.max_steps),
+        trig = xp.as_truth(outside_capture)
+    start = xp.logical_and(
+        xp.logical_and(xp.logical_and(xp.logical_not(land), xp.less(swing, 0.5)), trig),
+        xp.less(steps, stepping.max_steps),
     )
-    swing = ew.where(start, 1.0, swing)
-    td = ew.where(start, t + stepping.swing_time, state.touchdown_time)
+    swing = xp.where(start, 1.0, swing)
+    td = xp.where(start, t + stepping.swing_time, state.touchdown_time)
     return AdjusterState(
         sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
     )
@@ -410,16 +418,18 @@ class StepLaw:
             reach=self.reach,
         )
 
-    def outside(self, zeta):
+    def outside(self, zeta, *, xp=None):
         """Whether the DCM ``zeta`` (k, ...) is outside its capture region in any plane."""
         lo = _per_plane(self.capture[:, 0], zeta)
         hi = _per_plane(self.capture[:, 1], zeta)
-        out = ew.logical_or(ew.less(zeta, lo), ew.greater(zeta, hi))
-        return out[0] if len(self.capture) == 1 else ew.any_of(out, axis=0)
+        xp = ew.namespace(zeta) if xp is None else xp
+        out = xp.logical_or(xp.less(zeta, lo), xp.greater(zeta, hi))
+        return out[0] if len(self.capture) == 1 else xp.any_of(out, axis=0)
 
     def touchdown(self, state: AdjusterState, t, zeta):
         """True where a swing lands at this tick (:func:`touchdown_now`)."""
-        return touchdown_now(state, t, self.stepping, self.outside(zeta))
+        xp = ew.namespace(t, zeta, state.swing)
+        return touchdown_now(state, t, self.stepping, self.outside(zeta, xp=xp), xp=xp)
 
     def tick(
         self,
@@ -445,14 +455,15 @@ class StepLaw:
         Drake diagram the plant applies it at the same tick).
         """
         st = self.stepping
-        zeta = ew.as_float(zeta)
-        outside = self.outside(trigger_dcm(st, state, zeta))
-        outside_now = self.outside(zeta)
+        xp = ew.namespace(t, zeta, state.swing, actuation)
+        zeta = xp.as_float(zeta)
+        outside = self.outside(trigger_dcm(st, state, zeta, xp=xp), xp=xp)
+        outside_now = self.outside(zeta, xp=xp)
         saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
-        land = touchdown_now(state, t, st, outside_now)
+        land = touchdown_now(state, t, st, outside_now, xp=xp)
         offsets = (
             self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
-            if ew.possibly(land)
+            if xp.possibly(land)
             else None
         )
         new = adjuster_update(
@@ -466,6 +477,7 @@ class StepLaw:
             dcm=zeta,
             dcm_outside=outside_now,
             land=land,
+            xp=xp,
         )
         return AdjusterTick(new, land, offsets)
 
