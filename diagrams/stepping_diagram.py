@@ -1,6 +1,8 @@
-"""The two-plane stepping diagram: per plane a LIPPFM plant (with its support-switch
-event), LQR + saturation, DCM estimator and fall detector; one swing-foot adjuster
-shared by the planes; a diagonal push.
+"""The two-plane stepping diagram as shipped (fused C++ form): per plane one
+SymbolicSteppingLoop (LIPPFM plant, LQR + saturation, DCM estimator, DCM-edge rule,
+stance-frame push, landing readout); one SymbolicSwingFootAdjuster shared by the
+planes (the adjuster's tick and the support switch, held by a ZeroOrderHold); a
+diagonal push.
 
 Composed through the public API, as a user would::
 
