@@ -8,6 +8,12 @@ support-switch event enabled), :class:`~drake_lippfm.systems.controller.BalanceC
 :class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster` shared by the planes (a step
 is one foot landing at (x, y)). :func:`~drake_lippfm.builders.push_recovery.simulate_push_recovery`
 runs it with Drake's Simulator and returns the verdict, the steps and the map class.
+Those are the Python reference systems (``implementation="python"``); the
+default C++ form fuses each plane into one
+:class:`~drake_lippfm.systems.symbolic_stepping_loop.SymbolicSteppingLoop` and
+the adjuster into a
+:class:`~drake_lippfm.systems.symbolic_swing_foot_adjuster.SymbolicSwingFootAdjuster`
+(see :func:`MakeSteppingDiagram`).
 """
 
 from __future__ import annotations

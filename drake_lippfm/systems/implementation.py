@@ -21,11 +21,17 @@ run; the measured table and the costs behind it are in docs/performance.md):
   all-Python diagram. With imperfections (noise, delay, weaker actuators
   between plant and controller) the separate symbolic plant, controller
   primitives and DCM estimator, with the Python fall witness: about 2×.
-* stepping (``MakeSteppingDiagram``): symbolic plants (support switch as a held
-  offset), DCM estimators, DCM-edge rules and stance-frame push; the swing-foot
-  adjuster's decisions, the support switch and the fall witness stay Python,
-  at every 5 ms tick and integrator step, in both forms, and set the pace:
-  about 1.4×.
+* stepping (``MakeSteppingDiagram``): without imperfections, per plane one
+  :class:`~drake_lippfm.systems.symbolic_stepping_loop.SymbolicSteppingLoop`
+  (plant, law, DCM, DCM-edge rule, push and landing readout as one
+  ``SymbolicVectorSystem``) and one
+  :class:`~drake_lippfm.systems.symbolic_swing_foot_adjuster.SymbolicSwingFootAdjuster`
+  (the adjuster's tick and the support switch, ``StepLaw.tick`` on symbolic
+  variables, held by a ``ZeroOrderHold``), the fall verdict located in the
+  log: no Python per step, about 7–8× the all-Python diagram. With
+  imperfections the separate symbolic plants (support switch as a held
+  offset), DCM estimators, DCM-edge rules and stance-frame push with the
+  Python adjuster and fall witness: about 1.3×.
 * planar multibody: the DCM estimator and the actuation adapter have symbolic
   forms (with a discrete placeholder state, see
   :func:`~drake_lippfm.systems.symbolic_form.symbolic_function`); the

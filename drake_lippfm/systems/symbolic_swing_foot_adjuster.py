@@ -85,17 +85,19 @@ class SymbolicSwingFootAdjuster(Diagram):
     ``ZeroOrderHold`` samples its input exactly at the periodic ticks, where
     the Python adjuster's unrestricted update reads the same pre-event values.
     The hold starts at zeros, so the held vector's first entry, ``ticked``,
-    is 1 after the first tick and the expression reads the initial state (a
-    ``ConstantVectorSource``, ``initial_state``, set by
-    :meth:`set_initial_stance`) while it is 0. The outputs are the held values:
-    they are zero before the first tick at t = 0 (a Simulator runs it before
-    its first step); :meth:`get_state` reads the state at any time.
+    is 1 after the first tick, and a C++ ``readout`` gives the held vector
+    once it is, else the initial state (a ``ConstantVectorSource``,
+    ``initial_state``, set by :meth:`set_initial_stance`): the tick and every
+    output read it, so they are right before the first tick too (at t = 0 a
+    Simulator runs the tick before its first step).
 
     Outputs: ``step_request``, ``stance_position``, ``stance_sign``,
-    ``steps_taken`` as the Python adjuster's; ``adjuster_state`` the held
-    vector (see :meth:`state_from_held`); per plane ``<plane>_stance_offset`` d,
-    ``<plane>_stance_position``, ``<plane>_stance_sign`` for its loop.
-    The landing position is the loops' output (it reads the DCM now).
+    ``steps_taken`` as the Python adjuster's; ``adjuster_state`` the state as
+    a held vector (:meth:`state_from_held`); per plane
+    ``<plane>_stance_offset`` d, ``<plane>_stance_position``,
+    ``<plane>_stance_sign`` for its loop. The landing position (it reads the
+    DCM now) is the loops' output; there are no ``<plane>_touchdown`` outputs
+    (the switch is this system's) and no ``dcm_reference`` input (zero).
     """
 
     def __init__(
