@@ -162,7 +162,9 @@ def MakeMultibodyBalanceDiagram(
     multiple of the plant step); ``config`` says how
     the multibody robot is simulated. ``meshcat`` (a ``Meshcat``) adds a
     visualizer publishing at ``meshcat_fps``. With ``builder`` the systems go
-    into it and ``diagram`` is None.
+    into it and ``diagram`` is None (the C++ form's stateless functions need
+    a diagram without continuous state, as a discrete one's did: Drake would
+    ask them for derivatives).
 
     ``step_decider`` says who decides when and where to step:
     ``"adjuster"`` (default: the LIPPFM stepping diagram's very own
