@@ -205,8 +205,9 @@ def test_symbolic_step_decider_keeps_the_adjusters_state(default_params):
     """Through a 650 N push and its step, the C++ step decider's state (the
     StepLaw tick on symbolic variables, held between ticks) equals the Python
     SwingFootAdjuster's at the end of the run, field by field (1e-9; NaN where
-    the reference's is NaN), and its public ports read the same values."""
-    states, ports = [], []
+    the reference's is NaN), its public ports read the same values, and its
+    law has the same capture region, reach and settings."""
+    states, ports, regions = [], [], []
     for implementation in ("python", "symbolic"):
         h = MakeMultibodyBalanceDiagram(
             default_params, push=Push(650.0, 0.1, 0.3), implementation=implementation
@@ -218,9 +219,12 @@ def test_symbolic_step_decider_keeps_the_adjusters_state(default_params):
         adj = h.swing_foot_adjuster
         sub = adj.GetMyContextFromRoot(ctx)
         states.append(adj.get_state(sub).to_vector())
+        regions.append((adj.capture_regions, adj.reach, adj.stepping, adj.planes))
         names = ("step_request", "landing_position", "steps_taken", "stance_position")
         ports.append(np.concatenate([adj.GetOutputPort(n).Eval(sub) for n in names]))
     a, b = states
     assert a[4] == 1.0, "one touchdown"
+    np.testing.assert_array_equal(regions[1][0], regions[0][0])
+    assert regions[1][1:] == regions[0][1:]
     np.testing.assert_allclose(b, a, atol=1e-9, rtol=0, equal_nan=True)
     np.testing.assert_allclose(ports[1], ports[0], atol=1e-9, rtol=0, equal_nan=True)

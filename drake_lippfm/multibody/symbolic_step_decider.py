@@ -13,7 +13,7 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.model import elementwise as ew
-from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.params import RobotParams, SteppingParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.multibody.discrete_function import discrete_function
 
@@ -156,6 +156,24 @@ class SymbolicStepDecider(Diagram):
             b.ExportOutput(tick_split.get_output_port(i), f"decided_{name}")
         self._current = current
         b.BuildInto(self)
+
+    @property
+    def planes(self) -> tuple[str, ...]:
+        return ("sagittal",)
+
+    @property
+    def stepping(self) -> SteppingParams:
+        return self._stepping
+
+    @property
+    def capture_regions(self) -> np.ndarray:
+        """(1, 2) DCM interval that the ``"capture"`` trigger keeps [m]."""
+        return self._law.capture.copy()
+
+    @property
+    def reach(self) -> float:
+        """Leg reach around the COM, L·sin(fall_angle) [m]."""
+        return self._law.reach
 
     @property
     def step_law(self) -> StepLaw:
