@@ -2,6 +2,8 @@
 Python reference: closed-form planar kinematics against the plant's own, each
 C++ system against the Python system it replaces, and whole runs."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
@@ -25,6 +27,12 @@ from drake_lippfm.multibody.step_sequencer import SequencerState
 from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
 from drake_lippfm.multibody.symbolic_step_sequencer import SymbolicStepSequencer
 from drake_lippfm.multibody.symbolic_torso_push import SymbolicTorsoPush
+from drake_lippfm.multibody.walking_diagram import (
+    multibody_walking_plan,
+    simulate_multibody_walking,
+)
+from drake_lippfm.walking.params import WalkingParams
+from drake_lippfm.walking.simulate import WalkingPush
 
 RNG_SEED = 11
 
@@ -228,3 +236,23 @@ def test_symbolic_step_decider_keeps_the_adjusters_state(default_params):
     assert regions[1][1:] == regions[0][1:]
     np.testing.assert_allclose(b, a, atol=1e-9, rtol=0, equal_nan=True)
     np.testing.assert_allclose(ports[1], ports[0], atol=1e-9, rtol=0, equal_nan=True)
+
+
+def test_multibody_walking_cpp_form_equals_reference(default_params):
+    """The multibody walker shares the balance loop (estimator, push, fall
+    check): a pushed 4-step walk in the C++ form takes the same steps as with
+    the Python systems, its logged state and DCM agree within 1e-9."""
+    walking = dataclasses.replace(WalkingParams(), speed_forward=0.5, steps=4)
+    plan = multibody_walking_plan(default_params, walking)
+    push = WalkingPush(0.4 * default_params.vertical_force, 0.1, 0.5, 0.0, step=2)
+    runs = [
+        simulate_multibody_walking(default_params, plan, push=push, implementation=impl)
+        for impl in ("python", "symbolic")
+    ]
+    a, b = runs
+    assert a.verdict == b.verdict == "walked"
+    np.testing.assert_array_equal(a.touchdown_times, b.touchdown_times)
+    np.testing.assert_allclose(b.footholds, a.footholds, atol=1e-9, rtol=0)
+    for name in ("state", "dcm", "feet", "external_force"):
+        np.testing.assert_allclose(b.logs[name], a.logs[name], atol=1e-9, rtol=0, err_msg=name)
+    assert np.abs(a.logs["external_force"]).max() > 0.0, "the push acted"
