@@ -411,25 +411,29 @@ def test_one_built_stepping_diagram_swept_over_robots(default_params):
     assert np.abs(finals[0] - finals[1]).max() > 1e-3, "the robots should differ"
 
 
-@pytest.mark.parametrize("force", [1600.0, 2500.0])
-def test_stepping_fall_verdict_localised_like_reference(default_params, force):
+@pytest.mark.parametrize("force, log_period", [(1600.0, 0.0), (2500.0, 0.0), (1600.0, 0.01)])
+def test_stepping_fall_verdict_localised_like_reference(default_params, force, log_period):
     """A push that fells the robot: the Python diagram's fall detector ends the
-    run, the fused C++ diagram's fall is located in its per-step state log
-    (SteppingDiagram.fell_in_log); simulate_push_recovery gives the same
-    verdict, class, steps and saturated ticks, and fall times within 1e-5 s."""
-    push = Push(force, 0.1, 0.2)
+    run; the fused C++ diagram's fall is located in its per-step state log
+    (SteppingDiagram.fell_in_log), or, with a log period, found by the same
+    Python fall detector; simulate_push_recovery gives the same verdict,
+    class, steps and saturated ticks, and fall times within 1e-5 s."""
+    push, scenario = Push(force, 0.1, 0.2), Scenario(log_period=log_period)
     runs = {}
     for implementation in ("python", "symbolic"):
-        h = MakeSteppingDiagram(default_params, push=push, implementation=implementation)
+        h = MakeSteppingDiagram(default_params, scenario, push=push, implementation=implementation)
+        assert bool(h.fall_detectors) == (implementation == "python" or log_period > 0)
         runs[implementation] = simulate_push_recovery(
-            default_params, duration=2.0, push=push, handles=h
+            default_params, duration=2.0, push=push, scenario=scenario, handles=h
         )
     a, b = runs["python"], runs["symbolic"]
     assert a.verdict == b.verdict == "fell" and b.message.startswith("fell")
     assert b.t_end == pytest.approx(a.t_end, abs=1e-5)
     assert (b.map_class, b.saturated_ticks, b.steps) == (a.map_class, a.saturated_ticks, a.steps)
-    assert b.times[-1] < b.t_end
-    assert abs(b.final_state["sagittal"][0]) == pytest.approx(default_params.fall_angle, abs=1e-9)
+    assert b.times[-1] <= b.t_end
+    if log_period == 0.0:
+        theta = b.final_state["sagittal"][0]
+        assert abs(theta) == pytest.approx(default_params.fall_angle, abs=1e-9)
 
 
 def test_multibody_actuation_adapter_matches_reference(default_params):

@@ -79,7 +79,9 @@ class SteppingDiagram:
     ``adjuster`` is a
     :class:`~drake_lippfm.systems.symbolic_swing_foot_adjuster.SymbolicSwingFootAdjuster`
     and ``fall_detectors`` is empty when every step is logged: the verdict is
-    then located in the log (:meth:`fell_in_log`).
+    then located in the log (:meth:`fell_in_log`); ``loggers`` then also has
+    ``adjuster_state`` (the adjuster's state at every step, for the state at a
+    located fall: ``adjuster.state_from_held``).
     """
 
     diagram: Diagram
