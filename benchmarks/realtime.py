@@ -2,6 +2,7 @@
 against the Python reference systems, measured side by side in one run.
 
     PYTHONPATH=. nice -n 10 python benchmarks/realtime.py [--repeats N] [--duration T]
+        [--diagrams stepping stepping-sep ...]
 
 Each diagram is built by the same builder with ``implementation="python"``
 (the Python LeafSystems: the reference, the baseline) and
@@ -108,6 +109,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--duration", type=float, default=2.5)
+    ap.add_argument(
+        "--diagrams", nargs="+", choices=list(TARGETS), default=list(TARGETS), help="rows to run"
+    )
     args = ap.parse_args()
     params = load_params("default")
     med = statistics.median
@@ -115,7 +119,7 @@ def main() -> None:
     print("realtime factor = simulated time / AdvanceTo time (wall, and this process's CPU)")
     head = f"{'diagram':<12}{'python':>10}{'symbolic':>10}{'ratio':>8}{'cpu ratio':>11}"
     print(head + f"{'target':>8}{'met':>5}{'steps':>12}{'max |dx|':>11}")
-    for kind in ("balance", "balance-sep", "stepping", "stepping-sep", "multibody"):
+    for kind in args.diagrams:
         res = {"python": [], "symbolic": []}
         for _ in range(args.repeats):
             for impl in res:
