@@ -31,9 +31,10 @@ default accuracy). Rows:
   imperfections).
 * ``multibody``: ``MakeMultibodyBalanceDiagram`` (the planar URDF biped,
   discrete MultibodyPlant) with a 650 N x 0.1 s torso push at 0.3 s (one step),
-  run by ``run_multibody_balance``; only its DCM estimator has a C++ form (the
-  multibody adapters are Python in both), so ``max |dx|`` compares its logged
-  multibody state.
+  run by ``run_multibody_balance``; its C++ form has the state and DCM
+  estimators, actuation adapter, step decider, swing target and torso push in
+  C++ (the sequencer's decisions and the fall check stay Python); ``max |dx|``
+  compares its logged LIPPFM state.
 
 Realtime factor = simulated time / time of ``Simulator.AdvanceTo`` (wall and
 this process's CPU; construction excluded), median of N interleaved runs; the
