@@ -13,9 +13,10 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.model import elementwise as ew
-from drake_lippfm.model.params import RobotParams, SteppingParams
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
 from drake_lippfm.multibody.discrete_function import discrete_function
+from drake_lippfm.systems.step_law_accessors import StepLawAccessors
 
 __all__ = ["SymbolicStepDecider"]
 
@@ -31,7 +32,7 @@ def _expressions(values) -> list:
     return out
 
 
-class SymbolicStepDecider(Diagram):
+class SymbolicStepDecider(StepLawAccessors, Diagram):
     """:class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`'s
     decisions for the planar multibody biped (one sagittal plane), evaluated
     in C++.
@@ -81,6 +82,7 @@ class SymbolicStepDecider(Diagram):
         params.validate()
         self._law = law = StepLaw.build(params, ("sagittal",), capture_regions=capture_regions)
         self._stepping = params.stepping
+        self._planes = ("sagittal",)
         initial = AdjusterState.initial(np.zeros(1), np.ones(1)).to_vector()
         n = len(initial)
         t = Variable("t")
@@ -156,29 +158,6 @@ class SymbolicStepDecider(Diagram):
             b.ExportOutput(tick_split.get_output_port(i), f"decided_{name}")
         self._current = current
         b.BuildInto(self)
-
-    @property
-    def planes(self) -> tuple[str, ...]:
-        return ("sagittal",)
-
-    @property
-    def stepping(self) -> SteppingParams:
-        return self._stepping
-
-    @property
-    def capture_regions(self) -> np.ndarray:
-        """(1, 2) DCM interval that the ``"capture"`` trigger keeps [m]."""
-        return self._law.capture.copy()
-
-    @property
-    def reach(self) -> float:
-        """Leg reach around the COM, L·sin(fall_angle) [m]."""
-        return self._law.reach
-
-    @property
-    def step_law(self) -> StepLaw:
-        """The adjuster's law (:class:`~drake_lippfm.model.step_law.StepLaw`)."""
-        return self._law
 
     def get_state(self, context) -> AdjusterState:
         """The adjuster's state in ``context`` (this system's)."""

@@ -7,15 +7,16 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.params import RobotParams, SteppingParams
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
+from drake_lippfm.systems.step_law_accessors import StepLawAccessors
 
 __all__ = [
     "SwingFootAdjuster",
 ]
 
 
-class SwingFootAdjuster(LeafSystem):
+class SwingFootAdjuster(StepLawAccessors, LeafSystem):
     """Decides when to step and where the swing foot lands (the paper's DCM
     PD controller), for one plane (sagittal) or two (sagittal + lateral).
 
@@ -137,30 +138,6 @@ class SwingFootAdjuster(LeafSystem):
                 f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
             )
         self.DeclarePeriodicUnrestrictedUpdateEvent(st.update_period, 0.0, self._update)
-
-    # ----- accessors -----
-    @property
-    def planes(self) -> tuple[str, ...]:
-        return self._planes
-
-    @property
-    def stepping(self) -> SteppingParams:
-        return self._stepping
-
-    @property
-    def step_law(self) -> StepLaw:
-        """The adjuster's law (:class:`~drake_lippfm.model.step_law.StepLaw`)."""
-        return self._law
-
-    @property
-    def capture_regions(self) -> np.ndarray:
-        """(k, 2) DCM interval per plane that the ``"capture"`` trigger keeps [m]."""
-        return self._law.capture.copy()
-
-    @property
-    def reach(self) -> float:
-        """Leg reach around the COM, L·sin(fall_angle) [m]."""
-        return self._law.reach
 
     def get_state(self, context) -> AdjusterState:
         return AdjusterState.from_vector(

@@ -11,8 +11,8 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVecto
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
-from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.plant_interface import CppPlantConstants, FusedLoopState
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
     RobotConstants,
@@ -44,7 +44,7 @@ LOOP_OUTPUTS = (
 )
 
 
-class SymbolicBalanceLoop(Diagram):
+class SymbolicBalanceLoop(CppPlantConstants, FusedLoopState, Diagram):
     """LIPPFM plant, balance law and DCM estimate as one C++ system: the
     balance diagram's fastest form.
 
@@ -197,10 +197,6 @@ class SymbolicBalanceLoop(Diagram):
 
     # ----- as LippfmPlant -----
     @property
-    def hip_stop(self) -> bool:
-        return self._hip_stop
-
-    @property
     def touchdown_period(self) -> None:
         """No support switch in the balance loop."""
         return None
@@ -209,25 +205,3 @@ class SymbolicBalanceLoop(Diagram):
     def dcm_options(self) -> DcmOptions:
         return self._options
 
-    def parameter_names(self) -> tuple[str, ...]:
-        return PARAMETER_NAMES
-
-    def GetConstants(self, context) -> LippfmConstants:
-        """The plant's physical constants in ``context`` (this system's)."""
-        return self._constants.get(self, context)
-
-    def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Write the true robot's constants into ``context``; the law and the
-        DCM keep the controller's ``params`` (as the Python plant's)."""
-        self._constants.set(self, context, params)
-
-    def GetState(self, context) -> np.ndarray:
-        """[theta_a, theta_w, theta_a_dot, theta_w_dot] in this system's ``context``."""
-        sub = self.GetSubsystemContext(self._loop, context)
-        return sub.get_continuous_state_vector().CopyToVector()
-
-    def SetState(self, context, x) -> None:
-        """Set the state to ``x`` [rad, rad/s]."""
-        self.GetMutableSubsystemContext(self._loop, context).SetContinuousState(
-            np.asarray(x, dtype=float)
-        )

@@ -8,8 +8,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, Multiplexer, SymbolicVectorSystem
 
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.plant_interface import CppPlantConstants
 from drake_lippfm.systems.plant_readout import LippfmReadout
 from drake_lippfm.systems.support_switch import SupportSwitch
 from drake_lippfm.systems.symbolic_form import (
@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 
-class LippfmSymbolicPlant(Diagram):
+class LippfmSymbolicPlant(CppPlantConstants, Diagram):
     """The :class:`~drake_lippfm.systems.plant.LippfmPlant` equations evaluated by
     Drake's C++ ``SymbolicVectorSystem`` (no Python in a time derivative).
 
@@ -155,29 +155,9 @@ class LippfmSymbolicPlant(Diagram):
         return self._params
 
     @property
-    def hip_stop(self) -> bool:
-        return self._hip_stop
-
-    @property
     def touchdown_period(self) -> float | None:
         """Period of the support-switch event [s], or None (no stepping)."""
         return self._touchdown_period
-
-    def parameter_names(self) -> tuple[str, ...]:
-        return PARAMETER_NAMES
-
-    def GetConstants(self, context) -> LippfmConstants:
-        """The physical constants in ``context`` (this plant's)."""
-        return self._constants.get(self, context)
-
-    def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Write ``params``' physical constants into ``context`` (this plant's).
-
-        As for the reference plant, the actuation limits and controller gains
-        of a built diagram are not changed: rebuild the controller for another
-        robot.
-        """
-        self._constants.set(self, context, params)
 
     def GetState(self, context) -> np.ndarray:
         """[theta_a, theta_w, theta_a_dot, theta_w_dot] in this plant's ``context``."""

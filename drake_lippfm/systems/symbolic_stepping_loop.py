@@ -12,9 +12,9 @@ from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
 from drake_lippfm.model.dcm import DcmOptions, dcm_position, estimate_dcm
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
-from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import StepLaw
+from drake_lippfm.systems.plant_interface import CppPlantConstants, FusedLoopState
 from drake_lippfm.systems.symbolic_form import RobotConstants, SymbolicConstants
 
 __all__ = [
@@ -43,7 +43,7 @@ def _expression(v) -> Expression:
     return v if isinstance(v, Expression) else Expression(v)
 
 
-class SymbolicSteppingLoop(Diagram):
+class SymbolicSteppingLoop(CppPlantConstants, FusedLoopState, Diagram):
     """One plane of the stepping diagram — LIPPFM plant, balance law, DCM
     estimate, DCM-edge rule, stance-frame push and the adjuster's landing
     readout — as one C++ system.
@@ -197,10 +197,6 @@ class SymbolicSteppingLoop(Diagram):
 
     # ----- as LippfmPlant -----
     @property
-    def hip_stop(self) -> bool:
-        return self._hip_stop
-
-    @property
     def dcm_options(self) -> DcmOptions:
         return self._options
 
@@ -209,25 +205,3 @@ class SymbolicSteppingLoop(Diagram):
         """Index of this plane in the adjuster's planes."""
         return self._plane
 
-    def parameter_names(self) -> tuple[str, ...]:
-        return PARAMETER_NAMES
-
-    def GetConstants(self, context) -> LippfmConstants:
-        """The plant's physical constants in ``context`` (this system's)."""
-        return self._constants.get(self, context)
-
-    def SetRobotParams(self, context, params: RobotParams) -> None:
-        """Write the true robot's constants into ``context``; the law, the DCM
-        and the landing law keep the controller's ``params``."""
-        self._constants.set(self, context, params)
-
-    def GetState(self, context) -> np.ndarray:
-        """The integrated state y [rad, rad/s] (the state while the held offset is zero)."""
-        sub = self.GetSubsystemContext(self._loop, context)
-        return sub.get_continuous_state_vector().CopyToVector()
-
-    def SetState(self, context, x) -> None:
-        """Set the integrated state y to ``x`` [rad, rad/s]."""
-        self.GetMutableSubsystemContext(self._loop, context).SetContinuousState(
-            np.asarray(x, dtype=float)
-        )

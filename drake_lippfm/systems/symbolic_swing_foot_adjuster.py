@@ -19,8 +19,9 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
-from drake_lippfm.model.params import RobotParams, SteppingParams
+from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
+from drake_lippfm.systems.step_law_accessors import StepLawAccessors
 from drake_lippfm.systems.symbolic_form import symbolic_function
 
 __all__ = [
@@ -38,7 +39,7 @@ def _expression(v) -> Expression:
     return v if isinstance(v, Expression) else Expression(v)
 
 
-class SymbolicSwingFootAdjuster(Diagram):
+class SymbolicSwingFootAdjuster(StepLawAccessors, Diagram):
     """:class:`~drake_lippfm.systems.swing_foot_adjuster.SwingFootAdjuster`'s
     decisions and the plants' support switch, evaluated in C++.
 
@@ -260,30 +261,6 @@ class SymbolicSwingFootAdjuster(Diagram):
         """The :class:`AdjusterState` in a held vector (the ``adjuster_state``
         output after the first tick)."""
         return self._unpack(np.asarray(held, dtype=float))[0]
-
-    # ----- as SwingFootAdjuster -----
-    @property
-    def planes(self) -> tuple[str, ...]:
-        return self._planes
-
-    @property
-    def stepping(self) -> SteppingParams:
-        return self._stepping
-
-    @property
-    def step_law(self) -> StepLaw:
-        """The adjuster's law (:class:`~drake_lippfm.model.step_law.StepLaw`)."""
-        return self._law
-
-    @property
-    def capture_regions(self) -> np.ndarray:
-        """(k, 2) DCM interval per plane that the ``"capture"`` trigger keeps [m]."""
-        return self._law.capture.copy()
-
-    @property
-    def reach(self) -> float:
-        """Leg reach around the COM, L·sin(fall_angle) [m]."""
-        return self._law.reach
 
     def _held(self, context) -> np.ndarray:
         sub = self.GetSubsystemContext(self._hold, context)
