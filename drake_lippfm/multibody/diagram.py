@@ -4,7 +4,9 @@ The controller systems are the LIPPFM diagram's own classes —
 :class:`~drake_lippfm.systems.controller.BalanceController` (with the ankle-torque limit
 scaled by ``BipedConfig.ankle_torque_margin``) and
 :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` (``hip_stop=False``) — fed by
-:class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`.
+:class:`LippfmStateEstimator` and driving :class:`LippfmActuationAdapter`. In the C++
+form (``implementation="symbolic"``, the default) the multibody-side systems are
+their C++-evaluated counterparts with the same names and ports (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -35,6 +37,10 @@ from drake_lippfm.multibody.push import TorsoPush
 from drake_lippfm.multibody.state_estimator import LippfmStateEstimator
 from drake_lippfm.multibody.step_sequencer import StepSequencer
 from drake_lippfm.multibody.symbolic_actuation import SymbolicLippfmActuationAdapter
+from drake_lippfm.multibody.symbolic_state_estimator import SymbolicLippfmStateEstimator
+from drake_lippfm.multibody.symbolic_step_decider import SymbolicStepDecider
+from drake_lippfm.multibody.symbolic_step_sequencer import SymbolicStepSequencer
+from drake_lippfm.multibody.symbolic_torso_push import SymbolicTorsoPush
 from drake_lippfm.multibody.visualizer import AddBipedVisualizer
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
@@ -94,21 +100,25 @@ class MultibodyBalanceDiagram:
         state_estimator, actuation_adapter, step_sequencer, push,
         fall_detector: the multibody-side systems (``step_sequencer`` is a
             :class:`StepSequencer`, or the walking diagram's
-            ``WalkingStepSequencer``).
+            ``WalkingStepSequencer``; in the C++ form the estimator, adapter,
+            sequencer and push are :class:`SymbolicLippfmStateEstimator`,
+            :class:`SymbolicLippfmActuationAdapter`,
+            :class:`SymbolicStepSequencer`, :class:`SymbolicTorsoPush`).
         loggers: VectorLogSinks by name (see ``_LOGGED``).
         visualizer: the MeshcatVisualizer when built with ``meshcat``.
         swing_foot_adjuster: the ``SwingFootAdjuster`` with
-            ``step_decider="adjuster"``.
+            ``step_decider="adjuster"`` (its C++ form
+            :class:`~drake_lippfm.multibody.symbolic_step_decider.SymbolicStepDecider`).
     """
 
     diagram: Diagram | None
     biped: BipedPlant
     controller: BalanceController
     dcm_estimator: DcmEstimator
-    state_estimator: LippfmStateEstimator
-    actuation_adapter: LippfmActuationAdapter
-    step_sequencer: StepSequencer
-    push: TorsoPush
+    state_estimator: LippfmStateEstimator | SymbolicLippfmStateEstimator
+    actuation_adapter: LippfmActuationAdapter | SymbolicLippfmActuationAdapter
+    step_sequencer: StepSequencer | SymbolicStepSequencer
+    push: TorsoPush | SymbolicTorsoPush
     fall_detector: MultibodyFallDetector
     loggers: dict[str, VectorLogSink]
     params: RobotParams
@@ -142,16 +152,19 @@ def MakeMultibodyBalanceDiagram(
 ) -> MultibodyBalanceDiagram:
     """Build the balance diagram on the URDF biped.
 
-    ``implementation`` chooses the DCM estimator's and the actuation
-    adapter's (``"symbolic"``, evaluated in C++, or the ``"python"``
-    references; :mod:`~drake_lippfm.systems.implementation`; the state
-    estimator stays Python, see docs/performance.md).
+    ``implementation`` chooses the forms of the state estimator, DCM
+    estimator, actuation adapter, step sequencer's outputs, step decider and
+    torso push (``"symbolic"``, evaluated in C++, or the ``"python"``
+    references; :mod:`~drake_lippfm.systems.implementation`; the sequencer's
+    decisions and the fall check stay Python, see docs/performance.md).
     The same arguments as :func:`drake_lippfm.builders.balance.MakeBalanceDiagram`
     where they apply (``design``, ``push``, ``log_period`` — here 0 or a
     multiple of the plant step); ``config`` says how
     the multibody robot is simulated. ``meshcat`` (a ``Meshcat``) adds a
     visualizer publishing at ``meshcat_fps``. With ``builder`` the systems go
-    into it and ``diagram`` is None.
+    into it and ``diagram`` is None (the C++ form's stateless functions need
+    a diagram without continuous state, as a discrete one's did: Drake would
+    ask them for derivatives).
 
     ``step_decider`` says who decides when and where to step:
     ``"adjuster"`` (default: the LIPPFM stepping diagram's very own
@@ -170,7 +183,11 @@ def MakeMultibodyBalanceDiagram(
         b,
         params,
         config,
-        lambda biped: StepSequencer(params, biped),
+        lambda biped: (
+            StepSequencer(params, biped)
+            if check_implementation(implementation) == "python"
+            else SymbolicStepSequencer(params, biped)
+        ),
         design=design,
         push=push,
         dcm_options=MULTIBODY_DCM,
@@ -182,7 +199,9 @@ def MakeMultibodyBalanceDiagram(
     est, dcm, ctrl, seq = h.state_estimator, h.dcm_estimator, h.controller, h.step_sequencer
     b.Connect(dcm.GetOutputPort("dcm"), seq.GetInputPort("dcm"))
     if step_decider == "adjuster":
-        h.swing_foot_adjuster = _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq)
+        h.swing_foot_adjuster = _add_swing_foot_adjuster(
+            b, params, config, est, dcm, ctrl, seq, implementation
+        )
     if own:
         b.ExportOutput(est.GetOutputPort("state"), "state")
         b.ExportOutput(dcm.GetOutputPort("dcm"), "dcm")
@@ -248,15 +267,22 @@ def AddMultibodyBalanceLoop(
     biped = AddBipedPlant(b, config)
     check_biped_matches(biped, params, config.model_match_tolerance)
     plant = biped.plant
-    est = b.AddNamedSystem("state_estimator", LippfmStateEstimator(biped))
+    python = check_implementation(implementation) == "python"
+    est = b.AddNamedSystem(
+        "state_estimator",
+        LippfmStateEstimator(biped) if python else SymbolicLippfmStateEstimator(biped),
+    )
     act = b.AddNamedSystem(
         "actuation_adapter",
         LippfmActuationAdapter(params, biped)
-        if check_implementation(implementation) == "python"
+        if python
         else SymbolicLippfmActuationAdapter(params, biped),
     )
     seq = b.AddNamedSystem("step_sequencer", make_sequencer(biped))
-    pusher = b.AddNamedSystem("push", TorsoPush(params, biped, push))
+    pusher = b.AddNamedSystem(
+        "push",
+        TorsoPush(params, biped, push) if python else SymbolicTorsoPush(params, biped, push),
+    )
     fall = b.AddNamedSystem("fall_detector", MultibodyFallDetector(params, biped))
     lo, hi = params.actuation_limits
     margin = config.ankle_torque_margin
@@ -297,7 +323,17 @@ def AddMultibodyBalanceLoop(
         act.GetOutputPort("desired_state"),
         plant.get_desired_state_input_port(biped.model_instance),
     )
-    b.Connect(pusher.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    if python:
+        b.Connect(
+            pusher.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port()
+        )
+    else:
+        b.Connect(x_port, pusher.GetInputPort("multibody_state"))
+        b.Connect(
+            pusher.GetOutputPort("generalized_forces"),
+            plant.get_applied_generalized_force_input_port(),
+        )
+        b.Connect(est.GetOutputPort("com_height"), fall.GetInputPort("com_height"))
     systems = {
         "state_estimator": est,
         "balance_controller": ctrl,
@@ -317,7 +353,7 @@ def AddMultibodyBalanceLoop(
     )
 
 
-def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
+def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq, implementation):
     """The LIPPFM stepping diagram's SwingFootAdjuster deciding the steps.
 
     The multibody swing is a real foot motion that reaches the ground by
@@ -325,29 +361,32 @@ def _add_swing_foot_adjuster(b, params, config, est, dcm, ctrl, seq):
     be aborted as the LIPPFM's massless swing can (``stepping.abort_swing``):
     the adjuster here lifts off on the DCM itself (``capture_horizon`` = 0) and
     every lift-off is a step. Its ``steps_taken`` still goes to the sequencer,
-    which cancels a swing whose request falls without a touchdown.
+    which cancels a swing whose request falls without a touchdown. The C++
+    form is :class:`SymbolicStepDecider` (the same tick on symbolic
+    variables); the sequencer reads its ``decided_*`` ports, the decision of
+    the tick at the sequencer's own update time.
     """
 
     m = config.step_trigger_margin
     stepping = dataclasses.replace(
         params.stepping, update_period=config.sequencer_period, capture_horizon=0.0
     )
+    regions = [(-m * params.foot.heel, m * params.foot.toe)]
+    python = check_implementation(implementation) == "python"
+    decider = SwingFootAdjuster if python else SymbolicStepDecider
     adj = b.AddNamedSystem(
         "swing_foot_adjuster",
-        SwingFootAdjuster(
-            params.replace(stepping=stepping),
-            capture_regions=[(-m * params.foot.heel, m * params.foot.toe)],
-        ),
+        decider(params.replace(stepping=stepping), capture_regions=regions),
     )
+    prefix = "" if python else "decided_"
     b.Connect(dcm.GetOutputPort("dcm"), adj.GetInputPort("dcm"))
     b.Connect(est.GetOutputPort("com"), adj.GetInputPort("com"))
     b.Connect(ctrl.GetOutputPort("actuation"), adj.GetInputPort("actuation"))
     b.Connect(
         ctrl.GetOutputPort("unsaturated_actuation"), adj.GetInputPort("unsaturated_actuation")
     )
-    b.Connect(adj.GetOutputPort("step_request"), seq.GetInputPort("step_request"))
-    b.Connect(adj.GetOutputPort("landing_position"), seq.GetInputPort("landing_position"))
-    b.Connect(adj.GetOutputPort("steps_taken"), seq.GetInputPort("steps_taken"))
+    for name in ("step_request", "landing_position", "steps_taken"):
+        b.Connect(adj.GetOutputPort(prefix + name), seq.GetInputPort(name))
     return adj
 
 
