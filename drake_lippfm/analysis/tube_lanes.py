@@ -47,6 +47,8 @@ import math
 
 import numpy as np
 
+from drake_lippfm.exceptions import ParameterError
+
 __all__ = [
     "CROSSED",
     "TubeLanes",
@@ -113,6 +115,8 @@ class TubeLanes:
         self.u_lo = [float(v) for v in u_lo]
         self.u_hi = [float(v) for v in u_hi]
         self.R = np.asarray(R, float)
+        if self.R.shape != (4, 4) or np.any(np.tril(self.R, -1)):
+            raise ParameterError("R", self.R.shape, "a 4×4 upper-triangular factor (P = RᵀR)")
         self.h = float(h)
         self.steps = int(steps)
         self.max_radius = float(max_radius)
