@@ -82,14 +82,19 @@ class _FastModel:
         DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
         return np.stack(self.loop.actuation(np.asarray(x, dtype=float))[0])
 
-    def tick_values(self, x):
+    def tick_values(self, x, pushed=True):
         """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
         it (no push known; it reads the applied torques), the controller's u
         and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
         unpushed accelerations or None) from which the integrator's first stage
-        follows without evaluating them again."""
-        sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
-        applied, u, u_star = self.loop.actuation(x)
+        follows without evaluating them again (cos theta_a only if ``pushed``:
+        it weighs only the push).
+
+        Where the DCM-edge rule reads the estimator's DCM (same options), its
+        angle, trigonometry and zeta are computed once and shared."""
+        sin_a = np.sin(x[0])
+        cos_a = np.cos(x[0]) if pushed else 0.0
+        applied, u, u_star, stage = self.loop.staged_actuation(x)
         o = self.dcm_options
         acc = None
         if o.linear:
@@ -99,8 +104,18 @@ class _FastModel:
             )
         else:
             acc = self.loop.accelerations(x, applied, sin_a, cos_a)
+            shared = self.loop.edge_dcm == o and (self.lever, self.omega) == (
+                self.loop.edge_lever,
+                self.loop.edge_omega,
+            )
             dcm = dcm_from_accelerations(
-                self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle
+                self.loop.c,
+                x,
+                acc,
+                lever=self.lever,
+                omega=self.omega,
+                angle=o.angle,
+                stage=stage if shared else None,
             )
         return dcm, u, u_star, (sin_a, cos_a, applied, acc)
 
@@ -191,7 +206,7 @@ def _simulate(
     u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
     for k in range(n_ticks + 1):
         t = k * period
-        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x)
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push)
         if any_push:
             after = t >= end - 1e-12
             zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
@@ -237,7 +252,7 @@ def _simulate(
                 sin_a, cos_a, applied, acc = pieces
                 pieces = (
                     sin_a[live],
-                    cos_a[live],
+                    cos_a[live] if any_push else 0.0,
                     (applied[0][live], applied[1][live]),
                     None if acc is None else (acc[0][live], acc[1][live]),
                 )

@@ -18,7 +18,7 @@ import numpy as np
 
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
-from drake_lippfm.model.dcm import DcmOptions, dcm_position
+from drake_lippfm.model.dcm import DcmOptions, dcm_stage
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.params import RobotParams
 
@@ -87,30 +87,49 @@ class ClosedLoop:
         """The state-only DCM the edge rule reads [m], (N,):
         :func:`~drake_lippfm.model.dcm.dcm_position` with ``edge_dcm``'s lever,
         omega and angle (always the nonlinear form, as ``DcmEdgeAnkle``)."""
+        return self.edge_stage(x)[0]
+
+    def edge_stage(self, x):
+        """:func:`~drake_lippfm.model.dcm.dcm_stage` of the edge rule's DCM at x:
+        (zeta, angle, rate, trig), to share with a DCM estimator of the same options."""
         o = self.edge_dcm
-        return dcm_position(
-            self.c, x, lever=self.edge_lever, omega=self.edge_omega, angle=o.angle
-        )
+        return dcm_stage(self.c, x, lever=self.edge_lever, omega=self.edge_omega, angle=o.angle)
 
     def actuation(self, x):
         """((tau_a, tau_w) applied to the plant, u of the controller (2, N), u* of
         the controller (2, N)) [N·m]."""
+        return self.staged_actuation(x)[:3]
+
+    def staged_actuation(self, x):
+        """:meth:`actuation` and the :meth:`edge_stage` it used (None without the rule)."""
         u, u_star = self.law(x)
         if self.edge_dcm is None:
-            return (u[0], u[1]), u, u_star
+            return (u[0], u[1]), u, u_star, None
+        stage = self.edge_stage(x)
         ta = dcm_edge_ankle_torque(
             u[0],
-            self.zeta(x),
+            stage[0],
             toe=self.toe,
             heel=self.heel,
             tau_a_limits=(self.law.lower[0], self.law.upper[0]),
         )
-        return (ta, u[1]), u, u_star
+        return (ta, u[1]), u, u_star, stage
 
-    def accelerations(self, x, applied, sin_a, cos_a, force=0.0):
-        """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques."""
+    def accelerations(self, x, applied, sin_a, cos_a, force=0.0, out=None):
+        """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques
+        (written into ``out`` (2, N) if given)."""
         return dynamics.accelerations_from_trig(
-            self.c, sin_a, cos_a, x[1], x[3], applied[0], applied[1], 0.0, force, self.hip_stop
+            self.c,
+            sin_a,
+            cos_a,
+            x[1],
+            x[3],
+            applied[0],
+            applied[1],
+            0.0,
+            force,
+            self.hip_stop,
+            out=out,
         )
 
     def __call__(self, x, force=0.0, pieces=None):
@@ -128,7 +147,10 @@ class ClosedLoop:
             sin_a, cos_a, applied = pieces
         out = np.empty(np.shape(x))
         out[0], out[1] = x[2], x[3]
-        out[2], out[3] = self.accelerations(x, applied, sin_a, cos_a, force)
+        if type(x) is np.ndarray and x.dtype.kind == "f" and x.ndim == 2:
+            self.accelerations(x, applied, sin_a, cos_a, force, out=out[2:])
+        else:
+            out[2], out[3] = self.accelerations(x, applied, sin_a, cos_a, force)
         return out
 
 

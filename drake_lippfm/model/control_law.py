@@ -16,7 +16,7 @@ shape (4,) or (4, N); commands come back as (2,) or (2, N).
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pydrake.math as drake_math
@@ -107,6 +107,33 @@ class ControlLaw:
     short_side_gain: np.ndarray | None = None
     short_side_row: np.ndarray | None = None
     short_side_sign: float = 0.0
+    #: The float form of steps 1, 2 and 4 for (4, N) stacks, precomputed (see
+    #: :meth:`_stacked`): None where the law has a coupling or non-float matrices.
+    _stack: tuple | None = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        arrays = (self.K, self.lower, self.upper, self.short_side_gain, self.short_side_row)
+        if self.coupling is not None or any(
+            a is not None and np.asarray(a).dtype.kind != "f" for a in arrays
+        ):
+            return
+        K = np.asarray(self.K, dtype=float)
+        if K.shape != (2, 4) or np.shape(self.lower) != (2,) or np.shape(self.upper) != (2,):
+            return
+        gain = None
+        if self.short_side_gain is not None:
+            # K and the short side's row c in one product; s·G applied to
+            # max(s·c·e, 0) (s = ±1: the same products as G·(s·max(s·c·e, 0))).
+            K = np.vstack([K, np.asarray(self.short_side_row, dtype=float).reshape(1, 4)])
+            gain = (self.short_side_sign * np.asarray(self.short_side_gain, float)).reshape(2, 1)
+        stack = (
+            K,
+            gain,
+            float(self.short_side_sign),
+            np.asarray(self.lower, dtype=float).reshape(2, 1),
+            np.asarray(self.upper, dtype=float).reshape(2, 1),
+        )
+        object.__setattr__(self, "_stack", stack)
 
     @classmethod
     def from_design(cls, lqr: LqrDesign, limits=None) -> ControlLaw:
@@ -160,8 +187,31 @@ class ControlLaw:
     def __call__(self, error, feedforward=None):
         """(u, u*) [N·m]: the saturated command and the command before the final
         saturation, each (2,) or (2, N) for ``error`` (4,) or (4, N)."""
+        if (
+            feedforward is None
+            and self._stack is not None
+            and type(error) is np.ndarray
+            and error.dtype.kind == "f"
+            and error.ndim == 2
+        ):
+            return self._stacked(error)
         u_star = self.couple(self.feedback(error, feedforward))
         return self.saturate(u_star), u_star
+
+    def _stacked(self, error):
+        """:meth:`__call__` on a float stack (4, N) with no feed-forward and no
+        coupling: the same values (``einsum`` sums each lane's products in
+        order, as :func:`lqr_feedback`; clip as max then min) in fewer passes."""
+        rows, gain, sign, lo, hi = self._stack
+        s = np.einsum("ij,jn->in", rows, error)
+        u_star = np.negative(s[:2])
+        if gain is not None:
+            d = np.multiply(sign, s[2])
+            np.maximum(d, 0.0, out=d)
+            u_star -= gain * d
+        u = np.maximum(u_star, lo)
+        np.minimum(u, hi, out=u)
+        return u, u_star
 
 
 def _maximum(a, b):

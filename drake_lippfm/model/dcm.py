@@ -16,6 +16,7 @@ __all__ = [
     "dcm_lever",
     "dcm_from_accelerations",
     "dcm_position",
+    "dcm_stage",
     "estimate_dcm",
 ]
 
@@ -111,20 +112,36 @@ def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, a
     the actuation), for any scalar type or numpy arrays. ``lever`` [m] and
     ``omega`` [rad/s] are values (e.g. :func:`dcm_lever`,
     :func:`~drake_lippfm.model.dynamics.natural_frequency`)."""
+    if linear:
+        th, thd = _lever_angle(c, x, angle)
+        return dynamics.dcm(lever, omega, th, thd, linear=True)
+    return dcm_stage(c, x, lever=lever, omega=omega, angle=angle)[0]
+
+
+def dcm_stage(c: LippfmConstants, x, *, lever, omega, angle="leg"):
+    """(zeta, angle, rate, trig): :func:`dcm_position` (nonlinear form) with the
+    lever's angle and rate (:data:`DCM_ANGLES`) and trig = (sin, cos) of that
+    angle on float arrays (None otherwise) — computed once, for callers that
+    reuse them at the same state (:func:`dcm_from_accelerations`' ``stage``). On float arrays the
+    trigonometry is numpy's, called directly (no dispatch per call)."""
     th, thd = _lever_angle(c, x, angle)
-    return dynamics.dcm(lever, omega, th, thd, linear=linear)
+    trig = (np.sin(th), np.cos(th)) if type(th) is np.ndarray and th.dtype.kind == "f" else None
+    return dynamics.dcm(lever, omega, th, thd, trig=trig), th, thd, trig
 
 
-def dcm_from_accelerations(c: LippfmConstants, x, accelerations, *, lever, omega, angle="leg"):
+def dcm_from_accelerations(
+    c: LippfmConstants, x, accelerations, *, lever, omega, angle="leg", stage=None
+):
     """(zeta, zeta_dot) [m, m/s] of :func:`estimate_dcm` (nonlinear form) from the
     accelerations (theta_a_ddot, theta_w_ddot) already computed at ``x`` — for
-    callers that have them (the fast sweep shares them with its integrator)."""
-    th, thd = _lever_angle(c, x, angle)
+    callers that have them (the fast sweep shares them with its integrator).
+    ``stage``: :func:`dcm_stage` at ``x`` with the same lever, omega and angle,
+    if the caller has it (not computed again)."""
+    zeta, th, thd, trig = (
+        dcm_stage(c, x, lever=lever, omega=omega, angle=angle) if stage is None else stage
+    )
     tadd, twdd = accelerations
     thdd = tadd if angle == "leg" else tadd + c.flywheel_weight * twdd
-    numeric = isinstance(th, np.ndarray) and th.dtype != object
-    trig = (np.sin(th), np.cos(th)) if numeric else None
-    zeta = dynamics.dcm(lever, omega, th, thd, trig=trig)
     return zeta, dynamics.dcm_rate(lever, omega, th, thd, thdd, trig=trig)
 
 

@@ -210,9 +210,16 @@ def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     if isinstance(theta_w, np.ndarray) and theta_w.dtype.kind == "f":
         # The same values for float arrays in fewer passes: over - under is the
         # penetration s, over + under is |s| (bit for bit).
-        s = theta_w - np.clip(theta_w, -lim, lim)
         k = c.hip_stop_stiffness
-        return -k * s - k * c.hip_stop_damping * np.abs(s) * theta_w_dot
+        s = np.maximum(theta_w, -lim)  # clip, as max then min (no wrapper)
+        np.minimum(s, lim, out=s)
+        np.subtract(theta_w, s, out=s)
+        damping = np.abs(s)
+        damping *= k * c.hip_stop_damping
+        damping *= theta_w_dot
+        s *= -k
+        s -= damping
+        return s  # -k s - k d |s| theta_w_dot, in that order
     over, under = relu(theta_w - lim), relu(-theta_w - lim)
     # |s| = over + under (at most one side is past its limit), with no kink
     # inside the range: Drake's symbolic derivative of abs(s) is NaN where s = 0.
@@ -233,16 +240,32 @@ def accelerations_from_trig(
     zdd=0.0,
     force=0.0,
     hip_stop: bool = True,
+    out=None,
 ):
     """(theta_a_ddot, theta_w_ddot) [rad/s²] of Eq. 1 from sin(theta_a) and
     cos(theta_a) already computed (the body of :func:`accelerations`, for
-    callers that share the trigonometry between several uses)."""
-    qa = tau_a + c.mu * (c.g + zdd) * sin_a + force * c.push_height * cos_a
+    callers that share the trigonometry between several uses).
+
+    A push ``force`` that is the float 0.0 adds no term (``cos_a`` is then
+    not read). ``out``: float arrays (2, N) to write the two accelerations
+    into (the same values, fewer temporaries); they are returned."""
+    qa = tau_a + c.mu * (c.g + zdd) * sin_a
+    if not (type(force) is float and force == 0.0):
+        qa = qa + force * c.push_height * cos_a
     qw = tau_w
     if hip_stop:
         qw = qw + hip_stop_torque(c, theta_w, theta_w_dot)
     gamma = c.gamma
-    return (qa - qw) / gamma, -qa / gamma + (gamma + c.Iw) * qw / (gamma * c.Iw)
+    if out is None:
+        return (qa - qw) / gamma, -qa / gamma + (gamma + c.Iw) * qw / (gamma * c.Iw)
+    a, w = out[0], out[1]
+    np.subtract(qa, qw, out=a)
+    a /= gamma
+    np.divide(qa, -gamma, out=w)  # -qa/gamma: the same bits as (-qa)/gamma
+    hip = np.multiply(qw, gamma + c.Iw)
+    hip /= gamma * c.Iw
+    w += hip
+    return out
 
 
 def accelerations(
