@@ -286,8 +286,11 @@ def _simulate(
                 else:
                     k1 = loop(x, f, pieces[:3])
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
-            hip_rate = np.maximum(hip_rate, np.abs(x[3]))
-            down = live & ~fell & ~(np.abs(x[0]) < fall_angle)  # NaN is a fall
+            np.maximum(hip_rate, np.abs(x[3]), out=hip_rate)
+            down = np.abs(x[0]) < fall_angle
+            np.logical_not(down, out=down)  # NaN is a fall
+            down &= live
+            down &= ~fell
             if np.any(down):
                 t_fall = np.where(down, t0 + dt, t_fall)
                 fell = fell | down

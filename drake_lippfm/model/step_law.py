@@ -487,6 +487,20 @@ class StepLaw:
         else ``x`` unchanged."""
         if not ew.possibly(tick.land):
             return x
+        land = tick.land
+        if (
+            type(land) is np.ndarray
+            and land.dtype == bool
+            and type(x) is np.ndarray
+            and x.dtype.kind == "f"
+            and x.shape[1:] == land.shape
+        ):  # float lanes: the (element-wise) switch on the landing lanes alone
+            j = np.flatnonzero(land)
+            offsets = np.asarray(tick.offsets[plane], dtype=float)
+            offsets = offsets[..., j] if offsets.ndim else offsets
+            out = x.copy()
+            out[:, j] = dynamics.switch_support(c, x[:, j], offsets, mirror=self.mirror[plane])
+            return out
         new = ew.as_array(
             dynamics.switch_support(c, x, tick.offsets[plane], mirror=self.mirror[plane])
         )
