@@ -29,7 +29,9 @@ def dcm_edge_ankle_torque(tau_a, zeta, *, toe, heel, tau_a_limits):
     """
     lo, hi = tau_a_limits
     if type(zeta) is np.ndarray and zeta.dtype.kind == "f" and zeta.ndim:  # float lanes
-        return np.where(zeta > toe, lo, np.where(zeta < -heel, hi, tau_a))
+        out = np.where(zeta < -heel, hi, tau_a)
+        np.copyto(out, lo, where=zeta > toe)  # the toe's branch first, as below
+        return out
     if isinstance(zeta, (Expression, Variable)) or isinstance(tau_a, (Expression, Variable)):
         return if_then_else(zeta > toe, lo, if_then_else(zeta < -heel, hi, tau_a))
     out = np.where(zeta > toe, lo, np.where(zeta < -heel, hi, tau_a))

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 __all__ = [
     "RK4_STABILITY_RADIUS",
     "rk4_step",
@@ -29,10 +31,30 @@ def rk4_step(f, x, h, k1=None):
     ``k1`` = f(x) if the caller has it already (it is then not evaluated again).
     """
     k1 = f(x) if k1 is None else k1
-    k2 = f(x + (0.5 * h) * k1)
-    k3 = f(x + (0.5 * h) * k2)
-    k4 = f(x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    if not (type(x) is np.ndarray and x.dtype.kind == "f"):
+        k2 = f(x + (0.5 * h) * k1)
+        k3 = f(x + (0.5 * h) * k2)
+        k4 = f(x + h * k3)
+        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    # Float arrays: the same sums in the same order, in fewer temporaries.
+    half = 0.5 * h
+    y = np.multiply(k1, half)
+    y += x
+    k2 = f(y)
+    y = np.multiply(k2, half)  # a new buffer: f may keep (views of) its argument
+    y += x
+    k3 = f(y)
+    y = np.multiply(k3, h)
+    y += x
+    k4 = f(y)
+    total = np.multiply(k2, 2.0)
+    total += k1
+    y = np.multiply(k3, 2.0)
+    total += y
+    total += k4
+    total *= h / 6.0
+    total += x
+    return total
 
 
 def stable_step(max_abs_eigenvalue: float, fraction: float) -> float:
