@@ -177,7 +177,13 @@ def _swing_due(state: AdjusterState, t, xp=None):
 
 
 def touchdown_now(
-    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None, *, xp=None
+    state: AdjusterState,
+    t,
+    stepping: SteppingParams | None = None,
+    dcm_outside=None,
+    *,
+    xp=None,
+    due=None,
 ):
     """True where a swing lands at this tick (floats or arrays of cases).
 
@@ -185,9 +191,11 @@ def touchdown_now(
     :func:`swing_may_abort` (``stepping`` given), also the DCM itself (no
     look-ahead) is outside the 0-step capture region (``dcm_outside``, any
     plane). This is the landing decision of :func:`adjuster_update`.
+    ``due``: whether a swing is under way and due (``_swing_due``), if the
+    caller has it.
     """
     xp = ew.namespace(t, state.swing, state.touchdown_time, dcm_outside) if xp is None else xp
-    due = _swing_due(state, t, xp)
+    due = _swing_due(state, t, xp) if due is None else due
     if stepping is None or not swing_may_abort(stepping):
         return due
     if dcm_outside is None:
@@ -229,6 +237,7 @@ def adjuster_update(
     dcm_outside=None,
     land=None,
     xp=None,
+    due=None,
 ) -> AdjusterState:
     """One update tick of the adjuster (floats or arrays of cases).
 
@@ -259,6 +268,8 @@ def adjuster_update(
         land: :func:`touchdown_now` of this tick if the caller has it.
         xp: the :func:`~drake_lippfm.model.elementwise.namespace` of the
             values if the caller has it (numpy, or symbolic Expressions).
+        due: a swing is under way and due at this tick, if the caller has it
+            (as :func:`touchdown_now` computes it).
     """
     if xp is None:
         xp = ew.namespace(t, state.saturated_time, state.swing, saturated, outside_capture, dcm)
@@ -266,10 +277,11 @@ def adjuster_update(
     saturated = xp.as_truth(saturated)
     sat_time = xp.where(saturated, xp.as_array(state.saturated_time) + period, 0.0)
     sat_ticks = xp.as_array(state.saturated_ticks) + xp.count(saturated)
-    land = touchdown_now(state, t, stepping, dcm_outside) if land is None else land
+    land = touchdown_now(state, t, stepping, dcm_outside, due=due) if land is None else land
     if swing_may_abort(stepping):
+        due = _swing_due(state, t, xp) if due is None else due
         abort = xp.logical_and(
-            xp.logical_and(_swing_due(state, t, xp), xp.logical_not(land)),
+            xp.logical_and(due, xp.logical_not(land)),
             xp.logical_not(xp.as_truth(outside_capture)),
         )
     else:
@@ -460,7 +472,8 @@ class StepLaw:
         outside = self.outside(trigger_dcm(st, state, zeta, xp=xp), xp=xp)
         outside_now = self.outside(zeta, xp=xp)
         saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
-        land = touchdown_now(state, t, st, outside_now, xp=xp)
+        due = _swing_due(state, t, xp)
+        land = touchdown_now(state, t, st, outside_now, xp=xp, due=due)
         offsets = (
             self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
             if xp.possibly(land)
@@ -478,6 +491,7 @@ class StepLaw:
             dcm_outside=outside_now,
             land=land,
             xp=xp,
+            due=due,
         )
         return AdjusterTick(new, land, offsets)
 
