@@ -146,10 +146,11 @@ class ClosedLoop:
         else:
             sin_a, cos_a, applied = pieces
         out = np.empty(np.shape(x))
-        out[0], out[1] = x[2], x[3]
         if type(x) is np.ndarray and x.dtype.kind == "f" and x.ndim == 2:
+            out[:2] = x[2:]
             self.accelerations(x, applied, sin_a, cos_a, force, out=out[2:])
         else:
+            out[0], out[1] = x[2], x[3]
             out[2], out[3] = self.accelerations(x, applied, sin_a, cos_a, force)
         return out
 

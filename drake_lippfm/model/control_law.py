@@ -121,15 +121,17 @@ class ControlLaw:
         if K.shape != (2, 4) or np.shape(self.lower) != (2,) or np.shape(self.upper) != (2,):
             return
         gain = None
+        rows = -K  # -K e: each product negated, so the sum is -(K e) exactly
         if self.short_side_gain is not None:
-            # K and the short side's row c in one product; s·G applied to
-            # max(s·c·e, 0) (s = ±1: the same products as G·(s·max(s·c·e, 0))).
-            K = np.vstack([K, np.asarray(self.short_side_row, dtype=float).reshape(1, 4)])
-            gain = (self.short_side_sign * np.asarray(self.short_side_gain, float)).reshape(2, 1)
+            # -K and the short side's row s·c in one product (s = ±1: exact);
+            # s·G applied to max(s·c·e, 0): the same products as G·(s·max(s·c·e, 0)).
+            sign = self.short_side_sign
+            row = sign * np.asarray(self.short_side_row, dtype=float).reshape(1, 4)
+            rows = np.vstack([rows, row])
+            gain = (sign * np.asarray(self.short_side_gain, float)).reshape(2, 1)
         stack = (
-            K,
+            rows,
             gain,
-            float(self.short_side_sign),
             np.asarray(self.lower, dtype=float).reshape(2, 1),
             np.asarray(self.upper, dtype=float).reshape(2, 1),
         )
@@ -202,11 +204,11 @@ class ControlLaw:
         """:meth:`__call__` on a float stack (4, N) with no feed-forward and no
         coupling: the same values (``einsum`` sums each lane's products in
         order, as :func:`lqr_feedback`; clip as max then min) in fewer passes."""
-        rows, gain, sign, lo, hi = self._stack
+        rows, gain, lo, hi = self._stack
         s = np.einsum("ij,jn->in", rows, error)
-        u_star = np.negative(s[:2])
+        u_star = s[:2]
         if gain is not None:
-            d = np.multiply(sign, s[2])
+            d = s[2]
             np.maximum(d, 0.0, out=d)
             u_star -= gain * d
         u = np.maximum(u_star, lo)
