@@ -86,7 +86,7 @@ class _FastModel:
         """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
         it (no push known; it reads the applied torques), the controller's u
         and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
-        unpushed accelerations or None) from which the integrator's first stage
+        unpushed rates ẋ (4, N) or None) from which the integrator's first stage
         follows without evaluating them again (cos theta_a only if ``pushed``:
         it weighs only the push).
 
@@ -96,14 +96,16 @@ class _FastModel:
         cos_a = np.cos(x[0]) if pushed else 0.0
         applied, u, u_star, stage = self.loop.staged_actuation(x)
         o = self.dcm_options
-        acc = None
+        rates = None
         if o.linear:
             dcm = estimate_dcm(
                 self.loop.c, x, applied, lever=self.lever, omega=self.omega, linear=True,
                 angle=o.angle,
             )
         else:
-            acc = self.loop.accelerations(x, applied, sin_a, cos_a)
+            rates = np.empty_like(x)
+            rates[:2] = x[2:]
+            acc = self.loop.accelerations(x, applied, sin_a, cos_a, out=rates[2:])
             shared = self.loop.edge_dcm == o and (self.lever, self.omega) == (
                 self.loop.edge_lever,
                 self.loop.edge_omega,
@@ -117,7 +119,7 @@ class _FastModel:
                 angle=o.angle,
                 stage=stage if shared else None,
             )
-        return dcm, u, u_star, (sin_a, cos_a, applied, acc)
+        return dcm, u, u_star, (sin_a, cos_a, applied, rates)
 
     def dcm(self, x, applied=None):
         """[zeta, zeta_dot] as the DcmEstimator computes them at states x (4, N)
@@ -249,12 +251,12 @@ def _simulate(
                 zeta, zeta_dot = zeta[live], zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
-                sin_a, cos_a, applied, acc = pieces
+                sin_a, cos_a, applied, rates = pieces
                 pieces = (
                     sin_a[live],
                     cos_a[live] if any_push else 0.0,
                     (applied[0][live], applied[1][live]),
-                    None if acc is None else (acc[0][live], acc[1][live]),
+                    None if rates is None else rates[:, live],
                 )
                 live = np.ones(len(idx), dtype=bool)
             # else: finished lanes are carried along (their outcome is recorded)
@@ -280,9 +282,9 @@ def _simulate(
             f = mean_push_force(force, start, end, t0, t0 + dt) if any_push else 0.0
             k1 = None
             if j == 0 and pieces is not None:
-                acc = pieces[3]
-                if acc is not None and not any_push:  # the estimator's (unpushed) rates
-                    k1 = np.stack([x[2], x[3], acc[0], acc[1]])
+                rates = pieces[3]
+                if rates is not None and not any_push:  # the estimator's (unpushed) rates
+                    k1 = rates
                 else:
                     k1 = loop(x, f, pieces[:3])
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
