@@ -1,5 +1,8 @@
 """Shared fixtures: the two shipped robots, and a quick saturated-loop certificate."""
 
+import fcntl
+import pickle
+
 import pytest
 
 from drake_lippfm import load_params
@@ -17,10 +20,23 @@ def shipped_params(request):
     return load_params(request.param)
 
 
-@pytest.fixture(scope="session")
-def saturated_certificate():
-    """The saturation-aware SOS certificate of the default robot's plain LQR loop,
-    with few alternation steps (shared by the ROA and reach tests: ~10 s)."""
+def computed_once_per_run(tmp_path_factory, name: str, compute):
+    """``compute()``'s result, computed by the first test process that asks and
+    read from a pickle by the others (pytest-xdist's workers share the base
+    temporary folder of one run; a file lock orders them). A fresh run computes
+    it again."""
+    root = tmp_path_factory.getbasetemp().parent
+    path = root / f"{name}.pickle"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.is_file():
+            return pickle.loads(path.read_bytes())
+        value = compute()
+        path.write_bytes(pickle.dumps(value))
+        return value
+
+
+def _saturated_certificate():
     from drake_lippfm.analysis.roa_types import RoaOptions
     from drake_lippfm.analysis.sos import certify_saturated_loop
     from drake_lippfm.systems.controller import design_balance_controller
@@ -28,3 +44,11 @@ def saturated_certificate():
     params = load_params("default")
     lqr = design_balance_controller(params).without_short_side()
     return certify_saturated_loop(params, lqr, RoaOptions(iterations=3, bisection_steps=6))
+
+
+@pytest.fixture(scope="session")
+def saturated_certificate(tmp_path_factory):
+    """The saturation-aware SOS certificate of the default robot's plain LQR loop,
+    with few alternation steps (shared by the ROA and reach tests: ~20 s CPU, once
+    per run however many test processes ask for it)."""
+    return computed_once_per_run(tmp_path_factory, "saturated_certificate", _saturated_certificate)
