@@ -64,6 +64,7 @@ subject to the discretisation (ZOH inputs, constraints at samples, dt).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -72,6 +73,7 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, Solve
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
+from drake_lippfm.analysis.walking_intervals import pushed_state_intervals, sine_lines
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.closed_loop import hip_speed_bound
@@ -93,6 +95,9 @@ __all__ = [
 
 #: The plant models of the LP (see the module docstring).
 LP_MODELS = ("relaxed", "linear")
+
+#: The relaxed model's terms (``linearize=`` replaces any of them by the linear model's).
+RELAXED_TERMS = ("gravity", "reset", "push_arm", "hip_stop")
 
 
 @dataclass(frozen=True)
@@ -164,6 +169,9 @@ def walking_push_limit(
     horizon: float = 2.0,
     step_durations=None,
     model: str = "relaxed",
+    linearize=(),
+    force_bound: float | None = None,
+    passes: int = 2,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -172,9 +180,19 @@ def walking_push_limit(
     ``step`` .. ``step + n_steps - 1`` [s] (free timing: the first is the pushed
     step's, from its start; it must end after the push starts). ``model`` is
     ``"relaxed"`` (an upper bound on the nonlinear plant) or ``"linear"``
-    (the linearised plant), see the module docstring."""
+    (the linearised plant), see the module docstring.
+
+    The relaxed model's push-window sets come from intervals that hold for every
+    push up to a known bound on |F|: ``force_bound`` [N] if given (it must be an
+    upper bound on the plant's limit, e.g. a previous relaxed limit), else a
+    first LP without them. Each of the ``passes`` LPs uses the previous one's
+    limit as that bound, so the limit can only decrease and each is a bound.
+    ``linearize`` (a subset of :data:`RELAXED_TERMS`) replaces those terms of the
+    relaxed model by the linear model's (not a bound then: it measures what each
+    relaxation costs)."""
     check_choice("model", model, LP_MODELS)
-    relaxed = model == "relaxed"
+    for term in linearize:
+        check_choice("linearize", term, RELAXED_TERMS)
     if plane not in STEPPING_PLANES:
         raise ParameterError("plane", plane, f"one of {list(STEPPING_PLANES)}")
     if not (isinstance(step, int) and 0 <= step < plan.num_steps):
@@ -187,136 +205,233 @@ def walking_push_limit(
         raise ParameterError("phase", phase, "0 <= value < 1")
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    dt = 0.5 * params.stepping.update_period if dt is None else float(dt)
-    pp = params if plane == "sagittal" else lateral_params(params)
-    c = dynamics.constants_from_params(pp)
-    lever = c.com_height
-    a, b = dynamics.linearized_matrices(c)
-    b_ext = np.hstack([b, c.push_height * b[:, :1]])
-    a_d, bb = _zoh(a, b_ext, dt)
-    b_d, e_d = bb[:, :2], bb[:, 2]
-    t_p = plan.start_times[step] + phase * plan.durations[step]
-    if step_durations is None:
-        durations = plan.durations[step : step + n_steps]
-    else:
-        durations = np.asarray(step_durations, dtype=float).ravel()
-        if durations.shape != (n_steps,) or not np.all(durations > 0):
-            raise ParameterError("step_durations", step_durations, f"{n_steps} values > 0 [s]")
-    touchdowns = plan.start_times[step] + np.cumsum(durations)
-    if touchdowns[0] <= t_p:
-        raise ParameterError(
-            "step_durations", step_durations, "a first step ending after the push starts"
-        )
-    marks = [max(1, int(round((td - t_p) / dt))) for td in touchdowns]
-    n_push = max(1, int(round(duration / dt)))
-    n = marks[-1] + int(round(horizon / dt))
-    mirror = -1.0 if plane == "lateral" else 1.0
-    lo, hi = plane_step_limits(params.stepping, plane)
-    reach = lever * math.sin(pp.fall_angle)
-    (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
-    hip_angle = pp.hip.angle_limit
-    if relaxed:
+    if force_bound is not None and not (0.0 < force_bound < math.inf):
+        raise ParameterError("force_bound", force_bound, "a finite value > 0 [N]")
+    if not (isinstance(passes, int) and passes >= 1):
+        raise ParameterError("passes", passes, "an integer >= 1")
+    lp = _WalkingLp(
+        params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
+    )
+    if model == "linear":
+        return lp.solve({t: False for t in RELAXED_TERMS}, None)
+    use = {t: t not in linearize for t in RELAXED_TERMS}
+    bound = force_bound
+    out = None
+    for _ in range(passes):
+        out = lp.solve(use, bound)
+        if bound is not None and abs(out.force) > bound:  # (only by the solver's tolerance)
+            out = dataclasses.replace(out, force=float(sign) * bound)
+        bound = abs(out.force)
+    return out
+
+
+class _WalkingLp:
+    """The LP's data for one plane and push (built once, solved per pass)."""
+
+    def __init__(
+        self, params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon,
+        step_durations,
+    ):
+        self.params, self.plan, self.plane, self.sign = params, plan, plane, float(sign)
+        self.n_steps, self.duration = n_steps, duration
+        self.dt = dt = 0.5 * params.stepping.update_period if dt is None else float(dt)
+        self.pp = pp = params if plane == "sagittal" else lateral_params(params)
+        self.c = c = dynamics.constants_from_params(pp)
+        self.lever = c.com_height
+        a, b = dynamics.linearized_matrices(c)
+        self.a = a
+        self.b = b
+        b_ext = np.hstack([b, c.push_height * b[:, :1]])
+        self.a_d, bb = _zoh(a, b_ext, dt)
+        self.b_d, self.e_d = bb[:, :2], bb[:, 2]
+        t_p = plan.start_times[step] + phase * plan.durations[step]
+        if step_durations is None:
+            durations = plan.durations[step : step + n_steps]
+        else:
+            durations = np.asarray(step_durations, dtype=float).ravel()
+            if durations.shape != (n_steps,) or not np.all(durations > 0):
+                raise ParameterError(
+                    "step_durations", step_durations, f"{n_steps} values > 0 [s]"
+                )
+        touchdowns = plan.start_times[step] + np.cumsum(durations)
+        if touchdowns[0] <= t_p:
+            raise ParameterError(
+                "step_durations", step_durations, "a first step ending after the push starts"
+            )
+        self.marks = [max(1, int(round((td - t_p) / dt))) for td in touchdowns]
+        self.n_push = max(1, int(round(duration / dt)))
+        self.n = self.marks[-1] + int(round(horizon / dt))
+        ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
+        self.x_com = (float(ref.x), float(ref.x_dot))
         k_s, d_s = pp.hip.stop_stiffness, pp.hip.stop_damping
         v_max = hip_speed_bound(pp)
         i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
-        s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
-        stop = k_s * s_max * (1.0 + d_s * v_max)
-        hip_angle, tw_lo, tw_hi = hip_angle + s_max, tw_lo - stop, tw_hi + stop
-        cuts = sine_hull_cuts(pp.fall_angle)
+        self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
+        self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
+
+    def solve(self, use, force_bound) -> WalkingPushLimit:
+        pp, c, lever, n, dt = self.pp, self.c, self.lever, self.n, self.dt
+        sign, n_push, marks = self.sign, self.n_push, self.marks
+        a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
+        mirror = -1.0 if self.plane == "lateral" else 1.0
+        lo, hi = plane_step_limits(self.params.stepping, self.plane)
+        reach = lever * math.sin(pp.fall_angle)
+        fall = pp.fall_angle
+        any_relaxed = any(use.values())
+        # the plant's state at the push: x = L sin(theta_a) (the linear model: L theta_a)
+        xr, xr_dot = self.x_com
+        if any_relaxed:
+            th0 = math.asin(xr / lever)
+            x0 = np.array([th0, 0.0, xr_dot / (lever * math.cos(th0)), 0.0])
+        else:
+            x0 = np.array([xr / lever, 0.0, xr_dot / lever, 0.0])
+        hip_angle = np.full(n + 1, pp.hip.angle_limit)
+        (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
+        tw_lo, tw_hi = np.full(n + 1, tw_lo), np.full(n + 1, tw_hi)
+        box = None
+        if any_relaxed and force_bound is not None:
+            # sound intervals until the first touchdown (walking_intervals)
+            m0 = marks[0]
+            box = pushed_state_intervals(
+                pp,
+                x0,
+                sign=sign,
+                force_max=force_bound,
+                duration=n_push * dt,
+                times=dt * np.arange(m0 + 1),
+                hip_range=pp.hip.angle_limit + self.s_max,
+            )
+            th_lo, th_hi = box.over_samples()
+        if use["hip_stop"]:
+            free = 0 if box is None else box.contact  # samples with the stop's torque zero
+            hip_angle[free:] += self.s_max
+            torque_free = max(free - 1, 0)  # torque held over [t_k, t_k+1] with t_k+1 < t_c
+            tw_lo[torque_free:] -= self.stop
+            tw_hi[torque_free:] += self.stop
+        cuts = sine_hull_cuts(fall)
         k_g = c.mu * c.g
 
-    prog = MathematicalProgram()
-    f = prog.NewContinuousVariables(1, "F")[0]
-    x = prog.NewContinuousVariables(n + 1, 4, "x")
-    u = prog.NewContinuousVariables(n + 1, 2, "u")
-    land = prog.NewContinuousVariables(n_steps, "l")
-    ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
-    x0 = np.array([float(ref.x) / lever, 0.0, float(ref.x_dot) / lever, 0.0])
-    prog.AddBoundingBoxConstraint(x0, x0, x[0])
-    e_theta = np.array([1.0, 0.0, 0.0, 0.0])
-    reset = {m: j for j, m in enumerate(marks)}
-    if relaxed:
-        r = prog.NewContinuousVariables(n, "r")  # gravity's nonlinear part [N·m]
-        q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
-        prog.AddLinearConstraint(float(sign) * f >= 0.0)
-        cmin = math.cos(pp.fall_angle)
-        for k in range(n_push):  # sign·q in [cmin sign·F, sign·F]
-            prog.AddLinearConstraint(float(sign) * (q[k] - f) <= 0.0)
-            prog.AddLinearConstraint(float(sign) * (q[k] - cmin * f) >= 0.0)
-        for k in range(n):  # (theta_mid, theta_mid + r/(mu g)) in the sine's hull
-            _add_hull(
-                prog, cuts, [0.5, 0.5, 1.0 / k_g], [0.5, 0.5, 0.0], [x[k, 0], x[k + 1, 0], r[k]]
-            )
-    eye = np.eye(4)
-    frame = 1.0  # the push's sign in the current stance frame (flips with a lateral reset)
-    for k in range(n):
-        if k in reset:
-            frame *= mirror
-        push = frame * e_d if k < n_push else np.zeros(4)
-        push_var = q[k] if relaxed and k < n_push else f
-        if k in reset:
-            j = reset[k]
-            # x_{k+1} = A_d s (x_k - l_j/L e_theta) + B_d u_k (+ push)
-            coeffs = np.hstack(
-                [
-                    mirror * a_d,
-                    -mirror * (a_d @ e_theta / lever).reshape(4, 1),
-                    b_d,
-                    push.reshape(4, 1),
-                    -eye,
-                ]
-            )
-            if relaxed:
-                # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
-                # (theta, S) and (theta - delta, S - l/L) in the sine's hull
-                s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
-                _add_hull(prog, cuts, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+        prog = MathematicalProgram()
+        f = prog.NewContinuousVariables(1, "F")[0]
+        x = prog.NewContinuousVariables(n + 1, 4, "x")
+        u = prog.NewContinuousVariables(n + 1, 2, "u")
+        land = prog.NewContinuousVariables(self.n_steps, "l")
+        prog.AddBoundingBoxConstraint(x0, x0, x[0])
+        e_theta = np.array([1.0, 0.0, 0.0, 0.0])
+        reset = {m: j for j, m in enumerate(marks)}
+        if force_bound is not None:
+            prog.AddLinearConstraint(sign * f <= force_bound)
+        if use["push_arm"]:
+            q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
+            prog.AddLinearConstraint(sign * f >= 0.0)
+            for k in range(n_push):  # sign·q in [cos_lo sign·F, cos_hi sign·F]
+                if box is not None and k < len(th_lo):
+                    a_, b_ = abs(th_lo[k]), abs(th_hi[k])
+                    cos_lo = math.cos(max(a_, b_))
+                    cos_hi = 1.0 if th_lo[k] <= 0.0 <= th_hi[k] else math.cos(min(a_, b_))
+                else:
+                    cos_lo, cos_hi = math.cos(fall), 1.0
+                prog.AddLinearConstraint(sign * (q[k] - cos_hi * f) <= 0.0)
+                prog.AddLinearConstraint(sign * (q[k] - cos_lo * f) >= 0.0)
+        if use["gravity"]:
+            r = prog.NewContinuousVariables(n, "r")  # gravity's nonlinear part [N·m]
+            for k in range(n):  # (theta_mid, theta_mid + r/(mu g)) in the sine's hull
+                lines = cuts
+                if box is not None and k < len(th_lo) and th_hi[k] - th_lo[k] < 2 * fall:
+                    lines = sine_lines(float(th_lo[k]), float(th_hi[k]))
                 _add_hull(
                     prog,
-                    cuts,
-                    [0.0, 0.0, 1.0, -1.0 / lever],
-                    [1.0, -1.0, 0.0, 0.0],
-                    [x[k, 0], delta, s_pre, land[j]],
+                    lines,
+                    [0.5, 0.5, 1.0 / k_g],
+                    [0.5, 0.5, 0.0],
+                    [x[k, 0], x[k + 1, 0], r[k]],
                 )
-                coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
-                jump, com = delta, s_pre
+        eye = np.eye(4)
+        frame = 1.0  # the push's sign in the current stance frame (flips with a lateral reset)
+        for k in range(n):
+            if k in reset:
+                frame *= mirror
+            push = frame * e_d if k < n_push else np.zeros(4)
+            push_var = q[k] if use["push_arm"] and k < n_push else f
+            if k in reset:
+                j = reset[k]
+                # x_{k+1} = A_d s (x_k - l_j/L e_theta) + B_d u_k (+ push)
+                coeffs = np.hstack(
+                    [
+                        mirror * a_d,
+                        -mirror * (a_d @ e_theta / lever).reshape(4, 1),
+                        b_d,
+                        push.reshape(4, 1),
+                        -eye,
+                    ]
+                )
+                if use["reset"]:
+                    # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
+                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull
+                    s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
+                    pre = cuts
+                    if box is not None and k < len(box.theta_lo):
+                        pre = sine_lines(float(box.theta_lo[k]), float(box.theta_hi[k]))
+                    _add_hull(prog, pre, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+                    _add_hull(
+                        prog,
+                        cuts,
+                        [0.0, 0.0, 1.0, -1.0 / lever],
+                        [1.0, -1.0, 0.0, 0.0],
+                        [x[k, 0], delta, s_pre, land[j]],
+                    )
+                    coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
+                    jump, com = delta, s_pre
+                else:
+                    jump, com = land[j], x[k, 0]
+                vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
+                # the landing in reach of the COM at touchdown
+                prog.AddLinearConstraint(
+                    np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
+                )
             else:
-                jump, com = land[j], x[k, 0]
-            vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
-            # the landing in reach of the COM at touchdown
-            prog.AddLinearConstraint(
-                np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
-            )
-        else:
-            coeffs = np.hstack([a_d, b_d, push.reshape(4, 1), -eye])
-            vars_ = np.concatenate([x[k], u[k], [push_var], x[k + 1]])
-        if relaxed:
-            coeffs = np.hstack([coeffs, b_d[:, :1]])
-            vars_ = np.concatenate([vars_, [r[k]]])
-        prog.AddLinearEqualityConstraint(coeffs, np.zeros(4), vars_)
-    prog.AddLinearEqualityConstraint(np.hstack([a, b]), np.zeros(4), np.concatenate([x[n], u[n]]))
-    prog.AddBoundingBoxConstraint(
-        np.tile([ta_lo, tw_lo], (n + 1, 1)), np.tile([ta_hi, tw_hi], (n + 1, 1)), u
-    )
-    prog.AddBoundingBoxConstraint(-pp.fall_angle, pp.fall_angle, x[:, 0])
-    prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
-    prog.AddBoundingBoxConstraint(lo, hi, land)
-    prog.AddLinearCost(-float(sign) * f)
-    clarabel = ClarabelSolver()
-    result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
-    if not result.is_success():
-        raise RuntimeError(
-            f"walking push LP failed with {result.get_solver_id().name()}: "
-            f"{result.get_solution_result()} (is the gait itself feasible?)"
+                coeffs = np.hstack([a_d, b_d, push.reshape(4, 1), -eye])
+                vars_ = np.concatenate([x[k], u[k], [push_var], x[k + 1]])
+            if use["gravity"]:
+                coeffs = np.hstack([coeffs, b_d[:, :1]])
+                vars_ = np.concatenate([vars_, [r[k]]])
+            prog.AddLinearEqualityConstraint(coeffs, np.zeros(4), vars_)
+        prog.AddLinearEqualityConstraint(
+            np.hstack([self.a, self.b]), np.zeros(4), np.concatenate([x[n], u[n]])
         )
-    return WalkingPushLimit(
-        plane=plane,
-        sign=float(sign),
-        n_steps=n_steps,
-        force=float(result.GetSolution(f)),
-        landings=np.asarray(result.GetSolution(land)),
-        solver=result.get_solver_id().name(),
-    )
+        prog.AddBoundingBoxConstraint(
+            np.column_stack([np.full(n + 1, ta_lo), tw_lo]),
+            np.column_stack([np.full(n + 1, ta_hi), tw_hi]),
+            u,
+        )
+        th_box_lo, th_box_hi = np.full(n + 1, -fall), np.full(n + 1, fall)
+        if box is not None:  # the intervals themselves hold at the samples
+            m = len(box.theta_lo)
+            th_box_lo[:m], th_box_hi[:m] = box.theta_lo, box.theta_hi
+            prog.AddBoundingBoxConstraint(box.hip_lo, box.hip_hi, x[:m, 1])
+            fin = np.isfinite(box.rate_lo)
+            for idx, (l_, h_) in ((2, (box.rate_lo, box.rate_hi)),
+                                  (3, (box.hip_rate_lo, box.hip_rate_hi))):
+                prog.AddBoundingBoxConstraint(l_[fin], h_[fin], x[:m, idx][fin])
+        prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
+        prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
+        prog.AddBoundingBoxConstraint(lo, hi, land)
+        prog.AddLinearCost(-sign * f)
+        clarabel = ClarabelSolver()
+        result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
+        if not result.is_success():
+            raise RuntimeError(
+                f"walking push LP failed with {result.get_solver_id().name()}: "
+                f"{result.get_solution_result()} (is the gait itself feasible?)"
+            )
+        return WalkingPushLimit(
+            plane=self.plane,
+            sign=sign,
+            n_steps=self.n_steps,
+            force=float(result.GetSolution(f)),
+            landings=np.asarray(result.GetSolution(land)),
+            solver=result.get_solver_id().name(),
+        )
 
 
 def walking_push_limit_by_direction(

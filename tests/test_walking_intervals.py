@@ -1,0 +1,108 @@
+"""The a-priori intervals of the walking push LP are sound: nonlinear trajectories
+of the plant (hip stop included) under random admissible inputs and pushes stay
+inside them, the hip never touches its stop before the contact time they give,
+and the sine's supporting lines contain the sine and touch it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_lippfm.analysis.walking_intervals import pushed_state_intervals, sine_lines
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.integrators import rk4_step
+from drake_lippfm.model.step_geometry import lateral_params
+
+
+def _random_rollouts(params, x0, sign, force_max, duration, t_end, seed, lanes=400):
+    """Nonlinear rollouts (RK4, 0.5 ms) under piecewise-constant random inputs
+    (changing every 10 ms, a quarter of the lanes bang-bang at the limits) and
+    random pushes 0 <= sign·F <= force_max, lanes 0 and 1 the extreme inputs;
+    returns the times and the states (n, 4, lanes)."""
+    rng = np.random.default_rng(seed)
+    c = dynamics.constants_from_params(params)
+    (ta_lo, ta_hi), t_w = params.tau_a_limits, params.hip.torque_limit
+    h, hold = 5e-4, 20
+    steps = int(round(t_end / h))
+    x = np.tile(np.asarray(x0, float)[:, None], (1, lanes))
+    out, times = [x.copy()], [0.0]
+    for i in range(steps):
+        if i % hold == 0:
+            bang = rng.random(lanes) < 0.25
+            edge_a = rng.choice([ta_lo, ta_hi], lanes)
+            u_a = np.where(bang, edge_a, rng.uniform(ta_lo, ta_hi, lanes))
+            u_w = np.where(bang, rng.choice([-t_w, t_w], lanes), rng.uniform(-t_w, t_w, lanes))
+            frac = np.where(bang, rng.choice([0.0, 1.0], lanes), rng.random(lanes))
+            # lane 0: every input towards +theta_a, lane 1 towards -theta_a
+            u_a[:2], u_w[:2] = [ta_hi, ta_lo], [-t_w, t_w]
+            frac[:2] = [1.0 if sign > 0 else 0.0, 0.0 if sign > 0 else 1.0]
+        push = sign * force_max * frac if i * h < duration else 0.0
+
+        def rhs(s, u_a=u_a, u_w=u_w, push=push):
+            return np.array(dynamics.time_derivatives(c, s, [u_a, u_w], force=push))
+
+        x = rk4_step(rhs, x, h)
+        out.append(x.copy())
+        times.append((i + 1) * h)
+    return np.array(times), np.array(out)
+
+
+@pytest.mark.parametrize("plane", ["sagittal", "lateral"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_rollouts_stay_in_the_intervals(default_params, plane, sign):
+    """Every standing rollout (|theta_a| <= fall_angle throughout) of the
+    nonlinear plant from a mid-swing walking state, pushed with up to 1300 N for
+    0.1 s, has theta_a, theta_a_dot, theta_w, theta_w_dot inside the intervals at
+    every time (the bounds evaluated at the rollout's own times), and no hip
+    excursion past its angle limit before the contact time; the extreme lane
+    comes within 20 % of the lean bound's width at the push's end (the bound is
+    not vacuous)."""
+    pp = default_params if plane == "sagittal" else lateral_params(default_params)
+    x0 = [0.02 * sign, 0.0, 0.6, 0.0] if plane == "sagittal" else [0.12, 0.0, -0.3, 0.0]
+    force_max, duration, t_end = 1300.0, 0.1, 0.25
+    times, xs = _random_rollouts(pp, x0, sign, force_max, duration, t_end, seed=7)
+    iv = pushed_state_intervals(
+        pp, x0, sign=sign, force_max=force_max, duration=duration, times=times,
+        hip_range=pp.hip.angle_limit + 0.2,
+    )
+    k = int(np.searchsorted(times, duration))
+    extreme = xs[k, 0, 0] if sign > 0 else xs[k, 0, 1]  # before it may fall later
+    standing = np.all(np.abs(xs[:, 0, :]) <= pp.fall_angle, axis=0)
+    assert standing.sum() > 50
+    xs = xs[:, :, standing]
+    tol = 1e-9
+    assert np.all(xs[:, 0, :] >= iv.theta_lo[:, None] - tol)
+    assert np.all(xs[:, 0, :] <= iv.theta_hi[:, None] + tol)
+    assert np.all(xs[:, 2, :] >= iv.rate_lo[:, None] - tol)
+    assert np.all(xs[:, 2, :] <= iv.rate_hi[:, None] + tol)
+    assert np.all(xs[:, 1, :] >= iv.hip_lo[:, None] - tol)
+    assert np.all(xs[:, 1, :] <= iv.hip_hi[:, None] + tol)
+    assert np.all(xs[:, 3, :] >= iv.hip_rate_lo[:, None] - tol)
+    assert np.all(xs[:, 3, :] <= iv.hip_rate_hi[:, None] + tol)
+    before = slice(0, iv.contact)
+    assert np.all(np.abs(xs[before, 1, :]) <= pp.hip.angle_limit)
+    lo, hi = iv.over_samples()  # sample-interval extremes contain both ends' bounds
+    assert np.all(lo <= iv.theta_lo[1:]) and np.all(hi >= iv.theta_hi[:-1])
+    width = iv.theta_hi[k] - iv.theta_lo[k]
+    edge = iv.theta_hi[k] if sign > 0 else iv.theta_lo[k]
+    assert abs(edge - extreme) < 0.2 * width
+
+
+def test_sine_lines_contain_and_touch_the_sine():
+    """On random intervals of [-0.6, 0.6] rad, the sine lies between the upper
+    and lower lines everywhere, every line touches the sine's graph on the
+    interval (its offset is the exact extreme), and where the sine is concave
+    (intervals in [0, 0.6]) the upper envelope is within 0.5 % of the interval's
+    sine range of the sine itself."""
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        a, b = np.sort(rng.uniform(0.0 if trial % 2 else -0.6, 0.6, 2))
+        lines = sine_lines(float(a), float(b))
+        t = np.linspace(a, b, 4001)
+        for slope, off, up in lines:
+            gap = (slope * t + off - np.sin(t)) * (1.0 if up else -1.0)
+            assert gap.min() > -1e-12 and gap.min() < 1e-6
+        if trial % 2:
+            upper = np.min([s * t + o for s, o, up in lines if up], axis=0)
+            span = max(math.sin(b) - math.sin(a), 1e-9)
+            assert np.max(upper - np.sin(t)) < 5e-3 * span + 1e-9
