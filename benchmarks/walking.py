@@ -10,11 +10,16 @@ Prints, for the default robot walking at 0.5 m/s:
     --phase of the single support of step --push-step: the numerical limit of
     the walking LP for N = 1, 2, 3 steps at the gait's times, and with free
     timing (the best over a grid of the first one or two step durations in
-    [min_step_time, max_step_time]); the largest push the Drake Simulator survives (bisection,
-    verdict "walked") with fixed timing and with the timing QP, in N, % of body
-    weight and dv = F T / m, and as % of the limits.
+    [min_step_time, max_step_time], with the plan's own); the largest push the
+    Drake Simulator survives (bisection, verdict "walked") with fixed timing
+    and with the timing QP, in N, % of body weight and dv = F T / m, and as %
+    of the limits.
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
+        [--lp-only | --bound-check | --ablation]
+
+--ablation prints what each relaxation of the LP costs (each term replaced by the
+linear model's alone, and the one-pass limit without the push-window intervals).
 """
 
 from __future__ import annotations
@@ -26,7 +31,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from drake_lippfm.analysis.executors import default_workers
-from drake_lippfm.analysis.walking_lp import walking_push_limit_by_direction
+from drake_lippfm.analysis.walking_lp import (
+    RELAXED_TERMS,
+    direction_limits,
+    walking_push_limit,
+)
 from drake_lippfm.model.params import load_params
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
@@ -34,6 +43,25 @@ from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 from drake_lippfm.walking.timing import StepTimingAdaptation
 
 ANGLES = (0, 45, 90, 135, 180, 225, 270, 315)
+PLANE_SIGNS = (("sagittal", 1.0), ("sagittal", -1.0), ("lateral", 1.0), ("lateral", -1.0))
+
+
+def _plane_limit(task):
+    """One plane's LP limit [N]: task = (params, plan, plane, sign, kwargs)."""
+    params, plan, plane, sign, kw = task
+    return walking_push_limit(params, plan, plane=plane, sign=sign, **kw).force
+
+
+def _lp_by_direction(ex, params, plan, configs, step):
+    """For each config (LP keyword arguments), the 8 directions' limits [N]: the
+    4 plane LPs of every config solved in parallel on ``ex``."""
+    tasks = [(params, plan, pl, sg, kw) for kw in configs for pl, sg in PLANE_SIGNS]
+    forces = list(ex.map(_plane_limit, tasks))
+    out = []
+    for i in range(len(configs)):
+        lim = {ps: forces[4 * i + j] for j, ps in enumerate(PLANE_SIGNS)}
+        out.append(direction_limits(plan, step, lim, ANGLES))
+    return out
 
 
 def _walk(params, plan, timing, push=None):
@@ -72,24 +100,23 @@ def _verdict(task):
     return simulate_walking(params, plan, push=push).verdict
 
 
-def _bound_check(params, plan, args, kw):
+def _bound_check(params, plan, args, kw, ex):
     """The relaxed LP (every remaining step) and the linear LP (best of N <= 3)
     per direction, and the Simulator's verdict at 1.0 x each."""
     rest = plan.num_steps - args.push_step
     t0 = time.perf_counter()
-    relaxed = walking_push_limit_by_direction(params, plan, ANGLES, n_steps=rest, **kw)
+    relaxed = _lp_by_direction(ex, params, plan, [dict(kw, n_steps=rest)], args.push_step)[0]
     t_relaxed = time.perf_counter() - t0
     linear = np.max(
-        [
-            walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, model="linear", **kw)
-            for n in (1, 2, 3)
-        ],
+        _lp_by_direction(
+            ex, params, plan, [dict(kw, n_steps=n, model="linear") for n in (1, 2, 3)],
+            args.push_step,
+        ),
         axis=0,
     )
     tasks = [(params, plan, float(f), a, args) for f, a in zip(relaxed, ANGLES, strict=True)]
     tasks += [(params, plan, float(f), a, args) for f, a in zip(linear, ANGLES, strict=True)]
-    with ProcessPoolExecutor(args.workers) as ex:
-        verdicts = list(ex.map(_verdict, tasks))
+    verdicts = list(ex.map(_verdict, tasks))
     n = len(ANGLES)
     print(
         f"\nbound check, push {args.duration} s at {100 * args.phase:.0f} % of step "
@@ -108,6 +135,29 @@ def _bound_check(params, plan, args, kw):
     print(f"relaxed limit exceeded by the simulated controller in: {exceeded or 'no direction'}")
 
 
+def _ablation(params, plan, args, kw, ex):
+    """What each relaxation costs: the N = 3 relaxed limit per direction with one
+    term at a time replaced by the linear model's (no longer a bound), the
+    one-pass (push-window intervals off) limit, and the linear LP."""
+    configs = {"relaxed (bound)": {}, "one pass, no intervals (bound)": {"passes": 1}}
+    for term in RELAXED_TERMS:
+        configs[f"{term} linear"] = {"linearize": (term,)}
+    configs["linear model"] = {"model": "linear"}
+    t0 = time.perf_counter()
+    rows = _lp_by_direction(
+        ex, params, plan, [dict(kw, n_steps=3, **c) for c in configs.values()], args.push_step
+    )
+    print(
+        f"\nwhat each relaxation costs (N = 3, gait's timing; {time.perf_counter() - t0:.1f} s): "
+        f"limit [N] per direction, and % of the relaxed bound"
+    )
+    print(f"{'model':>32} " + " ".join(f"{a:>10}" for a in ANGLES))
+    base = rows[0]
+    for name, row in zip(configs, rows, strict=True):
+        cells = " ".join(f"{f:>5.0f} {100 * f / b:>3.0f}%" for f, b in zip(row, base, strict=True))
+        print(f"{name:>32} {cells}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default="default")
@@ -118,8 +168,14 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=0.1)
     ap.add_argument("--tolerance", type=float, default=5.0, help="bisection resolution [N]")
     ap.add_argument("--workers", type=int, default=default_workers())
-    ap.add_argument("--grid2", type=int, default=5, help="free-timing grid per duration (N>=2)")
+    ap.add_argument("--grid1", type=int, default=7, help="free-timing grid of the first duration")
+    ap.add_argument("--grid2", type=int, default=3, help="free-timing grid per duration (N>=2)")
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
+    ap.add_argument(
+        "--ablation",
+        action="store_true",
+        help="only: what each relaxation of the LP costs (one term linear at a time)",
+    )
     ap.add_argument(
         "--bound-check",
         action="store_true",
@@ -160,36 +216,42 @@ def main() -> None:
     plan = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=args.steps))
     tm = plan.walking.timing
     kw = dict(step=args.push_step, phase=args.phase, duration=args.duration)
+    ex = ProcessPoolExecutor(args.workers)
     if args.bound_check:
-        _bound_check(params, plan, args, kw)
+        _bound_check(params, plan, args, kw, ex)
+        return
+    if args.ablation:
+        _ablation(params, plan, args, kw, ex)
         return
     t0 = time.perf_counter()
-    lp = {
-        n: walking_push_limit_by_direction(params, plan, ANGLES, n_steps=n, **kw) for n in (1, 2, 3)
-    }
-    fixed_limit = np.max([lp[n] for n in (1, 2, 3)], axis=0)
     T = plan.durations[args.push_step]
-    grid = np.linspace(tm.min_step_time, tm.max_step_time, 9)
-    grid = grid[grid > args.phase * T]  # the pushed step ends after the push starts
-    grid2 = np.linspace(tm.min_step_time, tm.max_step_time, args.grid2)
+    # free timing: the first one or two durations on a grid (with the plan's own),
+    # the rest the plan's; the pushed step ends after the push starts
+    grid = np.union1d(np.linspace(tm.min_step_time, tm.max_step_time, args.grid1), [T])
+    grid = grid[grid > args.phase * T]
+    grid2 = np.union1d(np.linspace(tm.min_step_time, tm.max_step_time, args.grid2), [T])
     combos = [[t1] for t1 in grid]  # N = 1
-    for n in (2, 3):  # the first two durations on a grid, the third the plan's
+    for n in (2, 3):
         t1s = grid2[grid2 > args.phase * T]
         combos += [[t1, t2] + [T] * (n - 2) for t1 in t1s for t2 in grid2]
-    free = np.zeros(len(ANGLES))
-    for d in combos:
-        free = np.maximum(
-            free,
-            walking_push_limit_by_direction(
-                params, plan, ANGLES, n_steps=len(d), step_durations=d, **kw
-            ),
-        )
+    configs = [dict(kw, n_steps=n) for n in (1, 2, 3)]
+    configs += [dict(kw, n_steps=n, model="linear") for n in (1, 2, 3)]
+    configs += [dict(kw, n_steps=len(d), step_durations=d) for d in combos]
+    rows = _lp_by_direction(ex, params, plan, configs, args.push_step)
+    lp = {n: rows[n - 1] for n in (1, 2, 3)}
+    fixed_limit = np.max(rows[:3], axis=0)
+    linear_limit = np.max(rows[3:6], axis=0)
+    free = np.max(rows[6:] + [fixed_limit], axis=0)
     t_lp = time.perf_counter() - t0
+    n_lps = 4 * len(configs)
     if args.lp_only:
-        print(f"LPs ({len(combos)} timing combinations x 4 LPs): {t_lp:.1f} s")
-        print(f"{'dir':>4} {'LP N=1':>7} {'N=2':>6} {'N=3':>6} {'free T':>7}")
+        print(f"LPs ({len(configs)} configurations x 4 LPs): {t_lp:.1f} s")
+        print(f"{'dir':>4} {'LP N=1':>7} {'N=2':>6} {'N=3':>6} {'free T':>7} {'linear':>7}")
         for j, a in enumerate(ANGLES):
-            print(f"{a:>4} {lp[1][j]:>7.0f} {lp[2][j]:>6.0f} {lp[3][j]:>6.0f} {free[j]:>7.0f}")
+            print(
+                f"{a:>4} {lp[1][j]:>7.0f} {lp[2][j]:>6.0f} {lp[3][j]:>6.0f} {free[j]:>7.0f} "
+                f"{linear_limit[j]:>7.0f}"
+            )
         return
 
     t0 = time.perf_counter()
@@ -197,8 +259,7 @@ def main() -> None:
     for j, a in enumerate(ANGLES):
         tasks.append((params, plan, a, "fixed", 1.2 * fixed_limit[j], args))
         tasks.append((params, plan, a, "adaptive", 1.2 * free[j], args))
-    with ProcessPoolExecutor(args.workers) as ex:
-        found = {(a, t): (f, s) for a, t, f, s in ex.map(_largest, tasks)}
+    found = {(a, t): (f, s) for a, t, f, s in ex.map(_largest, tasks)}
     t_sim = time.perf_counter() - t0
     sims = sum(s for _, s in found.values())
 
@@ -211,11 +272,13 @@ def main() -> None:
         f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
     )
     print(
-        f"LPs: {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s (bisection to {args.tolerance} N)"
+        f"LPs: {n_lps} in {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s "
+        f"(bisection to {args.tolerance} N); %lin: of the linearised LP (best of N <= 3, "
+        f"not a bound)"
     )
     hdr = (
         f"{'dir':>4} {'LP N=1':>7} {'N=2':>6} {'N=3':>6} {'free T':>7} | "
-        f"{'fixed [N]':>9} {'%BW':>5} {'dv':>5} {'%LP':>5} | "
+        f"{'fixed [N]':>9} {'%BW':>5} {'dv':>5} {'%LP':>5} {'%lin':>5} | "
         f"{'adapt [N]':>9} {'%BW':>5} {'dv':>5} {'%LP':>5} {'%LPfree':>7} {'gain':>6}"
     )
     print(hdr)
@@ -226,11 +289,17 @@ def main() -> None:
         print(
             f"{a:>4} {lp[1][j]:>7.0f} {lp[2][j]:>6.0f} {lp[3][j]:>6.0f} {free[j]:>7.0f} | "
             f"{ff:>9.0f} {100 * ff / mg:>5.1f} {ff * dv:>5.2f} "
-            f"{100 * ff / fixed_limit[j]:>5.1f} | "
+            f"{100 * ff / fixed_limit[j]:>5.1f} {100 * ff / linear_limit[j]:>5.1f} | "
             f"{fa:>9.0f} {100 * fa / mg:>5.1f} {fa * dv:>5.2f} "
             f"{100 * fa / fixed_limit[j]:>5.1f} {100 * fa / free[j]:>7.1f} "
             f"{100 * (fa / ff - 1):>+5.0f}%"
         )
+    met = [a for j, a in enumerate(ANGLES) if found[(a, "fixed")][0] >= 0.95 * fixed_limit[j]]
+    beats = [a for a in ANGLES if found[(a, "adaptive")][0] >= found[(a, "fixed")][0]]
+    over = [a for j, a in enumerate(ANGLES) if found[(a, "fixed")][0] > fixed_limit[j]]
+    print(f"fixed timing >= 95 % of the LP (N <= 3) in: {met or 'no direction'}")
+    print(f"adaptive >= fixed in: {beats or 'no direction'}")
+    print(f"fixed-timing pushes above the LP: {over or 'none'}")
 
 
 if __name__ == "__main__":

@@ -58,8 +58,27 @@ contains it for every state the plant can be in without falling
   k s_max (1 + d v_max) (v_max = :func:`~drake_lippfm.model.closed_loop.hip_speed_bound`,
   s_max as :func:`~drake_lippfm.model.closed_loop.loop_eigenvalues` bounds it).
 
-It is looser than ``"linear"`` (measured in ``docs/walking.md``), and remains
-subject to the discretisation (ZOH inputs, constraints at samples, dt).
+Over the push window (until the first touchdown) these sets are tightened by
+sound intervals (:func:`~drake_lippfm.analysis.walking_intervals.pushed_state_intervals`:
+comparison bounds on the accelerations for every admissible input and every
+push up to a known bound F_max on |F|, while the robot stands): theta_a,
+theta_a_dot, theta_w, theta_w_dot within their intervals at each sample; the
+push arm between F d cos(max |theta_a|) and F d cos(min |theta_a|) over each
+sample interval; the gravity and pre-reset hulls replaced by the sine's
+supporting lines over the sample's interval
+(:func:`~drake_lippfm.analysis.walking_intervals.sine_lines`); and, before
+the first time t_c the hip can reach its angle limit, the stop's torque zero
+(hip within its limit, torque within the motor's). F_max is the previous pass's
+limit (the first pass runs without intervals): with |F| <= F_max added, every
+push the plant survives is still feasible, so every pass is a bound and the
+limit decreases from pass to pass (``passes``, default 2).
+
+It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
+window the LP swings the hip across its range with the stop's torque and parks
+it at the stop's penetration, which the plant cannot), and remains subject to
+the discretisation (ZOH inputs, constraints at samples, dt) and to the carried
+over rates at a reset. ``linearize=`` replaces chosen terms by the linear
+model's, to measure what each relaxation costs.
 """
 
 from __future__ import annotations
@@ -87,7 +106,9 @@ from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = [
     "LP_MODELS",
+    "RELAXED_TERMS",
     "WalkingPushLimit",
+    "direction_limits",
     "sine_hull_cuts",
     "walking_push_limit",
     "walking_push_limit_by_direction",
@@ -142,11 +163,15 @@ def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, boo
 
 def _add_hull(prog, cuts, coeffs, theta_coeffs, variables):
     """For each cut, S - slope·theta against its offset, with S = coeffs·variables
-    and theta = theta_coeffs·variables (S <= ... for an upper cut)."""
-    for slope, off, upper in cuts:
-        row = np.asarray(coeffs, float) - slope * np.asarray(theta_coeffs, float)
-        lo, hi = (-np.inf, off) if upper else (off, np.inf)
-        prog.AddLinearConstraint(row.reshape(1, -1), [lo], [hi], np.asarray(variables))
+    and theta = theta_coeffs·variables (S <= ... for an upper cut): one
+    constraint of len(cuts) rows (building row by row is slower than solving)."""
+    slopes = np.array([sl for sl, _, _ in cuts])
+    rows = np.asarray(coeffs, float)[None, :] - slopes[:, None] * np.asarray(theta_coeffs, float)
+    off = np.array([o for _, o, _ in cuts])
+    upper = np.array([up for _, _, up in cuts])
+    lo = np.where(upper, -np.inf, off)
+    hi = np.where(upper, off, np.inf)
+    prog.AddLinearConstraint(rows, lo, hi, np.asarray(variables))
 
 
 def _zoh(a, b, dt):
@@ -463,6 +488,15 @@ def walking_push_limit_by_direction(
                 n_steps=n_steps,
                 **kwargs,
             ).force
+    return direction_limits(plan, step, limits, angles_deg)
+
+
+def direction_limits(plan: FootstepPlan, step: int, plane_limits: dict, angles_deg) -> np.ndarray:
+    """Combine the planes' limits ``plane_limits`` {(plane, sign): force [N]} (the
+    limit along sign · the plane's plant +x at ``step``) into the largest push
+    magnitude [N] in each ground direction ``angles_deg`` (0 forward, 90 left):
+    the smallest over the planes of the plane's limit over the direction's share."""
+    planes = sorted({plane for plane, _ in plane_limits})
     out = []
     for ang in np.atleast_1d(angles_deg):
         a = math.radians(float(ang))
@@ -473,6 +507,6 @@ def walking_push_limit_by_direction(
             if abs(share) < 1e-12:
                 continue
             sign = 1.0 if share > 0 else -1.0
-            best = min(best, abs(limits[(plane, sign)]) / abs(share))
+            best = min(best, abs(plane_limits[(plane, sign)]) / abs(share))
         out.append(best)
     return np.array(out)
