@@ -73,6 +73,15 @@ limit (the first pass runs without intervals): with |F| <= F_max added, every
 push the plant survives is still feasible, so every pass is a bound and the
 limit decreases from pass to pass (``passes``, default 2).
 
+Optionally (``touchdown_tightening=rho``), optimisation-based bound tightening
+at the touchdowns: with F_c = rho times the last pass's limit, four LPs per
+touchdown give the extremes of theta before and after it over the relaxed
+pushes with sign·F >= F_c, and the last LP adds those boxes and the sine's
+lines over them to the reset's hulls. Its limit F' gives the bound max(F_c, F'):
+if the plant survived some push above F_c, that push's trajectory lies in the
+boxes (it is one of those the extremes were taken over), so it is feasible in
+the last LP and at most F'. It costs 4 N + 1 LPs more.
+
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
@@ -88,7 +97,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.solvers import ClarabelSolver, MathematicalProgram, Solve
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolutionResult, Solve
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
@@ -197,6 +206,7 @@ def walking_push_limit(
     linearize=(),
     force_bound: float | None = None,
     passes: int = 2,
+    touchdown_tightening: float | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -212,6 +222,8 @@ def walking_push_limit(
     upper bound on the plant's limit, e.g. a previous relaxed limit), else a
     first LP without them. Each of the ``passes`` LPs uses the previous one's
     limit as that bound, so the limit can only decrease and each is a bound.
+    ``touchdown_tightening`` (in (0, 1)) adds the bound tightening at the
+    touchdowns (module docstring) with F_c = that fraction of the last pass's limit.
     ``linearize`` (a subset of :data:`RELAXED_TERMS`) replaces those terms of the
     relaxed model by the linear model's (not a bound then: it measures what each
     relaxation costs)."""
@@ -234,6 +246,8 @@ def walking_push_limit(
         raise ParameterError("force_bound", force_bound, "a finite value > 0 [N]")
     if not (isinstance(passes, int) and passes >= 1):
         raise ParameterError("passes", passes, "an integer >= 1")
+    if touchdown_tightening is not None and not (0.0 < touchdown_tightening < 1.0):
+        raise ParameterError("touchdown_tightening", touchdown_tightening, "0 < value < 1")
     lp = _WalkingLp(
         params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
     )
@@ -247,6 +261,10 @@ def walking_push_limit(
         if bound is not None and abs(out.force) > bound:  # (only by the solver's tolerance)
             out = dataclasses.replace(out, force=float(sign) * bound)
         bound = abs(out.force)
+    if touchdown_tightening is not None and use["reset"]:
+        out = lp.solve(use, bound, tighten=touchdown_tightening)
+        if abs(out.force) > bound:
+            out = dataclasses.replace(out, force=float(sign) * bound)
     return out
 
 
@@ -294,7 +312,7 @@ class _WalkingLp:
         self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
         self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
 
-    def solve(self, use, force_bound) -> WalkingPushLimit:
+    def solve(self, use, force_bound, tighten=None) -> WalkingPushLimit:
         pp, c, lever, n, dt = self.pp, self.c, self.lever, self.n, self.dt
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
@@ -346,6 +364,7 @@ class _WalkingLp:
         reset = {m: j for j, m in enumerate(marks)}
         if force_bound is not None:
             prog.AddLinearConstraint(sign * f <= force_bound)
+        angles = []  # (theta before, theta after) each touchdown, as (coeffs, vars)
         if use["push_arm"]:
             q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
             prog.AddLinearConstraint(sign * f >= 0.0)
@@ -407,6 +426,7 @@ class _WalkingLp:
                     )
                     coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
                     jump, com = delta, s_pre
+                    angles.append((x[k, 0], delta, s_pre, land[j]))
                 else:
                     jump, com = land[j], x[k, 0]
                 vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
@@ -441,14 +461,10 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
+        if tighten is not None and angles:
+            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, cuts)
         prog.AddLinearCost(-sign * f)
-        clarabel = ClarabelSolver()
-        result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
-        if not result.is_success():
-            raise RuntimeError(
-                f"walking push LP failed with {result.get_solver_id().name()}: "
-                f"{result.get_solution_result()} (is the gait itself feasible?)"
-            )
+        result = _solve(prog)
         return WalkingPushLimit(
             plane=self.plane,
             sign=sign,
@@ -457,6 +473,83 @@ class _WalkingLp:
             landings=np.asarray(result.GetSolution(land)),
             solver=result.get_solver_id().name(),
         )
+
+    def _tighten(self, prog, f, land, angles, f_c, cuts) -> WalkingPushLimit:
+        """Optimisation-based bound tightening at the touchdowns (the module
+        docstring): the extremes of theta before and after each touchdown over
+        the pushes sign·F >= sign·f_c, then the limit with the sine's lines over
+        those intervals; max(|f_c|, that limit) is a bound."""
+        sign, fall, lever = self.sign, self.pp.fall_angle, self.lever
+        prog.AddLinearConstraint(sign * f >= sign * f_c)
+        variables = np.concatenate([[f]] + [list(a[:2]) for a in angles])
+        cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
+        boxes = []
+        for i in range(len(angles)):
+            ext = []
+            for which in (0, 1):  # theta before (x), after (x - delta)
+                coef = np.zeros(len(variables))
+                coef[1 + 2 * i] = 1.0
+                if which:
+                    coef[2 + 2 * i] = -1.0
+                vals = []
+                for direction in (1.0, -1.0):
+                    cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
+                    result = _solve(prog, fail_ok=True)
+                    if result is None:  # no push >= f_c is feasible: |f_c| bounds it
+                        return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
+                    vals.append(direction * result.get_optimal_cost())
+                ext.append((max(-fall, vals[0] - 1e-5), min(fall, vals[1] + 1e-5)))
+            boxes.append(ext)
+        for (th, delta, s_pre, l_j), box in zip(angles, boxes, strict=True):
+            (b_lo, b_hi), (a_lo, a_hi) = box
+            prog.AddLinearConstraint(th >= b_lo)
+            prog.AddLinearConstraint(th <= b_hi)
+            prog.AddLinearConstraint(th - delta >= a_lo)
+            prog.AddLinearConstraint(th - delta <= a_hi)
+            _add_hull(prog, sine_lines(b_lo, b_hi), [0.0, 1.0], [1.0, 0.0], [th, s_pre])
+            _add_hull(
+                prog,
+                sine_lines(a_lo, a_hi),
+                [0.0, 0.0, 1.0, -1.0 / lever],
+                [1.0, -1.0, 0.0, 0.0],
+                [th, delta, s_pre, l_j],
+            )
+        coef = np.zeros(len(variables))
+        coef[0] = -sign
+        cost.evaluator().UpdateCoefficients(coef, 0.0)
+        result = _solve(prog, fail_ok=True)
+        if result is None:
+            return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
+        force = float(result.GetSolution(f))
+        return self._result(
+            force if abs(force) > abs(f_c) else f_c,
+            np.asarray(result.GetSolution(land)),
+            result.get_solver_id().name(),
+        )
+
+    def _result(self, force, landings, solver) -> WalkingPushLimit:
+        return WalkingPushLimit(
+            plane=self.plane,
+            sign=self.sign,
+            n_steps=self.n_steps,
+            force=float(force),
+            landings=landings,
+            solver=solver,
+        )
+
+
+def _solve(prog, fail_ok: bool = False):
+    """Clarabel (bundled with Drake) on ``prog``; None if infeasible and ``fail_ok``."""
+    clarabel = ClarabelSolver()
+    result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
+    if not result.is_success():
+        if fail_ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
+            return None
+        raise RuntimeError(
+            f"walking push LP failed with {result.get_solver_id().name()}: "
+            f"{result.get_solution_result()} (is the gait itself feasible?)"
+        )
+    return result
 
 
 def walking_push_limit_by_direction(
