@@ -168,8 +168,15 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=0.1)
     ap.add_argument("--tolerance", type=float, default=5.0, help="bisection resolution [N]")
     ap.add_argument("--workers", type=int, default=default_workers())
-    ap.add_argument("--grid1", type=int, default=7, help="free-timing grid of the first duration")
-    ap.add_argument("--grid2", type=int, default=3, help="free-timing grid per duration (N>=2)")
+    ap.add_argument("--grid1", type=int, default=4, help="free-timing grid of the first duration")
+    ap.add_argument("--grid2", type=int, default=2, help="free-timing grid per duration (N>=2)")
+    ap.add_argument(
+        "--free-passes",
+        type=int,
+        default=1,
+        help="passes of the free-timing LPs (1: without the push-window intervals, a looser "
+        "bound, half the time)",
+    )
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
     ap.add_argument(
         "--ablation",
@@ -236,7 +243,9 @@ def main() -> None:
         combos += [[t1, t2] + [T] * (n - 2) for t1 in t1s for t2 in grid2]
     configs = [dict(kw, n_steps=n) for n in (1, 2, 3)]
     configs += [dict(kw, n_steps=n, model="linear") for n in (1, 2, 3)]
-    configs += [dict(kw, n_steps=len(d), step_durations=d) for d in combos]
+    configs += [
+        dict(kw, n_steps=len(d), step_durations=d, passes=args.free_passes) for d in combos
+    ]
     rows = _lp_by_direction(ex, params, plan, configs, args.push_step)
     lp = {n: rows[n - 1] for n in (1, 2, 3)}
     fixed_limit = np.max(rows[:3], axis=0)
@@ -269,7 +278,8 @@ def main() -> None:
         f"walking at {args.speed} m/s; limits: walking LP (relaxed: a true bound on the "
         f"nonlinear plant, steps at the "
         f"gait's times; free timing: the best over {len(combos)} combinations of the first "
-        f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s)"
+        f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s, "
+        f"{args.free_passes} pass(es))"
     )
     print(
         f"LPs: {n_lps} in {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s "

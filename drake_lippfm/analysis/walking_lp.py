@@ -73,6 +73,18 @@ limit (the first pass runs without intervals): with |F| <= F_max added, every
 push the plant survives is still feasible, so every pass is a bound and the
 limit decreases from pass to pass (``passes``, default 2).
 
+The hip stop's impulse identity ties its torque to its penetration on every
+window [a, b] of samples inside one stance: with P = relu(theta_w - limit),
+N = relu(-theta_w - limit), the stop's torque -k (P - N) - k d (P + N) theta_w_dot
+(:func:`~drake_lippfm.model.dynamics.hip_stop_torque`) is exactly
+-k (P - N) - (k d/2) d/dt(P² - N²), so with the hip's total torque tau_h = tau_w + stop,
+``∫ tau_h + k ∫ (P - N) + (k d/2) [P² - N²]_a^b = ∫ tau_w``, within ±T_w (b - a).
+The LP holds penetration variables p, n between relu and the chord of relu over
+the hip's range (P² <= s_max P bounds the boundary term), a running impulse, and
+this identity on windows of :data:`STOP_WINDOWS` samples (trapezoid rule). It
+forbids parking the hip deep in its stop (the stop's spring would need a motor
+torque of k s to hold it); in the middle of the range the chords leave it loose.
+
 Optionally (``touchdown_tightening=rho``), optimisation-based bound tightening
 at the touchdowns: with F_c = rho times the last pass's limit, four LPs per
 touchdown give the extremes of theta before and after it over the relaxed
@@ -125,6 +137,9 @@ __all__ = [
 
 #: The plant models of the LP (see the module docstring).
 LP_MODELS = ("relaxed", "linear")
+
+#: Window lengths [samples] of the hip stop's impulse identity (module docstring).
+STOP_WINDOWS = (16, 64, 256)
 
 #: The relaxed model's terms (``linearize=`` replaces any of them by the linear model's).
 RELAXED_TERMS = ("gravity", "reset", "push_arm", "hip_stop")
@@ -311,6 +326,7 @@ class _WalkingLp:
         i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
         self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
         self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
+        self.stop_impulse = True
 
     def solve(self, use, force_bound, tighten=None) -> WalkingPushLimit:
         pp, c, lever, n, dt = self.pp, self.c, self.lever, self.n, self.dt
@@ -461,6 +477,8 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
+        if use["hip_stop"] and self.stop_impulse:
+            self._add_stop_impulse(prog, x, u, free)
         if tighten is not None and angles:
             return self._tighten(prog, f, land, angles, sign * tighten * force_bound, cuts)
         prog.AddLinearCost(-sign * f)
@@ -473,6 +491,58 @@ class _WalkingLp:
             landings=np.asarray(result.GetSolution(land)),
             solver=result.get_solver_id().name(),
         )
+
+    def _add_stop_impulse(self, prog, x, u, free):
+        """The hip stop's impulse identity on windows of samples (module docstring):
+        penetrations p (past +limit), m (past -limit) with relu <= p <= chord, a
+        running impulse c_k, and per window [a, b] inside one stance
+        |c_b - c_a + beta| <= T_w (b - a) dt with beta within its boundary bounds."""
+        pp, n, dt = self.pp, self.n, self.dt
+        lim, s_max = pp.hip.angle_limit, self.s_max
+        w_max = lim + s_max
+        k_s, d_s, t_w = pp.hip.stop_stiffness, pp.hip.stop_damping, pp.hip.torque_limit
+        pen = prog.NewContinuousVariables(n + 1, 2, "pen")  # [past +limit, past -limit]
+        ub = np.full((n + 1, 2), s_max)
+        ub[:free] = 0.0  # no contact before t_c
+        prog.AddBoundingBoxConstraint(np.zeros((n + 1, 2)), ub, pen)
+        chord = s_max / (2.0 * w_max)
+        # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
+        # m + chord theta_w <= chord w_max
+        rows = np.array([[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]])
+        lo = np.array([-lim, -np.inf, -lim, -np.inf])
+        hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
+        for k in range(free, n + 1):
+            prog.AddLinearConstraint(rows, lo, hi, np.array([x[k, 1], pen[k, 0], pen[k, 1]]))
+        cum = prog.NewContinuousVariables(n + 1, "impulse")  # [N·m·s]
+        prog.AddBoundingBoxConstraint(0.0, 0.0, cum[0])
+        half = 0.5 * k_s * dt
+        row = np.array([1.0, -1.0, -dt, -half, half, -half, half])
+        for k in range(n):
+            prog.AddLinearEqualityConstraint(
+                row.reshape(1, -1),
+                [0.0],
+                np.array(
+                    [cum[k + 1], cum[k], u[k, 1], pen[k, 0], pen[k, 1], pen[k + 1, 0],
+                     pen[k + 1, 1]]
+                ),
+            )
+        c_b = 0.5 * k_s * d_s * s_max
+        edges = [0] + [m + 1 for m in self.marks] + [n]
+        starts = sorted({e for e in edges if e < n})
+        for s0 in starts:
+            s1 = min([m for m in self.marks if m >= s0] + [n])  # transitions s0 .. s1 - 1
+            for length in STOP_WINDOWS:
+                for a in range(s0, s1 - length + 1, max(1, length // 2)):
+                    b = a + length
+                    rhs = t_w * length * dt
+                    vs = np.array([cum[b], cum[a], pen[b, 1], pen[a, 0], pen[b, 0], pen[a, 1]])
+                    prog.AddLinearConstraint(
+                        np.array([[1.0, -1.0, -c_b, -c_b, 0.0, 0.0],
+                                  [1.0, -1.0, 0.0, 0.0, c_b, c_b]]),
+                        [-np.inf, -rhs],
+                        [rhs, np.inf],
+                        vs,
+                    )
 
     def _tighten(self, prog, f, land, angles, f_c, cuts) -> WalkingPushLimit:
         """Optimisation-based bound tightening at the touchdowns (the module
