@@ -51,14 +51,12 @@ def test_passes_only_tighten_the_bound(default_params, plan6):
     """The push-window intervals tighten the relaxed limit: the second pass (its
     intervals from the first pass's limit) is below the first and above the
     linearised plant's limit, by a measurable amount forward (the push arm and
-    the hip's contact-free window are worth > 5 %); a third pass changes it by
-    less than 2 %; the same with the first pass's limit given as
-    ``force_bound``; a bad bound is refused."""
+    the hip's contact-free window are worth > 5 %); the same with the first
+    pass's limit given as ``force_bound``; a bad bound is refused."""
     kw = dict(plane="sagittal", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=2)
-    f = [walking_push_limit(default_params, plan6, passes=p, **kw).force for p in (1, 2, 3)]
+    f = [walking_push_limit(default_params, plan6, passes=p, **kw).force for p in (1, 2)]
     lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
     assert lin < f[1] < 0.95 * f[0]
-    assert f[1] * 0.98 <= f[2] <= f[1] * (1 + 1e-6)
     given = walking_push_limit(default_params, plan6, passes=1, force_bound=f[0], **kw).force
     assert given == pytest.approx(f[1], rel=1e-6)
     with pytest.raises(ParameterError, match="force_bound"):

@@ -480,7 +480,7 @@ class _WalkingLp:
         if use["hip_stop"] and self.stop_impulse:
             self._add_stop_impulse(prog, x, u, free)
         if tighten is not None and angles:
-            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, cuts)
+            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, tighten)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog)
         return WalkingPushLimit(
@@ -544,7 +544,7 @@ class _WalkingLp:
                         vs,
                     )
 
-    def _tighten(self, prog, f, land, angles, f_c, cuts) -> WalkingPushLimit:
+    def _tighten(self, prog, f, land, angles, f_c, rho) -> WalkingPushLimit:
         """Optimisation-based bound tightening at the touchdowns (the module
         docstring): the extremes of theta before and after each touchdown over
         the pushes sign·F >= sign·f_c, then the limit with the sine's lines over
@@ -565,10 +565,14 @@ class _WalkingLp:
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
                     result = _solve(prog, fail_ok=True)
-                    if result is None:  # no push >= f_c is feasible: |f_c| bounds it
+                    if result is _INFEASIBLE:  # no push >= f_c is feasible: |f_c| bounds it
                         return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
-                    vals.append(direction * result.get_optimal_cost())
-                ext.append((max(-fall, vals[0] - 1e-5), min(fall, vals[1] + 1e-5)))
+                    # a numerical failure leaves that side at the fall angle (still sound)
+                    vals.append(None if result is None else direction * result.get_optimal_cost())
+                ext.append((
+                    -fall if vals[0] is None else max(-fall, vals[0] - 1e-5),
+                    fall if vals[1] is None else min(fall, vals[1] + 1e-5),
+                ))
             boxes.append(ext)
         for (th, delta, s_pre, l_j), box in zip(angles, boxes, strict=True):
             (b_lo, b_hi), (a_lo, a_hi) = box
@@ -588,8 +592,10 @@ class _WalkingLp:
         coef[0] = -sign
         cost.evaluator().UpdateCoefficients(coef, 0.0)
         result = _solve(prog, fail_ok=True)
-        if result is None:
+        if result is _INFEASIBLE:
             return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
+        if result is None:  # a numerical failure: the passes' limit stands
+            return self._result(sign * abs(f_c) / rho, np.full(self.n_steps, np.nan), "passes")
         force = float(result.GetSolution(f))
         return self._result(
             force if abs(force) > abs(f_c) else f_c,
@@ -608,12 +614,18 @@ class _WalkingLp:
         )
 
 
+_INFEASIBLE = object()
+
+
 def _solve(prog, fail_ok: bool = False):
-    """Clarabel (bundled with Drake) on ``prog``; None if infeasible and ``fail_ok``."""
+    """Clarabel (bundled with Drake) on ``prog``; with ``fail_ok``,
+    :data:`_INFEASIBLE` if infeasible and None on any other failure."""
     clarabel = ClarabelSolver()
     result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
     if not result.is_success():
         if fail_ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
+            return _INFEASIBLE
+        if fail_ok:
             return None
         raise RuntimeError(
             f"walking push LP failed with {result.get_solver_id().name()}: "
