@@ -171,6 +171,13 @@ def main() -> None:
     ap.add_argument("--grid1", type=int, default=4, help="free-timing grid of the first duration")
     ap.add_argument("--grid2", type=int, default=2, help="free-timing grid per duration (N>=2)")
     ap.add_argument(
+        "--tighten",
+        type=float,
+        default=None,
+        help="bound tightening at the touchdowns for the fixed-timing LPs (F_c = this "
+        "fraction of the limit; 4 N + 1 more LPs each)",
+    )
+    ap.add_argument(
         "--free-passes",
         type=int,
         default=1,
@@ -241,7 +248,7 @@ def main() -> None:
     for n in (2, 3):
         t1s = grid2[grid2 > args.phase * T]
         combos += [[t1, t2] + [T] * (n - 2) for t1 in t1s for t2 in grid2]
-    configs = [dict(kw, n_steps=n) for n in (1, 2, 3)]
+    configs = [dict(kw, n_steps=n, touchdown_tightening=args.tighten) for n in (1, 2, 3)]
     configs += [dict(kw, n_steps=n, model="linear") for n in (1, 2, 3)]
     configs += [
         dict(kw, n_steps=len(d), step_durations=d, passes=args.free_passes) for d in combos
@@ -279,7 +286,7 @@ def main() -> None:
         f"nonlinear plant, steps at the "
         f"gait's times; free timing: the best over {len(combos)} combinations of the first "
         f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s, "
-        f"{args.free_passes} pass(es))"
+        f"{args.free_passes} pass(es)); touchdown tightening: {args.tighten}"
     )
     print(
         f"LPs: {n_lps} in {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s "

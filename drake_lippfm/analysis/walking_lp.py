@@ -648,7 +648,8 @@ def walking_push_limit_by_direction(
 ) -> np.ndarray:
     """The largest push magnitude [N] in each ground direction (0 deg forward,
     90 deg left) at ``phase`` of ``step``: the smaller over the planes of each
-    plane's limit over the direction's share (4 LPs in all, one per plane and sign)."""
+    plane's limit over the direction's share (4 limits, one per plane and sign, each of
+    ``passes`` LPs)."""
     limits = {}
     for plane in planes:
         for sign in (1.0, -1.0):
