@@ -333,10 +333,12 @@ def test_actuation_adapter_applies_the_lippfm_hip_stop(biped, default_params):
         assert -(u[st.u[0]] + u[sw.u[0]]) == pytest.approx(expected, abs=1e-9)
 
 
-def test_fall_detector_reasons(default_params):
+@pytest.mark.parametrize("implementation", ["python", "symbolic"])
+def test_fall_detector_reasons(default_params, implementation):
     """The fall detector names each criterion: a torso resting on the ground,
-    a low COM, a lean past fall_angle; an upright robot is not fallen."""
-    h = MakeMultibodyBalanceDiagram(default_params)
+    a low COM, a lean past fall_angle; an upright robot is not fallen (with the
+    plant's COM, and with the C++ estimator's com_height)."""
+    h = MakeMultibodyBalanceDiagram(default_params, implementation=implementation)
     ctx = h.diagram.CreateDefaultContext()
     plant, fall = h.plant, h.fall_detector
     pc, fc = plant.GetMyMutableContextFromRoot(ctx), fall.GetMyContextFromRoot(ctx)
@@ -379,14 +381,18 @@ def test_step_decider_is_validated(default_params):
 
 def test_swing_foot_adjuster_decides_the_multibody_step(default_params):
     """With step_decider='adjuster' the LIPPFM stepping diagram's own
-    SwingFootAdjuster class decides the step (the sequencer only executes it):
-    a 650 N push is still recovered with one forward step."""
+    SwingFootAdjuster class decides the step (the sequencer only executes it;
+    in the C++ form its tick on symbolic variables, SymbolicStepDecider): a
+    650 N push is still recovered with one forward step."""
+    from drake_lippfm.multibody.symbolic_step_decider import SymbolicStepDecider
     from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
 
+    reference = MakeMultibodyBalanceDiagram(default_params, implementation="python")
+    assert type(reference.swing_foot_adjuster) is SwingFootAdjuster
     h = MakeMultibodyBalanceDiagram(
         default_params, push=Push(650.0, 0.1, 0.3), step_decider="adjuster"
     )
-    assert type(h.swing_foot_adjuster) is SwingFootAdjuster
+    assert type(h.swing_foot_adjuster) is SymbolicStepDecider
     r = run_multibody_balance(h, 2.5)
     assert r.verdict == "stepped" and r.steps == 1
     assert 0.1 < r.footsteps[0][2] < 0.6

@@ -38,6 +38,7 @@ import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
+from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.params import (
     RobotParams,
     SteppingParams,
@@ -114,11 +115,11 @@ class AdjusterState:
             for triple in zip(self.stance, self.sign, self.previous_dcm, strict=True)
             for v in triple
         ]
-        return np.array(head + tail, dtype=float)
+        return np.array(head + tail, dtype=object if ew.is_symbolic(*head, *tail) else float)
 
     @classmethod
     def from_vector(cls, v) -> AdjusterState:
-        v = np.asarray(v, dtype=float)
+        v = ew.as_float(v)
         k = (len(v) - cls.SCALARS) // 3
         return cls(
             *v[: cls.SCALARS],
@@ -167,12 +168,16 @@ def swing_may_abort(stepping: SteppingParams) -> bool:
     return stepping.trigger == "capture" and stepping.abort_swing and stepping.capture_horizon > 0
 
 
-def _swing_due(state: AdjusterState, t):
-    return (np.asarray(state.swing) > 0.5) & (t >= np.asarray(state.touchdown_time) - _TIME_EPS)
+def _swing_due(state: AdjusterState, t, xp=None):
+    xp = ew.namespace(t, state.swing, state.touchdown_time) if xp is None else xp
+    return xp.logical_and(
+        xp.greater(xp.as_array(state.swing), 0.5),
+        xp.greater_equal(t, xp.as_array(state.touchdown_time) - _TIME_EPS),
+    )
 
 
 def touchdown_now(
-    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None
+    state: AdjusterState, t, stepping: SteppingParams | None = None, dcm_outside=None, *, xp=None
 ):
     """True where a swing lands at this tick (floats or arrays of cases).
 
@@ -181,15 +186,16 @@ def touchdown_now(
     look-ahead) is outside the 0-step capture region (``dcm_outside``, any
     plane). This is the landing decision of :func:`adjuster_update`.
     """
-    due = _swing_due(state, t)
+    xp = ew.namespace(t, state.swing, state.touchdown_time, dcm_outside) if xp is None else xp
+    due = _swing_due(state, t, xp)
     if stepping is None or not swing_may_abort(stepping):
         return due
     if dcm_outside is None:
         raise ParameterError("dcm_outside", None, "a bool (or array) with stepping.abort_swing")
-    return due & np.asarray(dcm_outside, dtype=bool)
+    return xp.logical_and(due, xp.as_truth(dcm_outside))
 
 
-def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
+def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta, *, xp=None):
     """The DCM the ``"capture"`` trigger tests, per plane [m] (floats or arrays).
 
     Before the first step (``state.steps`` = 0) and with ``capture_horizon`` h > 0:
@@ -199,14 +205,15 @@ def trigger_dcm(stepping: SteppingParams, state: AdjusterState, zeta):
     rate also carries the touchdown transient and the hip's return, and looking
     ahead with it made needless second steps).
     """
-    zeta = np.asarray(zeta, dtype=float)
+    xp = ew.namespace(zeta, state.previous_dcm, state.steps) if xp is None else xp
+    zeta = xp.as_float(zeta)
     h = stepping.capture_horizon
     if h == 0.0:
         return zeta
-    prev = np.asarray(state.previous_dcm, dtype=float)
-    rate = (zeta - np.where(np.isfinite(prev), prev, zeta)) / stepping.update_period
-    first = np.asarray(state.steps) < 0.5
-    return np.where(first, zeta + h * rate, zeta)
+    prev = xp.as_float(state.previous_dcm)
+    rate = (zeta - xp.where(xp.isfinite(prev), prev, zeta)) / stepping.update_period
+    first = xp.less(xp.as_array(state.steps), 0.5)
+    return xp.where(first, zeta + h * rate, zeta)
 
 
 def adjuster_update(
@@ -221,6 +228,7 @@ def adjuster_update(
     dcm=None,
     dcm_outside=None,
     land=None,
+    xp=None,
 ) -> AdjusterState:
     """One update tick of the adjuster (floats or arrays of cases).
 
@@ -249,43 +257,56 @@ def adjuster_update(
             ``previous_dcm`` (re-expressed in the new stance frame where a
             touchdown happens) for :func:`trigger_dcm`; None keeps it NaN.
         land: :func:`touchdown_now` of this tick if the caller has it.
+        xp: the :func:`~drake_lippfm.model.elementwise.namespace` of the
+            values if the caller has it (numpy, or symbolic Expressions).
     """
+    if xp is None:
+        xp = ew.namespace(t, state.saturated_time, state.swing, saturated, outside_capture, dcm)
     period = stepping.update_period
-    saturated = np.asarray(saturated, dtype=bool)
-    sat_time = np.where(saturated, np.asarray(state.saturated_time) + period, 0.0)
-    sat_ticks = np.asarray(state.saturated_ticks) + saturated
+    saturated = xp.as_truth(saturated)
+    sat_time = xp.where(saturated, xp.as_array(state.saturated_time) + period, 0.0)
+    sat_ticks = xp.as_array(state.saturated_ticks) + xp.count(saturated)
     land = touchdown_now(state, t, stepping, dcm_outside) if land is None else land
     if swing_may_abort(stepping):
-        abort = _swing_due(state, t) & ~land & ~np.asarray(outside_capture, dtype=bool)
+        abort = xp.logical_and(
+            xp.logical_and(_swing_due(state, t, xp), xp.logical_not(land)),
+            xp.logical_not(xp.as_truth(outside_capture)),
+        )
     else:
-        abort = np.zeros_like(land)
-    stance = np.asarray(state.stance, dtype=float)
-    sign = np.asarray(state.sign, dtype=float)
-    z = None if dcm is None else np.asarray(dcm, dtype=float)
-    any_land, any_abort = bool(np.any(land)), bool(np.any(abort))
+        abort = xp.false_like(land)
+    stance = xp.as_float(state.stance)
+    sign = xp.as_float(state.sign)
+    z = None if dcm is None else xp.as_float(dcm)
+    any_land, any_abort = xp.possibly(land), xp.possibly(abort)
     if any_land:
-        offsets = np.asarray(offsets, dtype=float)
+        offsets = xp.as_float(offsets)
         flip = np.asarray(mirror, dtype=bool).reshape((-1,) + (1,) * (stance.ndim - 1))
-        new_stance = np.where(land, stance + sign * offsets, stance)
-        new_sign = np.where(land & flip, -sign, sign)
+        new_stance = xp.where(land, stance + sign * offsets, stance)
+        new_sign = xp.where(xp.logical_and(land, flip), -sign, sign)
         if z is not None:
-            z = np.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
-        steps = np.asarray(state.steps) + land
-        sat_time = np.where(land, 0.0, sat_time)
-        last = np.where(land, t, state.last_touchdown)
+            z = xp.where(land, np.where(flip, -1.0, 1.0) * (z - offsets), z)
+        steps = xp.as_array(state.steps) + xp.count(land)
+        sat_time = xp.where(land, 0.0, sat_time)
+        last = xp.where(land, t, state.last_touchdown)
     else:  # the same values without the array passes (most ticks)
         new_stance, new_sign = stance, sign
-        steps, last = np.asarray(state.steps, dtype=float), state.last_touchdown
-    prev = np.asarray(state.previous_dcm, dtype=float) if z is None else z
-    swing = np.where(land | abort, 0.0, state.swing) if any_land or any_abort else state.swing
-    aborted = np.asarray(state.aborted) + abort if any_abort else state.aborted
-    if stepping.trigger == "saturation":
-        trig = sat_time >= stepping.saturation_time - _TIME_EPS
+        steps, last = xp.as_float(state.steps), state.last_touchdown
+    prev = xp.as_float(state.previous_dcm) if z is None else z
+    if any_land or any_abort:
+        swing = xp.where(xp.logical_or(land, abort), 0.0, state.swing)
     else:
-        trig = np.asarray(outside_capture, dtype=bool)
-    start = ~land & (swing < 0.5) & trig & (steps < stepping.max_steps)
-    swing = np.where(start, 1.0, swing)
-    td = np.where(start, t + stepping.swing_time, state.touchdown_time)
+        swing = state.swing
+    aborted = xp.as_array(state.aborted) + xp.count(abort) if any_abort else state.aborted
+    if stepping.trigger == "saturation":
+        trig = xp.greater_equal(sat_time, stepping.saturation_time - _TIME_EPS)
+    else:
+        trig = xp.as_truth(outside_capture)
+    start = xp.logical_and(
+        xp.logical_and(xp.logical_and(xp.logical_not(land), xp.less(swing, 0.5)), trig),
+        xp.less(steps, stepping.max_steps),
+    )
+    swing = xp.where(start, 1.0, swing)
+    td = xp.where(start, t + stepping.swing_time, state.touchdown_time)
     return AdjusterState(
         sat_time, sat_ticks, swing, td, steps, last, aborted, new_stance, new_sign, prev
     )
@@ -373,9 +394,16 @@ class StepLaw:
             params.com_height * math.sin(params.fall_angle),
         )
 
-    def offsets(self, zeta, zeta_dot, zeta_ref=0.0, zeta_ref_dot=0.0, *, com_x):
-        """The landing law per plane (:func:`landing_offset`) [m], (k, ...)."""
+    def offsets(self, zeta, zeta_dot, zeta_ref=0.0, zeta_ref_dot=0.0, *, com_x, plane=None):
+        """The landing law per plane (:func:`landing_offset`) [m], (k, ...); with
+        ``plane`` (an index), that plane's law for its values alone."""
         st = self.stepping
+        if plane is None:
+            nominal, lower, upper = (
+                _per_plane(v, zeta) for v in (self.nominal, self.lower, self.upper)
+            )
+        else:
+            nominal, lower, upper = self.nominal[plane], self.lower[plane], self.upper[plane]
         return landing_offset(
             zeta,
             zeta_dot,
@@ -383,23 +411,25 @@ class StepLaw:
             zeta_ref_dot,
             kp=st.kp,
             kd=st.kd,
-            nominal=_per_plane(self.nominal, zeta),
-            lower=_per_plane(self.lower, zeta),
-            upper=_per_plane(self.upper, zeta),
+            nominal=nominal,
+            lower=lower,
+            upper=upper,
             com=com_x,
             reach=self.reach,
         )
 
-    def outside(self, zeta):
+    def outside(self, zeta, *, xp=None):
         """Whether the DCM ``zeta`` (k, ...) is outside its capture region in any plane."""
         lo = _per_plane(self.capture[:, 0], zeta)
         hi = _per_plane(self.capture[:, 1], zeta)
-        out = (zeta < lo) | (zeta > hi)
-        return out[0] if len(self.capture) == 1 else np.any(out, axis=0)
+        xp = ew.namespace(zeta) if xp is None else xp
+        out = xp.logical_or(xp.less(zeta, lo), xp.greater(zeta, hi))
+        return out[0] if len(self.capture) == 1 else xp.any_of(out, axis=0)
 
     def touchdown(self, state: AdjusterState, t, zeta):
         """True where a swing lands at this tick (:func:`touchdown_now`)."""
-        return touchdown_now(state, t, self.stepping, self.outside(zeta))
+        xp = ew.namespace(t, zeta, state.swing)
+        return touchdown_now(state, t, self.stepping, self.outside(zeta, xp=xp), xp=xp)
 
     def tick(
         self,
@@ -425,14 +455,15 @@ class StepLaw:
         Drake diagram the plant applies it at the same tick).
         """
         st = self.stepping
-        zeta = np.asarray(zeta, dtype=float)
-        outside = self.outside(trigger_dcm(st, state, zeta))
-        outside_now = self.outside(zeta)
+        xp = ew.namespace(t, zeta, state.swing, actuation)
+        zeta = xp.as_float(zeta)
+        outside = self.outside(trigger_dcm(st, state, zeta, xp=xp), xp=xp)
+        outside_now = self.outside(zeta, xp=xp)
         saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
-        land = touchdown_now(state, t, st, outside_now)
+        land = touchdown_now(state, t, st, outside_now, xp=xp)
         offsets = (
             self.offsets(zeta, zeta_dot, zeta_ref, zeta_ref_dot, com_x=com_x)
-            if np.any(land)
+            if xp.possibly(land)
             else None
         )
         new = adjuster_update(
@@ -446,6 +477,7 @@ class StepLaw:
             dcm=zeta,
             dcm_outside=outside_now,
             land=land,
+            xp=xp,
         )
         return AdjusterTick(new, land, offsets)
 
@@ -453,9 +485,9 @@ class StepLaw:
         """The state of ``plane`` after the tick (x stacked (4, ...)):
         :func:`~drake_lippfm.model.dynamics.switch_support` where ``tick.land``,
         else ``x`` unchanged."""
-        if not np.any(tick.land):
+        if not ew.possibly(tick.land):
             return x
-        new = np.asarray(
+        new = ew.as_array(
             dynamics.switch_support(c, x, tick.offsets[plane], mirror=self.mirror[plane])
         )
-        return np.where(tick.land, new, x)
+        return ew.where(tick.land, new, x)
