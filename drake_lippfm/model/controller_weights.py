@@ -96,6 +96,7 @@ class WeightRule:
     short_theta_a: float = 0.775
     theta_w_grid: tuple = (0.08, 1.6, 27)
     theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
+    tau_w_grid: tuple = (4.0,)
     keep: int = 2
     window: float = 0.98
     loose: float = 0.01
@@ -299,41 +300,43 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
 
     def limits(cands, speeds, short):
         lqrs = []
-        for tw, ta, sc in cands:
-            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta))
+        for tw, ta, sc, st in cands:
+            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta, tau_w=st))
             lqrs.append(design(q, rr, qs if short else []))
         return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
     tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
     ta_grid = r.theta_a * np.array(r.theta_a_grid)
+    st_grid = r.tau_w * np.array(r.tau_w_grid)
+    groups = [(ta, st) for ta in ta_grid for st in st_grid]
     long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
-    cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
+    cands = [(tw, ta, 1.0, st) for ta, st in groups for tw in tw_grid]
     j = limits(cands, long_speeds, False)
-    # kept: for each a, its best `keep` values of s_w within `window` of the best overall
+    # kept: for each (a, s_t), its best `keep` values of s_w within `window` of the best
     n_w = len(tw_grid)
     order = [
         int(i)
-        for g in range(len(ta_grid))
+        for g in range(len(groups))
         for i in g * n_w + np.argsort(-j[g * n_w : (g + 1) * n_w], kind="stable")[: r.keep]
         if j[i] >= r.window * j.max()
     ]
     if params.foot.toe == params.foot.heel:
         near = [i for i in order if j[i] >= (1.0 - r.loose) * j.max()]
         i = max(near, key=lambda i: (cands[i][1], j[i]))
-        tw, ta, _ = cands[i]
-        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
+        tw, ta, _, st = cands[i]
+        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta, tau_w=st))
         return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
     sh = np.geomspace(0.5, 1.6, 13)
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
-    both = [(cands[i][0], cands[i][1], x) for i in order for x in sh]
+    both = [(cands[i][0], cands[i][1], x, cands[i][3]) for i in order for x in sh]
     js = limits(both, short_speeds, True).reshape(len(order), len(sh))
     # Refinement: every kept pair with a fine grid of s_s around its best, both
     # directions again with rates 16 times finer around the coarse limits, so that
     # the choice between near-equal candidates is not left to the coarse grid.
     fine = np.geomspace(1 / 1.12, 1.12, 9)
     fine = fine[np.argsort(np.abs(np.log(fine)))]
-    pairs = [cands[i][:2] for i in order]
+    pairs = [(cands[i][0], cands[i][1], cands[i][3]) for i in order]
     scales = [sh[int(np.argmax(js[k]))] * fine for k in range(len(order))]
 
     def refined(cands, coarse, speeds, short):
@@ -345,9 +348,9 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         coarse = np.ravel(coarse)
         return np.where((got > 0) & (coarse >= lo - step), got, coarse)
 
-    jl = refined([(tw, ta, 1.0) for tw, ta in pairs], j[order], long_speeds, False)
+    jl = refined([(tw, ta, 1.0, st) for tw, ta, st in pairs], j[order], long_speeds, False)
     jsf = refined(
-        [(tw, ta, x) for (tw, ta), xs in zip(pairs, scales, strict=True) for x in xs],
+        [(tw, ta, x, st) for (tw, ta, st), xs in zip(pairs, scales, strict=True) for x in xs],
         np.repeat(js.max(axis=1), len(fine)),
         short_speeds,
         True,
@@ -362,6 +365,6 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     near = [i for i in range(len(pairs)) if score[i] >= score.max() - r.loose]
     k = max(near, key=lambda i: (pairs[i][1], score[i]))
     b = int(np.argmax(jsf[k]))
-    (tw, ta), ss = pairs[k], float(scales[k][b])
-    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta))
+    (tw, ta, st), ss = pairs[k], float(scales[k][b])
+    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta, tau_w=st))
     return CalibratedWeights(q, rr, qs, tw, ss, float(jl[k]), float(jsf[k, b]))
