@@ -1,14 +1,13 @@
 """Controller weights derived from the robot (Bryson's rule on the robot's scales and its
 calibration on the robot's own closed loop)."""
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 from similar_robots import geometrically_scaled
 
-from drake_lippfm import load_params
+from drake_lippfm import load_params, model_path
 from drake_lippfm.analysis.recovery import recovers
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.controller_weights import (
@@ -30,6 +29,15 @@ def _untuned(p):
     return p.replace(controller=ControllerParams(design=p.controller.design))
 
 
+#: The weights the shipped files carried before they were derived (docs/capture.md):
+#: acceptable 0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m, short side 0.0155 rad.
+HAND_TUNED = ControllerParams(
+    Q=np.diag([2500.0, 100.0, 4.0, 0.04]).tolist(),
+    R=np.diag([1 / 60.0**2, 1 / 150.0**2]).tolist(),
+    Q_short_side=np.diag([1 / 0.0155**2, 100.0, 4.0, 0.04]).tolist(),
+)
+
+
 def test_bryson_part_by_hand_for_the_default_robot(default_params):
     """Hand calculation for the default robot (m 20, h 0.45, Ip 5, M 50, H 0.95, Iw 8,
     toe 0.2, hip 100 N·m / 0.5 rad): L = 56.5/70 = 0.80714 m, theta_e = 0.2/L =
@@ -37,7 +45,9 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
     (50.125·8) = 14.4950 rad/s². The rule's acceptable values are then 0.0807·0.24779
     = 0.019997 rad, 0.2·0.5 = 0.1 rad, 0.653·3.08798·0.24779 = 0.49966 rad/s,
     1.86·sqrt(14.495·0.5) = 5.0073 rad/s, 0.437·686.7·0.2 = 60.018 N·m and 150 N·m:
-    the shipped file's hand-tuned Q and R to 0.3 %."""
+    the hand-tuned Q and R the shipped file carried, to 0.3 %. The calibrated rule makes
+    the hip torque 4 times looser, 4·1.5·100 = 600 N·m: R[1, 1] = 1/600² of the
+    derived weights."""
     p = default_params
     q, r, qs, acc = bryson_weights(p, 0.2)
     hand = {
@@ -50,10 +60,11 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
     }
     for k, v in hand.items():
         assert acc[k] == pytest.approx(v, rel=2e-4), k
-    assert np.allclose(q, p.controller.Q_matrix, rtol=3e-3, atol=0)
-    assert np.allclose(r, p.controller.R_matrix, rtol=3e-3, atol=0)
+    assert np.allclose(q, HAND_TUNED.Q_matrix, rtol=3e-3, atol=0)
+    assert np.allclose(r, HAND_TUNED.R_matrix, rtol=3e-3, atol=0)
     # short side: theta_a 0.775 x 0.019997 = 0.015498 rad, the file's 0.0155
-    assert qs[0, 0] == pytest.approx(np.asarray(p.controller.Q_short_side)[0, 0], rel=3e-3)
+    assert qs[0, 0] == pytest.approx(np.asarray(HAND_TUNED.Q_short_side)[0, 0], rel=3e-3)
+    assert derived_weights(_untuned(p)).R[1, 1] == pytest.approx(1.0 / 600.0**2, rel=1e-12)
 
 
 def test_bryson_part_is_scale_free():
@@ -75,14 +86,23 @@ def test_bryson_part_is_scale_free():
     assert np.allclose(eig(s), eig(p) / math.sqrt(lam), rtol=1e-6)
 
 
-def test_file_weights_are_kept_and_missing_ones_derived(default_params, family_robot):
-    """A file with Q and R keeps them (the shipped gain); without them the design uses
-    the derived weights; one weight without the other is refused, naming it."""
-    p = default_params
-    assert np.array_equal(
-        design_balance_controller(p).K,
-        design_balance_controller(p.replace(controller=dataclasses.replace(p.controller))).K,
+def test_file_weights_are_kept_and_missing_ones_derived(
+    default_params, family_robot, tmp_path
+):
+    """A file with Q and R keeps them (the hand-tuned gain, loaded from a YAML file that
+    gives the weights); without them the design uses the derived weights; one weight
+    without the other is refused, naming it."""
+    p = default_params.replace(controller=HAND_TUNED)
+    text = model_path("default").read_text().replace(
+        "controller:\n  design: four_state\n",
+        "controller:\n  design: four_state\n"
+        + "".join(f"  {k}: {getattr(HAND_TUNED, k)}\n" for k in ("Q", "R", "Q_short_side")),
     )
+    (tmp_path / "tuned.yaml").write_text(text)
+    tuned_k = design_balance_controller(p).K
+    from_file = design_balance_controller(load_params(tmp_path / "tuned.yaml")).K
+    assert np.array_equal(tuned_k, from_file)
+    assert not np.allclose(tuned_k, design_balance_controller(default_params).K)
     untuned = _untuned(family_robot)
     tuned = family_robot.replace(controller=p.controller)
     derived = derived_controller(untuned)
@@ -131,32 +151,46 @@ def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
 
 
 @pytest.mark.parametrize("direction", ["forward", "backward"])
-def test_best_scored_weights_beat_the_shipped_hand_tuned_ones(default_params, direction):
-    """For the shipped adult with its controller block left out and the calibration's
-    final choice made on the score alone (``loose`` = 0, no preference for a loose lean
-    weight), Drake's Simulator recovers, from upright, an initial lean rate that the
-    file's hand-tuned weights fail (the first failure of their bisection), in both
-    directions: the refined comparison finds weights better than the hand-tuned ones."""
+def test_derived_weights_beat_the_hand_tuned_ones(default_params, direction):
+    """For the shipped adult (its file gives no weights), Drake's Simulator recovers,
+    from upright, an initial lean rate that the hand-tuned weights the file used to
+    carry fail (the first failure of their bisection), in both directions."""
     from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
+
+    tuned = default_params.replace(controller=HAND_TUNED)
+    limit = largest_recovered_theta_a_dot(tuned, direction=direction, tolerance=2e-3)
+    assert not recovers(tuned, 0.0, limit.failed_at)[0]
+    assert recovers(default_params, 0.0, limit.failed_at)[0]
+
+
+def test_a_short_heel_needs_the_loose_hip_torque_weight():
+    """family0-18 (heel/toe 0.28: the hip's margin kappa·theta_max is 42 % of the heel,
+    12 % of the toe). With the derived weights Drake's Simulator recovers 97 % of the
+    capture LP's backward limit with the hip; calibrated with the adult's hip torque
+    weight (acceptable 1.5 T instead of 6 T; the other knobs calibrated again) it
+    does not: the hip then swings too slowly and the DCM passes the heel plus the
+    hip's margin before the torso reaches its stop."""
+    from drake_lippfm.analysis.capture_lp import numerical_capture_limit
     from drake_lippfm.systems.controller import linearize_plant
     from drake_lippfm.systems.plant import LippfmPlant
 
-    p = _untuned(default_params)
+    p = _untuned(robot_family(19, seed=0)[18])
+    lp = numerical_capture_limit(p, "hip", direction="backward").theta_a_dot
+    assert recovers(p, 0.0, 0.97 * lp)[0]
     ab = linearize_plant(LippfmPlant(p))
 
     def design(q, r, qs):
         c = ControllerParams(Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
         return design_balance_controller(p.replace(controller=c), linearization=ab)
 
-    w = calibrate_weights(p, design, WeightRule(loose=0.0))
-    best = p.replace(
+    w = calibrate_weights(p, design, WeightRule(tau_w_grid=(1.0,)))
+    assert w.R[1, 1] == pytest.approx(1.0 / (1.5 * p.hip.torque_limit) ** 2, rel=1e-12)
+    adult = p.replace(
         controller=ControllerParams(
             Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
         )
     )
-    tuned = largest_recovered_theta_a_dot(default_params, direction=direction, tolerance=2e-3)
-    assert not recovers(default_params, 0.0, tuned.failed_at)[0]
-    assert recovers(best, 0.0, tuned.failed_at)[0]
+    assert not recovers(adult, 0.0, 0.97 * lp)[0]
 
 
 def test_the_loosest_lean_weight_recovers_after_a_step():

@@ -37,6 +37,7 @@ from drake_lippfm.model.params import (
     RobotParams,
     validate_controller,
 )
+from drake_lippfm.model.weights_cache import cached_weights, calibration_key
 from drake_lippfm.systems.plant import LippfmPlant
 
 __all__ = [
@@ -197,24 +198,15 @@ def design_balance_controller(
     return _with_short_side(params, out, design, plant, (A, B))
 
 
-def _weights_key(params: RobotParams) -> tuple:
-    f, h = params.foot, params.hip
-    return (
-        params.m, params.h, params.Ip, params.M, params.H, params.Iw, params.g,
-        f.toe, f.heel, f.inner, f.outer,
-        h.torque_limit, h.angle_limit, h.stop_stiffness, h.stop_damping,
-        params.fall_angle, params.controller.design,
-    )  # fmt: skip
-
-
-_CALIBRATED: dict[tuple, CalibratedWeights] = {}
+_CALIBRATED: dict[str, CalibratedWeights] = {}
 
 
 def derived_weights(params: RobotParams) -> CalibratedWeights:
     """The calibration of the weights derived from the robot
     (:func:`drake_lippfm.model.controller_weights.calibrate_weights`, the design
-    callback being this module's LQR), cached per robot (its physical fields and design)."""
-    key = _weights_key(params)
+    callback being this module's LQR), cached per robot (its physical fields and design)
+    in the process and on disk (:mod:`drake_lippfm.model.weights_cache`)."""
+    key = calibration_key(params, code_files=(__file__,))
     if key not in _CALIBRATED:
         ctl = params.controller
         ab = linearize_plant(LippfmPlant(params))
@@ -223,7 +215,7 @@ def derived_weights(params: RobotParams) -> CalibratedWeights:
             c = dataclasses.replace(ctl, Q=q.tolist(), R=r.tolist(), Q_short_side=list(qs))
             return design_balance_controller(params.replace(controller=c), linearization=ab)
 
-        _CALIBRATED[key] = calibrate_weights(params, design)
+        _CALIBRATED[key] = cached_weights(key, lambda: calibrate_weights(params, design))
     return _CALIBRATED[key]
 
 
