@@ -16,12 +16,28 @@ hip:
   torque_limit: 100.0
   angle_limit: 0.5
 fall_angle: 0.5
-# No LQR weights: Q, R and Q_short_side are derived from the robot itself
-# (docs/untuned_robots.md; `drake-lippfm design --params point_mass_flywheel` prints them).
-# They recover as much as or more than the hand-tuned weights this file used to
-# carry (docs/capture.md), with and without a step.
+# LQR weights (Bryson's rule, 1/(largest acceptable value)^2), tuned in
+# docs/capture.md: the hip torque is made cheap (150 N m "acceptable", 1.5 x its
+# 100 N m limit) so the hip saturates early in a push, near the bang-bang
+# optimum; the hip angle (0.1 rad) brings the torso back before its stop.
 controller:
   design: four_state
+  # state [theta_a, theta_w, theta_a_dot, theta_w_dot]: 0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s
+  Q: [[2500.0, 0.0, 0.0, 0.0],
+      [0.0, 100.0, 0.0, 0.0],
+      [0.0, 0.0, 4.0, 0.0],
+      [0.0, 0.0, 0.0, 0.04]]
+  # input [tau_a, tau_w]: 60 N m, 150 N m
+  R: [[2.7777777777777778e-4, 0.0],
+      [0.0, 4.4444444444444447e-5]]
+  # Leans towards the heel (half the toe): theta_a 0.0155 rad instead of 0.02, the
+  # rest as Q. Used only while the DCM is behind the ankle (a piecewise-linear
+  # term, docs/capture.md): backward recovery 88 % -> 99 % of the LP limit,
+  # forward unchanged.
+  Q_short_side: [[4162.330905306972, 0.0, 0.0, 0.0],
+                 [0.0, 100.0, 0.0, 0.0],
+                 [0.0, 0.0, 4.0, 0.0],
+                 [0.0, 0.0, 0.0, 0.04]]
 stepping:               # swing-foot adjuster (DCM step strategy)
   trigger: capture      # "capture" (DCM leaves the 0-step region) or "saturation" (the paper)
   capture_region: flywheel  # 0-step region of the capture trigger: "flywheel" (foot + hip margin) or "ankle"

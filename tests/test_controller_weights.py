@@ -1,13 +1,14 @@
 """Controller weights derived from the robot (Bryson's rule on the robot's scales and its
 calibration on the robot's own closed loop)."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 from similar_robots import geometrically_scaled
 
-from drake_lippfm import load_params, model_path
+from drake_lippfm import load_params
 from drake_lippfm.analysis.recovery import recovers
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.controller_weights import (
@@ -29,7 +30,7 @@ def _untuned(p):
     return p.replace(controller=ControllerParams(design=p.controller.design))
 
 
-#: The weights the shipped files carried before they were derived (docs/capture.md):
+#: The shipped files' hand-tuned weights (docs/capture.md):
 #: acceptable 0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m, short side 0.0155 rad.
 HAND_TUNED = ControllerParams(
     Q=np.diag([2500.0, 100.0, 4.0, 0.04]).tolist(),
@@ -45,7 +46,7 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
     (50.125·8) = 14.4950 rad/s². The rule's acceptable values are then 0.0807·0.24779
     = 0.019997 rad, 0.2·0.5 = 0.1 rad, 0.653·3.08798·0.24779 = 0.49966 rad/s,
     1.86·sqrt(14.495·0.5) = 5.0073 rad/s, 0.437·686.7·0.2 = 60.018 N·m and 150 N·m:
-    the hand-tuned Q and R the shipped file carried, to 0.3 %. The calibrated rule makes
+    the shipped file's hand-tuned Q and R, to 0.3 %. The calibrated rule makes
     the hip torque 4 times looser, 4·1.5·100 = 600 N·m: R[1, 1] = 1/600² of the
     derived weights."""
     p = default_params
@@ -86,23 +87,19 @@ def test_bryson_part_is_scale_free():
     assert np.allclose(eig(s), eig(p) / math.sqrt(lam), rtol=1e-6)
 
 
-def test_file_weights_are_kept_and_missing_ones_derived(
-    default_params, family_robot, tmp_path
-):
-    """A file with Q and R keeps them (the hand-tuned gain, loaded from a YAML file that
-    gives the weights); without them the design uses the derived weights; one weight
-    without the other is refused, naming it."""
-    p = default_params.replace(controller=HAND_TUNED)
-    text = model_path("default").read_text().replace(
-        "controller:\n  design: four_state\n",
-        "controller:\n  design: four_state\n"
-        + "".join(f"  {k}: {getattr(HAND_TUNED, k)}\n" for k in ("Q", "R", "Q_short_side")),
-    )
-    (tmp_path / "tuned.yaml").write_text(text)
+def test_file_weights_are_kept_and_missing_ones_derived(default_params, family_robot):
+    """A file with Q and R keeps them (the shipped file's hand-tuned gain); without them
+    the design uses the derived weights; one weight without the other is refused,
+    naming it."""
+    p = default_params
+    for k in ("Q", "R", "Q_short_side"):
+        assert np.allclose(getattr(p.controller, k), getattr(HAND_TUNED, k), rtol=1e-12)
     tuned_k = design_balance_controller(p).K
-    from_file = design_balance_controller(load_params(tmp_path / "tuned.yaml")).K
-    assert np.array_equal(tuned_k, from_file)
-    assert not np.allclose(tuned_k, design_balance_controller(default_params).K)
+    assert np.array_equal(
+        tuned_k,
+        design_balance_controller(p.replace(controller=dataclasses.replace(p.controller))).K,
+    )
+    assert not np.allclose(tuned_k, design_balance_controller(_untuned(p)).K)
     untuned = _untuned(family_robot)
     tuned = family_robot.replace(controller=p.controller)
     derived = derived_controller(untuned)
@@ -152,15 +149,15 @@ def test_a_robot_too_stiff_to_calibrate_keeps_part_one(default_params):
 
 @pytest.mark.parametrize("direction", ["forward", "backward"])
 def test_derived_weights_beat_the_hand_tuned_ones(default_params, direction):
-    """For the shipped adult (its file gives no weights), Drake's Simulator recovers,
-    from upright, an initial lean rate that the hand-tuned weights the file used to
-    carry fail (the first failure of their bisection), in both directions."""
+    """For the shipped adult with its controller block left out, Drake's Simulator
+    recovers, from upright, an initial lean rate that the file's hand-tuned weights
+    fail (the first failure of their bisection), in both directions."""
     from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 
     tuned = default_params.replace(controller=HAND_TUNED)
     limit = largest_recovered_theta_a_dot(tuned, direction=direction, tolerance=2e-3)
     assert not recovers(tuned, 0.0, limit.failed_at)[0]
-    assert recovers(default_params, 0.0, limit.failed_at)[0]
+    assert recovers(_untuned(default_params), 0.0, limit.failed_at)[0]
 
 
 def test_a_short_heel_needs_the_loose_hip_torque_weight():

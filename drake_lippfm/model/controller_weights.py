@@ -17,14 +17,20 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    theta_a_dot               0.653 · omega_a · theta_e
    theta_w_dot               1.86 · sqrt(alpha · theta_max)
    tau_a                     0.437 · Fz · e
-   tau_w                     1.5 · T
+   tau_w                     1.5 · T (calibrated: s_t · 1.5 · T, s_t = 4)
    theta_a (short side)      s_s · a · theta_e
    ========================  =================================================
 
    The constants are the shipped adult's hand-tuned weights written in its own scales
    (0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m with a = 0.0807, s_w = 0.2),
    so a geometrically similar robot gets the same dimensionless gain.
-2. **Three knobs set from the robot's own closed loop** (:func:`calibrate_weights`):
+2. **The hip torque weight and three knobs set from the robot's own closed loop**
+   (:func:`calibrate_weights`). The hip torque's acceptable value is s_t = 4 times the
+   adult's, 6 T: the LQR then asks for more hip torque than there is and the saturated
+   law swings the torso bang-bang, as the time-optimal recovery does. With the adult's
+   1.5 T the hip reached its stop too slowly for a short heel (its margin
+   kappa·theta_max is a large share of the heel): the DCM passed the heel plus that
+   margin first (docs/untuned_robots.md, "Short heels"). Then
    a, s_w and s_s are picked on grids by the largest theta_a_dot(0) from upright that the
    saturated law recovers, simulated in numpy (RK4 of the nonlinear plant with its hip
    stop, :mod:`drake_lippfm.dynamics`) for every candidate at once. The time-optimal
@@ -70,6 +76,8 @@ class WeightRule:
     Attributes:
         theta_a, theta_a_dot, tau_a, tau_w, theta_w, theta_w_dot: the acceptable
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
+        tau_w_grid: s_t, the calibration's hip torque weight in units of ``tau_w``
+            (each value a candidate; the default (4,) is one: 6 T).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
         theta_a_grid: the grid of a, in units of ``theta_a``.
