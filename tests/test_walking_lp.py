@@ -1,7 +1,8 @@
 """The N-step walking push LP: the relaxed model's limit is never exceeded by
-the simulated walker (fixed timing) in any of 8 directions, the linear one is
-not vacuous (half of it is survived), the sine hull contains the sine, short
-pushes act as impulses, and free timing can only raise it."""
+the simulated walker (fixed timing) in any of 8 directions, its passes only
+tighten it, the linear one is not vacuous (half of it is survived), the sine
+hull contains the sine, short pushes act as impulses, and free timing can only
+raise it."""
 
 import math
 
@@ -44,6 +45,24 @@ def test_simulated_walker_never_exceeds_relaxed_lp_limit(default_params, plan6):
         push = WalkingPush(float(limit), 0.1, 0.5, angle, step=STEP)
         r = simulate_walking(default_params, plan6, push=push)
         assert r.verdict == "fell", (angle, limit)
+
+
+def test_passes_only_tighten_the_bound(default_params, plan6):
+    """The push-window intervals tighten the relaxed limit: the second pass (its
+    intervals from the first pass's limit) is below the first and above the
+    linearised plant's limit, by a measurable amount forward (the push arm and
+    the hip's contact-free window are worth > 5 %); the same with the first
+    pass's limit given as ``force_bound``; a bad bound is refused."""
+    kw = dict(plane="sagittal", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=2)
+    f = [walking_push_limit(default_params, plan6, passes=p, **kw).force for p in (1, 2)]
+    lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
+    assert lin < f[1] < 0.95 * f[0]
+    given = walking_push_limit(default_params, plan6, passes=1, force_bound=f[0], **kw).force
+    assert given == pytest.approx(f[1], rel=1e-6)
+    with pytest.raises(ParameterError, match="force_bound"):
+        walking_push_limit(default_params, plan6, force_bound=-1.0, **kw)
+    with pytest.raises(ParameterError, match="linearize"):
+        walking_push_limit(default_params, plan6, linearize=("gravit",), **kw)
 
 
 def test_linear_lp_is_not_vacuous(default_params, plan6):
@@ -112,3 +131,20 @@ def test_free_timing_never_lowers_the_limit(default_params, plan6):
     assert max(grid) >= fixed and grid[0] > grid[1] > grid[2]
     with pytest.raises(ParameterError, match="n_steps"):
         walking_push_limit(default_params, plan6, **{**kw, "n_steps": 9})
+
+
+def test_touchdown_tightening_only_tightens(default_params, plan6):
+    """The bound tightening at the touchdowns never raises the relaxed limit,
+    never lowers it below its floor F_c (rho x the passes' limit) nor below the
+    linearised plant's, and lowers it laterally (one step, a coarse grid for speed);
+    a fraction outside (0, 1) is refused."""
+    kw = dict(
+        plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.005,
+        horizon=1.0,
+    )
+    plain = walking_push_limit(default_params, plan6, **kw).force
+    tight = walking_push_limit(default_params, plan6, touchdown_tightening=0.9, **kw).force
+    lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
+    assert max(0.9 * plain, lin) <= tight < plain * (1 - 1e-3)
+    with pytest.raises(ParameterError, match="touchdown_tightening"):
+        walking_push_limit(default_params, plan6, touchdown_tightening=1.0, **kw)

@@ -58,20 +58,62 @@ contains it for every state the plant can be in without falling
   k s_max (1 + d v_max) (v_max = :func:`~drake_lippfm.model.closed_loop.hip_speed_bound`,
   s_max as :func:`~drake_lippfm.model.closed_loop.loop_eigenvalues` bounds it).
 
-It is looser than ``"linear"`` (measured in ``docs/walking.md``), and remains
-subject to the discretisation (ZOH inputs, constraints at samples, dt).
+Over the push window (until the first touchdown) these sets are tightened by
+sound intervals (:func:`~drake_lippfm.analysis.walking_intervals.pushed_state_intervals`:
+comparison bounds on the accelerations for every admissible input and every
+push up to a known bound F_max on |F|, while the robot stands): theta_a,
+theta_a_dot, theta_w, theta_w_dot within their intervals at each sample; the
+push arm between F d cos(max |theta_a|) and F d cos(min |theta_a|) over each
+sample interval; the gravity and pre-reset hulls replaced by the sine's
+supporting lines over the sample's interval
+(:func:`~drake_lippfm.analysis.walking_intervals.sine_lines`); and, before
+the first time t_c the hip can reach its angle limit, the stop's torque zero
+(hip within its limit, torque within the motor's). F_max is the previous pass's
+limit (the first pass runs without intervals): with |F| <= F_max added, every
+push the plant survives is still feasible, so every pass is a bound and the
+limit decreases from pass to pass (``passes``, default 2).
+
+The hip stop's impulse identity ties its torque to its penetration on every
+window [a, b] of samples inside one stance: with P = relu(theta_w - limit),
+N = relu(-theta_w - limit), the stop's torque -k (P - N) - k d (P + N) theta_w_dot
+(:func:`~drake_lippfm.model.dynamics.hip_stop_torque`) is exactly
+-k (P - N) - (k d/2) d/dt(P² - N²), so with the hip's total torque tau_h = tau_w + stop,
+``∫ tau_h + k ∫ (P - N) + (k d/2) [P² - N²]_a^b = ∫ tau_w``, within ±T_w (b - a).
+The LP holds penetration variables p, n between relu and the chord of relu over
+the hip's range (P² <= s_max P bounds the boundary term), a running impulse, and
+this identity on windows of :data:`STOP_WINDOWS` samples (trapezoid rule). It
+forbids parking the hip deep in its stop (the stop's spring would need a motor
+torque of k s to hold it); in the middle of the range the chords leave it loose.
+
+Optionally (``touchdown_tightening=rho``), optimisation-based bound tightening
+at the touchdowns: with F_c = rho times the last pass's limit, four LPs per
+touchdown give the extremes of theta before and after it over the relaxed
+pushes with sign·F >= F_c, and the last LP adds those boxes and the sine's
+lines over them to the reset's hulls. Its limit F' gives the bound max(F_c, F'):
+if the plant survived some push above F_c, that push's trajectory lies in the
+boxes (it is one of those the extremes were taken over), so it is feasible in
+the last LP and at most F'. It costs 4 N + 1 LPs more.
+
+It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
+window the LP swings the hip across its range with the stop's torque and parks
+it at the stop's penetration, which the plant cannot), and remains subject to
+the discretisation (ZOH inputs, constraints at samples, dt) and to the carried
+over rates at a reset. ``linearize=`` replaces chosen terms by the linear
+model's, to measure what each relaxation costs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.solvers import ClarabelSolver, MathematicalProgram, Solve
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolutionResult, Solve
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
+from drake_lippfm.analysis.walking_intervals import pushed_state_intervals, sine_lines
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.closed_loop import hip_speed_bound
@@ -85,7 +127,9 @@ from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = [
     "LP_MODELS",
+    "RELAXED_TERMS",
     "WalkingPushLimit",
+    "direction_limits",
     "sine_hull_cuts",
     "walking_push_limit",
     "walking_push_limit_by_direction",
@@ -93,6 +137,12 @@ __all__ = [
 
 #: The plant models of the LP (see the module docstring).
 LP_MODELS = ("relaxed", "linear")
+
+#: Window lengths [samples] of the hip stop's impulse identity (module docstring).
+STOP_WINDOWS = (16, 64, 256)
+
+#: The relaxed model's terms (``linearize=`` replaces any of them by the linear model's).
+RELAXED_TERMS = ("gravity", "reset", "push_arm", "hip_stop")
 
 
 @dataclass(frozen=True)
@@ -137,11 +187,15 @@ def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, boo
 
 def _add_hull(prog, cuts, coeffs, theta_coeffs, variables):
     """For each cut, S - slope·theta against its offset, with S = coeffs·variables
-    and theta = theta_coeffs·variables (S <= ... for an upper cut)."""
-    for slope, off, upper in cuts:
-        row = np.asarray(coeffs, float) - slope * np.asarray(theta_coeffs, float)
-        lo, hi = (-np.inf, off) if upper else (off, np.inf)
-        prog.AddLinearConstraint(row.reshape(1, -1), [lo], [hi], np.asarray(variables))
+    and theta = theta_coeffs·variables (S <= ... for an upper cut): one
+    constraint of len(cuts) rows (building row by row is slower than solving)."""
+    slopes = np.array([sl for sl, _, _ in cuts])
+    rows = np.asarray(coeffs, float)[None, :] - slopes[:, None] * np.asarray(theta_coeffs, float)
+    off = np.array([o for _, o, _ in cuts])
+    upper = np.array([up for _, _, up in cuts])
+    lo = np.where(upper, -np.inf, off)
+    hi = np.where(upper, off, np.inf)
+    prog.AddLinearConstraint(rows, lo, hi, np.asarray(variables))
 
 
 def _zoh(a, b, dt):
@@ -164,6 +218,10 @@ def walking_push_limit(
     horizon: float = 2.0,
     step_durations=None,
     model: str = "relaxed",
+    linearize=(),
+    force_bound: float | None = None,
+    passes: int = 2,
+    touchdown_tightening: float | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -172,9 +230,21 @@ def walking_push_limit(
     ``step`` .. ``step + n_steps - 1`` [s] (free timing: the first is the pushed
     step's, from its start; it must end after the push starts). ``model`` is
     ``"relaxed"`` (an upper bound on the nonlinear plant) or ``"linear"``
-    (the linearised plant), see the module docstring."""
+    (the linearised plant), see the module docstring.
+
+    The relaxed model's push-window sets come from intervals that hold for every
+    push up to a known bound on |F|: ``force_bound`` [N] if given (it must be an
+    upper bound on the plant's limit, e.g. a previous relaxed limit), else a
+    first LP without them. Each of the ``passes`` LPs uses the previous one's
+    limit as that bound, so the limit can only decrease and each is a bound.
+    ``touchdown_tightening`` (in (0, 1)) adds the bound tightening at the
+    touchdowns (module docstring) with F_c = that fraction of the last pass's limit.
+    ``linearize`` (a subset of :data:`RELAXED_TERMS`) replaces those terms of the
+    relaxed model by the linear model's (not a bound then: it measures what each
+    relaxation costs)."""
     check_choice("model", model, LP_MODELS)
-    relaxed = model == "relaxed"
+    for term in linearize:
+        check_choice("linearize", term, RELAXED_TERMS)
     if plane not in STEPPING_PLANES:
         raise ParameterError("plane", plane, f"one of {list(STEPPING_PLANES)}")
     if not (isinstance(step, int) and 0 <= step < plan.num_steps):
@@ -187,136 +257,381 @@ def walking_push_limit(
         raise ParameterError("phase", phase, "0 <= value < 1")
     if not (0.0 < duration < math.inf):
         raise ParameterError("duration", duration, "a finite value > 0 [s]")
-    dt = 0.5 * params.stepping.update_period if dt is None else float(dt)
-    pp = params if plane == "sagittal" else lateral_params(params)
-    c = dynamics.constants_from_params(pp)
-    lever = c.com_height
-    a, b = dynamics.linearized_matrices(c)
-    b_ext = np.hstack([b, c.push_height * b[:, :1]])
-    a_d, bb = _zoh(a, b_ext, dt)
-    b_d, e_d = bb[:, :2], bb[:, 2]
-    t_p = plan.start_times[step] + phase * plan.durations[step]
-    if step_durations is None:
-        durations = plan.durations[step : step + n_steps]
-    else:
-        durations = np.asarray(step_durations, dtype=float).ravel()
-        if durations.shape != (n_steps,) or not np.all(durations > 0):
-            raise ParameterError("step_durations", step_durations, f"{n_steps} values > 0 [s]")
-    touchdowns = plan.start_times[step] + np.cumsum(durations)
-    if touchdowns[0] <= t_p:
-        raise ParameterError(
-            "step_durations", step_durations, "a first step ending after the push starts"
-        )
-    marks = [max(1, int(round((td - t_p) / dt))) for td in touchdowns]
-    n_push = max(1, int(round(duration / dt)))
-    n = marks[-1] + int(round(horizon / dt))
-    mirror = -1.0 if plane == "lateral" else 1.0
-    lo, hi = plane_step_limits(params.stepping, plane)
-    reach = lever * math.sin(pp.fall_angle)
-    (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
-    hip_angle = pp.hip.angle_limit
-    if relaxed:
+    if force_bound is not None and not (0.0 < force_bound < math.inf):
+        raise ParameterError("force_bound", force_bound, "a finite value > 0 [N]")
+    if not (isinstance(passes, int) and passes >= 1):
+        raise ParameterError("passes", passes, "an integer >= 1")
+    if touchdown_tightening is not None and not (0.0 < touchdown_tightening < 1.0):
+        raise ParameterError("touchdown_tightening", touchdown_tightening, "0 < value < 1")
+    lp = _WalkingLp(
+        params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
+    )
+    if model == "linear":
+        return lp.solve({t: False for t in RELAXED_TERMS}, None)
+    use = {t: t not in linearize for t in RELAXED_TERMS}
+    bound = force_bound
+    out = None
+    for _ in range(passes):
+        out = lp.solve(use, bound)
+        if bound is not None and abs(out.force) > bound:  # (only by the solver's tolerance)
+            out = dataclasses.replace(out, force=float(sign) * bound)
+        bound = abs(out.force)
+    if touchdown_tightening is not None and use["reset"]:
+        out = lp.solve(use, bound, tighten=touchdown_tightening)
+        if abs(out.force) > bound:
+            out = dataclasses.replace(out, force=float(sign) * bound)
+    return out
+
+
+class _WalkingLp:
+    """The LP's data for one plane and push (built once, solved per pass)."""
+
+    def __init__(
+        self, params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon,
+        step_durations,
+    ):
+        self.params, self.plan, self.plane, self.sign = params, plan, plane, float(sign)
+        self.n_steps, self.duration = n_steps, duration
+        self.dt = dt = 0.5 * params.stepping.update_period if dt is None else float(dt)
+        self.pp = pp = params if plane == "sagittal" else lateral_params(params)
+        self.c = c = dynamics.constants_from_params(pp)
+        self.lever = c.com_height
+        a, b = dynamics.linearized_matrices(c)
+        self.a = a
+        self.b = b
+        b_ext = np.hstack([b, c.push_height * b[:, :1]])
+        self.a_d, bb = _zoh(a, b_ext, dt)
+        self.b_d, self.e_d = bb[:, :2], bb[:, 2]
+        t_p = plan.start_times[step] + phase * plan.durations[step]
+        if step_durations is None:
+            durations = plan.durations[step : step + n_steps]
+        else:
+            durations = np.asarray(step_durations, dtype=float).ravel()
+            if durations.shape != (n_steps,) or not np.all(durations > 0):
+                raise ParameterError(
+                    "step_durations", step_durations, f"{n_steps} values > 0 [s]"
+                )
+        touchdowns = plan.start_times[step] + np.cumsum(durations)
+        if touchdowns[0] <= t_p:
+            raise ParameterError(
+                "step_durations", step_durations, "a first step ending after the push starts"
+            )
+        self.marks = [max(1, int(round((td - t_p) / dt))) for td in touchdowns]
+        self.n_push = max(1, int(round(duration / dt)))
+        self.n = self.marks[-1] + int(round(horizon / dt))
+        ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
+        self.x_com = (float(ref.x), float(ref.x_dot))
         k_s, d_s = pp.hip.stop_stiffness, pp.hip.stop_damping
         v_max = hip_speed_bound(pp)
         i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
-        s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
-        stop = k_s * s_max * (1.0 + d_s * v_max)
-        hip_angle, tw_lo, tw_hi = hip_angle + s_max, tw_lo - stop, tw_hi + stop
-        cuts = sine_hull_cuts(pp.fall_angle)
+        self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
+        self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
+        self.stop_impulse = True
+
+    def solve(self, use, force_bound, tighten=None) -> WalkingPushLimit:
+        pp, c, lever, n, dt = self.pp, self.c, self.lever, self.n, self.dt
+        sign, n_push, marks = self.sign, self.n_push, self.marks
+        a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
+        mirror = -1.0 if self.plane == "lateral" else 1.0
+        lo, hi = plane_step_limits(self.params.stepping, self.plane)
+        reach = lever * math.sin(pp.fall_angle)
+        fall = pp.fall_angle
+        any_relaxed = any(use.values())
+        # the plant's state at the push: x = L sin(theta_a) (the linear model: L theta_a)
+        xr, xr_dot = self.x_com
+        if any_relaxed:
+            th0 = math.asin(xr / lever)
+            x0 = np.array([th0, 0.0, xr_dot / (lever * math.cos(th0)), 0.0])
+        else:
+            x0 = np.array([xr / lever, 0.0, xr_dot / lever, 0.0])
+        hip_angle = np.full(n + 1, pp.hip.angle_limit)
+        (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
+        tw_lo, tw_hi = np.full(n + 1, tw_lo), np.full(n + 1, tw_hi)
+        box = None
+        if any_relaxed and force_bound is not None:
+            # sound intervals until the first touchdown (walking_intervals)
+            m0 = marks[0]
+            box = pushed_state_intervals(
+                pp,
+                x0,
+                sign=sign,
+                force_max=force_bound,
+                duration=n_push * dt,
+                times=dt * np.arange(m0 + 1),
+                hip_range=pp.hip.angle_limit + self.s_max,
+            )
+            th_lo, th_hi = box.over_samples()
+        if use["hip_stop"]:
+            free = 0 if box is None else box.contact  # samples with the stop's torque zero
+            hip_angle[free:] += self.s_max
+            torque_free = max(free - 1, 0)  # torque held over [t_k, t_k+1] with t_k+1 < t_c
+            tw_lo[torque_free:] -= self.stop
+            tw_hi[torque_free:] += self.stop
+        cuts = sine_hull_cuts(fall)
         k_g = c.mu * c.g
 
-    prog = MathematicalProgram()
-    f = prog.NewContinuousVariables(1, "F")[0]
-    x = prog.NewContinuousVariables(n + 1, 4, "x")
-    u = prog.NewContinuousVariables(n + 1, 2, "u")
-    land = prog.NewContinuousVariables(n_steps, "l")
-    ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
-    x0 = np.array([float(ref.x) / lever, 0.0, float(ref.x_dot) / lever, 0.0])
-    prog.AddBoundingBoxConstraint(x0, x0, x[0])
-    e_theta = np.array([1.0, 0.0, 0.0, 0.0])
-    reset = {m: j for j, m in enumerate(marks)}
-    if relaxed:
-        r = prog.NewContinuousVariables(n, "r")  # gravity's nonlinear part [N·m]
-        q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
-        prog.AddLinearConstraint(float(sign) * f >= 0.0)
-        cmin = math.cos(pp.fall_angle)
-        for k in range(n_push):  # sign·q in [cmin sign·F, sign·F]
-            prog.AddLinearConstraint(float(sign) * (q[k] - f) <= 0.0)
-            prog.AddLinearConstraint(float(sign) * (q[k] - cmin * f) >= 0.0)
-        for k in range(n):  # (theta_mid, theta_mid + r/(mu g)) in the sine's hull
-            _add_hull(
-                prog, cuts, [0.5, 0.5, 1.0 / k_g], [0.5, 0.5, 0.0], [x[k, 0], x[k + 1, 0], r[k]]
-            )
-    eye = np.eye(4)
-    frame = 1.0  # the push's sign in the current stance frame (flips with a lateral reset)
-    for k in range(n):
-        if k in reset:
-            frame *= mirror
-        push = frame * e_d if k < n_push else np.zeros(4)
-        push_var = q[k] if relaxed and k < n_push else f
-        if k in reset:
-            j = reset[k]
-            # x_{k+1} = A_d s (x_k - l_j/L e_theta) + B_d u_k (+ push)
-            coeffs = np.hstack(
-                [
-                    mirror * a_d,
-                    -mirror * (a_d @ e_theta / lever).reshape(4, 1),
-                    b_d,
-                    push.reshape(4, 1),
-                    -eye,
-                ]
-            )
-            if relaxed:
-                # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
-                # (theta, S) and (theta - delta, S - l/L) in the sine's hull
-                s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
-                _add_hull(prog, cuts, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+        prog = MathematicalProgram()
+        f = prog.NewContinuousVariables(1, "F")[0]
+        x = prog.NewContinuousVariables(n + 1, 4, "x")
+        u = prog.NewContinuousVariables(n + 1, 2, "u")
+        land = prog.NewContinuousVariables(self.n_steps, "l")
+        prog.AddBoundingBoxConstraint(x0, x0, x[0])
+        e_theta = np.array([1.0, 0.0, 0.0, 0.0])
+        reset = {m: j for j, m in enumerate(marks)}
+        if force_bound is not None:
+            prog.AddLinearConstraint(sign * f <= force_bound)
+        angles = []  # (theta before, theta after) each touchdown, as (coeffs, vars)
+        if use["push_arm"]:
+            q = prog.NewContinuousVariables(n_push, "q")  # F cos(theta_a) [N]
+            prog.AddLinearConstraint(sign * f >= 0.0)
+            for k in range(n_push):  # sign·q in [cos_lo sign·F, cos_hi sign·F]
+                if box is not None and k < len(th_lo):
+                    a_, b_ = abs(th_lo[k]), abs(th_hi[k])
+                    cos_lo = math.cos(max(a_, b_))
+                    cos_hi = 1.0 if th_lo[k] <= 0.0 <= th_hi[k] else math.cos(min(a_, b_))
+                else:
+                    cos_lo, cos_hi = math.cos(fall), 1.0
+                prog.AddLinearConstraint(sign * (q[k] - cos_hi * f) <= 0.0)
+                prog.AddLinearConstraint(sign * (q[k] - cos_lo * f) >= 0.0)
+        if use["gravity"]:
+            r = prog.NewContinuousVariables(n, "r")  # gravity's nonlinear part [N·m]
+            for k in range(n):  # (theta_mid, theta_mid + r/(mu g)) in the sine's hull
+                lines = cuts
+                if box is not None and k < len(th_lo) and th_hi[k] - th_lo[k] < 2 * fall:
+                    lines = sine_lines(float(th_lo[k]), float(th_hi[k]))
                 _add_hull(
                     prog,
-                    cuts,
-                    [0.0, 0.0, 1.0, -1.0 / lever],
-                    [1.0, -1.0, 0.0, 0.0],
-                    [x[k, 0], delta, s_pre, land[j]],
+                    lines,
+                    [0.5, 0.5, 1.0 / k_g],
+                    [0.5, 0.5, 0.0],
+                    [x[k, 0], x[k + 1, 0], r[k]],
                 )
-                coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
-                jump, com = delta, s_pre
+        eye = np.eye(4)
+        frame = 1.0  # the push's sign in the current stance frame (flips with a lateral reset)
+        for k in range(n):
+            if k in reset:
+                frame *= mirror
+            push = frame * e_d if k < n_push else np.zeros(4)
+            push_var = q[k] if use["push_arm"] and k < n_push else f
+            if k in reset:
+                j = reset[k]
+                # x_{k+1} = A_d s (x_k - l_j/L e_theta) + B_d u_k (+ push)
+                coeffs = np.hstack(
+                    [
+                        mirror * a_d,
+                        -mirror * (a_d @ e_theta / lever).reshape(4, 1),
+                        b_d,
+                        push.reshape(4, 1),
+                        -eye,
+                    ]
+                )
+                if use["reset"]:
+                    # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
+                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull
+                    s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
+                    pre = cuts
+                    if box is not None and k < len(box.theta_lo):
+                        pre = sine_lines(float(box.theta_lo[k]), float(box.theta_hi[k]))
+                    _add_hull(prog, pre, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+                    _add_hull(
+                        prog,
+                        cuts,
+                        [0.0, 0.0, 1.0, -1.0 / lever],
+                        [1.0, -1.0, 0.0, 0.0],
+                        [x[k, 0], delta, s_pre, land[j]],
+                    )
+                    coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
+                    jump, com = delta, s_pre
+                    angles.append((x[k, 0], delta, s_pre, land[j]))
+                else:
+                    jump, com = land[j], x[k, 0]
+                vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
+                # the landing in reach of the COM at touchdown
+                prog.AddLinearConstraint(
+                    np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
+                )
             else:
-                jump, com = land[j], x[k, 0]
-            vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
-            # the landing in reach of the COM at touchdown
-            prog.AddLinearConstraint(
-                np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
+                coeffs = np.hstack([a_d, b_d, push.reshape(4, 1), -eye])
+                vars_ = np.concatenate([x[k], u[k], [push_var], x[k + 1]])
+            if use["gravity"]:
+                coeffs = np.hstack([coeffs, b_d[:, :1]])
+                vars_ = np.concatenate([vars_, [r[k]]])
+            prog.AddLinearEqualityConstraint(coeffs, np.zeros(4), vars_)
+        prog.AddLinearEqualityConstraint(
+            np.hstack([self.a, self.b]), np.zeros(4), np.concatenate([x[n], u[n]])
+        )
+        prog.AddBoundingBoxConstraint(
+            np.column_stack([np.full(n + 1, ta_lo), tw_lo]),
+            np.column_stack([np.full(n + 1, ta_hi), tw_hi]),
+            u,
+        )
+        th_box_lo, th_box_hi = np.full(n + 1, -fall), np.full(n + 1, fall)
+        if box is not None:  # the intervals themselves hold at the samples
+            m = len(box.theta_lo)
+            th_box_lo[:m], th_box_hi[:m] = box.theta_lo, box.theta_hi
+            prog.AddBoundingBoxConstraint(box.hip_lo, box.hip_hi, x[:m, 1])
+            fin = np.isfinite(box.rate_lo)
+            for idx, (l_, h_) in ((2, (box.rate_lo, box.rate_hi)),
+                                  (3, (box.hip_rate_lo, box.hip_rate_hi))):
+                prog.AddBoundingBoxConstraint(l_[fin], h_[fin], x[:m, idx][fin])
+        prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
+        prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
+        prog.AddBoundingBoxConstraint(lo, hi, land)
+        if use["hip_stop"] and self.stop_impulse:
+            self._add_stop_impulse(prog, x, u, free)
+        if tighten is not None and angles:
+            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, tighten)
+        prog.AddLinearCost(-sign * f)
+        result = _solve(prog)
+        return WalkingPushLimit(
+            plane=self.plane,
+            sign=sign,
+            n_steps=self.n_steps,
+            force=float(result.GetSolution(f)),
+            landings=np.asarray(result.GetSolution(land)),
+            solver=result.get_solver_id().name(),
+        )
+
+    def _add_stop_impulse(self, prog, x, u, free):
+        """The hip stop's impulse identity on windows of samples (module docstring):
+        penetrations p (past +limit), m (past -limit) with relu <= p <= chord, a
+        running impulse c_k, and per window [a, b] inside one stance
+        |c_b - c_a + beta| <= T_w (b - a) dt with beta within its boundary bounds."""
+        pp, n, dt = self.pp, self.n, self.dt
+        lim, s_max = pp.hip.angle_limit, self.s_max
+        w_max = lim + s_max
+        k_s, d_s, t_w = pp.hip.stop_stiffness, pp.hip.stop_damping, pp.hip.torque_limit
+        pen = prog.NewContinuousVariables(n + 1, 2, "pen")  # [past +limit, past -limit]
+        ub = np.full((n + 1, 2), s_max)
+        ub[:free] = 0.0  # no contact before t_c
+        prog.AddBoundingBoxConstraint(np.zeros((n + 1, 2)), ub, pen)
+        chord = s_max / (2.0 * w_max)
+        # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
+        # m + chord theta_w <= chord w_max
+        rows = np.array([[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]])
+        lo = np.array([-lim, -np.inf, -lim, -np.inf])
+        hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
+        for k in range(free, n + 1):
+            prog.AddLinearConstraint(rows, lo, hi, np.array([x[k, 1], pen[k, 0], pen[k, 1]]))
+        cum = prog.NewContinuousVariables(n + 1, "impulse")  # [N·m·s]
+        prog.AddBoundingBoxConstraint(0.0, 0.0, cum[0])
+        half = 0.5 * k_s * dt
+        row = np.array([1.0, -1.0, -dt, -half, half, -half, half])
+        for k in range(n):
+            prog.AddLinearEqualityConstraint(
+                row.reshape(1, -1),
+                [0.0],
+                np.array(
+                    [cum[k + 1], cum[k], u[k, 1], pen[k, 0], pen[k, 1], pen[k + 1, 0],
+                     pen[k + 1, 1]]
+                ),
             )
-        else:
-            coeffs = np.hstack([a_d, b_d, push.reshape(4, 1), -eye])
-            vars_ = np.concatenate([x[k], u[k], [push_var], x[k + 1]])
-        if relaxed:
-            coeffs = np.hstack([coeffs, b_d[:, :1]])
-            vars_ = np.concatenate([vars_, [r[k]]])
-        prog.AddLinearEqualityConstraint(coeffs, np.zeros(4), vars_)
-    prog.AddLinearEqualityConstraint(np.hstack([a, b]), np.zeros(4), np.concatenate([x[n], u[n]]))
-    prog.AddBoundingBoxConstraint(
-        np.tile([ta_lo, tw_lo], (n + 1, 1)), np.tile([ta_hi, tw_hi], (n + 1, 1)), u
-    )
-    prog.AddBoundingBoxConstraint(-pp.fall_angle, pp.fall_angle, x[:, 0])
-    prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
-    prog.AddBoundingBoxConstraint(lo, hi, land)
-    prog.AddLinearCost(-float(sign) * f)
+        c_b = 0.5 * k_s * d_s * s_max
+        edges = [0] + [m + 1 for m in self.marks] + [n]
+        starts = sorted({e for e in edges if e < n})
+        for s0 in starts:
+            s1 = min([m for m in self.marks if m >= s0] + [n])  # transitions s0 .. s1 - 1
+            for length in STOP_WINDOWS:
+                for a in range(s0, s1 - length + 1, max(1, length // 2)):
+                    b = a + length
+                    rhs = t_w * length * dt
+                    vs = np.array([cum[b], cum[a], pen[b, 1], pen[a, 0], pen[b, 0], pen[a, 1]])
+                    prog.AddLinearConstraint(
+                        np.array([[1.0, -1.0, -c_b, -c_b, 0.0, 0.0],
+                                  [1.0, -1.0, 0.0, 0.0, c_b, c_b]]),
+                        [-np.inf, -rhs],
+                        [rhs, np.inf],
+                        vs,
+                    )
+
+    def _tighten(self, prog, f, land, angles, f_c, rho) -> WalkingPushLimit:
+        """Optimisation-based bound tightening at the touchdowns (the module
+        docstring): the extremes of theta before and after each touchdown over
+        the pushes sign·F >= sign·f_c, then the limit with the sine's lines over
+        those intervals; max(|f_c|, that limit) is a bound."""
+        sign, fall, lever = self.sign, self.pp.fall_angle, self.lever
+        prog.AddLinearConstraint(sign * f >= sign * f_c)
+        variables = np.concatenate([[f]] + [list(a[:2]) for a in angles])
+        cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
+        boxes = []
+        for i in range(len(angles)):
+            ext = []
+            for which in (0, 1):  # theta before (x), after (x - delta)
+                coef = np.zeros(len(variables))
+                coef[1 + 2 * i] = 1.0
+                if which:
+                    coef[2 + 2 * i] = -1.0
+                vals = []
+                for direction in (1.0, -1.0):
+                    cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
+                    result = _solve(prog, fail_ok=True)
+                    if result is _INFEASIBLE:  # no push >= f_c is feasible: |f_c| bounds it
+                        return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
+                    # a numerical failure leaves that side at the fall angle (still sound)
+                    vals.append(None if result is None else direction * result.get_optimal_cost())
+                ext.append((
+                    -fall if vals[0] is None else max(-fall, vals[0] - 1e-5),
+                    fall if vals[1] is None else min(fall, vals[1] + 1e-5),
+                ))
+            boxes.append(ext)
+        for (th, delta, s_pre, l_j), box in zip(angles, boxes, strict=True):
+            (b_lo, b_hi), (a_lo, a_hi) = box
+            prog.AddLinearConstraint(th >= b_lo)
+            prog.AddLinearConstraint(th <= b_hi)
+            prog.AddLinearConstraint(th - delta >= a_lo)
+            prog.AddLinearConstraint(th - delta <= a_hi)
+            _add_hull(prog, sine_lines(b_lo, b_hi), [0.0, 1.0], [1.0, 0.0], [th, s_pre])
+            _add_hull(
+                prog,
+                sine_lines(a_lo, a_hi),
+                [0.0, 0.0, 1.0, -1.0 / lever],
+                [1.0, -1.0, 0.0, 0.0],
+                [th, delta, s_pre, l_j],
+            )
+        coef = np.zeros(len(variables))
+        coef[0] = -sign
+        cost.evaluator().UpdateCoefficients(coef, 0.0)
+        result = _solve(prog, fail_ok=True)
+        if result is _INFEASIBLE:
+            return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
+        if result is None:  # a numerical failure: the passes' limit stands
+            return self._result(sign * abs(f_c) / rho, np.full(self.n_steps, np.nan), "passes")
+        force = float(result.GetSolution(f))
+        return self._result(
+            force if abs(force) > abs(f_c) else f_c,
+            np.asarray(result.GetSolution(land)),
+            result.get_solver_id().name(),
+        )
+
+    def _result(self, force, landings, solver) -> WalkingPushLimit:
+        return WalkingPushLimit(
+            plane=self.plane,
+            sign=self.sign,
+            n_steps=self.n_steps,
+            force=float(force),
+            landings=landings,
+            solver=solver,
+        )
+
+
+_INFEASIBLE = object()
+
+
+def _solve(prog, fail_ok: bool = False):
+    """Clarabel (bundled with Drake) on ``prog``; with ``fail_ok``,
+    :data:`_INFEASIBLE` if infeasible and None on any other failure."""
     clarabel = ClarabelSolver()
     result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
     if not result.is_success():
+        if fail_ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
+            return _INFEASIBLE
+        if fail_ok:
+            return None
         raise RuntimeError(
             f"walking push LP failed with {result.get_solver_id().name()}: "
             f"{result.get_solution_result()} (is the gait itself feasible?)"
         )
-    return WalkingPushLimit(
-        plane=plane,
-        sign=float(sign),
-        n_steps=n_steps,
-        force=float(result.GetSolution(f)),
-        landings=np.asarray(result.GetSolution(land)),
-        solver=result.get_solver_id().name(),
-    )
+    return result
 
 
 def walking_push_limit_by_direction(
@@ -333,7 +648,8 @@ def walking_push_limit_by_direction(
 ) -> np.ndarray:
     """The largest push magnitude [N] in each ground direction (0 deg forward,
     90 deg left) at ``phase`` of ``step``: the smaller over the planes of each
-    plane's limit over the direction's share (4 LPs in all, one per plane and sign)."""
+    plane's limit over the direction's share (4 limits, one per plane and sign, each of
+    ``passes`` LPs)."""
     limits = {}
     for plane in planes:
         for sign in (1.0, -1.0):
@@ -348,6 +664,15 @@ def walking_push_limit_by_direction(
                 n_steps=n_steps,
                 **kwargs,
             ).force
+    return direction_limits(plan, step, limits, angles_deg)
+
+
+def direction_limits(plan: FootstepPlan, step: int, plane_limits: dict, angles_deg) -> np.ndarray:
+    """Combine the planes' limits ``plane_limits`` {(plane, sign): force [N]} (the
+    limit along sign · the plane's plant +x at ``step``) into the largest push
+    magnitude [N] in each ground direction ``angles_deg`` (0 forward, 90 left):
+    the smallest over the planes of the plane's limit over the direction's share."""
+    planes = sorted({plane for plane, _ in plane_limits})
     out = []
     for ang in np.atleast_1d(angles_deg):
         a = math.radians(float(ang))
@@ -358,6 +683,6 @@ def walking_push_limit_by_direction(
             if abs(share) < 1e-12:
                 continue
             sign = 1.0 if share > 0 else -1.0
-            best = min(best, abs(limits[(plane, sign)]) / abs(share))
+            best = min(best, abs(plane_limits[(plane, sign)]) / abs(share))
         out.append(best)
     return np.array(out)

@@ -17,14 +17,20 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    theta_a_dot               0.653 · omega_a · theta_e
    theta_w_dot               1.86 · sqrt(alpha · theta_max)
    tau_a                     0.437 · Fz · e
-   tau_w                     1.5 · T
+   tau_w                     1.5 · T (calibrated: s_t · 1.5 · T, s_t = 4)
    theta_a (short side)      s_s · a · theta_e
    ========================  =================================================
 
    The constants are the shipped adult's hand-tuned weights written in its own scales
    (0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m with a = 0.0807, s_w = 0.2),
    so a geometrically similar robot gets the same dimensionless gain.
-2. **Three knobs set from the robot's own closed loop** (:func:`calibrate_weights`):
+2. **The hip torque weight and three knobs set from the robot's own closed loop**
+   (:func:`calibrate_weights`). The hip torque's acceptable value is s_t = 4 times the
+   adult's, 6 T: the LQR then asks for more hip torque than there is and the saturated
+   law swings the torso bang-bang, as the time-optimal recovery does. With the adult's
+   1.5 T the hip reached its stop too slowly for a short heel (its margin
+   kappa·theta_max is a large share of the heel): the DCM passed the heel plus that
+   margin first (docs/untuned_robots.md, "Short heels"). Then
    a, s_w and s_s are picked on grids by the largest theta_a_dot(0) from upright that the
    saturated law recovers, simulated in numpy (RK4 of the nonlinear plant with its hip
    stop, :mod:`drake_lippfm.dynamics`) for every candidate at once. The time-optimal
@@ -70,6 +76,8 @@ class WeightRule:
     Attributes:
         theta_a, theta_a_dot, tau_a, tau_w, theta_w, theta_w_dot: the acceptable
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
+        tau_w_grid: s_t, the calibration's hip torque weight in units of ``tau_w``
+            (each value a candidate; the default (4,) is one: 6 T).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
         theta_a_grid: the grid of a, in units of ``theta_a``.
@@ -96,6 +104,7 @@ class WeightRule:
     short_theta_a: float = 0.775
     theta_w_grid: tuple = (0.08, 1.6, 27)
     theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
+    tau_w_grid: tuple = (4.0,)
     keep: int = 2
     window: float = 0.98
     loose: float = 0.01
@@ -299,41 +308,43 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
 
     def limits(cands, speeds, short):
         lqrs = []
-        for tw, ta, sc in cands:
-            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta))
+        for tw, ta, sc, st in cands:
+            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta, tau_w=st))
             lqrs.append(design(q, rr, qs if short else []))
         return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
     tw_grid = np.geomspace(r.theta_w_grid[0], r.theta_w_grid[1], r.theta_w_grid[2])
     ta_grid = r.theta_a * np.array(r.theta_a_grid)
+    st_grid = r.tau_w * np.array(r.tau_w_grid)
+    groups = [(ta, st) for ta in ta_grid for st in st_grid]
     long_speeds, long_top = speeds_for(s["long_edge"], long_sign)
-    cands = [(tw, ta, 1.0) for ta in ta_grid for tw in tw_grid]
+    cands = [(tw, ta, 1.0, st) for ta, st in groups for tw in tw_grid]
     j = limits(cands, long_speeds, False)
-    # kept: for each a, its best `keep` values of s_w within `window` of the best overall
+    # kept: for each (a, s_t), its best `keep` values of s_w within `window` of the best
     n_w = len(tw_grid)
     order = [
         int(i)
-        for g in range(len(ta_grid))
+        for g in range(len(groups))
         for i in g * n_w + np.argsort(-j[g * n_w : (g + 1) * n_w], kind="stable")[: r.keep]
         if j[i] >= r.window * j.max()
     ]
     if params.foot.toe == params.foot.heel:
         near = [i for i in order if j[i] >= (1.0 - r.loose) * j.max()]
         i = max(near, key=lambda i: (cands[i][1], j[i]))
-        tw, ta, _ = cands[i]
-        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta))
+        tw, ta, _, st = cands[i]
+        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta, tau_w=st))
         return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
     sh = np.geomspace(0.5, 1.6, 13)
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
-    both = [(cands[i][0], cands[i][1], x) for i in order for x in sh]
+    both = [(cands[i][0], cands[i][1], x, cands[i][3]) for i in order for x in sh]
     js = limits(both, short_speeds, True).reshape(len(order), len(sh))
     # Refinement: every kept pair with a fine grid of s_s around its best, both
     # directions again with rates 16 times finer around the coarse limits, so that
     # the choice between near-equal candidates is not left to the coarse grid.
     fine = np.geomspace(1 / 1.12, 1.12, 9)
     fine = fine[np.argsort(np.abs(np.log(fine)))]
-    pairs = [cands[i][:2] for i in order]
+    pairs = [(cands[i][0], cands[i][1], cands[i][3]) for i in order]
     scales = [sh[int(np.argmax(js[k]))] * fine for k in range(len(order))]
 
     def refined(cands, coarse, speeds, short):
@@ -345,9 +356,9 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         coarse = np.ravel(coarse)
         return np.where((got > 0) & (coarse >= lo - step), got, coarse)
 
-    jl = refined([(tw, ta, 1.0) for tw, ta in pairs], j[order], long_speeds, False)
+    jl = refined([(tw, ta, 1.0, st) for tw, ta, st in pairs], j[order], long_speeds, False)
     jsf = refined(
-        [(tw, ta, x) for (tw, ta), xs in zip(pairs, scales, strict=True) for x in xs],
+        [(tw, ta, x, st) for (tw, ta, st), xs in zip(pairs, scales, strict=True) for x in xs],
         np.repeat(js.max(axis=1), len(fine)),
         short_speeds,
         True,
@@ -362,6 +373,6 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     near = [i for i in range(len(pairs)) if score[i] >= score.max() - r.loose]
     k = max(near, key=lambda i: (pairs[i][1], score[i]))
     b = int(np.argmax(jsf[k]))
-    (tw, ta), ss = pairs[k], float(scales[k][b])
-    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta))
+    (tw, ta, st), ss = pairs[k], float(scales[k][b])
+    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta, tau_w=st))
     return CalibratedWeights(q, rr, qs, tw, ss, float(jl[k]), float(jsf[k, b]))
