@@ -210,6 +210,8 @@ def hip_stop_torque(c: LippfmConstants, theta_w, theta_w_dot):
     if isinstance(theta_w, np.ndarray) and theta_w.dtype.kind == "f":
         # The same values for float arrays in fewer passes: over - under is the
         # penetration s, over + under is |s| (bit for bit).
+        if np.abs(theta_w).max(initial=0.0) <= lim:  # no lane past the stop (NaN: one is)
+            return 0.0 * theta_w_dot  # the torque's zeros (NaN where theta_w_dot is not finite)
         k = c.hip_stop_stiffness
         s = np.maximum(theta_w, -lim)  # clip, as max then min (no wrapper)
         np.minimum(s, lim, out=s)
