@@ -1,6 +1,7 @@
 """Shared fixtures: the two shipped robots, and a quick saturated-loop certificate."""
 
 import fcntl
+import os
 import pickle
 
 import pytest
@@ -18,6 +19,22 @@ def default_params():
 @pytest.fixture(scope="session", params=SHIPPED)
 def shipped_params(request):
     return load_params(request.param)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def weights_cache_of_this_run(tmp_path_factory):
+    """The calibrated-weights disk cache in a folder of this test run, shared by its
+    test processes (and the CLI subprocesses they start), so that no result comes
+    from an earlier run or from the user's own cache: every calibration the suite
+    needs is computed at least once in every run."""
+    root = tmp_path_factory.getbasetemp().parent / "weights_cache"
+    old = os.environ.get("DRAKE_LIPPFM_CACHE_DIR")
+    os.environ["DRAKE_LIPPFM_CACHE_DIR"] = str(root)
+    yield root
+    if old is None:
+        os.environ.pop("DRAKE_LIPPFM_CACHE_DIR", None)
+    else:
+        os.environ["DRAKE_LIPPFM_CACHE_DIR"] = old
 
 
 def computed_once_per_run(tmp_path_factory, name: str, compute):
