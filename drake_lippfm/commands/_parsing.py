@@ -23,6 +23,8 @@ from drake_lippfm.model.push import Push
 
 __all__ = [
     "Stage",
+    "add_output_arguments",
+    "add_worker_arguments",
     "check_count",
     "check_number",
     "check_out_dir",
@@ -80,6 +82,24 @@ def check_count(flag: str, value, low: int, high: int, why: str = "") -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not (low <= value <= high):
         raise ParameterError(flag, value, f"an integer {low} <= value <= {high}{why}")
     return value
+
+
+def add_worker_arguments(parser) -> None:
+    """``--workers N`` (local processes, default one per core; checked by
+    :func:`resolve_workers`) and ``--force-workers`` (allow more than the cores)."""
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: one per core)"
+    )
+    parser.add_argument(
+        "--force-workers", action="store_true", help="allow more --workers than cores"
+    )
+
+
+def add_output_arguments(parser, out: str) -> None:
+    """``--out DIR`` (the output folder, default ``out``; checked by
+    :func:`check_out_dir`) and ``--json`` (the summary as JSON on stdout)."""
+    parser.add_argument("--out", default=out, help="output folder")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
 def resolve_workers(value, force: bool = False, flag: str = "--workers") -> int | None:

@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
     check_number,
     check_out_dir,
     parse_push,
@@ -101,8 +102,7 @@ def register(sub) -> None:
     p.add_argument(
         "--force", action="store_true", help=f"allow --duration above {MAX_DURATION:g} s"
     )
-    p.add_argument("--out", default="out/animate", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/animate")
     p.set_defaults(func=run)
 
 
@@ -219,9 +219,13 @@ def run(args) -> int:
         if args.model != "biped3d":
             raise ParameterError("--walk", args.walk, "only with --model biped3d")
         return _run_biped3d_walk(args, out)
-    why = "" if args.force else (
-        f" (about {args.duration / 8.0:.3g} s of wall time and {args.duration:.3g} MB of "
-        "replay; pass --force)"
+    why = (
+        ""
+        if args.force
+        else (
+            f" (about {args.duration / 8.0:.3g} s of wall time and {args.duration:.3g} MB of "
+            "replay; pass --force)"
+        )
     )
     duration = check_number(
         "--duration", args.duration, 0.0, 3600.0 if args.force else MAX_DURATION, "s", why
@@ -229,8 +233,9 @@ def run(args) -> int:
     push = parse_push("650,0.1" if args.push is None else args.push, default_start=0.3)
     if push.start >= duration:
         raise ParameterError(
-            "--push", args.push, f"a push that starts before the end, START < --duration = "
-            f"{duration:g} s"
+            "--push",
+            args.push,
+            f"a push that starts before the end, START < --duration = {duration:g} s",
         )
     check_number("--fps", args.fps, 0.0, 240.0, "frames/s")
     if args.model == "biped3d":

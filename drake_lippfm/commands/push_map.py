@@ -7,6 +7,8 @@ import time
 
 from drake_lippfm.analysis.executors import default_workers
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
+    add_worker_arguments,
     check_count,
     check_number,
     check_out_dir,
@@ -88,17 +90,13 @@ def register(sub) -> None:
         action="store_true",
         help="also draw the numerical (LP) capture limit (slower)",
     )
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument(
-        "--force-workers", action="store_true", help="allow more --workers than cores"
-    )
+    add_worker_arguments(p)
     p.add_argument(
         "--force",
         action="store_true",
         help=f"allow --grid above {MAX_GRID} and --duration above {MAX_DURATION:g} s",
     )
-    p.add_argument("--out", default="out/push_map", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/push_map")
     add_scenario_argument(p)
     p.set_defaults(func=run)
 
@@ -112,6 +110,7 @@ def run(args) -> int:
     from drake_lippfm.analysis.push_map import initial_state_map, push_map
     from drake_lippfm.model.params import load_params
     from drake_lippfm.plotting.push_map import plot_push_map
+
     out = check_out_dir(args.out)
     workers = resolve_workers(args.workers, args.force_workers)
     check_count(

@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
+    add_worker_arguments,
     check_count,
     check_number,
     check_out_dir,
@@ -80,17 +82,13 @@ def register(sub) -> None:
         default=2e-4,
         help="RK4 step of the reach certificate's tubes [s] (smaller: tighter, slower)",
     )
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument(
-        "--force-workers", action="store_true", help="allow more --workers than cores"
-    )
+    add_worker_arguments(p)
     p.add_argument(
         "--force",
         action="store_true",
         help=f"allow --samples above {MAX_SAMPLES} and --grid above {MAX_GRID}",
     )
-    p.add_argument("--out", default="out/roa", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/roa")
     p.set_defaults(func=run)
 
 
@@ -101,7 +99,6 @@ def run(args) -> int:
     from drake_lippfm.analysis.roa_types import RoaOptions
     from drake_lippfm.commands.roa_report import roa_report
     from drake_lippfm.model.params import load_params
-
 
     out = check_out_dir(args.out)
     workers = resolve_workers(args.workers, args.force_workers)

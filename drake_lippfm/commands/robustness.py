@@ -6,6 +6,8 @@ import dataclasses
 import json
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
+    add_worker_arguments,
     check_count,
     check_number,
     check_out_dir,
@@ -46,15 +48,9 @@ def register(sub) -> None:
         help="pushes uniform in +/- this [N] (default 700; use ~1400 with --controller "
         "stepping to cover the 1-step region)",
     )
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument(
-        "--force-workers", action="store_true", help="allow more --workers than cores"
-    )
-    p.add_argument(
-        "--force", action="store_true", help=f"allow --samples above {MAX_SAMPLES}"
-    )
-    p.add_argument("--out", default="out/robustness", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_worker_arguments(p)
+    p.add_argument("--force", action="store_true", help=f"allow --samples above {MAX_SAMPLES}")
+    add_output_arguments(p, "out/robustness")
     add_scenario_argument(p)
     p.set_defaults(func=run)
 
@@ -74,7 +70,9 @@ def run(args) -> int:
         args.samples,
         1,
         10**7 if args.force else MAX_SAMPLES,
-        "" if args.force else f" (each a Drake simulation, about {args.samples * 0.3 / 3600:.3g}"
+        ""
+        if args.force
+        else f" (each a Drake simulation, about {args.samples * 0.3 / 3600:.3g}"
         " h on one core for this many; pass --force)",
     )
     check_count("--seed", args.seed, 0, 2**63 - 1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
     check_number,
     check_out_dir,
     parse_floats,
@@ -50,8 +51,7 @@ def register(sub) -> None:
         action="store_true",
         help=f"allow --duration above {MAX_DURATION:g} s (slow, large logs)",
     )
-    p.add_argument("--out", default="out/simulate", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/simulate")
     add_scenario_argument(p)
     p.set_defaults(func=run)
 
@@ -78,13 +78,17 @@ def run(args) -> int:
     push = parse_push(args.push) if args.push else None
     if push is not None and push.start >= duration:
         raise ParameterError(
-            "--push", args.push, f"a push that starts before the end, START < --duration = "
-            f"{duration:g} s"
+            "--push",
+            args.push,
+            f"a push that starts before the end, START < --duration = {duration:g} s",
         )
     params = load_params(args.params)
     scenario = getattr(args, "scenario_value", None)
     with tqdm(
-        total=duration, unit="s", desc=f"{params.name} simulate", disable=args.json,
+        total=duration,
+        unit="s",
+        desc=f"{params.name} simulate",
+        disable=args.json,
         bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]",
     ) as bar:
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
     check_count,
     check_number,
     check_out_dir,
@@ -68,8 +69,7 @@ def register(sub) -> None:
         action="store_true",
         help="with --multibody: also write walk_replay.html, a self-contained Meshcat replay",
     )
-    p.add_argument("--out", default="out/walk", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/walk")
     p.set_defaults(func=run)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 
 from drake_lippfm.commands._parsing import (
+    add_output_arguments,
+    add_worker_arguments,
     check_count,
     check_number,
     check_out_dir,
@@ -53,11 +55,9 @@ def register(sub) -> None:
         default=None,
         help="largest push magnitude [N] (default 3 x body weight)",
     )
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument("--force-workers", action="store_true", help="allow more --workers than cores")
+    add_worker_arguments(p)
     p.add_argument("--force", action="store_true", help=f"allow --size above {MAX_SIZE}")
-    p.add_argument("--out", default="out/walk_map", help="output folder")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_output_arguments(p, "out/walk_map")
     p.set_defaults(func=run)
 
 
