@@ -98,23 +98,29 @@ def _run(args, timeout=60, **kw):
 def test_ctrl_c_exits_130_without_traceback_or_partial_outputs(tmp_path):
     """SIGINT during a push-map sweep on a 2-process pool: exit status 130, one line on
     stderr (no traceback from the parent or the workers), and nothing written to --out."""
+    import os
     import signal
     import time
 
     out = tmp_path / "pm"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "drake_lippfm.cli", "push-map", "--grid", "301",
+        [sys.executable, "-m", "drake_lippfm.cli", "push-map", "--grid", "601",
          "--workers", "2", "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        text=True,
         # A test runner's worker may ignore SIGINT, and an ignored signal is inherited:
         # the command must see it as a user's terminal would.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    time.sleep(6.0)  # imports and the start of the sweep
+    # Interrupt once the sweep has started (its progress bar is on stderr), not
+    # after a fixed time: a fast machine may finish a small map before then.
+    seen, deadline = b"", time.monotonic() + 60.0
+    while b"case/s" not in seen and proc.poll() is None and time.monotonic() < deadline:
+        seen += os.read(proc.stderr.fileno(), 4096)
+    time.sleep(0.5)  # into the sweep
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, rest = proc.communicate(timeout=60)
+    err = (seen + rest).decode()
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.strip().splitlines()[-1].endswith("interrupted; no output written")
