@@ -10,39 +10,6 @@ from drake_lippfm import load_params
 
 SHIPPED = ("default", "point_mass_flywheel")
 
-#: The longest tests (tens of seconds each on 2 cores), longest first. They are moved
-#: to the front of the run so that ``-n 2 --dist load`` hands them out alternately to
-#: the two workers while the short ones fill in behind (a stale entry only costs
-#: scheduling, never a check).
-LONGEST_FIRST = (
-    "test_walking_lp.py::test_simulated_walker_never_exceeds_relaxed_lp_limit",
-    "test_reach.py::test_tube_contains_true_trajectories",
-    "test_replay_browser.py::test_replay_renders_the_robot_and_plays[biped3d-walk]",
-    "test_walking_sweep.py::test_fast_path_agrees_with_the_simulator",
-    "test_fuzz.py::test_robots_inside_the_ranges_get_correct_verdicts[1]",
-    "test_biped3d_walking.py::test_pushes_while_walking_have_verdicts",
-    "test_controller_weights.py::test_a_short_heel_needs_the_loose_hip_torque_weight",
-    "test_walking_lp.py::test_passes_only_tighten_the_bound",
-    "test_fuzz.py::test_robots_inside_the_ranges_get_correct_verdicts[0]",
-    "test_readme.py::test_main_job_writes_every_readme_image",
-    "test_walk_map_cli.py::test_walk_map_json_and_files",
-    "test_replay_browser.py::test_replay_renders_the_robot_and_plays[biped3d]",
-    "test_biped3d_walking.py::test_walks_ten_steps_above_0_3_m_s_from_the_cli",
-    "test_robustness.py::test_same_seed_gives_bit_identical_results_any_split",
-    "test_replay_browser.py::test_replay_renders_the_robot_and_plays[planar]",
-)
-
-
-def pytest_collection_modifyitems(config, items):
-    """Run :data:`LONGEST_FIRST` first, in its order; the rest keep theirs."""
-    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-
-    def key(item):
-        name = item.nodeid.split("/")[-1]
-        return rank.get(name, len(rank))
-
-    items.sort(key=key)
-
 
 @pytest.fixture(scope="session")
 def default_params():
