@@ -11,10 +11,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import SteppingParams
 from drake_lippfm.model.step_law import StepLaw
 
-__all__ = ["StepLawAccessors"]
+__all__ = ["ADJUSTER_PLANES", "StepLawAccessors", "check_adjuster_planes"]
+
+#: The plane sets an adjuster steps in.
+ADJUSTER_PLANES = (("sagittal",), ("sagittal", "lateral"))
+
+
+def check_adjuster_planes(planes) -> tuple[str, ...]:
+    """``planes`` as a tuple, if it is one of :data:`ADJUSTER_PLANES`.
+
+    Raises:
+        ParameterError: naming ``planes`` and the allowed sets.
+    """
+    planes = tuple(planes)
+    if planes not in ADJUSTER_PLANES:
+        raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+    return planes
 
 
 class StepLawAccessors:

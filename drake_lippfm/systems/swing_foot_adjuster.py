@@ -9,7 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
-from drake_lippfm.systems.step_law_accessors import StepLawAccessors
+from drake_lippfm.systems.step_law_accessors import StepLawAccessors, check_adjuster_planes
 
 __all__ = [
     "SwingFootAdjuster",
@@ -90,9 +90,7 @@ class SwingFootAdjuster(StepLawAccessors, LeafSystem):
     ):
         LeafSystem.__init__(self)
         params.validate()
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         self._params = params
         self._planes = planes
         k = len(planes)

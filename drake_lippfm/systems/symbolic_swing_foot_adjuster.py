@@ -21,7 +21,7 @@ from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
-from drake_lippfm.systems.step_law_accessors import StepLawAccessors
+from drake_lippfm.systems.step_law_accessors import StepLawAccessors, check_adjuster_planes
 from drake_lippfm.systems.symbolic_form import symbolic_function
 
 __all__ = [
@@ -113,9 +113,7 @@ class SymbolicSwingFootAdjuster(StepLawAccessors, Diagram):
     ):
         Diagram.__init__(self)
         params.validate()
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         self._params, self._planes = params, planes
         k = self._k = len(planes)
         st = self._stepping = params.stepping
