@@ -2,16 +2,27 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+import pydrake.math as drake_math
 from pydrake.systems.framework import LeafSystem
 
 from drake_lippfm.multibody._cache import vector_value_producer
 from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 
-__all__ = ["LippfmStateEstimator"]
+__all__ = ["LippfmStateEstimator", "pendulum_state"]
+
+
+def pendulum_state(dx, dz, dvx, dvz, pitch, pitch_dot) -> list:
+    """[theta_a, theta_w, theta_a_dot, theta_w_dot] [rad, rad/s] of the LIPPFM whose
+    pendulum is the line from the stance ankle to the COM, (dx, dz) [m] with rates
+    (dvx, dvz) [m/s], and whose flywheel is the torso at ``pitch`` [rad] with rate
+    ``pitch_dot`` [rad/s]: theta_a = atan2(dx, dz), its exact rate
+    (dvx dz - dx dvz) / (dx² + dz²), theta_w = pitch - theta_a. On floats and on
+    symbolic Expressions (the C++ estimator) alike."""
+    theta_a = drake_math.atan2(dx, dz)
+    theta_a_dot = (dvx * dz - dx * dvz) / (dx * dx + dz * dz)
+    return [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot]
 
 
 class LippfmStateEstimator(LeafSystem):
@@ -106,12 +117,11 @@ class LippfmStateEstimator(LeafSystem):
         v_c = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         dx, dz = p_c[0] - p_a[0], p_c[2] - p_a[2]
         dvx, dvz = v_c[0] - v_a[0], v_c[2] - v_a[2]
-        theta_a = math.atan2(dx, dz)
-        theta_a_dot = (dvx * dz - dx * dvz) / (dx * dx + dz * dz)
-        pitch, pitch_dot = x[self._pitch_q], x[self._pitch_v]
+        state = pendulum_state(dx, dz, dvx, dvz, x[self._pitch_q], x[self._pitch_v])
         abstract_value.set_value(
             np.array(
-                [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot, dx, dz, dvx, dvz]
+                state
+                + [dx, dz, dvx, dvz]
                 + [feet[0][0], feet[0][2], feet[1][0], feet[1][2]]
             )
         )

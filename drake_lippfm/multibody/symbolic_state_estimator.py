@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pydrake.math as drake_math
 from pydrake.symbolic import Expression, Jacobian, MakeVectorVariable, Variable, if_then_else
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
@@ -12,6 +11,7 @@ from drake_lippfm.multibody.biped import BipedPlant
 from drake_lippfm.multibody.config import STANCE_FEET
 from drake_lippfm.multibody.discrete_function import discrete_function
 from drake_lippfm.multibody.planar_kinematics import planar_body_poses, planar_com
+from drake_lippfm.multibody.state_estimator import pendulum_state
 
 __all__ = ["SymbolicLippfmStateEstimator", "planar_estimator_kinematics"]
 
@@ -87,9 +87,7 @@ class SymbolicLippfmStateEstimator(Diagram):
         vxa, vza = if_then_else(right, k[10], k[8]), if_then_else(right, k[11], k[9])
         pitch, pitch_dot = k[12], k[13]
         dx, dz, dvx, dvz = xc - xa, zc - za, vxc - vxa, vzc - vza
-        theta_a = drake_math.atan2(dx, dz)
-        theta_a_dot = (dvx * dz - dx * dvz) / (dx * dx + dz * dz)
-        out = [theta_a, pitch - theta_a, theta_a_dot, pitch_dot - theta_a_dot]
+        out = pendulum_state(dx, dz, dvx, dvz, pitch, pitch_dot)
         out += [dx, dz, dvx, dvz] + list(k[4:8]) + [zc]
         b = DiagramBuilder()
         kinematics = b.AddNamedSystem("planar_kinematics", discrete_function(x, kin))
