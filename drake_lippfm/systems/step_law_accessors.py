@@ -13,9 +13,14 @@ import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import SteppingParams
-from drake_lippfm.model.step_law import StepLaw
+from drake_lippfm.model.step_law import AdjusterState, StepLaw
 
-__all__ = ["ADJUSTER_PLANES", "StepLawAccessors", "check_adjuster_planes"]
+__all__ = [
+    "ADJUSTER_PLANES",
+    "StepLawAccessors",
+    "check_adjuster_planes",
+    "initial_adjuster_state",
+]
 
 #: The plane sets an adjuster steps in.
 ADJUSTER_PLANES = (("sagittal",), ("sagittal", "lateral"))
@@ -31,6 +36,25 @@ def check_adjuster_planes(planes) -> tuple[str, ...]:
     if planes not in ADJUSTER_PLANES:
         raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
     return planes
+
+
+def initial_adjuster_state(k: int, initial_stance=None, initial_sign=None) -> AdjusterState:
+    """The adjuster's state before its first tick: standing, the stance foot of
+    each of the ``k`` planes at ``initial_stance`` [m] (default 0) with the
+    frame sign ``initial_sign`` (±1, default +1).
+
+    Raises:
+        ParameterError: naming ``initial_stance/initial_sign`` and the sizes allowed.
+    """
+    stance0 = np.zeros(k) if initial_stance is None else np.asarray(initial_stance, float)
+    sign0 = np.ones(k) if initial_sign is None else np.asarray(initial_sign, float)
+    if stance0.shape != (k,) or sign0.shape != (k,) or not np.all(np.abs(sign0) == 1):
+        raise ParameterError(
+            "initial_stance/initial_sign",
+            (initial_stance, initial_sign),
+            f"{k} positions [m] and {k} signs ±1",
+        )
+    return AdjusterState.initial(stance0, sign0)
 
 
 class StepLawAccessors:

@@ -6,10 +6,13 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
-from drake_lippfm.systems.step_law_accessors import StepLawAccessors, check_adjuster_planes
+from drake_lippfm.systems.step_law_accessors import (
+    StepLawAccessors,
+    check_adjuster_planes,
+    initial_adjuster_state,
+)
 
 __all__ = [
     "SwingFootAdjuster",
@@ -101,16 +104,9 @@ class SwingFootAdjuster(StepLawAccessors, LeafSystem):
         self._law = StepLaw.build(
             params, planes, capture_regions=capture_regions, nominal=nominal
         )
-        stance0 = np.zeros(k) if initial_stance is None else np.asarray(initial_stance, float)
-        sign0 = np.ones(k) if initial_sign is None else np.asarray(initial_sign, float)
-        if stance0.shape != (k,) or sign0.shape != (k,) or not np.all(np.abs(sign0) == 1):
-            raise ParameterError(
-                "initial_stance/initial_sign",
-                (initial_stance, initial_sign),
-                f"{k} positions [m] and {k} signs ±1",
-            )
+        initial = initial_adjuster_state(k, initial_stance, initial_sign)
         self._state_index = self.DeclareDiscreteState(
-            BasicVector(AdjusterState.initial(stance0, sign0).to_vector())
+            BasicVector(initial.to_vector())
         )
         self._dcm = self.DeclareVectorInputPort("dcm", 2 * k)
         self._dcm_ref = self.DeclareVectorInputPort("dcm_reference", 2 * k)

@@ -15,13 +15,16 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model import elementwise as ew
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import AdjusterState, StepLaw
-from drake_lippfm.systems.step_law_accessors import StepLawAccessors, check_adjuster_planes
+from drake_lippfm.systems.step_law_accessors import (
+    StepLawAccessors,
+    check_adjuster_planes,
+    initial_adjuster_state,
+)
 from drake_lippfm.systems.symbolic_form import symbolic_function
 
 __all__ = [
@@ -120,14 +123,7 @@ class SymbolicSwingFootAdjuster(StepLawAccessors, Diagram):
         self._law = law = StepLaw.build(
             params, planes, capture_regions=capture_regions, nominal=nominal
         )
-        stance0 = np.zeros(k) if initial_stance is None else np.asarray(initial_stance, float)
-        sign0 = np.ones(k) if initial_sign is None else np.asarray(initial_sign, float)
-        if stance0.shape != (k,) or sign0.shape != (k,) or not np.all(np.abs(sign0) == 1):
-            raise ParameterError(
-                "initial_stance/initial_sign",
-                (initial_stance, initial_sign),
-                f"{k} positions [m] and {k} signs ±1",
-            )
+        initial = initial_adjuster_state(k, initial_stance, initial_sign)
         n = self._size = 1 + _SCALARS + _PER_PLANE * k
         t = Variable("t")
         held, init = MakeVectorVariable(n, "held"), MakeVectorVariable(n, "initial")
@@ -144,7 +140,7 @@ class SymbolicSwingFootAdjuster(StepLawAccessors, Diagram):
         b = DiagramBuilder()
         self._initial = b.AddNamedSystem(
             "initial_state",
-            ConstantVectorSource(self._held_vector(AdjusterState.initial(stance0, sign0))),
+            ConstantVectorSource(self._held_vector(initial)),
         )
         readout = b.AddNamedSystem(
             "readout",
