@@ -17,10 +17,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
 
-__all__ = ["CppPlantConstants", "FusedLoopState"]
+__all__ = ["CppPlantConstants", "FusedLoopState", "checked_loop_inputs"]
+
+
+def checked_loop_inputs(
+    params: RobotParams, plant_params: RobotParams | None, dcm_options: DcmOptions | None
+) -> tuple[RobotParams, DcmOptions]:
+    """A fused loop's robots and DCM options, checked: ``params`` (the robot the
+    controller believes) and ``plant_params`` (the true robot, default ``params``)
+    validated, ``dcm_options`` defaulted.
+
+    Raises:
+        TypeError: ``params`` is not a :class:`RobotParams`.
+        ParameterError: a field of either robot is outside its range.
+    """
+    if not isinstance(params, RobotParams):
+        raise TypeError(f"params must be a RobotParams, got {type(params).__name__}")
+    params.validate()
+    plant_params = params if plant_params is None else plant_params
+    plant_params.validate()
+    return plant_params, DcmOptions() if dcm_options is None else dcm_options
 
 
 class CppPlantConstants:

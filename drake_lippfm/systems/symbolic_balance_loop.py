@@ -12,7 +12,11 @@ from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.systems.plant_interface import CppPlantConstants, FusedLoopState
+from drake_lippfm.systems.plant_interface import (
+    CppPlantConstants,
+    FusedLoopState,
+    checked_loop_inputs,
+)
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
     RobotConstants,
@@ -119,12 +123,7 @@ class SymbolicBalanceLoop(CppPlantConstants, FusedLoopState, Diagram):
         external_force: str = "optional",
     ):
         Diagram.__init__(self)
-        if not isinstance(params, RobotParams):
-            raise TypeError(f"params must be a RobotParams, got {type(params).__name__}")
-        params.validate()
-        plant_params = params if plant_params is None else plant_params
-        plant_params.validate()
-        options = DcmOptions() if dcm_options is None else dcm_options
+        plant_params, options = checked_loop_inputs(params, plant_params, dcm_options)
         modes = {
             "desired_state": desired_state,
             "feedforward_actuation": feedforward_actuation,

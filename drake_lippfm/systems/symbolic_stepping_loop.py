@@ -14,7 +14,11 @@ from drake_lippfm.model.dcm import DcmOptions, dcm_position, estimate_dcm
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_law import StepLaw
-from drake_lippfm.systems.plant_interface import CppPlantConstants, FusedLoopState
+from drake_lippfm.systems.plant_interface import (
+    CppPlantConstants,
+    FusedLoopState,
+    checked_loop_inputs,
+)
 from drake_lippfm.systems.symbolic_form import RobotConstants, SymbolicConstants
 
 __all__ = [
@@ -113,12 +117,7 @@ class SymbolicSteppingLoop(CppPlantConstants, FusedLoopState, Diagram):
         hip_stop: bool = True,
     ):
         Diagram.__init__(self)
-        if not isinstance(params, RobotParams):
-            raise TypeError(f"params must be a RobotParams, got {type(params).__name__}")
-        params.validate()
-        plant_params = params if plant_params is None else plant_params
-        plant_params.validate()
-        options = DcmOptions() if dcm_options is None else dcm_options
+        plant_params, options = checked_loop_inputs(params, plant_params, dcm_options)
         self.params, self._plant_params = params, plant_params
         self.lqr_design = lqr_design
         self.control_law = law = ControlLaw.from_design(lqr_design, params.actuation_limits)
