@@ -22,8 +22,9 @@ FLAGS = (
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
     "--hide-scrollbars",
-    "--window-size=640,480",
 )
+#: Size of the frame each replay time is shown in [pixels].
+FRAME = (640, 480)
 
 
 def _browser() -> str:
@@ -54,19 +55,43 @@ const seekTimer = setInterval(() => {
 </body>"""
 
 
-def _screenshot(browser, page, out, replay_time) -> np.ndarray:
-    """RGB [0, 255] screenshot of ``page`` showing its animation at ``replay_time`` [s]."""
+def _screenshots(browser, page, folder, replay_times) -> list[np.ndarray]:
+    """RGB [0, 255] screenshots of ``page`` showing its animation at each of
+    ``replay_times`` [s]: one browser run, the page once per time (a seeking copy)
+    in its own ``FRAME``-sized frame, side by side, and the shot cut back into
+    one image per frame."""
     html = page.read_text()
     assert html.count("</body>") == 1
-    seeking = out.with_suffix(".html")
-    seeking.write_text(html.replace("</body>", SEEK.replace("REPLAY_TIME", repr(replay_time))))
+    width, height = FRAME
+    frames = []
+    for k, replay_time in enumerate(replay_times):
+        seeking = folder / f"seek_{k}.html"
+        seeking.write_text(html.replace("</body>", SEEK.replace("REPLAY_TIME", repr(replay_time))))
+        frames.append(
+            f'<iframe src="{seeking.name}" style="position:absolute;top:0;left:{k * width}px;'
+            f'width:{width}px;height:{height}px;border:0"></iframe>'
+        )
+    sheet = folder / "frames.html"
+    sheet.write_text(
+        '<!DOCTYPE html><html><body style="margin:0">' + "".join(frames) + "</body></html>"
+    )
+    shot = folder / "frames.png"
     subprocess.run(
-        [browser, *FLAGS, "--virtual-time-budget=3000", f"--screenshot={out}", seeking.as_uri()],
+        [
+            browser,
+            *FLAGS,
+            f"--window-size={width * len(frames)},{height}",
+            "--virtual-time-budget=3000",
+            f"--screenshot={shot}",
+            sheet.as_uri(),
+        ],
         check=True,
         capture_output=True,
         timeout=180,
     )
-    return np.rint(matplotlib.image.imread(out)[..., :3] * 255).astype(int)
+    img = np.rint(matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
+    assert img.shape[:2] == (height, width * len(frames))
+    return [img[:, k * width : (k + 1) * width] for k in range(len(frames))]
 
 
 def _torso_pixels(img) -> np.ndarray:
@@ -97,10 +122,8 @@ def test_replay_renders_the_robot_and_plays(tmp_path, argv, times):
     browser = _browser()
     assert main(["animate", *argv, "--duration", "1.2", "--out", str(tmp_path)]) == 0
     page = tmp_path / "replay.html"
-    early = _screenshot(browser, page, tmp_path / "early.png", times[0])
-    late = _screenshot(browser, page, tmp_path / "late.png", times[1])
     centroids = []
-    for img in (early, late):
+    for img in _screenshots(browser, page, tmp_path, times):
         assert len(np.unique(img.reshape(-1, 3), axis=0)) > 200  # not a blank page
         mask = _torso_pixels(img)
         assert mask.sum() >= 300
