@@ -10,6 +10,7 @@ module's imports with ``ast`` itself.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 from pathlib import Path
 
@@ -31,8 +32,14 @@ def _modules():
 _layer = layer_of
 
 
-def _imports(path: Path):
-    """(module imported, names, line, inside a function) for each drake_lippfm import."""
+@functools.cache
+def _imports(path: Path) -> tuple:
+    """(module imported, names, line, inside a function) for each drake_lippfm import
+    (each file parsed once per test process)."""
+    return tuple(_read_imports(path))
+
+
+def _read_imports(path: Path):
     tree = ast.parse(path.read_text())
     local = set()
     for node in ast.walk(tree):
