@@ -10,6 +10,60 @@ from drake_lippfm import load_params
 
 SHIPPED = ("default", "point_mass_flywheel")
 
+#: The heaviest test files (or files that share a once-per-run fixture, which then run
+#: in one process) with their CPU time on a 2-core machine [s], as measured with
+#: ``--durations``. Only the order of the run depends on these numbers, never a check:
+#: a stale entry costs balance, nothing else.
+HEAVY_FILES = {
+    ("test_walking_lp.py",): 76.0,
+    ("test_fuzz.py",): 37.0,
+    ("test_walking_sweep.py",): 36.0,
+    ("test_reach.py", "test_roa.py"): 31.0,  # the SOS certificate
+    ("test_replay_browser.py",): 22.0,
+    ("test_robustness.py",): 19.0,
+}
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    """Tell the test processes how pytest-xdist hands out the tests."""
+    node.workerinput["drake_lippfm_dist"] = node.config.getoption("dist")
+
+
+@pytest.hookimpl(trylast=True)  # after deselection
+def pytest_collection_modifyitems(config, items):
+    """Under ``--dist worksteal`` with N processes, process k starts on the k-th of N
+    contiguous shares of the collection and an idle process steals from the end of the
+    longest queue. So the files of :data:`HEAVY_FILES` go to the heads of the shares
+    (heaviest first, each to the share with the least heavy work so far) and every
+    other test follows in its usual order: the long tests start at once and the end of
+    the run, where the processes even out, holds only short ones."""
+    worker = getattr(config, "workerinput", {})
+    shares = int(worker.get("workercount", 1))
+    if worker.get("drake_lippfm_dist") != "worksteal" or shares < 2:
+        return
+    group_of = {name: group for group in HEAVY_FILES for name in group}
+    heads: list[list] = [[] for _ in range(shares)]
+    load = [0.0] * shares
+    for group in sorted(HEAVY_FILES, key=HEAVY_FILES.get, reverse=True):
+        tests = [it for it in items if group_of.get(it.path.name) == group]
+        if tests:
+            k = load.index(min(load))
+            heads[k] += tests
+            load[k] += HEAVY_FILES[group]
+    rest = [it for it in items if it.path.name not in group_of]
+    # pytest-xdist's first hand-out: share k gets (what is left) // (shares left).
+    order, left = [], len(items)
+    for k in range(shares):
+        size = left // (shares - k)
+        left -= size
+        fill = size - len(heads[k])
+        if fill < 0:  # a heavy share longer than its hand-out: keep the usual order
+            return
+        order += heads[k] + rest[:fill]
+        rest = rest[fill:]
+    items[:] = order
+
 
 @pytest.fixture(scope="session")
 def default_params():
