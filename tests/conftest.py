@@ -75,13 +75,21 @@ def shipped_params(request):
     return load_params(request.param)
 
 
+def _run_folder(tmp_path_factory):
+    """The base temporary folder of this run: a pytest-xdist worker works in a
+    ``popen-gwN`` folder inside it, a single process in the folder itself (whose
+    parent holds the folders of earlier runs)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
 @pytest.fixture(scope="session", autouse=True)
 def weights_cache_of_this_run(tmp_path_factory):
     """The calibrated-weights disk cache in a folder of this test run, shared by its
     test processes (and the CLI subprocesses they start), so that no result comes
     from an earlier run or from the user's own cache: every calibration the suite
     needs is computed at least once in every run."""
-    root = tmp_path_factory.getbasetemp().parent / "weights_cache"
+    root = _run_folder(tmp_path_factory) / "weights_cache"
     old = os.environ.get("DRAKE_LIPPFM_CACHE_DIR")
     os.environ["DRAKE_LIPPFM_CACHE_DIR"] = str(root)
     yield root
@@ -96,7 +104,7 @@ def computed_once_per_run(tmp_path_factory, name: str, compute):
     read from a pickle by the others (pytest-xdist's workers share the base
     temporary folder of one run; a file lock orders them). A fresh run computes
     it again."""
-    root = tmp_path_factory.getbasetemp().parent
+    root = _run_folder(tmp_path_factory)
     path = root / f"{name}.pickle"
     with open(root / f"{name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
