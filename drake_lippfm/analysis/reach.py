@@ -140,7 +140,7 @@ class ReachOptions:
         max_radius: a tube wider than this (in terminal-norm units) gives up.
     """
 
-    time_step: float = 2e-4
+    time_step: float = 1e-3
     horizon: float = 3.0
     grid: tuple[int, int] = (40, 40)
     depth: int = 5
@@ -148,6 +148,7 @@ class ReachOptions:
     rate_range: tuple[float, float] = (-3.0, 3.0)
     prune_grid: int = 161
     max_radius: float = 50.0
+    defect: str = "hermite"
 
     def validate(self) -> ReachOptions:
         if not (0.0 < self.time_step <= 0.01):
@@ -171,6 +172,8 @@ class ReachOptions:
             raise ParameterError("prune_grid", self.prune_grid, "0 or an integer >= 3")
         if not (0.0 < self.max_radius < math.inf):
             raise ParameterError("max_radius", self.max_radius, "a finite value > 0")
+        if self.defect not in ("hermite", "chord"):
+            raise ParameterError("defect", self.defect, "'hermite' or 'chord'")
         return self
 
 
@@ -353,6 +356,7 @@ class _Tubes:
             lip_all=norms.lip_all,
             inflation=DEFECT_INFLATION,
             margin=TERMINAL_MARGIN,
+            hermite=self.opts.defect == "hermite",
         )
 
     def run(self, cen, root, half0, *, n_root, max_depth=0, prune=None, track=False):

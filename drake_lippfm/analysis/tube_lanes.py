@@ -109,6 +109,7 @@ class TubeLanes:
         lip_all,
         inflation,
         margin,
+        hermite=True,
     ):
         self.cap = int(capacity)
         self.K = np.asarray(K, float)
@@ -143,6 +144,12 @@ class TubeLanes:
         self.lip_all = float(lip_all)
         self.grow_all = math.exp(float(mu_all) * self.h)
         self.inflation, self.margin = float(inflation), float(margin)
+        self.hermite = bool(hermite)
+        # mg |R e|, e = (0, 0, 1/gamma, -1/gamma) the gravity column of the accelerations.
+        e = np.array([0.0, 0.0, 1.0 / self.gamma, -1.0 / self.gamma])
+        self.mg_re = abs(self.mg) * float(np.linalg.norm(self.R @ e))
+        self._hs = np.empty((40, self.cap))
+        self._hb = np.empty((4, self.cap), dtype=bool)
         self.F = np.zeros((_N_FLOAT, self.cap))
         self.I = np.zeros((_N_INT, self.cap), dtype=np.int64)
         self._set = 0  # the set of per-step rows holding the current step
@@ -285,6 +292,104 @@ class TubeLanes:
         self._law(out, t[0], t[1], t[2])
         self._accel(out[0], t[0], t[1], acc[0], acc[1], t[2:5])
 
+    # ----- the Hermite defect ------------------------------------------
+    def _hermite_defect(self, y, y1, f0, f1, us0, us1, w, n):
+        """A bound of sup |f(y_H(s)) - y_H'(s)| (terminal norm) over the step for
+        the cubic Hermite curve y_H through (y, f0), (y1, f1), per lane; +inf
+        where a torque's saturation state may change along the curve (the
+        span of -K y over the chord widened by ``w`` meets a limit). See
+        :mod:`drake_lippfm.analysis.reach` ("The Hermite defect")."""
+        h = self.h
+        H = self._hs[:, :n]
+        B = self._hb[:, :n]
+        v = np.subtract(y1, y, out=H[0:4])
+        v /= h
+        d0 = np.subtract(f0, v, out=H[4:8])  # D0 = f0 - v
+        d1 = np.subtract(f1, v, out=H[8:12])  # D1 = f1 - v
+        # Second derivatives of the curve at both ends and its (constant) third.
+        ydd0, ydd1, y3 = H[12:16], H[16:20], H[20:24]
+        t = H[24]
+        for i in range(4):
+            np.multiply(d0[i], 4.0, out=ydd0[i])
+            np.multiply(d1[i], 2.0, out=t)
+            ydd0[i] += t
+            np.divide(ydd0[i], -h, out=ydd0[i])  # -(4 D0 + 2 D1)/h
+            np.multiply(d0[i], 2.0, out=ydd1[i])
+            np.multiply(d1[i], 4.0, out=t)
+            ydd1[i] += t
+            ydd1[i] /= h  # (2 D0 + 4 D1)/h
+            np.add(d0[i], d1[i], out=y3[i])
+            y3[i] *= 6.0 / (h * h)  # 6 (D0 + D1)/h^2
+        # The saturation state of each torque along the curve: fixed, and its slope.
+        fixed = B[0]
+        fixed[:] = True
+        slope = H[25:27]
+        lo, hi = H[27], H[28]
+        for i in range(2):
+            np.multiply(w, self.dual[i], out=t)
+            np.minimum(us0[i], us1[i], out=lo)
+            lo -= t
+            np.maximum(us0[i], us1[i], out=hi)
+            hi += t
+            lin = np.greater(lo, self.u_lo[i], out=B[1])
+            lin &= np.less(hi, self.u_hi[i], out=B[2])
+            np.copyto(slope[i], lin)
+            one = np.less(hi, self.u_lo[i], out=B[2])
+            one |= np.greater(lo, self.u_hi[i], out=B[3])
+            one |= lin
+            fixed &= one
+        # delta'' at both ends: A_m y'' - y3 + mg G e, G = cos(th) th'' - sin(th) th'^2.
+        q, rq, best, g = H[29:33], H[33:37], H[37], H[38]
+        best[:] = 0.0
+        K = self.K
+        for ydd, th, fth in ((ydd0, y[0], f0[0]), (ydd1, y1[0], f1[0])):
+            np.cos(th, out=g)
+            g *= ydd[0]
+            np.sin(th, out=t)
+            t *= fth
+            t *= fth
+            g -= t
+            g *= self.mg / self.gamma  # mg G / gamma
+            for i in range(2):  # q[2 + i] = s_i (-K_i y'')
+                u = q[2 + i]
+                np.multiply(ydd[0], -K[i, 0], out=u)
+                for j in (1, 2, 3):
+                    np.multiply(ydd[j], -K[i, j], out=t)
+                    u += t
+                u *= slope[i]
+            # a2 = (t0 - t1)/gamma + mg G/gamma; a3 = -t0/gamma + t1 w_num/w_den - mg G/gamma
+            a3 = np.multiply(q[3], self.w_num / self.w_den, out=rq[0])
+            np.divide(q[2], self.gamma, out=t)
+            a3 -= t
+            a3 -= g
+            q[2] -= q[3]
+            q[2] /= self.gamma
+            q[2] += g
+            np.copyto(q[3], a3)
+            np.subtract(ydd[2], y3[0], out=q[0])
+            np.subtract(ydd[3], y3[1], out=q[1])
+            q[2] -= y3[2]
+            q[3] -= y3[3]
+            self._times_r(q, rq, t)
+            np.maximum(best, _length(rq, g, t), out=best)
+        # + mg |R e| h M / 2 with M >= |G'| = |cos (th3 - th'^3) - 3 sin th' th''|.
+        thp = np.maximum(np.abs(f0[0], out=t), np.abs(f1[0], out=g), out=g)
+        np.abs(y3[0], out=t)
+        t *= h * h / 8.0
+        thp += t  # a bound of |th'| on the step
+        thpp = np.maximum(np.abs(ydd0[0], out=lo), np.abs(ydd1[0], out=hi), out=lo)
+        m = np.multiply(thp, thpp, out=hi)
+        m *= 3.0
+        np.multiply(thp, thp, out=t)
+        t *= thp
+        m += t
+        m += np.abs(y3[0], out=t)
+        m *= 0.5 * h * self.mg_re
+        best += m
+        best *= (1.0 + 1e-9) * h * h / 8.0
+        best[~fixed] = np.inf
+        return best
+
     # ----- one step ------------------------------------------------------
     def step(self):
         """One RK4 step and radius update of every used column, in place.
@@ -330,7 +435,13 @@ class TubeLanes:
         Rv = np.divide(dY, h, out=S[4:8])  # R v, v the chord's velocity
         t0 = t[0]
         ab = _length(np.subtract(Rf, Rv, out=S[8:12]), S[24], t0)
-        ab += _length(np.subtract(Rf1, Rv, out=S[8:12]), S[25], t0)
+        ab1 = _length(np.subtract(Rf1, Rv, out=S[8:12]), S[25], t0)
+        if self.hermite:
+            # The cubic Hermite curve through (y, f(y)), (y1, f(y1)) is within
+            # w = h/4 max(|f(y) - v|, |f(y1) - v|) of the chord.
+            w_h = np.maximum(ab, ab1, out=self._hs[39, :n])
+            w_h *= 0.25 * h
+        ab += ab1
         dy = _length(dY, S[26], t0)
         r, rp = F[_R, :n], F[_RP, :n]
         # r_hat = (r + h (0.5 (ab + L_all dy) + inflation)) e^{mu_all h}
@@ -341,6 +452,8 @@ class TubeLanes:
         r_hat *= h
         np.add(r, r_hat, out=r_hat)
         r_hat *= self.grow_all
+        if self.hermite:
+            r_hat += w_h  # the spans cover the tube about the Hermite curve too
         # Spans of (-K y, theta_a, theta_w) over the step, widened by the tube.
         us0 = F[a + _US : a + _US + 2, :n]
         lo, hi, w = S[28:32], S[32:36], t0
@@ -398,6 +511,8 @@ class TubeLanes:
         d = np.multiply(lip, dy, out=lip)
         d += ab
         d *= 0.5
+        if self.hermite:
+            np.minimum(d, self._hermite_defect(y, y1, k1, f1, us0, us1, w_h, n), out=d)
         d += self.inflation
         grow, phi = self.exp_table.take(pick, out=t0), self.phi_table.take(pick, out=t1)
         d *= phi

@@ -79,7 +79,7 @@ def register(sub) -> None:
     p.add_argument(
         "--reach-time-step",
         type=float,
-        default=2e-4,
+        default=1e-3,
         help="RK4 step of the reach certificate's tubes [s] (smaller: tighter, slower)",
     )
     add_worker_arguments(p)
