@@ -1,5 +1,6 @@
 """Reach certificates: Jacobian vertices, the tube bound, soundness in the Simulator."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -33,6 +34,8 @@ SMALL = ReachOptions(
     rate_range=(-1.5, 1.5),
     prune_grid=61,
 )
+#: The same with the chord's defect alone (the first implementation's bound).
+CHORD = dataclasses.replace(SMALL, defect="chord")
 
 
 @pytest.fixture(scope="module")
@@ -231,8 +234,9 @@ def test_tube_centres_are_the_closed_loop_rk4(terminal):
 
 
 def test_restructured_tubes_equal_the_first_implementation(terminal):
-    """The stacked tube kernel (lanes refilled from a queue, norms through the
-    Cholesky factor, one table lookup per saturation pattern) gives every box
+    """With the chord's defect, the stacked tube kernel (lanes refilled from a
+    queue, norms through the Cholesky factor, one table lookup per saturation
+    pattern) gives every box
     the same verdict, reason and entry time as the first implementation
     (tests/reference_models.py) run in the test, on boxes on and off the strip
     at two time steps; the tracked tube's radii agree to 1e-12 relative."""
@@ -241,8 +245,8 @@ def test_restructured_tubes_equal_the_first_implementation(terminal):
     rate = np.where(rng.uniform(size=600) < 0.7, -3.0 * th, 0.0) + rng.uniform(-0.4, 0.4, 600)
     centres = np.column_stack([th, rate])
     for opts, half in (
-        (SMALL, [0.004, 0.02]),
-        (ReachOptions(time_step=5e-4, horizon=1.5), [0.0025, 0.0075]),
+        (CHORD, [0.004, 0.02]),
+        (ReachOptions(time_step=5e-4, horizon=1.5, defect="chord"), [0.0025, 0.0075]),
     ):
         new = tube_bound(PARAMS, LQR, terminal, centres, half, opts)
         ok, entry, reason, times, cs, radii = reference_tube_bound(
@@ -257,17 +261,48 @@ def test_restructured_tubes_equal_the_first_implementation(terminal):
         np.testing.assert_allclose(new.radii, radii, rtol=1e-12)
 
 
-def test_refinement_equals_the_first_implementation(terminal, reach):
-    """certify_reach, which refines each first-level box in the worker that
+@pytest.fixture(scope="module")
+def chord_reach(terminal):
+    return certify_reach(PARAMS, LQR, terminal, CHORD, executor=SerialExecutor())
+
+
+def test_hermite_certificate_contains_the_chord_one(reach, chord_reach):
+    """The certificate built with the Hermite defect (the default) is larger than
+    the one with the chord's alone (same settings) and certifies the centre of
+    every chord box; the corners and centres of its boxes beyond the chord
+    certificate all recover in the Drake Simulator (true sin, saturations, hip
+    stop)."""
+    assert reach.plane_area > chord_reach.plane_area
+
+    def centres(b):
+        x = np.zeros((len(b), 4))
+        x[:, 0], x[:, 2] = 0.5 * (b[:, 0] + b[:, 1]), 0.5 * (b[:, 2] + b[:, 3])
+        return x
+
+    assert np.all(reach.contains(centres(chord_reach.boxes)))
+    new = reach.boxes[~chord_reach.contains(centres(reach.boxes))]
+    assert len(new) > 0
+    states = [centres(new)]
+    for i in (0, 1):
+        for j in (2, 3):
+            x = np.zeros((len(new), 4))
+            x[:, 0], x[:, 2] = new[:, i], new[:, j]
+            states.append(x)
+    assert np.all(simulate_recovery(PARAMS, np.concatenate(states), lqr=LQR, max_workers=2))
+
+
+def test_refinement_equals_the_first_implementation(terminal, chord_reach):
+    """With the chord's defect, certify_reach, which refines each first-level box in the worker that
     owns it and settles last-level quarters whose parent's centre provably
     crosses a limit without integrating them, returns the same boxes in the
     same order and the same per-level counts and areas as the first
     implementation's level-by-level loop (which integrates every box); some
     boxes were settled that way."""
-    boxes, levels = reference_reach_boxes(PARAMS, LQR, terminal, SMALL)
-    np.testing.assert_array_equal(reach.boxes, boxes)
-    assert reach.levels == levels
-    assert 0 < reach.settled < levels[-1][0]
+    chord = chord_reach
+    boxes, levels = reference_reach_boxes(PARAMS, LQR, terminal, CHORD)
+    np.testing.assert_array_equal(chord.boxes, boxes)
+    assert chord.levels == levels
+    assert 0 < chord.settled < levels[-1][0]
 
 
 def test_point_radius_bounds_the_centre_and_a_crossing_is_real(terminal):

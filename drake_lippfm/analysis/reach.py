@@ -52,6 +52,47 @@ inside ``E``) if at every earlier step the tube kept ``|theta_a| <
 fall_angle`` and ``|theta_w| < hip.angle_limit`` (hip stop inactive, so the
 plant's dynamics are exactly ``f``).
 
+The Hermite defect
+------------------
+The chord's defect is O(h): its velocity ``v`` misses ``f`` by about
+``h|ẍ|/2`` at each end. Any curve from ``y_k`` to ``y_(k+1)`` may stand in
+for the chord on a step (the Grönwall argument only needs a continuous,
+piecewise smooth comparison curve through the samples), and the cubic Hermite
+curve with the end slopes ``f_k = f(y_k)``, ``f_(k+1)``,
+
+.. math::
+
+    y_H(s) = y_k + s v + s (s - h) (\alpha + \beta s),\quad
+    \alpha = -D_0/h,\ \beta = (D_0 + D_1)/h^2,\quad D_i = f_{k+i} - v,
+
+has a defect ``delta(s) = f(y_H(s)) - y_H'(s)`` that vanishes at both ends,
+so ``‖delta(s)‖ <= s (h - s)/2 · sup ‖delta''‖ <= h²/8 · sup ‖delta''‖``
+(the Green's function of ``d²/ds²`` on the step). The curve is within ``w =
+h/4 · max(‖D_0‖, ‖D_1‖)`` of the chord (``|s(s-h)| <= h²/4`` and ``α + βs``
+is affine), so the spans that choose ``mu`` and ``L`` are taken over the
+chord ⊕ ball(r̂ + w). Where each torque's span of ``-K_i y`` over the chord ⊕
+ball(w) lies wholly inside its limits or wholly beyond one of them, ``f`` is
+smooth along the curve: ``f(x) = A_m x + c_m + mu g sin(theta_a) e`` with
+``e = (0, 0, 1/gamma, -1/gamma)`` and ``A_m`` the linear part of that
+saturation state, so
+
+.. math::
+
+    \delta'' = A_m y_H'' - y_H''' + \mu g\, G\, e,\qquad
+    G = \cos\theta\,\theta'' - \sin\theta\,\theta'^2
+
+along the curve (theta its first entry). ``A_m y_H'' - y_H'''`` is affine in
+``s`` and ``G`` is within ``h max|G'|/2`` of its linear interpolant, so
+``sup ‖delta''‖ <= max(‖delta''(0)‖, ‖delta''(h)‖) + mu g ‖e‖ h M/2`` with
+``M = |theta'''| + theta'_max³ + 3 theta'_max theta''_max >= |G'|``
+(``theta''`` is affine, ``|theta'|`` at most its larger end value plus
+``h²|theta'''|/8``). The step's defect is the smaller of the chord's and the
+Hermite curve's (each bounds its own curve, and a step may use either). The
+Hermite bound is O(h³): at the default step 1e-3 s it is about 3e-6 of the
+chord's, and the tubes are as tight as the chord's at 5e-5 s
+(``ReachOptions.defect = "chord"`` keeps the chord alone, as the first
+implementation did).
+
 What is proven, and what is not
 -------------------------------
 Proven (up to floating-point rounding, covered by a 1e-12 inflation of every
@@ -138,6 +179,8 @@ class ReachOptions:
         prune_grid: points per axis of the simulated recovery map that decides
             which failed boxes are split (0: split all).
         max_radius: a tube wider than this (in terminal-norm units) gives up.
+        defect: "hermite" (each step's defect is the smaller of the chord's and
+            the cubic Hermite curve's, see the module docstring) or "chord".
     """
 
     time_step: float = 1e-3
