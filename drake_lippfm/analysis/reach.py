@@ -848,7 +848,8 @@ def certify_reach(
         tuple(levels),
         opts,
         proven_for="saturated loop u = sat(-Kx) with true sin, hip stop and fall angle "
-        f"(tube bound, step {opts.time_step:g} s, into the '{terminal.name}' certificate, "
+        f"(tube bound, {opts.defect} defect, step {opts.time_step:g} s, into the "
+        f"'{terminal.name}' certificate, "
         "itself sound for true sin): every state of every box, in the plane "
         "theta_w = theta_w_dot = 0",
         seconds=time.perf_counter() - t0,
