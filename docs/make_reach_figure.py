@@ -30,7 +30,7 @@ def main(out=None):
     p = load_params("default")
     lqr = design_balance_controller(p).without_short_side()
     ellipse = certify_saturated_loop(p, lqr, RoaOptions())
-    opts = ReachOptions(time_step=2e-4)
+    opts = ReachOptions()
     centre, half = np.array([[0.25, -0.75]]), np.array([0.00125, 0.00375])
     res = tube_bound(p, lqr, ellipse, centre, half, opts)
     f = closed_loop_rhs(p, lqr.K, hip_stop=True)
@@ -82,7 +82,12 @@ def main(out=None):
     fig.tight_layout()
     out = Path(out or Path(__file__).resolve().parent / "figures" / "reach_tube.png")
     fig.savefig(out)
-    print(f"certified {bool(res.certified[0])}, entry {res.entry_time[0]:.3f} s, wrote {out}")
+    k = int(np.searchsorted(res.times, res.entry_time[0]))
+    k = min(k, len(dist) - 1)
+    print(
+        f"certified {bool(res.certified[0])}, entry {res.entry_time[0]:.3f} s, proven radius"
+        f" {res.radii[k] / dist[k]:.1f}x the trajectories' spread there, wrote {out}"
+    )
 
 
 if __name__ == "__main__":
