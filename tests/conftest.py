@@ -18,7 +18,7 @@ HEAVY_FILES = {
     ("test_walking_lp.py",): 76.0,
     ("test_fuzz.py",): 37.0,
     ("test_walking_sweep.py",): 36.0,
-    ("test_reach.py", "test_roa.py"): 31.0,  # the SOS certificate
+    ("test_reach.py", "test_reach_hermite.py", "test_roa.py"): 35.0,  # the SOS certificate
     ("test_replay_browser.py",): 22.0,
     ("test_robustness.py",): 19.0,
 }
