@@ -10,18 +10,20 @@ from drake_lippfm import load_params
 
 SHIPPED = ("default", "point_mass_flywheel")
 
-#: The heaviest test files (or files that share a once-per-run fixture, which then run
-#: in one process) with their CPU time on a 2-core machine [s], as measured with
-#: ``--durations``. Only the order of the run depends on these numbers, never a check:
-#: a stale entry costs balance, nothing else.
+#: The heaviest test files and their CPU time on a 2-core machine [s] (``--durations``).
+#: Only the order of the run depends on these numbers, never a check: a stale entry
+#: costs balance, nothing else.
 HEAVY_FILES = {
-    ("test_walking_lp.py",): 76.0,
-    ("test_fuzz.py",): 37.0,
-    ("test_walking_sweep.py",): 36.0,
-    ("test_reach.py", "test_reach_hermite.py", "test_roa.py"): 35.0,  # the SOS certificate
-    ("test_replay_browser.py",): 22.0,
-    ("test_robustness.py",): 19.0,
+    "test_walking_lp.py": 76.0,
+    "test_fuzz.py": 37.0,
+    "test_walking_sweep.py": 36.0,
+    "test_replay_browser.py": 22.0,
+    "test_robustness.py": 19.0,
 }
+#: Fixtures computed once per run (:func:`computed_once_per_run`) and the CPU time of
+#: the fixture and the files whose tests use it [s]: those files run in one process,
+#: which computes it while the other works on something else.
+SHARED_FIXTURES = {"saturated_certificate": 35.0}
 
 
 @pytest.hookimpl(optionalhook=True)
@@ -34,23 +36,31 @@ def pytest_configure_node(node):
 def pytest_collection_modifyitems(config, items):
     """Under ``--dist worksteal`` with N processes, process k starts on the k-th of N
     contiguous shares of the collection and an idle process steals from the end of the
-    longest queue. So the files of :data:`HEAVY_FILES` go to the heads of the shares
-    (heaviest first, each to the share with the least heavy work so far) and every
+    longest queue. So the files of :data:`HEAVY_FILES`, and those sharing a fixture of
+    :data:`SHARED_FIXTURES` as one block, go to the heads of the shares (heaviest
+    first, each to the share with the least heavy work so far) and every
     other test follows in its usual order: the long tests start at once and the end of
     the run, where the processes even out, holds only short ones."""
     worker = getattr(config, "workerinput", {})
     shares = int(worker.get("workercount", 1))
     if worker.get("drake_lippfm_dist") != "worksteal" or shares < 2:
         return
-    group_of = {name: group for group in HEAVY_FILES for name in group}
+    groups = {}
+    for fixture, seconds in SHARED_FIXTURES.items():
+        users = {it.path.name for it in items if fixture in it.fixturenames}
+        if users:
+            groups[tuple(sorted(users))] = seconds
+    grouped = {name for group in groups for name in group}
+    groups.update({(name,): s for name, s in HEAVY_FILES.items() if name not in grouped})
+    group_of = {name: group for group in groups for name in group}
     heads: list[list] = [[] for _ in range(shares)]
     load = [0.0] * shares
-    for group in sorted(HEAVY_FILES, key=HEAVY_FILES.get, reverse=True):
+    for group in sorted(groups, key=groups.get, reverse=True):
         tests = [it for it in items if group_of.get(it.path.name) == group]
         if tests:
             k = load.index(min(load))
             heads[k] += tests
-            load[k] += HEAVY_FILES[group]
+            load[k] += groups[group]
     rest = [it for it in items if it.path.name not in group_of]
     # pytest-xdist's first hand-out: share k gets (what is left) // (shares left).
     order, left = [], len(items)
