@@ -221,6 +221,12 @@ def main(argv=None):
     ap.add_argument("--tolerance", type=float, default=1e-3, help="bisection width [rad/s]")
     ap.add_argument("--push-durations", nargs="+", type=float, default=[0.1])
     ap.add_argument(
+        "--push-tolerance",
+        type=float,
+        default=0.005,
+        help="bisection width of the one-step pushes, a fraction of the bound",
+    )
+    ap.add_argument(
         "--zero-step-durations", nargs="*", type=float, default=[0.02, 0.05, 0.1, 0.2, 0.4]
     )
     ap.add_argument(
@@ -267,7 +273,13 @@ def main(argv=None):
         aborts = None if args.abort_swing is None else [a == "true" for a in args.abort_swing]
         edges = None if args.dcm_edge_ankle is None else [e == "true" for e in args.dcm_edge_ankle]
         rows = one_step_rows(
-            p, args.push_durations, 0.005, args.triggers, args.capture_horizons, aborts, edges
+            p,
+            args.push_durations,
+            args.push_tolerance,
+            args.triggers,
+            args.capture_horizons,
+            aborts,
+            edges,
         )
         report["one_step"] = None if rows is None else (report["one_step"] or []) + rows
     if args.json:
@@ -281,7 +293,7 @@ def main(argv=None):
     for r in report["zero_step"]:
         print(
             f"{r['robot']:<20}{r['strategy']:<9}{r['direction']:<9}{r['analytic']:>9.4f}"
-            f"{r['numerical']:>9.4f}{r['lqr']:>9.4f}{100 * r['fraction']:>7.1f}%"
+            f"{r['numerical']:>9.4f}{r['lqr']:>9.4f}{100 * r['fraction']:>7.2f}%"
             f"{r['hip_overshoot']:>+14.4f} {r['simulations']:>5d}{r['seconds']:>6.1f}"
         )
     print("\nLargest push (from rest) the hip-locked LQR recovers vs the ankle push bound [N]")
@@ -309,10 +321,10 @@ def main(argv=None):
             f"{'yes' if r['dcm_edge_ankle'] else 'no':>5}"
             f"{r['push_duration']:>6.2f}"
             f"{r['koolen_1_step_plus_hip_force']:>12.1f}{r['zero_step_plus_hip_force']:>10.1f}"
-            f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.1f}%"
+            f"{r['largest_recovered_force']:>11.1f}{100 * r['fraction']:>8.2f}%"
             f"{r['steps_at_largest']:>6d}{r['trigger_time']:>7.3f}{r['touchdown_time']:>7.3f}"
             f"{r['delay_adjusted_bound_force']:>10.1f}"
-            f"{100 * r['delay_adjusted_fraction']:>8.1f}%"
+            f"{100 * r['delay_adjusted_fraction']:>8.2f}%"
             f"{r['seconds']:>6.1f}"
         )
     return report

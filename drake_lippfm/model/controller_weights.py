@@ -78,6 +78,8 @@ class WeightRule:
             values as fractions of the robot's scales (a, 0.653, 0.437, 1.5, s_w, 1.86).
         tau_w_grid: s_t, the calibration's hip torque weight in units of ``tau_w``
             (each value a candidate; the default (4,) is one: 6 T).
+        dcm: s_d, the calibration's DCM weight: the acceptable capture DCM is s_d·e
+            (part 2 only; part 1, the adult's hand-tuned weights, has no DCM term).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
         theta_a_grid: the grid of a, in units of ``theta_a``.
@@ -105,6 +107,7 @@ class WeightRule:
     theta_w_grid: tuple = (0.08, 1.6, 27)
     theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
     tau_w_grid: tuple = (4.0,)
+    dcm: float = 0.5
     keep: int = 2
     window: float = 0.98
     loose: float = 0.01
@@ -140,9 +143,13 @@ def bryson_weights(
     theta_w_scale: float | None = None,
     short_scale: float | None = None,
     rule: WeightRule | None = None,
+    dcm_scale: float | None = None,
 ):
     """(Q 4×4, R 2×2, Q_short_side 4×4, acceptable values) of part 1 of the rule, with
-    s_w = ``theta_w_scale`` and s_s = ``short_scale`` (None: the rule's)."""
+    s_w = ``theta_w_scale`` and s_s = ``short_scale`` (None: the rule's); with
+    ``dcm_scale`` s_d (part 2) Q and Q_short_side also get the DCM term c cᵀ/(s_d e)²,
+    c the row of the capture DCM zeta = L (Theta + Theta_dot/omega_a) (the acceptable
+    value ``acceptable["dcm"]`` = s_d e [m])."""
     r = WeightRule() if rule is None else rule
     s = robot_scales(params)
     theta_edge = s["long_edge"] / s["lever"]
@@ -161,6 +168,12 @@ def bryson_weights(
     ss = r.short_theta_a if short_scale is None else short_scale
     qs = q.copy()
     qs[0, 0] = 1.0 / (ss * acc["theta_a"]) ** 2
+    if dcm_scale is not None:
+        cw = params.Iw / (params.gamma + params.Iw)
+        row = s["lever"] * np.array([1.0, cw, 1.0 / s["omega"], cw / s["omega"]])
+        acc["dcm"] = dcm_scale * s["long_edge"]
+        q = q + np.outer(row, row) / acc["dcm"] ** 2
+        qs = qs + np.outer(row, row) / acc["dcm"] ** 2
     return q, rr, qs, acc
 
 
@@ -301,6 +314,9 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     s = robot_scales(params)
     long_sign = s["long_sign"]
 
+    def at(ta, st):  # the rule with lean weight a = ta and hip torque st
+        return replace(r, theta_a=ta, tau_w=st)
+
     def speeds_for(edge, sign):
         lo = s["omega"] * edge / s["lever"]
         hi = s["omega"] * (edge + s["kappa"] * params.hip.angle_limit) / s["lever"]
@@ -309,7 +325,7 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     def limits(cands, speeds, short):
         lqrs = []
         for tw, ta, sc, st in cands:
-            q, rr, qs, _ = bryson_weights(params, tw, sc, replace(r, theta_a=ta, tau_w=st))
+            q, rr, qs, _ = bryson_weights(params, tw, sc, at(ta, st), r.dcm)
             lqrs.append(design(q, rr, qs if short else []))
         return np.abs(_largest_recovered(params, lqrs, speeds, r))
 
@@ -332,7 +348,7 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         near = [i for i in order if j[i] >= (1.0 - r.loose) * j.max()]
         i = max(near, key=lambda i: (cands[i][1], j[i]))
         tw, ta, _, st = cands[i]
-        q, rr, _, _ = bryson_weights(params, tw, 1.0, replace(r, theta_a=ta, tau_w=st))
+        q, rr, _, _ = bryson_weights(params, tw, 1.0, at(ta, st), r.dcm)
         return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
     sh = np.geomspace(0.5, 1.6, 13)
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
@@ -374,5 +390,5 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
     k = max(near, key=lambda i: (pairs[i][1], score[i]))
     b = int(np.argmax(jsf[k]))
     (tw, ta, st), ss = pairs[k], float(scales[k][b])
-    q, rr, qs, _ = bryson_weights(params, tw, ss, replace(r, theta_a=ta, tau_w=st))
+    q, rr, qs, _ = bryson_weights(params, tw, ss, at(ta, st), r.dcm)
     return CalibratedWeights(q, rr, qs, tw, ss, float(jl[k]), float(jsf[k, b]))
