@@ -3,6 +3,7 @@ calibration on the robot's own closed loop)."""
 
 import dataclasses
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -48,7 +49,11 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
     1.86·sqrt(14.495·0.5) = 5.0073 rad/s, 0.437·686.7·0.2 = 60.018 N·m and 150 N·m:
     the shipped file's hand-tuned Q and R, to 0.3 %. The calibrated rule makes
     the hip torque 4 times looser, 4·1.5·100 = 600 N·m: R[1, 1] = 1/600² of the
-    derived weights."""
+    derived weights, and adds the DCM term c cᵀ/(0.5·0.2 m)² with c the capture DCM's
+    row L·[1, c_w, 1/omega_a, c_w/omega_a], c_w = Iw/(gamma + Iw) = 8/58.125 =
+    0.137634: c = [0.80714, 0.11109, 0.26138, 0.035975] m, so the derived Q has
+    Q[0, 1] = 0.80714·0.11109/0.01 = 8.9666, Q[0, 2] = 21.097, Q[1, 2] = 2.9037,
+    Q[2, 3] = 0.94032 (off the diagonal only that term), in Q_short_side too."""
     p = default_params
     q, r, qs, acc = bryson_weights(p, 0.2)
     hand = {
@@ -65,7 +70,11 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
     assert np.allclose(r, HAND_TUNED.R_matrix, rtol=3e-3, atol=0)
     # short side: theta_a 0.775 x 0.019997 = 0.015498 rad, the file's 0.0155
     assert qs[0, 0] == pytest.approx(np.asarray(HAND_TUNED.Q_short_side)[0, 0], rel=3e-3)
-    assert derived_weights(_untuned(p)).R[1, 1] == pytest.approx(1.0 / 600.0**2, rel=1e-12)
+    w = derived_weights(_untuned(p))
+    assert w.R[1, 1] == pytest.approx(1.0 / 600.0**2, rel=1e-12)
+    for m in (w.Q, w.Q_short_side):
+        for (i, j), v in {(0, 1): 8.9666, (0, 2): 21.097, (1, 2): 2.9037, (2, 3): 0.94032}.items():
+            assert m[i, j] == pytest.approx(v, rel=1e-4) and m[j, i] == m[i, j], (i, j)
 
 
 def test_bryson_part_is_scale_free():
@@ -194,9 +203,9 @@ def test_the_loosest_lean_weight_recovers_after_a_step():
     """A small robot with a nearly symmetric foot (family0-05: heel/toe 0.93), weights
     and step settings derived: Drake's Simulator recovers a 0.1 s push of 95 % of
     Koolen's 1-step bound plus the hip margin with one step. With the tightest lean
-    weight of the calibration's grid (a = 0.0807, with the s_w and s_s it chose) the
-    same push needs a second step (or the robot falls): the choice of the loosest a is
-    what the one step needs."""
+    weight of the calibration's grid (a = 0.0807, with the s_w, s_s, hip torque and DCM
+    term it chose) the same push needs a second step (or the robot falls): the choice of
+    the loosest a is what the one step needs."""
     from drake_lippfm.builders.push_recovery import simulate_push_recovery
     from drake_lippfm.model import capture
     from drake_lippfm.model.push import Push
@@ -206,12 +215,47 @@ def test_the_loosest_lean_weight_recovers_after_a_step():
     bound = capture.n_step_dcm_bound(p, 1, st.swing_time, st.max_step_length, with_flywheel=True)
     push = Push(0.95 * float(capture.push_capture_force(p, 0.1, bound)), 0.1)
     w = derived_weights(p)
-    assert w.Q[0, 0] < bryson_weights(p, w.theta_w_scale)[0][0, 0]  # looser than a = 0.0807
+    rule = WeightRule()  # the calibration's hip torque (6 T) and DCM term, a = 0.0807
+    q, rr, qs, _ = bryson_weights(
+        p, w.theta_w_scale, w.short_scale, replace(rule, tau_w=6.0), rule.dcm
+    )
+    assert w.Q[0, 0] < q[0, 0]  # looser than a = 0.0807
     r = simulate_push_recovery(p, push=push, duration=4.0)
     assert r.verdict == "recovered" and len(r.steps) == 1
-    q, rr, qs, _ = bryson_weights(p, w.theta_w_scale, w.short_scale)
     tight = p.replace(
         controller=ControllerParams(Q=q.tolist(), R=rr.tolist(), Q_short_side=qs.tolist())
     )
     r = simulate_push_recovery(tight, push=push, duration=4.0)
     assert r.verdict != "recovered" or len(r.steps) > 1
+
+
+def test_the_dcm_term_recovers_a_longer_push_with_one_step(default_params):
+    """The shipped adult, weights derived, its file's step settings: Drake's Simulator
+    recovers a 0.2 s push of 95.7 % of Koolen's 1-step bound plus the hip margin with
+    one step. The same derived weights without their DCM term c cᵀ/(s_d e)², and the
+    file's hand-tuned weights, need a second step for it: the term makes the law answer
+    the DCM a push builds at once, so the DCM at touchdown stays inside the new foot's
+    0-step region."""
+    from drake_lippfm.builders.push_recovery import simulate_push_recovery
+    from drake_lippfm.model import capture
+    from drake_lippfm.model.push import Push
+
+    p = default_params
+    st = p.stepping
+    bound = capture.n_step_dcm_bound(p, 1, st.swing_time, st.max_step_length, with_flywheel=True)
+    push = Push(0.957 * float(capture.push_capture_force(p, 0.2, bound)), 0.2)
+    w = derived_weights(_untuned(p))
+    q, _, _, acc = bryson_weights(p, w.theta_w_scale, dcm_scale=WeightRule().dcm)
+    term = q - bryson_weights(p, w.theta_w_scale)[0]
+    assert acc["dcm"] == pytest.approx(0.1)
+
+    def steps(controller):
+        r = simulate_push_recovery(p.replace(controller=controller), push=push, duration=4.0)
+        return len(r.steps) if r.verdict == "recovered" else math.inf
+
+    derived = ControllerParams(Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist())
+    without = ControllerParams(
+        Q=(w.Q - term).tolist(), R=w.R.tolist(), Q_short_side=(w.Q_short_side - term).tolist()
+    )
+    assert steps(derived) == 1
+    assert steps(without) > 1 and steps(p.controller) > 1

@@ -19,6 +19,7 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    tau_a                     0.437 · Fz · e
    tau_w                     1.5 · T (calibrated: s_t · 1.5 · T, s_t = 4)
    theta_a (short side)      s_s · a · theta_e
+   capture DCM (part 2)      s_d · e, s_d = 0.5 (a term c cᵀ/(s_d e)² of Q)
    ========================  =================================================
 
    The constants are the shipped adult's hand-tuned weights written in its own scales
@@ -30,7 +31,12 @@ The rule has two parts (docs/untuned_robots.md gives the derivation and the meas
    law swings the torso bang-bang, as the time-optimal recovery does. With the adult's
    1.5 T the hip reached its stop too slowly for a short heel (its margin
    kappa·theta_max is a large share of the heel): the DCM passed the heel plus that
-   margin first (docs/untuned_robots.md, "Short heels"). Then
+   margin first (docs/untuned_robots.md, "Short heels"). Q (and ``Q_short_side``) get
+   a term on the capture DCM zeta = c·x = L (Theta + Theta_dot/omega_a), c cᵀ/(s_d e)²
+   with s_d = 0.5: the law answers the DCM a push builds at once (a push from rest is
+   first a lean rate, which a loose lean weight answers weakly), and leaves the stable
+   manifold zeta = 0 free, where the robot stands after a step (docs/untuned_robots.md,
+   "Pushes"). Then
    a, s_w and s_s are picked on grids by the largest theta_a_dot(0) from upright that the
    saturated law recovers, simulated in numpy (RK4 of the nonlinear plant with its hip
    stop, :mod:`drake_lippfm.dynamics`) for every candidate at once. The time-optimal
