@@ -28,8 +28,9 @@ BARE = textwrap.dedent(
 
 def test_design_json_of_an_untuned_robot(tmp_path, capsys):
     """For a file without controller and stepping blocks the report says the weights
-    are derived, and its weights, gains, acceptable values and LP limits equal those of
-    derived_controller, design_balance_controller and numerical_capture_limit."""
+    are derived, and its weights, gains, acceptable values (the DCM term's 0.5 × the
+    0.05 m toe) and LP limits equal those of derived_controller,
+    design_balance_controller and numerical_capture_limit."""
     f = tmp_path / "kid.yaml"
     f.write_text(BARE)
     assert main(["design", "--params", str(f), "--no-simulate", "--json"]) == 0
@@ -39,6 +40,7 @@ def test_design_json_of_an_untuned_robot(tmp_path, capsys):
     assert rep["weights"]["source"] == "derived from the robot"
     assert np.allclose(rep["weights"]["Q"], w.Q) and np.allclose(rep["weights"]["R"], w.R)
     assert rep["weights"]["acceptable"]["tau_w"] == pytest.approx(1 / np.sqrt(w.R[1][1]))
+    assert rep["weights"]["acceptable"]["capture_dcm"] == pytest.approx(0.5 * 0.05)  # s_d·toe
     for name in ("four_state", "hip_locked"):
         assert np.allclose(rep["designs"][name]["K"], design_balance_controller(p, design=name).K)
     assert all(v["derived"] for v in rep["stepping"].values())

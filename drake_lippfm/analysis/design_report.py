@@ -18,6 +18,7 @@ import numpy as np
 from drake_lippfm.analysis.capture_lp import numerical_capture_limit
 from drake_lippfm.analysis.recovery import largest_recovered_theta_a_dot
 from drake_lippfm.model import capture
+from drake_lippfm.model.controller_weights import WeightRule, robot_scales
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_settings import derived_step_settings
 from drake_lippfm.systems.controller import (
@@ -70,6 +71,8 @@ def design_report(
     q, r = np.asarray(weights.Q, float), np.asarray(weights.R, float)
     acceptable = {k: float(1.0 / np.sqrt(q[i, i])) for i, k in enumerate(_STATE) if q[i, i] > 0}
     acceptable.update({k: float(1.0 / np.sqrt(r[i, i])) for i, k in enumerate(_INPUT)})
+    if derived and derived_weights(params).calibrated:  # Q's DCM term (its diagonal has it)
+        acceptable["capture_dcm"] = float(WeightRule().dcm * robot_scales(params)["long_edge"])
     out = {
         "robot": {
             "name": params.name,

@@ -37,6 +37,7 @@ def _print(rep) -> None:
     )
     print(f"\nweights ({w['source']}, design {w['design']}); acceptable values (Bryson):")
     units = {"theta_a": "rad", "theta_w": "rad", "theta_a_dot": "rad/s", "theta_w_dot": "rad/s"}
+    units["capture_dcm"] = "m"  # the derived weights' DCM term (Q's diagonal includes it)
     for k, v in w["acceptable"].items():
         print(f"  {k:<12} {v:.5g} {units.get(k, 'N·m')}")
     if w["Q_short_side"]:
