@@ -206,6 +206,8 @@ def _simulate(
     fall_angle = p.fall_angle
     lever = loop.c.com_height
     u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
+    watch = live.copy()  # lanes whose fall is still to be detected: live and not fallen
+    new_falls = False  # a fall since the last tick
     for k in range(n_ticks + 1):
         t = k * period
         (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push)
@@ -219,7 +221,7 @@ def _simulate(
         # ----- finished lanes: fallen, or settled (their classes are final; the
         # settling test, which nothing after it can change, every few ticks) -----
         if k < n_ticks and k % _SETTLE_EVERY:
-            done = live & fell
+            done = (live & fell) if new_falls else None
         elif k < n_ticks:
             settled = (
                 after
@@ -231,7 +233,8 @@ def _simulate(
         else:  # the end: every lane is final (a non-finite state is a fall)
             done = live
             fell = fell | ~np.all(np.isfinite(x), axis=0)
-        if np.any(done):
+        new_falls = False
+        if done is not None and np.any(done):
             j = idx[done]
             out[j, 1] = fell[done]
             out[j, 2] = state.steps[done]
@@ -241,6 +244,7 @@ def _simulate(
             out[j, 6] = state.aborted[done]
             out[j, 7] = hip_rate[done]
             live = live & ~done
+            watch = live & ~fell
             n_live = int(np.count_nonzero(live))
             if n_live == 0:
                 break
@@ -259,7 +263,9 @@ def _simulate(
                     None if rates is None else rates[:, live],
                 )
                 live = np.ones(len(idx), dtype=bool)
-            # else: finished lanes are carried along (their outcome is recorded)
+                watch = ~fell
+            else:  # finished lanes are carried along (their outcome is recorded), at rest
+                _freeze(done, x, force, pieces)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
         tick = law.tick(
             t,
@@ -272,7 +278,7 @@ def _simulate(
         )
         state = tick.state
         if np.any(tick.land):
-            x = law.switch_support(loop.c, x, tick)
+            x = law.switch_support(loop.c, x, tick, overwrite=True)
             pieces = None
         # ----- integrate to the next tick (RK4) -----
         if stats is not None:
@@ -289,15 +295,37 @@ def _simulate(
                     k1 = loop(x, f, pieces[:3])
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
             np.maximum(hip_rate, np.abs(x[3]), out=hip_rate)
-            down = np.abs(x[0]) < fall_angle
-            np.logical_not(down, out=down)  # NaN is a fall
-            down &= live
-            down &= ~fell
-            if np.any(down):
-                t_fall = np.where(down, t0 + dt, t_fall)
-                fell = fell | down
+            lean = np.abs(x[0])
+            if not lean.max(initial=0.0) < fall_angle:  # some lane is down (or NaN)
+                down = lean < fall_angle
+                np.logical_not(down, out=down)  # NaN is a fall
+                down &= watch
+                if np.any(down):
+                    t_fall = np.where(down, t0 + dt, t_fall)
+                    fell = fell | down
+                    watch = watch & ~down
+                    new_falls = True
     out[:, 0] = classify_recovery(out[:, 1], out[:, 2], out[:, 3])
     return out
+
+
+def _freeze(done, x, force, pieces) -> None:
+    """Put the finished lanes ``done`` at rest, in place: state, push and the
+    tick's pieces at x (the first RK4 stage's inputs) zero, so the closed loop
+    keeps them exactly at rest (x = 0 is its equilibrium) while they are
+    carried — no diverging fallen lanes on the fall test, the hip stop or the
+    trigonometry."""
+    x[:, done] = 0.0
+    force[done] = 0.0
+    if pieces is not None:
+        sin_a, cos_a, applied, rates = pieces
+        sin_a[done] = 0.0
+        if np.ndim(cos_a):
+            cos_a[done] = 1.0
+        applied[0][done] = 0.0
+        applied[1][done] = 0.0
+        if rates is not None:
+            rates[:, done] = 0.0
 
 
 def case_array(initial_states, push_force, push_duration, push_start) -> np.ndarray:
