@@ -20,6 +20,7 @@ from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.dcm import (
     DcmOptions,
     dcm_from_accelerations,
+    dcm_stage,
     estimate_dcm,
 )
 from drake_lippfm.model.integrators import rk4_step
@@ -27,7 +28,7 @@ from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import mean_push_force
 from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, stable_substeps
-from drake_lippfm.model.step_law import AdjusterState, StepLaw
+from drake_lippfm.model.step_law import AdjusterState, StepLaw, touchdown_now
 from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
@@ -82,7 +83,7 @@ class _FastModel:
         DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
         return np.stack(self.loop.actuation(np.asarray(x, dtype=float))[0])
 
-    def tick_values(self, x, pushed=True):
+    def tick_values(self, x, pushed=True, rate=True):
         """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
         it (no push known; it reads the applied torques), the controller's u
         and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
@@ -91,7 +92,8 @@ class _FastModel:
         it weighs only the push).
 
         Where the DCM-edge rule reads the estimator's DCM (same options), its
-        angle, trigonometry and zeta are computed once and shared."""
+        angle, trigonometry and zeta are computed once and shared. ``rate``
+        False: zeta_dot is None (not computed; nonlinear DCM only)."""
         sin_a = np.sin(x[0])
         cos_a = np.cos(x[0]) if pushed else 0.0
         applied, u, u_star, stage = self.loop.staged_actuation(x)
@@ -110,15 +112,18 @@ class _FastModel:
                 self.loop.edge_lever,
                 self.loop.edge_omega,
             )
-            dcm = dcm_from_accelerations(
-                self.loop.c,
-                x,
-                acc,
-                lever=self.lever,
-                omega=self.omega,
-                angle=o.angle,
-                stage=stage if shared else None,
-            )
+            stage = stage if shared else None
+            if rate:
+                dcm = dcm_from_accelerations(
+                    self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle,
+                    stage=stage,
+                )
+            else:  # zeta alone, as dcm_from_accelerations forms it
+                if stage is None:
+                    stage = dcm_stage(
+                        self.loop.c, x, lever=self.lever, omega=self.omega, angle=o.angle
+                    )
+                dcm = (stage[0], None)
         return dcm, u, u_star, (sin_a, cos_a, applied, rates)
 
     def dcm(self, x, applied=None):
@@ -210,7 +215,9 @@ def _simulate(
     new_falls = False  # a fall since the last tick
     for k in range(n_ticks + 1):
         t = k * period
-        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push)
+        # zeta_dot is read only by the landing law, where a swing lands: only if one is due
+        due = bool(np.any(touchdown_now(state, t)))
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push, rate=due)
         if any_push:
             after = t >= end - 1e-12
             zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
@@ -252,7 +259,8 @@ def _simulate(
             if gone >= _COMPACT_MIN and gone >= _COMPACT_FRACTION * len(idx):
                 idx, x, u, u_star = idx[live], x[:, live], u[:, live], u_star[:, live]
                 force, start, end, fell = force[live], start[live], end[live], fell[live]
-                zeta, zeta_dot = zeta[live], zeta_dot[live]
+                zeta = zeta[live]
+                zeta_dot = None if zeta_dot is None else zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
                 sin_a, cos_a, applied, rates = pieces
@@ -271,7 +279,7 @@ def _simulate(
             t,
             state,
             zeta=zeta[None, :],
-            zeta_dot=zeta_dot[None, :],
+            zeta_dot=(zeta if zeta_dot is None else zeta_dot)[None, :],  # None: nothing lands
             com_x=(lever * pieces[0])[None, :],
             actuation=u,
             unsaturated_actuation=u_star,

@@ -357,10 +357,13 @@ _LANE_FIELDS = (
 _PLANE_FIELDS = ("stance", "sign", "previous_dcm")
 
 
-def _float_lanes(law, t, state, zeta, zeta_dot, com_x, zeta_ref, zeta_ref_dot) -> bool:
+def _float_lanes(
+    law, t, state, zeta, zeta_dot, com_x, actuation, unsaturated, zeta_ref, zeta_ref_dot
+) -> bool:
     """Whether :meth:`StepLaw.tick`'s values are N float lanes of one plane:
     ``zeta``, ``zeta_dot``, ``com_x`` and the per-plane fields float arrays
-    (1, N), the other fields (N,), ``t`` and the references Python floats."""
+    (1, N), the other fields (N,), the actuations (2, N), ``t`` and the
+    references Python floats."""
     if len(law.capture) != 1 or type(zeta) is not np.ndarray:
         return False
     planes = zeta.shape
@@ -370,6 +373,7 @@ def _float_lanes(law, t, state, zeta, zeta_dot, com_x, zeta_ref, zeta_ref_dot) -
     f64 = np.float64
     for a, shape in (
         *((v, planes) for v in (zeta, zeta_dot, com_x)),
+        *((v, (2,) + lanes) for v in (actuation, unsaturated)),
         *((getattr(state, f), planes) for f in _PLANE_FIELDS),
         *((getattr(state, f), lanes) for f in _LANE_FIELDS),
     ):
@@ -499,7 +503,10 @@ class StepLaw:
         follows from ``land`` and ``offsets`` (:meth:`switch_support`; in a
         Drake diagram the plant applies it at the same tick).
         """
-        if _float_lanes(self, t, state, zeta, zeta_dot, com_x, zeta_ref, zeta_ref_dot):
+        if _float_lanes(
+            self, t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
+            zeta_ref_dot,
+        ):
             return self._tick_lanes(
                 t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
                 zeta_ref_dot,
@@ -577,9 +584,18 @@ class StepLaw:
         outside |= trig_z > hi
         outside_now = z < lo
         outside_now |= z > hi
-        saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
-        sat_time = np.where(saturated, state.saturated_time + period, 0.0)
-        sat_ticks = state.saturated_ticks + saturated
+        # is_saturated on the clipped lanes alone: where u == u* exactly, |u - u*| = 0
+        # is not above tol (1 + |u*|) > 0 (and NaN differs from itself)
+        n = len(z)
+        clipped = actuation != unsaturated_actuation
+        clipped = np.flatnonzero(clipped[0] | clipped[1])
+        sat = clipped[
+            is_saturated(actuation[:, clipped], unsaturated_actuation[:, clipped], axis=0)
+        ]
+        sat_time = np.zeros(n)  # where(saturated, saturated_time + period, 0)
+        sat_time[sat] = state.saturated_time[sat] + period
+        sat_ticks = state.saturated_ticks.copy()  # saturated_ticks + saturated
+        sat_ticks[sat] += 1.0
         # ----- the swinging lanes: due, touchdown, abort (touchdown_now, adjuster_update) -----
         swinging = np.flatnonzero(state.swing > 0.5)
         due = swinging[t >= state.touchdown_time[swinging] - _TIME_EPS]
@@ -588,7 +604,6 @@ class StepLaw:
             land_idx, abort_idx = due[now], due[~now & ~outside[due]]
         else:
             land_idx, abort_idx = due, due[:0]
-        n = len(z)
         land = np.zeros(n, dtype=bool)
         stance, sign, steps, last = state.stance, state.sign, state.steps, state.last_touchdown
         swing, aborted, new_dcm = state.swing, state.aborted, zeta
