@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from drake_lippfm.analysis.fast_sweep import _FastModel, _simulate, case_array
+from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.step_law import AdjusterState, StepLaw, swing_may_abort
 
 
@@ -163,3 +164,28 @@ def test_tick_dcm_without_its_rate_is_the_same_zeta(default_params):
     assert zd2 is None and zd1.shape == z1.shape
     for a, b in ((z1, z2), (u1, u2), (us1, us2), (p1[0], p2[0]), (p1[3], p2[3])):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("dcm", [None, DcmOptions.paper(), DcmOptions(angle="leg")],
+                         ids=["default", "paper", "leg"])
+def test_closed_loop_skips_the_edge_rule_only_where_it_cannot_act(default_params, dcm):
+    """ClosedLoop.actuation on a float stack (the edge rule's DCM formed only on
+    lanes whose bound L (|theta| + |theta_dot|/omega) reaches 99.9 % of the
+    nearer foot edge) gives the same applied torques, u and u* bit for bit as
+    the rule on every lane (staged_actuation), hence the same ẋ, on 2000
+    seeded states from rest-near to past the edges (NaN and inf lanes
+    included), sparse stacks and dense ones alike."""
+    model = _FastModel.build(default_params, dcm=dcm)
+    loop = model.loop
+    rng = np.random.default_rng(9)
+    for scale in (0.02, 0.3):  # mostly inside the edges / mostly near or past them
+        x = rng.normal(scale=[[scale], [scale], [5 * scale], [5 * scale]], size=(4, 2000))
+        x[:, :3] = [np.nan, np.inf, -np.inf]
+        with np.errstate(invalid="ignore", over="ignore"):
+            fast = loop.actuation(x)
+            ref = loop.staged_actuation(x)[:3]
+            for a, b in zip((*fast[0], fast[1], fast[2]), (*ref[0], ref[1], ref[2]), strict=True):
+                assert np.array_equal(a, b, equal_nan=True)
+            np.testing.assert_array_equal(loop(x), loop(x, 0.0, (np.sin(x[0]), 0.0, ref[0])))
+        # the rule acted on some lanes (toe or heel torque applied instead of u)
+        assert np.any(fast[0][0] != fast[1][0])
