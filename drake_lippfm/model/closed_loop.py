@@ -18,7 +18,7 @@ import numpy as np
 
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
-from drake_lippfm.model.dcm import DcmOptions, dcm_stage, lever_angle
+from drake_lippfm.model.dcm import DcmOptions, dcm_stage
 from drake_lippfm.model.dcm_edge import dcm_edge_ankle_torque
 from drake_lippfm.model.params import RobotParams
 
@@ -29,15 +29,6 @@ __all__ = [
     "loop_eigenvalues",
     "stiffest_eigenvalue",
 ]
-
-
-#: A lane's edge-rule DCM bound must stay under this fraction of the nearer foot
-#: edge for the rule to be skipped (the bound's and zeta's roundings are ~1e-16).
-_EDGE_MARGIN = 0.999
-
-#: Above this fraction of lanes near an edge, the rule runs on every lane (the
-#: gather and scatter would cost more than the lanes they spare).
-_EDGE_DENSE = 0.6
 
 
 @dataclass(frozen=True)
@@ -106,44 +97,14 @@ class ClosedLoop:
 
     def actuation(self, x):
         """((tau_a, tau_w) applied to the plant, u of the controller (2, N), u* of
-        the controller (2, N)) [N·m].
-
-        On a float stack (4, N) the edge rule's DCM is formed only on the lanes
-        where it may be past an edge: |zeta| <= L (|theta| + |theta_dot|/omega)
-        (|sin| <= |angle|, |cos| <= 1, each rounding below the 0.1 % margin), so
-        a lane under :data:`_EDGE_MARGIN` of the nearer edge keeps its tau_a
-        as the rule would. The same values as :meth:`staged_actuation`."""
-        if (
-            self.edge_dcm is None
-            or type(x) is not np.ndarray
-            or x.dtype.kind != "f"
-            or x.ndim != 2
-        ):
-            return self.staged_actuation(x)[:3]
-        u, u_star = self.law(x)
-        th, thd = lever_angle(self.c, x, self.edge_dcm.angle)
-        bound = np.abs(thd)
-        bound /= self.edge_omega
-        bound += np.abs(th)
-        bound *= self.edge_lever
-        near = np.flatnonzero(bound >= _EDGE_MARGIN * min(self.toe, self.heel))
-        if len(near) > _EDGE_DENSE * len(bound):  # most lanes: the rule on every lane
-            return self._edge_applied(x, u)[0], u, u_star
-        ta = u[0].copy()
-        if len(near):
-            ta[near] = self._edge_applied(x[:, near], u[:, near])[0][0]
-        return (ta, u[1]), u, u_star
+        the controller (2, N)) [N·m]."""
+        return self.staged_actuation(x)[:3]
 
     def staged_actuation(self, x):
         """:meth:`actuation` and the :meth:`edge_stage` it used (None without the rule)."""
         u, u_star = self.law(x)
         if self.edge_dcm is None:
             return (u[0], u[1]), u, u_star, None
-        applied, stage = self._edge_applied(x, u)
-        return applied, u, u_star, stage
-
-    def _edge_applied(self, x, u):
-        """((tau_a after the DCM-edge rule, tau_w), :meth:`edge_stage`) at x under u."""
         stage = self.edge_stage(x)
         ta = dcm_edge_ankle_torque(
             u[0],
@@ -152,7 +113,7 @@ class ClosedLoop:
             heel=self.heel,
             tau_a_limits=(self.law.lower[0], self.law.upper[0]),
         )
-        return (ta, u[1]), stage
+        return (ta, u[1]), u, u_star, stage
 
     def accelerations(self, x, applied, sin_a, cos_a, force=0.0, out=None):
         """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques

@@ -18,7 +18,6 @@ __all__ = [
     "dcm_position",
     "dcm_stage",
     "estimate_dcm",
-    "lever_angle",
 ]
 
 #: Which COM lever x_c = L·sin(theta_a) uses: the two-mass COM (mu/(m+M)) or the
@@ -98,8 +97,8 @@ def dcm_lever(c: LippfmConstants, lever: str = "com"):
     return c.com_height if lever == "com" else c.H
 
 
-def lever_angle(c: LippfmConstants, x, angle: str):
-    """(angle, rate) the DCM's lever turns with (see :data:`DCM_ANGLES`) [rad, rad/s]."""
+def _lever_angle(c: LippfmConstants, x, angle: str):
+    """(angle, rate) the DCM's lever turns with (see :data:`DCM_ANGLES`)."""
     if angle not in DCM_ANGLES:
         raise ParameterError("angle", angle, f"one of {list(DCM_ANGLES)}")
     if angle == "leg":
@@ -114,7 +113,7 @@ def dcm_position(c: LippfmConstants, x, *, lever, omega, linear: bool = False, a
     ``omega`` [rad/s] are values (e.g. :func:`dcm_lever`,
     :func:`~drake_lippfm.model.dynamics.natural_frequency`)."""
     if linear:
-        th, thd = lever_angle(c, x, angle)
+        th, thd = _lever_angle(c, x, angle)
         return dynamics.dcm(lever, omega, th, thd, linear=True)
     return dcm_stage(c, x, lever=lever, omega=omega, angle=angle)[0]
 
@@ -125,7 +124,7 @@ def dcm_stage(c: LippfmConstants, x, *, lever, omega, angle="leg"):
     angle on float arrays (None otherwise) — computed once, for callers that
     reuse them at the same state (:func:`dcm_from_accelerations`' ``stage``). On float arrays the
     trigonometry is numpy's, called directly (no dispatch per call)."""
-    th, thd = lever_angle(c, x, angle)
+    th, thd = _lever_angle(c, x, angle)
     trig = (np.sin(th), np.cos(th)) if type(th) is np.ndarray and th.dtype.kind == "f" else None
     return dynamics.dcm(lever, omega, th, thd, trig=trig), th, thd, trig
 
@@ -171,7 +170,7 @@ def estimate_dcm(
             c, x[0], x[1], x[2], x[3], u[0], u[1], zdd, 0.0, hip_stop=hip_stop
         )
         return dcm_from_accelerations(c, x, acc, lever=lever, omega=omega, angle=angle)
-    th, thd = lever_angle(c, x, angle)
+    th, thd = _lever_angle(c, x, angle)
     if angle == "leg":
         thdd = dynamics.linearized_theta_a_ddot(c, x[0], u[0], u[1], zdd)
     else:

@@ -345,43 +345,6 @@ def _per_plane(v, like):
     return np.asarray(v).reshape((-1,) + (1,) * (np.ndim(like) - 1))
 
 
-_LANE_FIELDS = (
-    "saturated_time",
-    "saturated_ticks",
-    "swing",
-    "touchdown_time",
-    "steps",
-    "last_touchdown",
-    "aborted",
-)
-_PLANE_FIELDS = ("stance", "sign", "previous_dcm")
-
-
-def _float_lanes(
-    law, t, state, zeta, zeta_dot, com_x, actuation, unsaturated, zeta_ref, zeta_ref_dot
-) -> bool:
-    """Whether :meth:`StepLaw.tick`'s values are N float lanes of one plane:
-    ``zeta``, ``zeta_dot``, ``com_x`` and the per-plane fields float arrays
-    (1, N), the other fields (N,), the actuations (2, N), ``t`` and the
-    references Python floats."""
-    if len(law.capture) != 1 or type(zeta) is not np.ndarray:
-        return False
-    planes = zeta.shape
-    if len(planes) != 2 or type(zeta_ref) is not float or type(zeta_ref_dot) is not float:
-        return False
-    lanes = planes[1:]
-    f64 = np.float64
-    for a, shape in (
-        *((v, planes) for v in (zeta, zeta_dot, com_x)),
-        *((v, (2,) + lanes) for v in (actuation, unsaturated)),
-        *((getattr(state, f), planes) for f in _PLANE_FIELDS),
-        *((getattr(state, f), lanes) for f in _LANE_FIELDS),
-    ):
-        if type(a) is not np.ndarray or a.dtype != f64 or a.shape != shape:
-            return False
-    return isinstance(t, (float, int))
-
-
 @dataclasses.dataclass(frozen=True)
 class StepLaw:
     """The swing-foot adjuster's law for k planes (the settings fixed per robot).
@@ -503,24 +466,6 @@ class StepLaw:
         follows from ``land`` and ``offsets`` (:meth:`switch_support`; in a
         Drake diagram the plant applies it at the same tick).
         """
-        if _float_lanes(
-            self, t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
-            zeta_ref_dot,
-        ):
-            return self._tick_lanes(
-                t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
-                zeta_ref_dot,
-            )
-        return self._tick_generic(
-            t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
-            zeta_ref_dot,
-        )
-
-    def _tick_generic(
-        self, t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
-        zeta_ref_dot,
-    ) -> AdjusterTick:
-        """:meth:`tick` for every scalar kind: the one definition."""
         st = self.stepping
         xp = ew.namespace(t, zeta, state.swing, actuation)
         zeta = xp.as_float(zeta)
@@ -547,110 +492,6 @@ class StepLaw:
             land=land,
             xp=xp,
             due=due,
-        )
-        return AdjusterTick(new, land, offsets)
-
-    def _tick_lanes(
-        self, t, state, zeta, zeta_dot, com_x, actuation, unsaturated_actuation, zeta_ref,
-        zeta_ref_dot,
-    ) -> AdjusterTick:
-        """:meth:`_tick_generic` on N float lanes of one plane (``zeta`` (1, N), the
-        state's fields (N,) and (1, N)): the same values in fewer array passes.
-
-        Every lane gets the dense part (the trigger's DCM, both capture tests, the
-        saturation check and timer); the decisions that only swinging lanes can
-        take (touchdown, abort) are made on the swinging lanes' indices, and lift-off
-        on the lanes whose trigger fired. A field no lane changes is passed on as
-        it is (as the generic form does); a changed one is a new array. The landing
-        law runs on the landing lanes alone: ``offsets`` holds their offsets and NaN
-        elsewhere (only the landing lanes' offsets are ever used).
-        """
-        st = self.stepping
-        period = st.update_period
-        z = zeta[0]
-        lo, hi = self.capture[0]
-        h = st.capture_horizon
-        if h == 0.0:
-            trig_z = z
-        else:  # trigger_dcm: the same operations, lane by lane
-            prev = state.previous_dcm[0]
-            rate = np.where(np.isfinite(prev), prev, z)
-            np.subtract(z, rate, out=rate)
-            rate /= period
-            rate *= h  # h * rate
-            rate += z  # zeta + h * rate
-            trig_z = np.where(state.steps < 0.5, rate, z)
-        outside = trig_z < lo
-        outside |= trig_z > hi
-        outside_now = z < lo
-        outside_now |= z > hi
-        # is_saturated on the clipped lanes alone: where u == u* exactly, |u - u*| = 0
-        # is not above tol (1 + |u*|) > 0 (and NaN differs from itself)
-        n = len(z)
-        clipped = actuation != unsaturated_actuation
-        clipped = np.flatnonzero(clipped[0] | clipped[1])
-        sat = clipped[
-            is_saturated(actuation[:, clipped], unsaturated_actuation[:, clipped], axis=0)
-        ]
-        sat_time = np.zeros(n)  # where(saturated, saturated_time + period, 0)
-        sat_time[sat] = state.saturated_time[sat] + period
-        sat_ticks = state.saturated_ticks.copy()  # saturated_ticks + saturated
-        sat_ticks[sat] += 1.0
-        # ----- the swinging lanes: due, touchdown, abort (touchdown_now, adjuster_update) -----
-        swinging = np.flatnonzero(state.swing > 0.5)
-        due = swinging[t >= state.touchdown_time[swinging] - _TIME_EPS]
-        if swing_may_abort(st):
-            now = outside_now[due]
-            land_idx, abort_idx = due[now], due[~now & ~outside[due]]
-        else:
-            land_idx, abort_idx = due, due[:0]
-        land = np.zeros(n, dtype=bool)
-        stance, sign, steps, last = state.stance, state.sign, state.steps, state.last_touchdown
-        swing, aborted, new_dcm = state.swing, state.aborted, zeta
-        offsets = None
-        if len(land_idx):
-            land[land_idx] = True
-            sub = self.offsets(
-                zeta[:, land_idx], zeta_dot[:, land_idx], zeta_ref, zeta_ref_dot,
-                com_x=com_x[:, land_idx],
-            )
-            offsets = np.full((1, n), np.nan)
-            offsets[:, land_idx] = sub
-            flip = bool(self.mirror[0])
-            stance = stance.copy()
-            stance[:, land_idx] = stance[:, land_idx] + sign[:, land_idx] * sub
-            if flip:
-                sign = sign.copy()
-                sign[:, land_idx] = -sign[:, land_idx]
-            new_dcm = zeta.copy()
-            new_dcm[:, land_idx] = (-1.0 if flip else 1.0) * (zeta[:, land_idx] - sub)
-            steps = steps.copy()
-            steps[land_idx] += 1.0
-            sat_time[land_idx] = 0.0
-            last = last.copy()
-            last[land_idx] = t
-        if len(land_idx) or len(abort_idx):
-            swing = swing.copy()
-            swing[land_idx] = 0.0
-            swing[abort_idx] = 0.0
-        if len(abort_idx):
-            aborted = aborted.copy()
-            aborted[abort_idx] += 1.0
-        # ----- lift-off where the trigger fired (adjuster_update's start) -----
-        if st.trigger == "saturation":
-            fired = np.flatnonzero(sat_time >= st.saturation_time - _TIME_EPS)
-        else:
-            fired = np.flatnonzero(outside)
-        start = fired[(swing[fired] < 0.5) & (steps[fired] < st.max_steps) & ~land[fired]]
-        touchdown = state.touchdown_time
-        if len(start):
-            if swing is state.swing:
-                swing = swing.copy()
-            swing[start] = 1.0
-            touchdown = touchdown.copy()
-            touchdown[start] = t + st.swing_time
-        new = AdjusterState(
-            sat_time, sat_ticks, swing, touchdown, steps, last, aborted, stance, sign, new_dcm
         )
         return AdjusterTick(new, land, offsets)
 
