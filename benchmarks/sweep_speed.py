@@ -19,6 +19,7 @@ counts other processes).
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -89,6 +90,7 @@ def main() -> None:
     x0 = np.ascontiguousarray(cases[:, :4].T)
     n = len(cases)
     best = {"fast": [np.inf, np.inf], "plain": [np.inf, np.inf]}
+    load0 = os.getloadavg()[0]
     lane_steps = 0
 
     def timed(name, fn):
@@ -104,7 +106,11 @@ def main() -> None:
         lane_steps = stats["lane_steps"]
         timed("plain", lambda: plain_numpy_rk4(p, model.lqr, x0, dt, steps))
     work = {"fast": lane_steps, "plain": n * steps}
-    print(f"robot {p.name}: {n} lanes, {args.duration} s, RK4 step {dt * 1e3:g} ms, one process")
+    load = os.getloadavg()[0]
+    print(
+        f"robot {p.name}: {n} lanes, {args.duration} s, RK4 step {dt * 1e3:g} ms, one process; "
+        f"load (1 min) {load0:.1f} at the start, {load:.1f} at the end"
+    )
     print(f"{'':18s}{'wall [s]':>10s}{'CPU [s]':>10s}{'lane-steps':>12s}{'CPU ns/lane-step':>18s}")
     per = {}
     for name, label in (("plain", "plain numpy RK4"), ("fast", "fast sweep")):
