@@ -20,6 +20,7 @@ from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.dcm import (
     DcmOptions,
     dcm_from_accelerations,
+    dcm_stage,
     estimate_dcm,
 )
 from drake_lippfm.model.integrators import rk4_step
@@ -27,7 +28,7 @@ from drake_lippfm.model.outcome import class_name, classify_recovery
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import mean_push_force
 from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, stable_substeps
-from drake_lippfm.model.step_law import AdjusterState, StepLaw
+from drake_lippfm.model.step_law import AdjusterState, StepLaw, touchdown_now
 from drake_lippfm.systems.controller import design_balance_controller
 
 __all__ = [
@@ -82,7 +83,7 @@ class _FastModel:
         DCM-edge ankle rule (as the stepping diagram's ``DcmEdgeAnkle``)."""
         return np.stack(self.loop.actuation(np.asarray(x, dtype=float))[0])
 
-    def tick_values(self, x, pushed=True):
+    def tick_values(self, x, pushed=True, rate=True):
         """At states x (4, N): the DCM [zeta, zeta_dot] as the DcmEstimator forms
         it (no push known; it reads the applied torques), the controller's u
         and u* (2, N), and the pieces (sin theta_a, cos theta_a, applied,
@@ -91,7 +92,8 @@ class _FastModel:
         it weighs only the push).
 
         Where the DCM-edge rule reads the estimator's DCM (same options), its
-        angle, trigonometry and zeta are computed once and shared."""
+        angle, trigonometry and zeta are computed once and shared. ``rate``
+        False: zeta_dot is None (not computed; nonlinear DCM only)."""
         sin_a = np.sin(x[0])
         cos_a = np.cos(x[0]) if pushed else 0.0
         applied, u, u_star, stage = self.loop.staged_actuation(x)
@@ -110,15 +112,18 @@ class _FastModel:
                 self.loop.edge_lever,
                 self.loop.edge_omega,
             )
-            dcm = dcm_from_accelerations(
-                self.loop.c,
-                x,
-                acc,
-                lever=self.lever,
-                omega=self.omega,
-                angle=o.angle,
-                stage=stage if shared else None,
-            )
+            stage = stage if shared else None
+            if rate:
+                dcm = dcm_from_accelerations(
+                    self.loop.c, x, acc, lever=self.lever, omega=self.omega, angle=o.angle,
+                    stage=stage,
+                )
+            else:  # zeta alone, as dcm_from_accelerations forms it
+                if stage is None:
+                    stage = dcm_stage(
+                        self.loop.c, x, lever=self.lever, omega=self.omega, angle=o.angle
+                    )
+                dcm = (stage[0], None)
         return dcm, u, u_star, (sin_a, cos_a, applied, rates)
 
     def dcm(self, x, applied=None):
@@ -206,9 +211,13 @@ def _simulate(
     fall_angle = p.fall_angle
     lever = loop.c.com_height
     u_small = (0.01 * np.minimum(np.abs(loop.law.lower), np.abs(loop.law.upper)))[:, None]
+    watch = live.copy()  # lanes whose fall is still to be detected: live and not fallen
+    new_falls = False  # a fall since the last tick
     for k in range(n_ticks + 1):
         t = k * period
-        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push)
+        # zeta_dot is read only by the landing law, where a swing lands: only if one is due
+        due = bool(np.any(touchdown_now(state, t)))
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push, rate=due)
         if any_push:
             after = t >= end - 1e-12
             zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
@@ -219,7 +228,7 @@ def _simulate(
         # ----- finished lanes: fallen, or settled (their classes are final; the
         # settling test, which nothing after it can change, every few ticks) -----
         if k < n_ticks and k % _SETTLE_EVERY:
-            done = live & fell
+            done = (live & fell) if new_falls else None
         elif k < n_ticks:
             settled = (
                 after
@@ -231,7 +240,8 @@ def _simulate(
         else:  # the end: every lane is final (a non-finite state is a fall)
             done = live
             fell = fell | ~np.all(np.isfinite(x), axis=0)
-        if np.any(done):
+        new_falls = False
+        if done is not None and np.any(done):
             j = idx[done]
             out[j, 1] = fell[done]
             out[j, 2] = state.steps[done]
@@ -241,6 +251,7 @@ def _simulate(
             out[j, 6] = state.aborted[done]
             out[j, 7] = hip_rate[done]
             live = live & ~done
+            watch = live & ~fell
             n_live = int(np.count_nonzero(live))
             if n_live == 0:
                 break
@@ -248,7 +259,8 @@ def _simulate(
             if gone >= _COMPACT_MIN and gone >= _COMPACT_FRACTION * len(idx):
                 idx, x, u, u_star = idx[live], x[:, live], u[:, live], u_star[:, live]
                 force, start, end, fell = force[live], start[live], end[live], fell[live]
-                zeta, zeta_dot = zeta[live], zeta_dot[live]
+                zeta = zeta[live]
+                zeta_dot = None if zeta_dot is None else zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
                 state = state.compress(live)
                 sin_a, cos_a, applied, rates = pieces
@@ -259,20 +271,22 @@ def _simulate(
                     None if rates is None else rates[:, live],
                 )
                 live = np.ones(len(idx), dtype=bool)
-            # else: finished lanes are carried along (their outcome is recorded)
+                watch = ~fell
+            else:  # finished lanes are carried along (their outcome is recorded), at rest
+                _freeze(done, x, force, pieces)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
         tick = law.tick(
             t,
             state,
             zeta=zeta[None, :],
-            zeta_dot=zeta_dot[None, :],
+            zeta_dot=(zeta if zeta_dot is None else zeta_dot)[None, :],  # None: nothing lands
             com_x=(lever * pieces[0])[None, :],
             actuation=u,
             unsaturated_actuation=u_star,
         )
         state = tick.state
         if np.any(tick.land):
-            x = law.switch_support(loop.c, x, tick)
+            x = law.switch_support(loop.c, x, tick, overwrite=True)
             pieces = None
         # ----- integrate to the next tick (RK4) -----
         if stats is not None:
@@ -289,15 +303,37 @@ def _simulate(
                     k1 = loop(x, f, pieces[:3])
             x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
             np.maximum(hip_rate, np.abs(x[3]), out=hip_rate)
-            down = np.abs(x[0]) < fall_angle
-            np.logical_not(down, out=down)  # NaN is a fall
-            down &= live
-            down &= ~fell
-            if np.any(down):
-                t_fall = np.where(down, t0 + dt, t_fall)
-                fell = fell | down
+            lean = np.abs(x[0])
+            if not lean.max(initial=0.0) < fall_angle:  # some lane is down (or NaN)
+                down = lean < fall_angle
+                np.logical_not(down, out=down)  # NaN is a fall
+                down &= watch
+                if np.any(down):
+                    t_fall = np.where(down, t0 + dt, t_fall)
+                    fell = fell | down
+                    watch = watch & ~down
+                    new_falls = True
     out[:, 0] = classify_recovery(out[:, 1], out[:, 2], out[:, 3])
     return out
+
+
+def _freeze(done, x, force, pieces) -> None:
+    """Put the finished lanes ``done`` at rest, in place: state, push and the
+    tick's pieces at x (the first RK4 stage's inputs) zero, so the closed loop
+    keeps them exactly at rest (x = 0 is its equilibrium) while they are
+    carried — no diverging fallen lanes on the fall test, the hip stop or the
+    trigonometry."""
+    x[:, done] = 0.0
+    force[done] = 0.0
+    if pieces is not None:
+        sin_a, cos_a, applied, rates = pieces
+        sin_a[done] = 0.0
+        if np.ndim(cos_a):
+            cos_a[done] = 1.0
+        applied[0][done] = 0.0
+        applied[1][done] = 0.0
+        if rates is not None:
+            rates[:, done] = 0.0
 
 
 def case_array(initial_states, push_force, push_duration, push_start) -> np.ndarray:

@@ -495,10 +495,11 @@ class StepLaw:
         )
         return AdjusterTick(new, land, offsets)
 
-    def switch_support(self, c, x, tick: AdjusterTick, plane: int = 0):
+    def switch_support(self, c, x, tick: AdjusterTick, plane: int = 0, *, overwrite=False):
         """The state of ``plane`` after the tick (x stacked (4, ...)):
         :func:`~drake_lippfm.model.dynamics.switch_support` where ``tick.land``,
-        else ``x`` unchanged."""
+        else ``x`` unchanged. ``overwrite``: on float lanes, switch the landing
+        lanes of ``x`` itself (no copy; the caller owns ``x``)."""
         if not ew.possibly(tick.land):
             return x
         land = tick.land
@@ -512,7 +513,7 @@ class StepLaw:
             j = np.flatnonzero(land)
             offsets = np.asarray(tick.offsets[plane], dtype=float)
             offsets = offsets[..., j] if offsets.ndim else offsets
-            out = x.copy()
+            out = x if overwrite else x.copy()
             out[:, j] = dynamics.switch_support(c, x[:, j], offsets, mirror=self.mirror[plane])
             return out
         new = ew.as_array(

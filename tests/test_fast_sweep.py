@@ -1,0 +1,59 @@
+"""The fast sweep's bookkeeping changes no lane's bits: lanes carried at rest or
+compacted against the same lanes in other stacks, and the DCM without its rate
+(ticks where no swing is due) against the DCM with it."""
+
+import numpy as np
+
+from drake_lippfm.analysis.fast_sweep import _FastModel, _simulate, case_array
+
+
+def _grid_and_pushes(p, n_grid, n_push, seed):
+    a = 0.8 * p.fall_angle
+    th, rr = np.meshgrid(np.linspace(-a, a, n_grid), np.linspace(-2.5, 2.5, n_grid))
+    grid = case_array(np.column_stack([th.ravel(), rr.ravel()]), None, None, 0.0)
+    rng = np.random.default_rng(seed)
+    x0 = np.zeros((n_push, 4))
+    x0[:, 0] = rng.uniform(-0.2, 0.2, n_push)
+    x0[:, 2] = rng.uniform(-1.0, 1.0, n_push)
+    pushed = case_array(
+        x0,
+        rng.uniform(0.0, 1.2 * p.total_mass * p.g, n_push),
+        rng.uniform(0.05, 0.4, n_push),
+        rng.uniform(0.0, 0.5, n_push),
+    )
+    return grid, pushed
+
+
+def test_lanes_carried_at_rest_or_compacted_change_no_lane(default_params):
+    """Each lane's row is the same in one stack of 289 cases (a 13² grid and 120
+    pushes: its finished lanes carried at rest, then compacted away once they
+    are many) and in reversed stacks of 41 (other neighbours, carried and
+    compacted at other ticks): falls, steps and settled lanes, bit for bit."""
+    model = _FastModel.build(default_params)
+    grid, pushed = _grid_and_pushes(default_params, 13, 120, 6)
+    cases = np.vstack([grid, pushed])
+    stats = {}
+    with np.errstate(all="ignore"):
+        together = _simulate(model, 3.0, 1, cases, stats)
+        back = cases[::-1]
+        parts = [_simulate(model, 3.0, 1, back[i : i + 41]) for i in range(0, len(back), 41)]
+        small = np.vstack(parts)
+    assert np.array_equal(together, small[::-1], equal_nan=True)
+    assert np.any(together[:, 1] > 0) and np.any(together[:, 2] > 0)
+    assert np.any((together[:, 1] == 0) & (together[:, 2] == 0))
+    assert stats["lane_steps"] < 0.8 * len(cases) * 600  # lanes were dropped on the way
+
+
+def test_tick_dcm_without_its_rate_is_the_same_zeta(default_params):
+    """tick_values(rate=False), used on ticks where no swing is due, gives the
+    same zeta, u, u* and first-stage pieces as with the rate (bit for bit), and
+    no zeta_dot."""
+    model = _FastModel.build(default_params)
+    rng = np.random.default_rng(2)
+    x = np.vstack([rng.uniform(-0.4, 0.4, 300), rng.uniform(-0.6, 0.6, 300),
+                   rng.uniform(-2, 2, 300), rng.uniform(-8, 8, 300)])
+    (z1, zd1), u1, us1, p1 = model.tick_values(x, False)
+    (z2, zd2), u2, us2, p2 = model.tick_values(x, False, rate=False)
+    assert zd2 is None and zd1.shape == z1.shape
+    for a, b in ((z1, z2), (u1, u2), (us1, us2), (p1[0], p2[0]), (p1[3], p2[3])):
+        assert np.array_equal(a, b)
