@@ -57,7 +57,7 @@ import numpy as np
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 
-__all__ = ["StateIntervals", "pushed_state_intervals", "sine_lines"]
+__all__ = ["StateIntervals", "hip_rate_before_contact", "pushed_state_intervals", "sine_lines"]
 
 
 def sine_lines(lo: float, hi: float, count: int = 4) -> list[tuple[float, float, bool]]:
@@ -276,3 +276,31 @@ def pushed_state_intervals(
         times=t,
         _pieces=((at, special),),
     )
+
+
+def hip_rate_before_contact(
+    params: RobotParams, *, force_max: float, duration: float, times
+) -> np.ndarray:
+    """A sound bound [rad/s] on |theta_w_dot| at ``times`` [s] after the push
+    start, for a hip at rest at the push start, valid up to the hip's first
+    contact with its stop, across support changes, for every input within the
+    torque limits and every push |F| <= ``force_max`` [N] lasting ``duration``
+    [s], while the robot stands.
+
+    Before the first contact the stop's torque is zero, so (module docstring)
+    theta_w'' = tau_w/I_r - Q_a/gamma with I_r = gamma Iw/(gamma + Iw), and
+    |theta_w''| <= A = T_w/I_r + (max|tau_a| + mu g sin(fall_angle) + |F| d)/gamma.
+    A support change keeps (theta_w, theta_w_dot) or (lateral) mirrors both,
+    and A is the same in every stance frame (it bounds absolute values), so
+    |theta_w_dot(t)| <= integral of A over [0, t] (A with the push until
+    ``duration``, without it after)."""
+    c = dynamics.constants_from_params(params)
+    i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
+    base = (
+        params.hip.torque_limit / i_r
+        + (max(abs(v) for v in params.tau_a_limits) + c.mu * c.g * math.sin(params.fall_angle))
+        / c.gamma
+    )
+    extra = abs(force_max) * c.push_height / c.gamma
+    t = np.asarray(times, dtype=float)
+    return base * t + extra * np.minimum(t, duration)

@@ -113,7 +113,11 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolutionResult,
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
-from drake_lippfm.analysis.walking_intervals import pushed_state_intervals, sine_lines
+from drake_lippfm.analysis.walking_intervals import (
+    hip_rate_before_contact,
+    pushed_state_intervals,
+    sine_lines,
+)
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.closed_loop import hip_speed_bound
@@ -222,6 +226,7 @@ def walking_push_limit(
     force_bound: float | None = None,
     passes: int = 2,
     touchdown_tightening: float | None = None,
+    contact_windows: tuple[float, float] | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -241,7 +246,13 @@ def walking_push_limit(
     touchdowns (module docstring) with F_c = that fraction of the last pass's limit.
     ``linearize`` (a subset of :data:`RELAXED_TERMS`) replaces those terms of the
     relaxed model by the linear model's (not a bound then: it measures what each
-    relaxation costs)."""
+    relaxation costs).
+
+    ``contact_windows`` = (until, width) [s] adds the enumeration of the hip's
+    first contact with its stop (module docstring): one LP per window of
+    ``width`` from t_c to ``until`` after the push start and per side, and one
+    for a first contact after ``until`` (or none); the bound is the largest of
+    them (at most the passes' limit)."""
     check_choice("model", model, LP_MODELS)
     for term in linearize:
         check_choice("linearize", term, RELAXED_TERMS)
@@ -263,6 +274,12 @@ def walking_push_limit(
         raise ParameterError("passes", passes, "an integer >= 1")
     if touchdown_tightening is not None and not (0.0 < touchdown_tightening < 1.0):
         raise ParameterError("touchdown_tightening", touchdown_tightening, "0 < value < 1")
+    if contact_windows is not None:
+        until, width = (float(v) for v in contact_windows)
+        if not (0.0 < width <= until < math.inf):
+            raise ParameterError(
+                "contact_windows", contact_windows, "(until, width) with 0 < width <= until [s]"
+            )
     lp = _WalkingLp(
         params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
     )
@@ -276,11 +293,31 @@ def walking_push_limit(
         if bound is not None and abs(out.force) > bound:  # (only by the solver's tolerance)
             out = dataclasses.replace(out, force=float(sign) * bound)
         bound = abs(out.force)
+    passes_bound = bound
     if touchdown_tightening is not None and use["reset"]:
-        out = lp.solve(use, bound, tighten=touchdown_tightening)
-        if abs(out.force) > bound:
-            out = dataclasses.replace(out, force=float(sign) * bound)
+        out = lp.solve(use, passes_bound, tighten=touchdown_tightening)
+        if abs(out.force) > passes_bound:
+            out = dataclasses.replace(out, force=float(sign) * passes_bound)
+    if contact_windows is not None and use["hip_stop"]:
+        enum = lp.solve_contact_cases(use, passes_bound, *contact_windows)
+        if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
+            out = enum
     return out
+
+
+@dataclass(frozen=True)
+class ContactCase:
+    """One case of the first-contact enumeration (module docstring): the hip's
+    first contact with its stop lies in [t_``start``, t_``end``) (samples from
+    the push start; ``end`` None: at or after t_``start``, or never), on the
+    ``side`` (+1: past +limit, -1: past -limit, 0: either) of the stance frame
+    at t_``start``; ``margin`` [rad] = the pre-contact hip-rate bound times the
+    window's length."""
+
+    start: int
+    end: int | None
+    side: int
+    margin: float
 
 
 class _WalkingLp:
@@ -328,8 +365,79 @@ class _WalkingLp:
         self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
         self.stop_impulse = True
 
-    def solve(self, use, force_bound, tighten=None) -> WalkingPushLimit:
-        pp, c, lever, n, dt = self.pp, self.c, self.lever, self.n, self.dt
+    def contact_cases(self, force_bound, until, width) -> list[ContactCase]:
+        """The first-contact enumeration's cases (module docstring): windows of
+        ``width`` [s] from the last sample at or before t_c (the push-window
+        intervals' first possible contact, for pushes up to ``force_bound``) to
+        ``until`` [s], two sides each, then the case "first contact after
+        ``until``, or none"."""
+        dt = self.dt
+        box = self._intervals(self._x0(True), force_bound)
+        k_until = min(int(round(until / dt)), self.n)
+        first = max(box.contact - 1, 0)
+        step = max(1, int(round(width / dt)))
+        cases = []
+        for k0 in range(first, k_until, step):
+            k1 = min(k0 + step, k_until)
+            v = float(
+                hip_rate_before_contact(
+                    self.pp,
+                    force_max=force_bound,
+                    duration=max(self.duration, self.n_push * dt),
+                    times=[k1 * dt],
+                )[0]
+            )
+            cases += [ContactCase(k0, k1, side, v * (k1 - k0) * dt) for side in (1, -1)]
+        cases.append(ContactCase(max(k_until, first), None, 0, math.inf))
+        return cases
+
+    def solve_contact_cases(self, use, force_bound, until, width) -> WalkingPushLimit:
+        """The largest limit over :meth:`contact_cases` (infeasible cases
+        dropped; a numerical failure leaves ``force_bound``, which is a bound)."""
+        best = None
+        for case in self.contact_cases(force_bound, until, width):
+            out = self.solve(use, force_bound, contact=case, fail_ok=True)
+            if out is None and case.side != 0:
+                # a numerical failure: the case without its touch constraint contains it
+                wider = dataclasses.replace(case, end=None, side=0, margin=math.inf)
+                out = self.solve(use, force_bound, contact=wider, fail_ok=True)
+            if out is None:  # a numerical failure: the passes' bound stands
+                return self._result(
+                    self.sign * force_bound, np.full(self.n_steps, np.nan), "passes"
+                )
+            if out is _INFEASIBLE:
+                continue
+            if best is None or abs(out.force) > abs(best.force):
+                best = out
+        if best is None:  # no case feasible: no push >= 0 survives (cannot happen: F = 0 is)
+            return self._result(0.0, np.full(self.n_steps, np.nan), "contact")
+        if abs(best.force) > force_bound:
+            best = dataclasses.replace(best, force=self.sign * force_bound)
+        return best
+
+    def _x0(self, relaxed):
+        """The plant's state at the push: x = L sin(theta_a) (the linear model: L theta_a)."""
+        xr, xr_dot = self.x_com
+        lever = self.lever
+        if relaxed:
+            th0 = math.asin(xr / lever)
+            return np.array([th0, 0.0, xr_dot / (lever * math.cos(th0)), 0.0])
+        return np.array([xr / lever, 0.0, xr_dot / lever, 0.0])
+
+    def _intervals(self, x0, force_bound):
+        """Sound intervals until the first touchdown (walking_intervals)."""
+        return pushed_state_intervals(
+            self.pp,
+            x0,
+            sign=self.sign,
+            force_max=force_bound,
+            duration=self.n_push * self.dt,
+            times=self.dt * np.arange(self.marks[0] + 1),
+            hip_range=self.pp.hip.angle_limit + self.s_max,
+        )
+
+    def solve(self, use, force_bound, tighten=None, contact=None, fail_ok=False):
+        pp, c, lever, n = self.pp, self.c, self.lever, self.n
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
         mirror = -1.0 if self.plane == "lateral" else 1.0
@@ -337,32 +445,18 @@ class _WalkingLp:
         reach = lever * math.sin(pp.fall_angle)
         fall = pp.fall_angle
         any_relaxed = any(use.values())
-        # the plant's state at the push: x = L sin(theta_a) (the linear model: L theta_a)
-        xr, xr_dot = self.x_com
-        if any_relaxed:
-            th0 = math.asin(xr / lever)
-            x0 = np.array([th0, 0.0, xr_dot / (lever * math.cos(th0)), 0.0])
-        else:
-            x0 = np.array([xr / lever, 0.0, xr_dot / lever, 0.0])
+        x0 = self._x0(any_relaxed)
         hip_angle = np.full(n + 1, pp.hip.angle_limit)
         (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
         tw_lo, tw_hi = np.full(n + 1, tw_lo), np.full(n + 1, tw_hi)
         box = None
         if any_relaxed and force_bound is not None:
-            # sound intervals until the first touchdown (walking_intervals)
-            m0 = marks[0]
-            box = pushed_state_intervals(
-                pp,
-                x0,
-                sign=sign,
-                force_max=force_bound,
-                duration=n_push * dt,
-                times=dt * np.arange(m0 + 1),
-                hip_range=pp.hip.angle_limit + self.s_max,
-            )
+            box = self._intervals(x0, force_bound)
             th_lo, th_hi = box.over_samples()
         if use["hip_stop"]:
             free = 0 if box is None else box.contact  # samples with the stop's torque zero
+            if contact is not None:  # no contact before t_start: samples <= start are free
+                free = max(free, contact.start + 1)
             hip_angle[free:] += self.s_max
             torque_free = max(free - 1, 0)  # torque held over [t_k, t_k+1] with t_k+1 < t_c
             tw_lo[torque_free:] -= self.stop
@@ -479,10 +573,19 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(lo, hi, land)
         if use["hip_stop"] and self.stop_impulse:
             self._add_stop_impulse(prog, x, u, free)
+        if contact is not None and contact.side != 0:
+            # side·theta_w(t_start) >= limit - margin (the hip reaches its stop in the window)
+            bound = pp.hip.angle_limit - contact.margin
+            if contact.side > 0:
+                prog.AddBoundingBoxConstraint(bound, np.inf, x[contact.start, 1])
+            else:
+                prog.AddBoundingBoxConstraint(-np.inf, -bound, x[contact.start, 1])
         if tighten is not None and angles:
             return self._tighten(prog, f, land, angles, sign * tighten * force_bound, tighten)
         prog.AddLinearCost(-sign * f)
-        result = _solve(prog)
+        result = _solve(prog, fail_ok=fail_ok)
+        if result is None or result is _INFEASIBLE:
+            return result
         return WalkingPushLimit(
             plane=self.plane,
             sign=sign,
