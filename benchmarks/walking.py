@@ -52,16 +52,44 @@ def _plane_limit(task):
     return walking_push_limit(params, plan, plane=plane, sign=sign, **kw).force
 
 
+def _plane_limits(ex, params, plan, configs):
+    """For each config (LP keyword arguments), the 4 plane limits {(plane, sign): F [N]},
+    solved in parallel on ``ex``."""
+    tasks = [(params, plan, pl, sg, kw) for kw in configs for pl, sg in PLANE_SIGNS]
+    forces = list(ex.map(_plane_limit, tasks))
+    return [
+        {ps: forces[4 * i + j] for j, ps in enumerate(PLANE_SIGNS)} for i in range(len(configs))
+    ]
+
+
 def _lp_by_direction(ex, params, plan, configs, step):
     """For each config (LP keyword arguments), the 8 directions' limits [N]: the
     4 plane LPs of every config solved in parallel on ``ex``."""
-    tasks = [(params, plan, pl, sg, kw) for kw in configs for pl, sg in PLANE_SIGNS]
-    forces = list(ex.map(_plane_limit, tasks))
-    out = []
-    for i in range(len(configs)):
-        lim = {ps: forces[4 * i + j] for j, ps in enumerate(PLANE_SIGNS)}
-        out.append(direction_limits(plan, step, lim, ANGLES))
-    return out
+    return [
+        direction_limits(plan, step, lim, ANGLES)
+        for lim in _plane_limits(ex, params, plan, configs)
+    ]
+
+
+def _enumerated(task):
+    """The first-contact enumeration for one plane and sign over N = 1, 2, 3, largest
+    passes' bound first; an N whose passes' bound is already below the best enumerated
+    limit is skipped (its enumerated limit is below its passes' bound). Returns
+    ({n: (force [N], enumerated?)}, LPs' wall time [s])."""
+    params, plan, plane, sign, kw, passes, windows = task
+    t0 = time.perf_counter()
+    out = {n: (abs(f), False) for n, f in passes.items()}
+    best = 0.0
+    for n in sorted(passes, key=lambda m: -abs(passes[m])):
+        if abs(passes[n]) <= best:
+            continue
+        f = walking_push_limit(
+            params, plan, plane=plane, sign=sign, n_steps=n, force_bound=abs(passes[n]),
+            passes=1, contact_windows=windows, **kw,
+        ).force
+        out[n] = (abs(f), True)
+        best = max(best, abs(f))
+    return out, time.perf_counter() - t0
 
 
 def _walk(params, plan, timing, push=None):
@@ -184,6 +212,12 @@ def main() -> None:
         help="passes of the free-timing LPs (1: without the push-window intervals, a looser "
         "bound, half the time)",
     )
+    ap.add_argument(
+        "--contact-windows",
+        default="0.35,0.02",
+        help="UNTIL,WIDTH [s]: the hip's first-contact enumeration on the fixed-timing LPs "
+        "(\"none\": the passes' bound only)",
+    )
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
     ap.add_argument(
         "--ablation",
@@ -253,7 +287,32 @@ def main() -> None:
     configs += [
         dict(kw, n_steps=len(d), step_durations=d, passes=args.free_passes) for d in combos
     ]
-    rows = _lp_by_direction(ex, params, plan, configs, args.push_step)
+    plane_rows = _plane_limits(ex, params, plan, configs)
+    windows = None
+    if args.contact_windows != "none":
+        windows = tuple(float(v) for v in args.contact_windows.split(","))
+        t1 = time.perf_counter()
+        tasks = [
+            (params, plan, pl, sg, kw, {n: plane_rows[n - 1][(pl, sg)] for n in (1, 2, 3)},
+             windows)
+            for pl, sg in PLANE_SIGNS
+        ]
+        enum = dict(zip(PLANE_SIGNS, ex.map(_enumerated, tasks), strict=True))
+        print(
+            f"\nfirst-contact enumeration (windows {windows[1]} s up to {windows[0]} s after "
+            f"the push start), {time.perf_counter() - t1:.1f} s; plane limits [N] "
+            f"(passes -> enumerated, '=' skipped: below the best enumerated N):"
+        )
+        for ps, (vals, wall) in enum.items():
+            cells = " ".join(
+                f"N={n}: {abs(plane_rows[n - 1][ps]):.0f} -> "
+                + (f"{f:.0f}" if done else "=")
+                for n, (f, done) in sorted(vals.items())
+            )
+            print(f"  {ps[0]:>8} {ps[1]:+.0f}: {cells} ({wall:.0f} s)")
+            for n, (f, _) in vals.items():
+                plane_rows[n - 1][ps] = ps[1] * f
+    rows = [direction_limits(plan, args.push_step, lim, ANGLES) for lim in plane_rows]
     lp = {n: rows[n - 1] for n in (1, 2, 3)}
     fixed_limit = np.max(rows[:3], axis=0)
     linear_limit = np.max(rows[3:6], axis=0)
@@ -286,10 +345,12 @@ def main() -> None:
         f"nonlinear plant, steps at the "
         f"gait's times; free timing: the best over {len(combos)} combinations of the first "
         f"one or two step durations in [{tm.min_step_time}, {tm.max_step_time:.3f}] s, "
-        f"{args.free_passes} pass(es)); touchdown tightening: {args.tighten}"
+        f"{args.free_passes} pass(es)); touchdown tightening: {args.tighten}; first-contact "
+        f"enumeration: {windows}"
     )
     print(
-        f"LPs: {n_lps} in {t_lp:.1f} s; simulations: {sims} in {t_sim:.1f} s "
+        f"LPs: {n_lps} (and the enumeration's) in {t_lp:.1f} s; simulations: {sims} in "
+        f"{t_sim:.1f} s "
         f"(bisection to {args.tolerance} N); %lin: of the linearised LP (best of N <= 3, "
         f"not a bound)"
     )
