@@ -104,8 +104,11 @@ model's, to measure what each relaxation costs.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import importlib.util
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -437,6 +440,14 @@ class _WalkingLp:
         )
 
     def solve(self, use, force_bound, tighten=None, contact=None, fail_ok=False):
+        """The LP with the relaxed terms ``use`` and the push-window intervals for
+        |F| <= ``force_bound`` (None: without them), optionally the touchdown
+        tightening or one first-contact ``contact`` case; with ``fail_ok``,
+        :data:`_INFEASIBLE` or None (a numerical failure) instead of raising."""
+        with _scipy_probe_cached():
+            return self._build_and_solve(use, force_bound, tighten, contact, fail_ok)
+
+    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok):
         pp, c, lever, n = self.pp, self.c, self.lever, self.n
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
@@ -718,6 +729,24 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+@contextlib.contextmanager
+def _scipy_probe_cached():
+    """pydrake's linear-constraint bindings try ``import scipy.sparse`` on every
+    call; without scipy each failed import searches sys.path again (~1 ms, and an
+    LP makes ~5 000 such calls). While an LP is built, a missing scipy.sparse is
+    recorded as absent in ``sys.modules`` (the import then fails at once), and
+    the entry is removed afterwards. Nothing changes where scipy is installed."""
+    if "scipy.sparse" in sys.modules or importlib.util.find_spec("scipy") is not None:
+        yield
+        return
+    sys.modules["scipy.sparse"] = None
+    try:
+        yield
+    finally:
+        if "scipy.sparse" in sys.modules and sys.modules["scipy.sparse"] is None:
+            del sys.modules["scipy.sparse"]
 
 
 def _solve(prog, fail_ok: bool = False):
