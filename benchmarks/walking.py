@@ -218,6 +218,11 @@ def main() -> None:
         help="UNTIL,WIDTH [s]: the hip's first-contact enumeration on the fixed-timing LPs "
         "(\"none\": the passes' bound only)",
     )
+    ap.add_argument(
+        "--no-free-timing",
+        action="store_true",
+        help="skip the free-timing LPs (their column then shows the fixed-timing limit)",
+    )
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
     ap.add_argument(
         "--ablation",
@@ -282,6 +287,8 @@ def main() -> None:
     for n in (2, 3):
         t1s = grid2[grid2 > args.phase * T]
         combos += [[t1, t2] + [T] * (n - 2) for t1 in t1s for t2 in grid2]
+    if args.no_free_timing:
+        combos = []
     configs = [dict(kw, n_steps=n, touchdown_tightening=args.tighten) for n in (1, 2, 3)]
     configs += [dict(kw, n_steps=n, model="linear") for n in (1, 2, 3)]
     configs += [
