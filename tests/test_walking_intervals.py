@@ -8,7 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from drake_lippfm.analysis.walking_intervals import pushed_state_intervals, sine_lines
+from drake_lippfm.analysis.walking_intervals import (
+    hip_rate_before_contact,
+    pushed_state_intervals,
+    sine_lines,
+)
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.step_geometry import lateral_params
@@ -106,3 +110,75 @@ def test_sine_lines_contain_and_touch_the_sine():
             upper = np.min([s * t + o for s, o, up in lines if up], axis=0)
             span = max(math.sin(b) - math.sin(a), 1e-9)
             assert np.max(upper - np.sin(t)) < 5e-3 * span + 1e-9
+
+
+def _rollouts_with_touchdown(params, x0, sign, force_max, duration, t_end, t_switch, seed):
+    """Nonlinear rollouts as :func:`_random_rollouts` (hip stop included), with a
+    lateral support change at ``t_switch`` [s] (``switch_support``, mirrored,
+    0.25 m step) and lanes 0/1 driving the hip at its motor's limit along the
+    push's reaction; returns times and states (n, 4, lanes)."""
+    rng = np.random.default_rng(seed)
+    c = dynamics.constants_from_params(params)
+    (ta_lo, ta_hi), t_w = params.tau_a_limits, params.hip.torque_limit
+    h, hold, lanes = 5e-4, 20, 300
+    x = np.tile(np.asarray(x0, float)[:, None], (1, lanes))
+    out, times = [x.copy()], [0.0]
+    for i in range(int(round(t_end / h))):
+        if i % hold == 0:
+            u_a = rng.uniform(ta_lo, ta_hi, lanes)
+            u_w = rng.choice([-t_w, t_w], lanes) * np.where(rng.random(lanes) < 0.5, 1.0,
+                                                             rng.random(lanes))
+            frac = rng.random(lanes)
+            u_a[:2], u_w[:2], frac[:2] = [ta_hi, ta_lo], [-t_w, t_w], [1.0, 1.0]
+            if i * h >= t_switch:  # the hip is mirrored: keep lanes 0/1 driving it outwards
+                u_w[:2] = [t_w, -t_w]
+        push = sign * force_max * frac if i * h < duration else 0.0
+        if abs(i * h - t_switch) < 0.5 * h:
+            x = np.array(dynamics.switch_support(c, x, 0.25, mirror=True))
+
+        def rhs(s, u_a=u_a, u_w=u_w, push=push):
+            return np.array(dynamics.time_derivatives(c, s, [u_a, u_w], force=push))
+
+        x = rk4_step(rhs, x, h)
+        out.append(x.copy())
+        times.append((i + 1) * h)
+    return np.array(times), np.array(out)
+
+
+def test_hip_rate_bound_holds_until_first_contact_and_covers_the_windows(default_params):
+    """The first-contact enumeration's lemma, on nonlinear lateral rollouts (pushes
+    up to 800 N for 0.1 s, a mirrored support change at 0.2 s, hip at rest at the
+    push): until each lane's first contact with its stop, |theta_w_dot| stays
+    below :func:`hip_rate_before_contact`; for every lane that reaches its stop,
+    in the window [a, b) of any grid (widths 5, 20, 50 ms) holding the first
+    contact, side·theta_w(a) >= limit - bound(b)·(b - a) (the case's constraint);
+    and the bound is not vacuous (some lane reaches 70 % of it)."""
+    pp = lateral_params(default_params)
+    lim = pp.hip.angle_limit
+    force_max, duration, t_end = 800.0, 0.1, 0.45
+    times, xs = _rollouts_with_touchdown(
+        pp, [0.12, 0.0, -0.3, 0.0], 1.0, force_max, duration, t_end, 0.2, seed=11
+    )
+    bound = hip_rate_before_contact(pp, force_max=force_max, duration=duration, times=times)
+    standing = np.all(np.abs(xs[:, 0, :]) <= pp.fall_angle, axis=0)
+    past = np.abs(xs[:, 1, :]) > lim
+    touched = past.any(axis=0)
+    first = np.where(touched, past.argmax(axis=0), len(times))
+    assert standing.sum() > 100 and (touched & standing).sum() > 10
+    ratio = 0.0
+    for lane in np.nonzero(standing)[0]:
+        pre = slice(0, first[lane])
+        assert np.all(np.abs(xs[pre, 3, lane]) <= bound[pre] + 1e-9)
+        ratio = max(ratio, float(np.max(np.abs(xs[pre, 3, lane]) / np.maximum(bound[pre], 1e-9))))
+        if not touched[lane]:
+            continue
+        t_star = times[first[lane]]
+        side = np.sign(xs[first[lane], 1, lane])
+        for width in (0.005, 0.02, 0.05):
+            a = math.floor(t_star / width) * width
+            b = a + width
+            k_a = int(round(a / 5e-4))
+            v_b = float(hip_rate_before_contact(pp, force_max=force_max, duration=duration,
+                                                times=[b])[0])
+            assert side * xs[k_a, 1, lane] >= lim - v_b * (b - a) - 1e-9
+    assert ratio > 0.7
