@@ -1,8 +1,12 @@
 """The N-step walking push LP: the relaxed model's limit is never exceeded by
-the simulated walker (fixed timing) in any of 8 directions, its passes only
-tighten it, the linear one is not vacuous (half of it is survived), the sine
-hull contains the sine, short pushes act as impulses, and free timing can only
-raise it."""
+the simulated walker (fixed timing) in any of 8 directions, its passes and the
+first-contact enumeration only tighten it, the linear one is not vacuous (half
+of it is survived), the sine hull contains the sine, short pushes act as
+impulses, and free timing can only raise it.
+
+The plane limits of the benchmark's walking state are solved once per module
+(``plane_limits``): 4 relaxed limits (2 passes each) and 4 linear ones, shared by
+the tests that read them."""
 
 import math
 
@@ -11,9 +15,9 @@ import pytest
 
 from drake_lippfm import ParameterError
 from drake_lippfm.analysis.walking_lp import (
+    direction_limits,
     sine_hull_cuts,
     walking_push_limit,
-    walking_push_limit_by_direction,
 )
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
@@ -28,52 +32,78 @@ def plan6(default_params):
 
 
 ANGLES = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
+PLANE_SIGNS = (("sagittal", 1.0), ("sagittal", -1.0), ("lateral", 1.0), ("lateral", -1.0))
+#: the ground direction [deg] of each plane's push at STEP (see ``test_...directions``)
+AXES = (0.0, 90.0, 180.0, 270.0)
 
 
-def test_simulated_walker_never_exceeds_relaxed_lp_limit(default_params, plan6):
-    """The relaxed LP (the default model) bounds the nonlinear walker: in each of
-    8 directions, a mid-swing push of the walking state of the benchmark (0.5 m/s,
-    50 % of a middle step's single support, 0.1 s) at 1.0 x the limit with every
-    remaining step falls in Drake's Simulator; the relaxation is never below the
-    linearised plant's LP (plane by plane)."""
-    n = plan6.num_steps - STEP
-    kw = dict(step=STEP, phase=0.5, duration=0.1, n_steps=n)
-    relaxed = walking_push_limit_by_direction(default_params, plan6, ANGLES, **kw)
-    linear = walking_push_limit_by_direction(default_params, plan6, ANGLES, model="linear", **kw)
+@pytest.fixture(scope="module")
+def plane_limits(default_params, plan6):
+    """{(model, plane, sign): force [N]} of the benchmark's walking state (0.5 m/s,
+    50 % of a middle step's single support, 0.1 s, every remaining step)."""
+    kw = dict(step=STEP, phase=0.5, duration=0.1, n_steps=plan6.num_steps - STEP)
+    return {
+        (model, plane, sign): walking_push_limit(
+            default_params, plan6, plane=plane, sign=sign, model=model, **kw
+        ).force
+        for model in ("relaxed", "linear")
+        for plane, sign in PLANE_SIGNS
+    }
+
+
+def _by_direction(plan, limits, model, angles=ANGLES):
+    return direction_limits(
+        plan, STEP, {(pl, sg): limits[(model, pl, sg)] for pl, sg in PLANE_SIGNS}, angles
+    )
+
+
+def test_simulated_walker_never_exceeds_relaxed_lp_limit(default_params, plan6, plane_limits):
+    """The relaxed LP (the default model) bounds the nonlinear walker: a mid-swing
+    push of the benchmark's walking state along each plane's axis, both ways, at
+    1.0 x the limit with every remaining step falls in Drake's Simulator; the
+    relaxation is never below the linearised plant's LP. The 4 diagonal
+    directions' limits are the lateral plane's over sin 45 deg (their lateral
+    share equals the lateral limit, whose push falls, and the planes are
+    independent), so their pushes are no more demanding and are not simulated."""
+    relaxed = _by_direction(plan6, plane_limits, "relaxed")
+    linear = _by_direction(plan6, plane_limits, "linear")
     assert np.all(relaxed >= linear * (1.0 - 1e-6)) and np.all(relaxed < 3000.0)
-    for angle, limit in zip(ANGLES, relaxed, strict=True):
-        push = WalkingPush(float(limit), 0.1, 0.5, angle, step=STEP)
+    by_angle = dict(zip(ANGLES, relaxed, strict=True))
+    for diagonal, sagittal, lateral in ((45, 0, 90), (135, 180, 90), (225, 180, 270),
+                                        (315, 0, 270)):
+        assert by_angle[lateral] < by_angle[sagittal]  # the lateral plane binds
+        assert by_angle[diagonal] == pytest.approx(by_angle[lateral] * math.sqrt(2.0), rel=1e-9)
+    for angle in AXES:
+        push = WalkingPush(float(by_angle[angle]), 0.1, 0.5, angle, step=STEP)
         r = simulate_walking(default_params, plan6, push=push)
-        assert r.verdict == "fell", (angle, limit)
+        assert r.verdict == "fell", (angle, by_angle[angle])
 
 
-def test_passes_only_tighten_the_bound(default_params, plan6):
+def test_passes_only_tighten_the_bound(default_params, plan6, plane_limits):
     """The push-window intervals tighten the relaxed limit: the second pass (its
     intervals from the first pass's limit) is below the first and above the
     linearised plant's limit, by a measurable amount forward (the push arm and
     the hip's contact-free window are worth > 5 %); the same with the first
     pass's limit given as ``force_bound``; a bad bound is refused."""
-    kw = dict(plane="sagittal", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=2)
-    f = [walking_push_limit(default_params, plan6, passes=p, **kw).force for p in (1, 2)]
-    lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
-    assert lin < f[1] < 0.95 * f[0]
-    given = walking_push_limit(default_params, plan6, passes=1, force_bound=f[0], **kw).force
-    assert given == pytest.approx(f[1], rel=1e-6)
+    kw = dict(plane="sagittal", sign=1.0, step=STEP, phase=0.5, duration=0.1,
+              n_steps=plan6.num_steps - STEP)
+    first = walking_push_limit(default_params, plan6, passes=1, **kw).force
+    second = plane_limits[("relaxed", "sagittal", 1.0)]
+    lin = plane_limits[("linear", "sagittal", 1.0)]
+    assert lin < second < 0.95 * first
+    given = walking_push_limit(default_params, plan6, passes=1, force_bound=first, **kw).force
+    assert given == pytest.approx(second, rel=1e-6)
     with pytest.raises(ParameterError, match="force_bound"):
         walking_push_limit(default_params, plan6, force_bound=-1.0, **kw)
     with pytest.raises(ParameterError, match="linearize"):
         walking_push_limit(default_params, plan6, linearize=("gravit",), **kw)
 
 
-def test_linear_lp_is_not_vacuous(default_params, plan6):
+def test_linear_lp_is_not_vacuous(default_params, plan6, plane_limits):
     """Half of the linearised plant's limit sideways (both sides) is walked: the
     LP's constraints are not so loose that its number means nothing."""
-    n = plan6.num_steps - STEP
     for angle in (90.0, 270.0):
-        limit = walking_push_limit_by_direction(
-            default_params, plan6, [angle], step=STEP, phase=0.5, duration=0.1, n_steps=n,
-            model="linear",
-        )[0]
+        limit = _by_direction(plan6, plane_limits, "linear", [angle])[0]
         assert 100.0 < limit < 2000.0
         push = WalkingPush(0.5 * limit, 0.1, 0.5, angle, step=STEP)
         assert simulate_walking(default_params, plan6, push=push).verdict == "walked"
@@ -148,3 +178,26 @@ def test_touchdown_tightening_only_tightens(default_params, plan6):
     assert max(0.9 * plain, lin) <= tight < plain * (1 - 1e-3)
     with pytest.raises(ParameterError, match="touchdown_tightening"):
         walking_push_limit(default_params, plan6, touchdown_tightening=1.0, **kw)
+
+
+def test_first_contact_enumeration_tightens_and_bounds(default_params, plan6):
+    """The hip's first-contact enumeration (one LP per window and side, and one
+    for a late or no contact) on a coarse grid (5 ms samples, 1 s final horizon,
+    every remaining step, lateral push towards the swing side): below the
+    passes' limit by > 2 % (the stop's torque before the hip can have reached
+    it was the slack) and above the linearised plant's limit; the Simulator
+    falls at 1.0 x it; bad windows are refused."""
+    kw = dict(plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1,
+              n_steps=plan6.num_steps - STEP, dt=0.005, horizon=1.0)
+    passes = walking_push_limit(default_params, plan6, **kw).force
+    enum = walking_push_limit(
+        default_params, plan6, force_bound=passes, passes=1, contact_windows=(0.35, 0.05), **kw
+    ).force
+    lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
+    assert lin < enum < 0.98 * passes
+    # lateral +x is sin(angle)·stance sign (direction_limits)
+    angle = 90.0 if plan6.stance_signs[STEP] > 0 else 270.0
+    push = WalkingPush(float(enum), 0.1, 0.5, angle, step=STEP)
+    assert simulate_walking(default_params, plan6, push=push).verdict == "fell"
+    with pytest.raises(ParameterError, match="contact_windows"):
+        walking_push_limit(default_params, plan6, contact_windows=(0.1, 0.2), **kw)

@@ -94,6 +94,28 @@ if the plant survived some push above F_c, that push's trajectory lies in the
 boxes (it is one of those the extremes were taken over), so it is feasible in
 the last LP and at most F'. It costs 4 N + 1 LPs more.
 
+First-contact enumeration (``contact_windows=(until, width)``). The LP above
+lets the stop's torque act at any hip angle from t_c on, and its optimum uses it
+to swing the hip across its range in a few tens of ms, long before the plant's
+hip (moved by its motor alone until it first meets the stop) could get there.
+The enumeration splits on the time t* of the hip's *first* contact with its
+stop. Windows [t_a, t_b) of ``width`` tile [t_s, ``until``) from the last sample
+t_s <= t_c; for each window and side σ = ±1 (of the stance frame at t_a) one LP
+with: the hip within its limit at every sample <= t_a, no stop torque on the
+intervals before t_a, and σ theta_w(t_a) >= limit - V(t_b) (t_b - t_a); and one
+LP for "t* >= ``until`` or no contact" (hip within its limit and no stop torque
+before ``until``). V(t) is :func:`~drake_lippfm.analysis.walking_intervals.hip_rate_before_contact`,
+a bound on |theta_w_dot| that holds until the first contact (no stop torque
+before it: theta_w'' = tau_w/I_r - Q_a/gamma is bounded; a support change keeps
+or mirrors the hip's state). Every surviving push's trajectory is feasible in
+one of these LPs: t* >= t_c (the intervals' lemma), so either t* >= ``until``
+(the last LP) or t* lies in exactly one window [t_a, t_b), whose LP's
+constraints hold — before t_a the hip has not touched (within its limit, no
+stop torque), and at t* it is at σ·limit with |theta_w_dot| <= V <= V(t_b) on
+[t_a, t*], so σ theta_w(t_a) >= limit - V(t_b)(t* - t_a). Hence the largest of
+the LPs' limits bounds the plant's (a case whose LP fails numerically is
+replaced by the same case without its touch constraint, which contains it).
+
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
