@@ -133,7 +133,10 @@ def _bound_check(params, plan, args, kw, ex):
     per direction, and the Simulator's verdict at 1.0 x each."""
     rest = plan.num_steps - args.push_step
     t0 = time.perf_counter()
-    relaxed = _lp_by_direction(ex, params, plan, [dict(kw, n_steps=rest)], args.push_step)[0]
+    cfg = dict(kw, n_steps=rest)
+    if args.contact_windows != "none":
+        cfg["contact_windows"] = tuple(float(v) for v in args.contact_windows.split(","))
+    relaxed = _lp_by_direction(ex, params, plan, [cfg], args.push_step)[0]
     t_relaxed = time.perf_counter() - t0
     linear = np.max(
         _lp_by_direction(
@@ -149,6 +152,7 @@ def _bound_check(params, plan, args, kw, ex):
     print(
         f"\nbound check, push {args.duration} s at {100 * args.phase:.0f} % of step "
         f"{args.push_step} of {args.steps}: relaxed LP with all {rest} remaining steps "
+        f"(first-contact enumeration: {cfg.get('contact_windows')}) "
         f"({t_relaxed:.1f} s for its 4 LPs), linear LP best of N <= 3; the Simulator "
         f"(fixed timing) pushed with 1.0 x each"
     )
