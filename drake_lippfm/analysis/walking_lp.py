@@ -134,7 +134,13 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolutionResult, Solve
+from pydrake.solvers import (
+    ClarabelSolver,
+    ClpSolver,
+    MathematicalProgram,
+    SolutionResult,
+    Solve,
+)
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
@@ -772,10 +778,17 @@ def _scipy_probe_cached():
 
 
 def _solve(prog, fail_ok: bool = False):
-    """Clarabel (bundled with Drake) on ``prog``; with ``fail_ok``,
+    """Clarabel (bundled with Drake) on ``prog``, and CLP's simplex (also bundled)
+    where Clarabel stops on a numerical error; with ``fail_ok``,
     :data:`_INFEASIBLE` if infeasible and None on any other failure."""
     clarabel = ClarabelSolver()
     result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
+    if not result.is_success() and result.get_solution_result() != (
+        SolutionResult.kInfeasibleConstraints
+    ):
+        clp = ClpSolver()
+        if clp.available():
+            result = clp.Solve(prog)
     if not result.is_success():
         if fail_ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
             return _INFEASIBLE
