@@ -57,3 +57,22 @@ def test_tick_dcm_without_its_rate_is_the_same_zeta(default_params):
     assert zd2 is None and zd1.shape == z1.shape
     for a, b in ((z1, z2), (u1, u2), (us1, us2), (p1[0], p2[0]), (p1[3], p2[3])):
         assert np.array_equal(a, b)
+
+
+def test_stacked_law_product_within_ulps_of_the_entrywise_law(default_params):
+    """ControlLaw on a float stack (BLAS product) equals the entry-by-entry law
+    (lqr_feedback on one lane's entries, then the same clip) within 1e-12
+    relative, and a lane's command is the same bits in a stack of 2000, in a
+    stack of 7 and alone."""
+    model = _FastModel.build(default_params)
+    law = model.loop.law
+    rng = np.random.default_rng(4)
+    x = np.vstack([rng.uniform(-0.4, 0.4, 2000), rng.uniform(-0.6, 0.6, 2000),
+                   rng.uniform(-2, 2, 2000), rng.uniform(-8, 8, 2000)])
+    u, u_star = law(x)
+    u_ref = np.column_stack([law(list(x[:, i]))[1] for i in range(0, 2000, 97)])
+    scale = np.abs(u_ref).max()
+    assert np.abs(u_star[:, ::97] - u_ref).max() <= 1e-12 * scale
+    for i in (0, 5, 1999):
+        assert np.array_equal(law(x[:, i : i + 1])[1][:, 0], u_star[:, i])
+        assert np.array_equal(law(x[:, max(0, i - 3) : i + 4])[1][:, min(i, 3)], u_star[:, i])

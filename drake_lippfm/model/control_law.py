@@ -202,10 +202,14 @@ class ControlLaw:
 
     def _stacked(self, error):
         """:meth:`__call__` on a float stack (4, N) with no feed-forward and no
-        coupling: the same values (``einsum`` sums each lane's products in
-        order, as :func:`lqr_feedback`; clip as max then min) in fewer passes."""
+        coupling, in fewer passes: the product is BLAS's ``rows @ error`` (about
+        5 ns a lane less than an ordered ``einsum``), which may fuse the four
+        multiply-adds of a lane, so a value can differ from the entry-by-entry
+        form by a few ulps (``tests/test_fast_sweep.py`` bounds it at 1e-12
+        relative and checks a lane does not depend on the stack it is in); clip
+        as max then min."""
         rows, gain, lo, hi = self._stack
-        s = np.einsum("ij,jn->in", rows, error)
+        s = rows @ error
         u_star = s[:2]
         if gain is not None:
             d = s[2]
