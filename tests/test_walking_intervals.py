@@ -18,6 +18,16 @@ from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.step_geometry import lateral_params
 
 
+def _rk4_under(c, x, h, u_a, u_w, push):
+    """One RK4 step [h s] of the nonlinear plant (hip stop included) from the
+    lanes x (4, lanes) under the torques (u_a, u_w) [N·m] and the push [N]."""
+
+    def rhs(s):
+        return np.array(dynamics.time_derivatives(c, s, [u_a, u_w], force=push))
+
+    return rk4_step(rhs, x, h)
+
+
 def _random_rollouts(params, x0, sign, force_max, duration, t_end, seed, lanes=400):
     """Nonlinear rollouts (RK4, 0.5 ms) under piecewise-constant random inputs
     (changing every 10 ms, a quarter of the lanes bang-bang at the limits) and
@@ -41,11 +51,7 @@ def _random_rollouts(params, x0, sign, force_max, duration, t_end, seed, lanes=4
             u_a[:2], u_w[:2] = [ta_hi, ta_lo], [-t_w, t_w]
             frac[:2] = [1.0 if sign > 0 else 0.0, 0.0 if sign > 0 else 1.0]
         push = sign * force_max * frac if i * h < duration else 0.0
-
-        def rhs(s, u_a=u_a, u_w=u_w, push=push):
-            return np.array(dynamics.time_derivatives(c, s, [u_a, u_w], force=push))
-
-        x = rk4_step(rhs, x, h)
+        x = _rk4_under(c, x, h, u_a, u_w, push)
         out.append(x.copy())
         times.append((i + 1) * h)
     return np.array(times), np.array(out)
@@ -135,11 +141,7 @@ def _rollouts_with_touchdown(params, x0, sign, force_max, duration, t_end, t_swi
         push = sign * force_max * frac if i * h < duration else 0.0
         if abs(i * h - t_switch) < 0.5 * h:
             x = np.array(dynamics.switch_support(c, x, 0.25, mirror=True))
-
-        def rhs(s, u_a=u_a, u_w=u_w, push=push):
-            return np.array(dynamics.time_derivatives(c, s, [u_a, u_w], force=push))
-
-        x = rk4_step(rhs, x, h)
+        x = _rk4_under(c, x, h, u_a, u_w, push)
         out.append(x.copy())
         times.append((i + 1) * h)
     return np.array(times), np.array(out)
