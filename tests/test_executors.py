@@ -9,6 +9,7 @@ import pytest
 from drake_lippfm.analysis.executors import (
     SerialExecutor,
     as_executor,
+    executor_scope,
     map_chunks,
 )
 from drake_lippfm.analysis.recoverable import simulate_recovery
@@ -87,3 +88,31 @@ def test_pool_never_forks_more_processes_than_work():
             map_chunks(_pids, [1], max_workers=bad)
     pids = map_chunks(_pids, [1, 2, 3], max_workers=2, chunks=2)
     assert 1 <= len(set(pids)) <= 2 and os.getpid() not in pids
+
+
+def test_ctrl_c_while_the_pool_forks_is_raised_not_lost():
+    """A SIGINT whose handler runs inside os.fork's at-fork hooks (where Python
+    prints "Exception ignored" and goes on) still stops the sweep: executor_scope
+    raises KeyboardInterrupt once the pool's workers exist, and its body never
+    runs."""
+    import os
+    import signal
+
+    armed = [True]
+
+    def interrupt_once_in_the_fork():
+        if armed[0]:
+            armed[0] = False
+            signal.raise_signal(signal.SIGINT)
+
+    os.register_at_fork(after_in_parent=interrupt_once_in_the_fork)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    ran = []
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with executor_scope(max_workers=2) as pool:
+                ran.append(pool.submit(abs, -1).result())
+    finally:
+        armed[0] = False
+        signal.signal(signal.SIGINT, previous)
+    assert ran == [] and armed == [False]

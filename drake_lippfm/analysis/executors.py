@@ -15,6 +15,7 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
@@ -82,6 +83,32 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _start_workers(pool: ProcessPoolExecutor) -> None:
+    """Fork ``pool``'s workers now, holding back a Ctrl-C until they exist.
+
+    A fork-based pool forks all its workers at its first submission. A Ctrl-C
+    whose handler runs during a fork raises inside ``os.fork``'s at-fork hooks,
+    where Python only prints "Exception ignored" and goes on, so the sweep would
+    run to its end. Here SIGINT's handler only notes the signal while the pool
+    forks (blocking it would not do: the signal may be taken by another thread);
+    after the fork the previous handler gets it (Ctrl-C: ``KeyboardInterrupt``,
+    and the caller stops the workers)."""
+    if threading.current_thread() is not threading.main_thread():  # handlers: main thread only
+        pool.submit(int).result()
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
+    try:
+        pool.submit(int).result()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        if callable(previous):
+            previous(signal.SIGINT, caught[0])
+        elif previous == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
+
+
 def as_executor(executor):
     """``executor`` as a ``concurrent.futures.Executor``.
 
@@ -127,6 +154,7 @@ def executor_scope(
         initializer=_ignore_sigint,
     )
     try:
+        _start_workers(pool)
         yield pool
     except BaseException:
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
