@@ -308,3 +308,16 @@ def test_bad_arguments_name_the_field(call, field):
     p = load_params("default")
     with pytest.raises(ParameterError, match=field):
         call(p)
+
+
+def test_capture_dcm_row_is_the_capture_dcm_in_state_order(default_params):
+    """capture_dcm_row(p)·x equals capture_dcm at x = (theta_a, theta_w,
+    theta_a_dot, theta_w_dot) — the state's order, not the function's own
+    argument order — for random states, and its hip-angle entry is L·c_w."""
+    p = default_params
+    row = capture.capture_dcm_row(p)
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1.0, 1.0, (4, 50))
+    np.testing.assert_allclose(row @ x, capture.capture_dcm(p, x[0], x[2], x[1], x[3]), rtol=1e-13)
+    c_w = p.Iw / (p.gamma + p.Iw)
+    assert abs(row[1] - p.com_height * c_w) < 1e-15

@@ -83,6 +83,7 @@ __all__ = [
     "ankle_capture_theta_dot",
     "ankle_dcm_bounds",
     "capture_dcm",
+    "capture_dcm_row",
     "capture_omega",
     "flywheel_dcm_margin",
     "flywheel_dcm_margin_upper",
@@ -129,6 +130,13 @@ def capture_dcm(params: RobotParams, theta_a, theta_a_dot, theta_w=0.0, theta_w_
     return dcm_position(
         c, x, lever=c.com_height, omega=capture_omega(params), linear=True, angle="momentum"
     )
+
+
+def capture_dcm_row(params: RobotParams) -> np.ndarray:
+    """c (4,) [m, m, m·s, m·s] with :func:`capture_dcm` = c·x for x in the state's
+    order (theta_a, theta_w, theta_a_dot, theta_w_dot): L [1, c_w, 1/omega_a,
+    c_w/omega_a] (note the function's own argument order differs)."""
+    return np.array([float(capture_dcm(params, e[0], e[2], e[1], e[3])) for e in np.eye(4)])
 
 
 def theta_dot_from_dcm(params: RobotParams, zeta, theta_a0=0.0):

@@ -69,6 +69,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from drake_lippfm.model import dynamics
+from drake_lippfm.model.capture import capture_dcm_row
 from drake_lippfm.model.control_law import unsaturated_command
 from drake_lippfm.model.params import RobotParams
 
@@ -175,8 +176,7 @@ def bryson_weights(
     qs = q.copy()
     qs[0, 0] = 1.0 / (ss * acc["theta_a"]) ** 2
     if dcm_scale is not None:
-        cw = params.Iw / (params.gamma + params.Iw)
-        row = s["lever"] * np.array([1.0, cw, 1.0 / s["omega"], cw / s["omega"]])
+        row = capture_dcm_row(params)
         acc["dcm"] = dcm_scale * s["long_edge"]
         q = q + np.outer(row, row) / acc["dcm"] ** 2
         qs = qs + np.outer(row, row) / acc["dcm"] ** 2
