@@ -92,6 +92,11 @@ def _enumerated(task):
     return out, time.perf_counter() - t0
 
 
+def _contact_windows(text):
+    """``--contact-windows``: (until, width) [s], or None for "none"."""
+    return None if text == "none" else tuple(float(v) for v in text.split(","))
+
+
 def _walk(params, plan, timing, push=None):
     policy = StepTimingAdaptation(params, plan) if timing == "adaptive" else None
     t0 = time.perf_counter()
@@ -134,8 +139,8 @@ def _bound_check(params, plan, args, kw, ex):
     rest = plan.num_steps - args.push_step
     t0 = time.perf_counter()
     cfg = dict(kw, n_steps=rest)
-    if args.contact_windows != "none":
-        cfg["contact_windows"] = tuple(float(v) for v in args.contact_windows.split(","))
+    if args.contact_windows is not None:
+        cfg["contact_windows"] = args.contact_windows
     relaxed = _lp_by_direction(ex, params, plan, [cfg], args.push_step)[0]
     t_relaxed = time.perf_counter() - t0
     linear = np.max(
@@ -218,6 +223,7 @@ def main() -> None:
     )
     ap.add_argument(
         "--contact-windows",
+        type=_contact_windows,
         default="0.35,0.02",
         help="UNTIL,WIDTH [s]: the hip's first-contact enumeration on the fixed-timing LPs "
         "(\"none\": the passes' bound only)",
@@ -299,9 +305,8 @@ def main() -> None:
         dict(kw, n_steps=len(d), step_durations=d, passes=args.free_passes) for d in combos
     ]
     plane_rows = _plane_limits(ex, params, plan, configs)
-    windows = None
-    if args.contact_windows != "none":
-        windows = tuple(float(v) for v in args.contact_windows.split(","))
+    windows = args.contact_windows
+    if windows is not None:
         t1 = time.perf_counter()
         tasks = [
             (params, plan, pl, sg, kw, {n: plane_rows[n - 1][(pl, sg)] for n in (1, 2, 3)},
