@@ -147,7 +147,9 @@ def _short_side_cases():
 def test_short_side_term_is_the_projection_of_the_second_lqr(default_params):
     """The short-side gain G makes K + G c the least-squares fit of the LQR gain
     of Q_short_side that differs from K only along the capture-DCM row c: the
-    residual K_s - (K + G c) is orthogonal to c, and c is capture_dcm's row."""
+    residual K_s - (K + G c) is orthogonal to c, and c is capture_dcm's row in the
+    state's order (theta_a, theta_w, theta_a_dot, theta_w_dot; capture_dcm takes
+    theta_a, theta_a_dot, theta_w, theta_w_dot)."""
     import dataclasses
 
     from drake_lippfm.model.capture import capture_dcm
@@ -162,8 +164,9 @@ def test_short_side_term_is_the_projection_of_the_second_lqr(default_params):
     c = d.short_side_row
     resid = k_s - (d.K + np.outer(d.short_side_gain, c))
     np.testing.assert_allclose(resid @ c, 0.0, atol=1e-8 * np.abs(k_s).max())
-    x = _short_side_cases()[0]
-    assert c @ x == pytest.approx(float(capture_dcm(p, *x)), rel=1e-12)
+    for x in _short_side_cases()[:3]:
+        want = float(capture_dcm(p, x[0], x[2], x[1], x[3]))
+        assert c @ x == pytest.approx(want, rel=1e-12)
 
 
 def test_short_side_law_pieces_and_continuity(default_params):

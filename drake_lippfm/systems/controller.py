@@ -22,7 +22,7 @@ from pydrake.systems.primitives import (
 )
 
 from drake_lippfm.exceptions import ControllerDesignError
-from drake_lippfm.model.capture import capture_dcm
+from drake_lippfm.model.capture import capture_dcm_row
 from drake_lippfm.model.control_law import ControlLaw, LqrDesign
 from drake_lippfm.model.controller_weights import CalibratedWeights, calibrate_weights
 from drake_lippfm.model.dynamics import (
@@ -232,7 +232,8 @@ def _with_short_side(params, lqr, design, plant, linearization):
 
     K_s is the same design's gain with Q_short_side; G = (K_s - K) c / (c·c) is
     the least-squares rank-one part of the difference along the capture-DCM row
-    c (:func:`drake_lippfm.model.capture.capture_dcm`), so on the short side
+    c (:func:`drake_lippfm.model.capture.capture_dcm_row`, in the state's order),
+    so on the short side
     the gain is K + G c, the closest gain to K_s that differs from K only
     through the DCM (and so stays continuous where the DCM changes sign).
     """
@@ -243,7 +244,7 @@ def _with_short_side(params, lqr, design, plant, linearization):
         return lqr
     other = params.replace(controller=dataclasses.replace(ctl, Q=ctl.Q_short_side, Q_short_side=[]))
     k_s = design_balance_controller(other, design=design, linearization=linearization).K
-    row = np.array([float(capture_dcm(params, *e)) for e in np.eye(4)])
+    row = capture_dcm_row(params)
     gain = (k_s - lqr.K) @ row / (row @ row)
     sign = -1.0 if heel < toe else 1.0
     return dataclasses.replace(lqr, short_side_gain=gain, short_side_row=row, short_side_sign=sign)
