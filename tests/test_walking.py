@@ -10,12 +10,16 @@ import numpy as np
 import pytest
 
 from drake_lippfm import ModelFileError, ParameterError
+from drake_lippfm.analysis.walking_sweep import fast_walking_push
 from drake_lippfm.model import dynamics
+from drake_lippfm.model.control_law import ControlLaw
 from drake_lippfm.model.dcm import dcm_position
+from drake_lippfm.model.step_geometry import lateral_params
+from drake_lippfm.systems.controller import design_balance_controller
 from drake_lippfm.walking.dcm_plan import dcm_backward_recursion
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
-from drake_lippfm.walking.lippfm_reference import lippfm_reference
+from drake_lippfm.walking.lippfm_reference import lippfm_reference, torso_reference
 from drake_lippfm.walking.params import (
     WalkingParams,
     load_walking_params,
@@ -57,6 +61,9 @@ def test_walking_defaults_derived_from_robot(default_params):
         ({"step_time": 0.1}, "walking.step_time"),
         ({"steps": 1}, "walking.steps"),
         ({"start_cop_fraction": 0.0}, "walking.start_cop_fraction"),
+        ({"lateral_torso_stiffness": 1.5}, "walking.lateral_torso_stiffness"),
+        ({"lateral_torso_stiffness": -0.1}, "walking.lateral_torso_stiffness"),
+        ({"lateral_torso_stiffness": math.nan}, "walking.lateral_torso_stiffness"),
         ({"speed_forward": math.nan, "step_time": math.inf}, "walking.step_time"),
     ],
 )
@@ -204,6 +211,79 @@ def test_gait_reference_system_outputs(default_params, plan20):
     ref.GetInputPort("step_clock").FixValue(ctx, [i, plan20.start_times[i] + 0.1])
     late = plan20.dcm_plans["sagittal"].evaluate(i, s - 0.1)
     assert ref.GetOutputPort("dcm_reference").Eval(ctx)[0] == pytest.approx(float(late.xi))
+
+
+def test_torso_reference_scales_the_hip_angle_error(default_params):
+    """torso_reference moves the desired hip angle by (1 - s) of the measured
+    one's distance from it, so the balance law sees the hip-angle error times s
+    and every other error unchanged: law(x - ref_s) = law(diag(1, s, 1, 1)(x - ref))
+    on random states; s = 1 returns the reference unchanged, and a (4, 1)
+    reference broadcasts over lanes."""
+    pp = lateral_params(default_params)
+    law = ControlLaw.from_design(design_balance_controller(pp), pp.actuation_limits)
+    rng = np.random.default_rng(3)
+    x = rng.normal(0.0, [0.1, 0.3, 0.5, 2.0], size=(50, 4)).T
+    ref = rng.normal(0.0, [0.1, 0.05, 0.3, 0.1], size=(50, 4)).T
+    for s in (0.0, 0.2, 1.0):
+        got = torso_reference(ref, x[1], s)
+        np.testing.assert_allclose(x[1] - got[1], s * (x[1] - ref[1]), atol=1e-15)
+        np.testing.assert_array_equal(got[[0, 2, 3]], ref[[0, 2, 3]])
+        scaled = (x - ref) * np.array([[1.0], [s], [1.0], [1.0]])
+        np.testing.assert_allclose(law(x - got)[0], law(scaled)[0], rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(torso_reference(ref, x[1], 1.0), ref)
+    shared = torso_reference(ref[:, :1], x[1], 0.5)
+    assert shared.shape == (4, 50)
+    np.testing.assert_allclose(shared[1], ref[1, 0] + 0.5 * (x[1] - ref[1, 0]))
+
+
+def test_gait_reference_state_input_reanchors_the_lateral_hip(default_params, plan20):
+    """With ``state`` connected the lateral desired hip angle is (1 - s) times
+    the measured one (s = walking.lateral_torso_stiffness), the rest of the
+    lateral desired state and the whole sagittal one unchanged; unconnected,
+    the plan's own reference."""
+    ref = GaitReference(default_params, plan20)
+    ctx = ref.CreateDefaultContext()
+    ctx.SetTime(2.0)
+    before = {
+        p: ref.GetOutputPort(f"{p}_desired_state").Eval(ctx).copy()
+        for p in ("sagittal", "lateral")
+    }
+    assert before["lateral"][1] == 0.0
+    state = np.array([0.05, 0.3, 0.2, 1.0, 0.1, -0.4, -0.3, 2.0])
+    ref.GetInputPort("state").FixValue(ctx, state)
+    s = plan20.walking.lateral_torso_stiffness
+    assert 0.0 <= s < 1.0
+    lat = ref.GetOutputPort("lateral_desired_state").Eval(ctx)
+    assert lat[1] == pytest.approx((1.0 - s) * state[5], rel=1e-15)
+    np.testing.assert_array_equal(lat[[0, 2, 3]], before["lateral"][[0, 2, 3]])
+    np.testing.assert_array_equal(
+        ref.GetOutputPort("sagittal_desired_state").Eval(ctx), before["sagittal"]
+    )
+
+
+def test_torso_compliance_survives_larger_sideways_pushes(default_params):
+    """The lateral torso compliance is what lets the walker survive larger
+    sideways pushes (fast path, 0.1 s pushes at 50 % of step 5 of 10, both
+    sideways directions): the largest walked push with the default stiffness
+    exceeds the plain tracking's (s = 1) by more than 1 %, and forward pushes
+    are not affected (same largest walked push)."""
+    def largest(s, angle, forces):
+        w = WalkingParams(speed_forward=0.5, steps=10, lateral_torso_stiffness=s)
+        plan = plan_footsteps(default_params, w)
+        r = fast_walking_push(
+            default_params, plan, force=forces, angle_deg=angle, step=5, max_workers=1
+        )
+        walked = forces[~r.fell]
+        return float(walked.max()) if len(walked) else 0.0
+
+    default = WalkingParams().lateral_torso_stiffness
+    for angle in (90.0, 270.0):
+        forces = np.arange(440.0, 560.0, 4.0)
+        stiff, compliant = largest(1.0, angle, forces), largest(default, angle, forces)
+        assert forces[0] < stiff < compliant < forces[-1]
+        assert compliant > 1.01 * stiff
+    forces = np.arange(1150.0, 1300.0, 10.0)
+    assert largest(1.0, 0.0, forces) == largest(default, 0.0, forces)
 
 
 # ----- footstep law -------------------------------------------------------------

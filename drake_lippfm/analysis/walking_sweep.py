@@ -10,8 +10,9 @@ so that one RK4 step (:func:`~drake_lippfm.model.integrators.rk4_step`, the
 fast push sweep's integrator) evaluates the gait's reference at its own stage
 times. What each Drake system does, and the function called here:
 
-* ``GaitReference``: :meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`
-  and :func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference`;
+* ``GaitReference``: :meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`,
+  :func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference` and, on the
+  lateral plane, :func:`~drake_lippfm.walking.lippfm_reference.torso_reference`;
 * ``BalanceController`` (per plane, its own LQR design):
   :class:`~drake_lippfm.model.control_law.ControlLaw`;
 * ``LippfmPlant``: :class:`~drake_lippfm.model.closed_loop.ClosedLoop`'s
@@ -58,7 +59,7 @@ from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, sta
 from drake_lippfm.model.step_geometry import STEPPING_PLANES, capture_region, lateral_params
 from drake_lippfm.systems.controller import design_balance_controller
 from drake_lippfm.walking.footsteps import FootstepPlan
-from drake_lippfm.walking.lippfm_reference import lippfm_reference
+from drake_lippfm.walking.lippfm_reference import lippfm_reference, torso_reference
 from drake_lippfm.walking.step_law import (
     ADJUST_TOLERANCE,
     WALK_CLASSES,
@@ -104,6 +105,7 @@ class _WalkModel:
     reach: float
     nominal: np.ndarray
     max_extra: int
+    stiffness: tuple[float, float]
 
     @classmethod
     def build(cls, params: RobotParams, plan: FootstepPlan, design: str | None = None):
@@ -133,6 +135,7 @@ class _WalkModel:
             walking_reach(params),
             nominal,
             max_extra,
+            (1.0, float(plan.walking.lateral_torso_stiffness)),
         )
 
     def reference(self, j: int, phase, s):
@@ -287,6 +290,8 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
         for j in range(2):
             xd, uff, _ = reference(j, phase, sv)
             xj = yy[4 * j : 4 * j + 4]
+            if model.stiffness[j] != 1.0:
+                xd = torso_reference(xd, xj[1], model.stiffness[j])
             res.append(model.laws[j](xj - xd, uff))
         return res
 

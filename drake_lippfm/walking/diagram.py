@@ -147,6 +147,7 @@ def MakeWalkingDiagram(
         ):
             b.Connect(port, mux[name].get_input_port(i))
         plants[plane], ctrls[plane], ests[plane], falls[plane] = plant, ctrl, est, fall
+    b.Connect(mux["state"].get_output_port(), ref.GetInputPort("state"))
     b.Connect(mux["dcm"].get_output_port(), adjuster.GetInputPort("dcm"))
     b.Connect(mux["com"].get_output_port(), adjuster.GetInputPort("com"))
     if push is not None:

@@ -10,7 +10,11 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.walking.footsteps import FootstepPlan
-from drake_lippfm.walking.lippfm_reference import TORSO_POSTURES, lippfm_reference
+from drake_lippfm.walking.lippfm_reference import (
+    TORSO_POSTURES,
+    lippfm_reference,
+    torso_reference,
+)
 
 __all__ = ["GaitReference"]
 
@@ -24,6 +28,7 @@ class GaitReference(LeafSystem):
         name: GaitReference
         input_ports:
         - step_clock (optional)
+        - state (optional)
         output_ports:
         - sagittal_desired_state
         - sagittal_feedforward_actuation
@@ -34,7 +39,13 @@ class GaitReference(LeafSystem):
     ``step_clock`` = [phase index i, phase start time t_i] from the footstep
     adjuster (so the reference switches stance exactly when the plants do, and
     follows the adjuster's touchdown times); unconnected, the plan's own
-    schedule is used. At time t the reference is that of the plan's phase i,
+    schedule is used. ``state`` stacks the plants' states per plane
+    [theta_a, theta_w, theta_a_dot, theta_w_dot]: connected, the lateral
+    desired hip angle follows the measured one by 1 - s, s =
+    ``walking.lateral_torso_stiffness``
+    (:func:`~drake_lippfm.walking.lippfm_reference.torso_reference`; the
+    LQR keeps the share s of its hip-angle feedback there); unconnected, the
+    reference's own hip angle. At time t the reference is that of the plan's phase i,
     t - t_i into it (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`),
     about the *actual* stance ankle: the plan ahead is re-anchored on where the
     foot landed.
@@ -72,7 +83,9 @@ class GaitReference(LeafSystem):
             BasicVector(dynamics.constants_from_params(params).to_vector())
         )
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
-        for plane in planes:
+        self._state = self.DeclareVectorInputPort("state", 4 * len(planes))
+        stiffness = {"sagittal": 1.0, "lateral": plan.walking.lateral_torso_stiffness}
+        for i, plane in enumerate(planes):
             # [desired state (4), feed-forward (2)], computed once per time/clock.
             cache = self.DeclareCacheEntry(
                 f"{plane}_reference",
@@ -85,8 +98,10 @@ class GaitReference(LeafSystem):
             self.DeclareVectorOutputPort(
                 f"{plane}_desired_state",
                 4,
-                lambda ctx, out, c=cache: out.SetFromVector(c.Eval(ctx)[:4]),
-                prerequisites_of_calc={cache.ticket()},
+                lambda ctx, out, c=cache, i=i, s=stiffness[plane]: out.SetFromVector(
+                    self._desired(ctx, c.Eval(ctx)[:4], i, s)
+                ),
+                prerequisites_of_calc={cache.ticket(), self._state.ticket()},
             )
             self.DeclareVectorOutputPort(
                 f"{plane}_feedforward_actuation",
@@ -132,6 +147,14 @@ class GaitReference(LeafSystem):
         )
         x, u = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, self._torso)
         return x.ravel(), u.ravel()
+
+    def _desired(self, context, desired, i, stiffness):
+        """The desired state, its hip angle re-anchored by ``stiffness`` when
+        ``state`` is connected."""
+        if stiffness == 1.0 or not self._state.HasValue(context):
+            return desired
+        hip = self._state.Eval(context)[4 * i + 1]
+        return torso_reference(desired, hip, stiffness)
 
     def _calc_dcm(self, context, output):
         out = []

@@ -25,7 +25,7 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import LippfmConstants
 
-__all__ = ["TORSO_POSTURES", "lippfm_reference"]
+__all__ = ["TORSO_POSTURES", "lippfm_reference", "torso_reference"]
 
 #: How the flywheel (torso) moves along the gait: ``"leg"`` turns it with the
 #: stance leg (theta_w = 0, the LIPPFM walker's: its support switch keeps
@@ -51,3 +51,22 @@ def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot, torso: str = "leg"):
     k = 0.0 if torso == "leg" else -1.0
     tau_a, tau_w = dynamics.inverse_dynamics(c, th, thdd, k * thdd)
     return np.array([th, k * th, thd, k * thd]), np.array([tau_a, tau_w])
+
+
+def torso_reference(desired_state, hip_angle, stiffness):
+    """The desired state with its hip angle re-anchored on the measured one [rad]:
+    theta_w_ref + (1 - s)(theta_w - theta_w_ref), s = ``stiffness`` in [0, 1].
+
+    The LQR then sees the hip-angle error s (theta_w - theta_w_ref) instead of
+    theta_w - theta_w_ref (its other errors unchanged): s = 1 is the plain
+    tracking, s = 0 lets the torso stay where a push left it (its rate is still
+    damped towards the reference's). ``desired_state`` (4, ...) and
+    ``hip_angle`` (...) are floats or arrays of lanes (broadcast, e.g. a
+    (4, 1) reference shared by the lanes); returns a new array.
+    """
+    desired = np.asarray(desired_state, dtype=float)
+    hip = np.asarray(hip_angle, dtype=float)
+    shape = np.broadcast_shapes(desired.shape, (4,) + hip.shape)
+    out = np.array(np.broadcast_to(desired, shape), dtype=float, copy=True)
+    out[1] = out[1] + (1.0 - stiffness) * (hip - out[1])
+    return out

@@ -95,6 +95,13 @@ class WalkingParams:
             made longer if needed (:func:`~drake_lippfm.walking.footsteps.plan_footsteps`).
         final_hold: time the plan lasts after the last touchdown [s] (NaN:
             4/omega_a, the COM then within 2 % of its rest).
+        lateral_torso_stiffness: s in [0, 1], the share of the LQR's
+            hip-angle feedback the lateral plane keeps while walking: the
+            gait's lateral hip reference follows the measured hip by 1 - s
+            (:func:`~drake_lippfm.walking.lippfm_reference.torso_reference`),
+            so a sideways push may leave the torso leaning towards its stop
+            instead of being pulled back upright while the feet are still
+            catching the robot (1: the plain LQR tracking).
         timing: the step timing QP's settings.
     """
 
@@ -105,6 +112,7 @@ class WalkingParams:
     steps: int = 10
     start_cop_fraction: float = 0.5
     final_hold: float = _NAN
+    lateral_torso_stiffness: float = 0.2
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def resolved(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
@@ -178,6 +186,12 @@ class WalkingParams:
         )
         if not math.isnan(self.final_hold):
             check("final_hold", self.final_hold, lambda v: 0.0 <= v <= 60.0, "0 <= value <= 60 [s]")
+        check(
+            "lateral_torso_stiffness",
+            self.lateral_torso_stiffness,
+            lambda v: 0.0 <= v <= 1.0,
+            "0 <= value <= 1",
+        )
         tm = self.timing
         if not math.isnan(tm.min_step_time):
             check(
