@@ -263,27 +263,32 @@ def test_gait_reference_state_input_reanchors_the_lateral_hip(default_params, pl
 
 def test_torso_compliance_survives_larger_sideways_pushes(default_params):
     """The lateral torso compliance is what lets the walker survive larger
-    sideways pushes (fast path, 0.1 s pushes at 50 % of step 5 of 10, both
-    sideways directions): the largest walked push with the default stiffness
-    exceeds the plain tracking's (s = 1) by more than 1 %, and forward pushes
-    are not affected (same largest walked push)."""
-    def largest(s, angle, forces):
+    sideways pushes (fast path, 0.1 s pushes at 50 % of step 5 of 10): to either
+    side the largest walked push with the default stiffness exceeds the plain
+    tracking's (s = 1) by more than 1 %, and forward pushes are not affected
+    (the same largest walked push)."""
+    side = np.arange(440.0, 560.0, 4.0)
+    fwd = np.arange(1150.0, 1300.0, 10.0)
+    forces = np.concatenate([side, side, fwd])
+    angles = np.repeat([90.0, 270.0, 0.0], [len(side), len(side), len(fwd)])
+
+    def largest(s):
         w = WalkingParams(speed_forward=0.5, steps=10, lateral_torso_stiffness=s)
         plan = plan_footsteps(default_params, w)
         r = fast_walking_push(
-            default_params, plan, force=forces, angle_deg=angle, step=5, max_workers=1
+            default_params, plan, force=forces, angle_deg=angles, step=5, max_workers=1
         )
-        walked = forces[~r.fell]
-        return float(walked.max()) if len(walked) else 0.0
+        out = []
+        for a in (90.0, 270.0, 0.0):
+            walked = forces[(angles == a) & ~r.fell]
+            out.append(float(walked.max()) if len(walked) else 0.0)
+        return out
 
-    default = WalkingParams().lateral_torso_stiffness
-    for angle in (90.0, 270.0):
-        forces = np.arange(440.0, 560.0, 4.0)
-        stiff, compliant = largest(1.0, angle, forces), largest(default, angle, forces)
-        assert forces[0] < stiff < compliant < forces[-1]
-        assert compliant > 1.01 * stiff
-    forces = np.arange(1150.0, 1300.0, 10.0)
-    assert largest(1.0, 0.0, forces) == largest(default, 0.0, forces)
+    stiff, compliant = largest(1.0), largest(WalkingParams().lateral_torso_stiffness)
+    for k in (0, 1):
+        assert side[0] < stiff[k] < compliant[k] < side[-1]
+        assert compliant[k] > 1.01 * stiff[k]
+    assert fwd[0] < stiff[2] == compliant[2] < fwd[-1]
 
 
 # ----- footstep law -------------------------------------------------------------
