@@ -30,11 +30,11 @@ controller:
   # input [tau_a, tau_w]: 60 N m, 150 N m
   R: [[2.7777777777777778e-4, 0.0],
       [0.0, 4.4444444444444447e-5]]
-  # Leans towards the heel (half the toe): theta_a 0.0155 rad instead of 0.02, the
-  # rest as Q. Used only while the DCM is behind the ankle (a piecewise-linear
-  # term, docs/capture.md): backward recovery 88 % -> 99 % of the LP limit,
+  # Leans towards the heel (half the toe): theta_a 0.0145 rad instead of 0.02, the
+  # rest as Q. Used only while the capture DCM is behind the ankle (a piecewise-linear
+  # term, docs/capture.md): backward recovery 88 % -> 99.5 % of the LP limit,
   # forward unchanged.
-  Q_short_side: [[4162.330905306972, 0.0, 0.0, 0.0],
+  Q_short_side: [[4756.242568370986, 0.0, 0.0, 0.0],
                  [0.0, 100.0, 0.0, 0.0],
                  [0.0, 0.0, 4.0, 0.0],
                  [0.0, 0.0, 0.0, 0.04]]

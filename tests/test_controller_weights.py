@@ -32,11 +32,11 @@ def _untuned(p):
 
 
 #: The shipped files' hand-tuned weights (docs/capture.md):
-#: acceptable 0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m, short side 0.0155 rad.
+#: acceptable 0.02 rad, 0.1 rad, 0.5 rad/s, 5 rad/s, 60 N·m, 150 N·m, short side 0.0145 rad.
 HAND_TUNED = ControllerParams(
     Q=np.diag([2500.0, 100.0, 4.0, 0.04]).tolist(),
     R=np.diag([1 / 60.0**2, 1 / 150.0**2]).tolist(),
-    Q_short_side=np.diag([1 / 0.0155**2, 100.0, 4.0, 0.04]).tolist(),
+    Q_short_side=np.diag([1 / 0.0145**2, 100.0, 4.0, 0.04]).tolist(),
 )
 
 
@@ -68,7 +68,7 @@ def test_bryson_part_by_hand_for_the_default_robot(default_params):
         assert acc[k] == pytest.approx(v, rel=2e-4), k
     assert np.allclose(q, HAND_TUNED.Q_matrix, rtol=3e-3, atol=0)
     assert np.allclose(r, HAND_TUNED.R_matrix, rtol=3e-3, atol=0)
-    # short side: theta_a 0.775 x 0.019997 = 0.015498 rad, the file's 0.0155
+    # short side: theta_a 0.725 x 0.019997 = 0.014498 rad, the file's 0.0145
     assert qs[0, 0] == pytest.approx(np.asarray(HAND_TUNED.Q_short_side)[0, 0], rel=3e-3)
     w = derived_weights(_untuned(p))
     assert w.R[1, 1] == pytest.approx(1.0 / 600.0**2, rel=1e-12)
@@ -169,20 +169,20 @@ def test_derived_weights_beat_the_hand_tuned_ones(default_params, direction):
     assert recovers(_untuned(default_params), 0.0, limit.failed_at)[0]
 
 
-def test_a_short_heel_needs_the_loose_hip_torque_weight():
+def test_a_short_heel_gains_from_the_loose_hip_torque_weight():
     """family0-18 (heel/toe 0.28: the hip's margin kappa·theta_max is 42 % of the heel,
-    12 % of the toe). With the derived weights Drake's Simulator recovers 97 % of the
-    capture LP's backward limit with the hip; calibrated with the adult's hip torque
-    weight (acceptable 1.5 T instead of 6 T; the other knobs calibrated again) it
-    does not: the hip then swings too slowly and the DCM passes the heel plus the
-    hip's margin before the torso reaches its stop."""
+    12 % of the toe). With the derived weights (hip torque acceptable 6 T) Drake's
+    Simulator recovers 99.5 % of the capture LP's backward limit with the hip (it
+    reaches 99.96 %); calibrated with the adult's hip torque weight (acceptable 1.5 T,
+    the other knobs calibrated again) it does not (99.0 %): on this short heel the looser
+    hip torque weight is worth about a point of the limit."""
     from drake_lippfm.analysis.capture_lp import numerical_capture_limit
     from drake_lippfm.systems.controller import linearize_plant
     from drake_lippfm.systems.plant import LippfmPlant
 
     p = _untuned(robot_family(19, seed=0)[18])
     lp = numerical_capture_limit(p, "hip", direction="backward").theta_a_dot
-    assert recovers(p, 0.0, 0.97 * lp)[0]
+    assert recovers(p, 0.0, 0.995 * lp)[0]
     ab = linearize_plant(LippfmPlant(p))
 
     def design(q, r, qs):
@@ -196,7 +196,7 @@ def test_a_short_heel_needs_the_loose_hip_torque_weight():
             Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
         )
     )
-    assert not recovers(adult, 0.0, 0.97 * lp)[0]
+    assert not recovers(adult, 0.0, 0.995 * lp)[0]
 
 
 def test_the_loosest_lean_weight_recovers_after_a_step():

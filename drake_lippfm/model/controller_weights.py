@@ -110,7 +110,7 @@ class WeightRule:
     tau_w: float = 1.5
     theta_w: float = 0.2
     theta_w_dot: float = 1.86
-    short_theta_a: float = 0.775
+    short_theta_a: float = 0.725
     theta_w_grid: tuple = (0.08, 1.6, 27)
     theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
     tau_w_grid: tuple = (4.0,)
@@ -303,7 +303,7 @@ def calibrate_weights(params: RobotParams, design, rule=None) -> CalibratedWeigh
             (:func:`~drake_lippfm.systems.controller.design_balance_controller`).
 
     A robot whose candidate loops are too fast for the runs (``max_steps``) gets part 1
-    of the rule (a = 0.0807, s_w = 0.2, s_s = 0.775) with ``calibrated`` False.
+    of the rule (a = 0.0807, s_w = 0.2, s_s = 0.725) with ``calibrated`` False.
     """
     r = WeightRule() if rule is None else rule
     try:
