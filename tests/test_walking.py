@@ -267,7 +267,7 @@ def test_torso_compliance_survives_larger_sideways_pushes(default_params):
     side the largest walked push with the default stiffness exceeds the plain
     tracking's (s = 1) by more than 1 %, and forward pushes are not affected
     (the same largest walked push)."""
-    side = np.arange(440.0, 560.0, 4.0)
+    side = np.arange(450.0, 550.0, 2.0)
     fwd = np.arange(1150.0, 1300.0, 10.0)
     forces = np.concatenate([side, side, fwd])
     angles = np.repeat([90.0, 270.0, 0.0], [len(side), len(side), len(fwd)])
