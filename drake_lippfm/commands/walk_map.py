@@ -19,6 +19,11 @@ __all__ = ["MAX_SIZE", "register", "run"]
 #: Largest --size (cells per axis) without --force.
 MAX_SIZE = 301
 
+#: Fewest walks per chunk of the fast path: a chunk costs ~1.5 s of numpy calls per
+#: map whatever its lanes (one chunk of 441 walks 1.9 s CPU, four 6.6 s), so a small map
+#: runs as one chunk in this process and a large one in 2 chunks per worker.
+MIN_WALKS_PER_CHUNK = 512
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -127,7 +132,9 @@ def run(args) -> int:
                     angle_deg=angle,
                     step=step,
                     max_workers=workers,
-                    chunks=2 * (workers or default_workers()),
+                    chunks=min(
+                        2 * (workers or default_workers()), -(-size * size // MIN_WALKS_PER_CHUNK)
+                    ),
                     progress=bar.update,
                 )
             )
