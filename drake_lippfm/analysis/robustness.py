@@ -49,6 +49,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -113,12 +114,34 @@ class RobustnessSample:
         )
 
 
+#: The capacities this process has bisected, by robot (its pickle) and bisection settings.
+_CAPACITIES: dict[tuple, tuple[float, float]] = {}
+
+
 def nominal_push_capacity(
     params: RobotParams, opts: RobustnessOptions, tolerance: float = 1.0
 ) -> tuple[float, float]:
     """(backward, forward) largest push [N] of ``opts.push_duration`` the nominal
     robot survives without stepping, by bisection on simulate_balance (to
-    ``tolerance`` [N]; the survivable set of a rectangular push is an interval)."""
+    ``tolerance`` [N]; the survivable set of a rectangular push is an interval).
+    It depends only on the robot, ``opts.duration``, ``opts.push_duration``,
+    ``opts.push_range`` (the bracket) and ``tolerance``: bisected once per process
+    for each (Monte-Carlo runs of the same robot with other seeds or errors share it)."""
+    key = (
+        pickle.dumps(params),
+        float(opts.duration),
+        float(opts.push_duration),
+        float(opts.push_range),
+        float(tolerance),
+    )
+    if key not in _CAPACITIES:
+        if len(_CAPACITIES) >= 16:
+            _CAPACITIES.pop(next(iter(_CAPACITIES)))
+        _CAPACITIES[key] = _bisect_capacity(params, opts, tolerance)
+    return _CAPACITIES[key]
+
+
+def _bisect_capacity(params, opts, tolerance):
     out = []
     for sign in (-1.0, 1.0):
         lo, hi = 0.0, 4.0 * opts.push_range
