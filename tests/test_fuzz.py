@@ -331,8 +331,9 @@ def test_robots_inside_the_ranges_get_correct_verdicts(half):
     rest is an equilibrium (verdict "recovered", final state exactly zero), and a start
     whose capture DCM is twice past the foot plus the largest hip margin any hip torque
     could give (Pratt's bound with unlimited torque) falls — each under the time limit
-    (the calibration of the derived weights under three times that), no NaN. A robot
-    whose LQR weights cannot be designed must say so with the project's error; at
+    (the calibration of the derived weights under six times that: ~6 s of CPU quiet,
+    49 s seen at a load of 15 on 2 cores), no NaN. A robot whose LQR weights cannot be
+    designed must say so with the project's error; at
     least two of each half's three robots (four of the six) get verdicts. (Two halves
     so that the two test workers share the calibrations.)"""
     verdicts = []
@@ -341,7 +342,7 @@ def test_robots_inside_the_ranges_get_correct_verdicts(half):
         try:
             # the weights derived from the robot: a bounded calibration (a fixed grid of
             # candidates, at most max_steps RK4 steps each), given a longer limit
-            with time_limit(3.0 * CASE_SECONDS):
+            with time_limit(6.0 * CASE_SECONDS):
                 design_balance_controller(p)
             with time_limit():
                 rest = simulate_balance(p, [0.0, 0.0], 0.5)
