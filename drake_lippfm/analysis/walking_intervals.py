@@ -49,15 +49,25 @@ attained at an end or where cos t = a.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 
-__all__ = ["StateIntervals", "hip_rate_before_contact", "pushed_state_intervals", "sine_lines"]
+__all__ = [
+    "HipMotionBound",
+    "StateIntervals",
+    "hip_motion_bound",
+    "hip_rate_before_contact",
+    "push_force_cap",
+    "pushed_state_intervals",
+    "sine_lines",
+]
 
 
 def sine_lines(lo: float, hi: float, count: int = 4) -> list[tuple[float, float, bool]]:
@@ -278,22 +288,9 @@ def pushed_state_intervals(
     )
 
 
-def hip_rate_before_contact(
-    params: RobotParams, *, force_max: float, duration: float, times
-) -> np.ndarray:
-    """A sound bound [rad/s] on |theta_w_dot| at ``times`` [s] after the push
-    start, for a hip at rest at the push start, valid up to the hip's first
-    contact with its stop, across support changes, for every input within the
-    torque limits and every push |F| <= ``force_max`` [N] lasting ``duration``
-    [s], while the robot stands.
-
-    Before the first contact the stop's torque is zero, so (module docstring)
-    theta_w'' = tau_w/I_r - Q_a/gamma with I_r = gamma Iw/(gamma + Iw), and
-    |theta_w''| <= A = T_w/I_r + (max|tau_a| + mu g sin(fall_angle) + |F| d)/gamma.
-    A support change keeps (theta_w, theta_w_dot) or (lateral) mirrors both,
-    and A is the same in every stance frame (it bounds absolute values), so
-    |theta_w_dot(t)| <= integral of A over [0, t] (A with the push until
-    ``duration``, without it after)."""
+def _hip_accelerations(params: RobotParams, force_max: float):
+    """(I_r, A, A_push): the reduced hip inertia [kg·m²] and the bounds [rad/s²] on
+    |Q_w/I_r - theta_w''| = |Q_a|/gamma without the push and the push's extra."""
     c = dynamics.constants_from_params(params)
     i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
     base = (
@@ -301,6 +298,189 @@ def hip_rate_before_contact(
         + (max(abs(v) for v in params.tau_a_limits) + c.mu * c.g * math.sin(params.fall_angle))
         / c.gamma
     )
-    extra = abs(force_max) * c.push_height / c.gamma
+    return i_r, base, abs(force_max) * c.push_height / c.gamma
+
+
+def hip_rate_before_contact(
+    params: RobotParams, *, force_max: float, duration: float, times
+) -> np.ndarray:
+    """A sound bound V(t) [rad/s] on |theta_w_dot| at ``times`` [s] after the push
+    start, for a hip at rest at the push start, across support changes, for
+    every input within the torque limits and every push |F| <= ``force_max``
+    [N] lasting ``duration`` [s], while the robot stands. (Named for its first
+    use, the first-contact enumeration; it holds after contacts too.)
+
+    Before the first contact the stop's torque is zero, so (module docstring)
+    theta_w'' = tau_w/I_r - Q_a/gamma with I_r = gamma Iw/(gamma + Iw), and
+    |theta_w''| <= A = T_w/I_r + (max|tau_a| + mu g sin(fall_angle) + |F| d)/gamma.
+    A support change keeps (theta_w, theta_w_dot) or (lateral) mirrors both,
+    and A is the same in every stance frame (it bounds absolute values), so
+    |theta_w_dot(t)| <= integral of A over [0, t] (A with the push until
+    ``duration``, without it after). With contacts, the energy
+    E = I_r theta_w_dot²/2 + k s²/2 (s the penetration) obeys
+    dE/dt = theta_w_dot (tau_w - I_r Q_a/gamma) - k d |s| theta_w_dot² <= |theta_w_dot| I_r A
+    (the stop's spring is conservative, its damping dissipates), so
+    d sqrt(E)/dt <= A sqrt(I_r/2) and again |theta_w_dot| <= sqrt(2E/I_r) <= V(t),
+    and s <= sqrt(I_r/k) V(t) (:func:`hip_motion_bound`)."""
+    _, base, extra = _hip_accelerations(params, force_max)
     t = np.asarray(times, dtype=float)
     return base * t + extra * np.minimum(t, duration)
+
+
+@dataclass(frozen=True)
+class HipMotionBound:
+    """Sound bounds on the hip's motion at every time after a push that finds
+    it at rest (:func:`hip_motion_bound`).
+
+    Attributes:
+        rate: bound on |theta_w_dot| at any time [rad/s].
+        free_rate: bound on |theta_w_dot| inside the free range [rad/s].
+        exit_rate: bound on |theta_w_dot| while moving out of a stop [rad/s].
+        penetration: bound on the stop's penetration s [rad].
+        stiffness_ratio: sqrt(I_r/k) [s] (s <= this times the rate bound V(t)).
+    """
+
+    rate: float
+    free_rate: float
+    exit_rate: float
+    penetration: float
+    stiffness_ratio: float
+    _v_of_t: tuple = dataclasses.field(default=(), repr=False)
+
+    def rate_at(self, times) -> np.ndarray:
+        """min(V(t), rate) at ``times`` [s] (both bounds hold) [rad/s]."""
+        params, force_max, duration = self._v_of_t
+        v = hip_rate_before_contact(params, force_max=force_max, duration=duration, times=times)
+        return np.minimum(v, self.rate)
+
+    def penetration_at(self, times) -> np.ndarray:
+        """min(sqrt(I_r/k) V(t), penetration) at ``times`` [s] [rad]."""
+        params, force_max, duration = self._v_of_t
+        v = hip_rate_before_contact(params, force_max=force_max, duration=duration, times=times)
+        return np.minimum(self.stiffness_ratio * v, self.penetration)
+
+
+def hip_motion_bound(
+    params: RobotParams, *, force_max: float, duration: float
+) -> HipMotionBound:
+    r"""Sound time-uniform bounds on the hip's rate and its stop's penetration,
+    for a hip at rest at the push start, every input within the torque limits,
+    every push |F| <= ``force_max`` [N] lasting ``duration`` [s], across
+    support changes, while the robot stands.
+
+    The hip obeys I_r theta_w'' = tau_w + tau_stop - I_r Q_a/gamma, so with
+    D(t) = I_r a(t), a(t) = A (+ the push's F d/gamma while it lasts, A_p = A +
+    that: :func:`hip_rate_before_contact`), the stop's torque
+    -k s - k d |s| theta_w_dot and its penetration s (past either limit; the
+    stops are symmetric, so take s >= 0 past +limit, the other side and a
+    mirrored support change are the same by symmetry):
+
+    1. *Free range.* From the last time t_z the rate was zero in the free range,
+       the hip left a stop, or the push started, to t, the hip moves one way in
+       the free range (length 2 limit), so theta_w_dot² grows by at most
+       2 ∫ a |theta_w_dot| <= 4 A limit + W_p, W_p = 2 (A_p - A) ∫_0^dur V =
+       (A_p - A) A_p dur² (the push's work, counted once in each bound):
+       |theta_w_dot| <= v_f = sqrt(v_x² + 4 A limit + W_p), v_x the exit bound.
+    2. *Into the stop* (rate > 0 from the entry at s = 0, rate <= v_f):
+       I_r theta_w_dot²/2 + k s²/2 grows by at most D s + I_r W_p/2 (the damping
+       dissipates), so k s²/2 - I_r A s <= I_r (v_f² + W_p)/2, i.e. s <= s_max,
+       its positive root, and the rate stays <= sqrt(v_f² + 2 A s_max + W_p). A
+       reversal back inwards inside the stop (rate 0 at s_r) needs D > k s_r,
+       and from there k s²/2 - D s <= k s_r²/2 - D s_r <= 0: s <= 2D/k <= s_max.
+    3. *Out of the stop* (rate < 0): where theta_w_dot < -1/d, the stop's torque
+       -k s (1 + d theta_w_dot) is >= 0, so |theta_w_dot| grows at most at A_p;
+       such a stretch moves s down at more than 1/d, so it lasts at most
+       d s_max: the exit rate is <= v_x = 1/d + A_p d s_max.
+
+    If the hip cannot reach its stop while the push lasts (the free bound
+    ∫_0^dur V = A dur²/2 + (A_p - A) dur²/2 <= limit), every contact comes after
+    the push, so 2 and 3 hold with A for A_p and without W_p.
+
+    Bounds (v_x, v_f, s_max) that satisfy 1–3 as inequalities are sound by
+    induction over the contact episodes (each free stretch's bound uses the
+    previous exit, each penetration its entry, each exit its penetration; the
+    push start is at rest). They are the least fixed point of 1–3, reached by
+    iterating from v_x = 1/d (monotone; a contraction when A_p d sqrt(I_r/k)
+    < 1, else a :class:`~drake_lippfm.exceptions.ParameterError`), inflated by
+    1e-9 relative. The time-varying V(t) of :func:`hip_rate_before_contact`
+    also holds throughout, and is tighter early on (:meth:`HipMotionBound.rate_at`)."""
+    i_r, a, extra = _hip_accelerations(params, force_max)
+    k, d, lim = params.hip.stop_stiffness, params.hip.stop_damping, params.hip.angle_limit
+    a_p = a + extra
+    w_p = extra * a_p * duration**2  # the push's work on the free stretches
+    if 0.5 * a_p * duration**2 <= lim:  # no contact while the push lasts
+        a_s, w_s = a, 0.0
+    else:
+        a_s, w_s = a_p, w_p
+    ratio = math.sqrt(i_r / k)
+    if not (d > 0.0 and a_s * d * ratio < 1.0):
+        raise ParameterError(
+            "hip.stop_damping",
+            d,
+            f"> 0 with A d sqrt(I_r/k) < 1 (A = {a_s:.3g} rad/s², sqrt(I_r/k) = {ratio:.3g} s)",
+        )
+
+    def pen(v_f):  # positive root of k s²/2 - I_r a s - I_r (v_f² + W_p)/2 = 0
+        return (i_r * a_s + math.sqrt((i_r * a_s) ** 2 + k * i_r * (v_f**2 + w_s))) / k
+
+    v_x = 1.0 / d
+    for _ in range(200):
+        v_f = math.sqrt(v_x**2 + 4.0 * a * lim + w_p)
+        s_max = pen(v_f)
+        new = 1.0 / d + a_s * d * s_max
+        if abs(new - v_x) <= 1e-13 * new:
+            v_x = new
+            break
+        v_x = new
+    inflate = 1.0 + 1e-9
+    v_x *= inflate
+    v_f = math.sqrt(v_x**2 + 4.0 * a * lim + w_p) * inflate
+    s_max = pen(v_f) * inflate
+    rate = math.sqrt(v_f**2 + 2.0 * a_s * s_max + w_s) * inflate
+    return HipMotionBound(
+        rate=max(rate, v_x),
+        free_rate=v_f,
+        exit_rate=v_x,
+        penetration=s_max,
+        stiffness_ratio=ratio,
+        _v_of_t=(params, float(force_max), float(duration)),
+    )
+
+
+def push_force_cap(params: RobotParams, x0, *, sign: float, duration: float, t_end: float) -> float:
+    """A sound bound [N] on the push sign·F >= 0 (constant, lasting ``duration``
+    [s]) that the plane ``params`` survives standing from ``x0`` (hip at rest)
+    until ``t_end`` [s] with no support change (inf if none is found).
+
+    With Y = sign·Theta (the inertia-weighted angle, module docstring),
+    (gamma + Iw) Y'' = sign·Q_a >= q0 + |F| d cos(fall_angle) while the push
+    lasts (q0 = the smallest sign·tau_a - mu g sin(fall_angle)), q0 after, so
+    Y(t) >= Y0 + Y0' t + q0 t²/(2 (gamma + Iw)) + |F| d cos(fall) P(t)/(gamma + Iw),
+    P(t) = t m - m²/2, m = min(t, dur). Standing needs sign·theta_a <= fall and
+    sign·theta_w <= limit + sqrt(I_r/k) V(t) (:func:`hip_motion_bound`; V affine
+    in |F|), so Y(t) <= fall + c_w (limit + sqrt(I_r/k) V(t)). Both sides are
+    affine in |F|; where the push's slope on the left is larger, any t gives a
+    cap, and the smallest over a grid of (0, ``t_end``] is returned."""
+    c = dynamics.constants_from_params(params)
+    gam, iw = c.gamma, c.Iw
+    cw = iw / (gam + iw)
+    x0 = np.asarray(x0, dtype=float)
+    s = 1.0 if sign > 0 else -1.0
+    ta_lo, ta_hi = params.tau_a_limits
+    q0 = (ta_lo if s > 0 else -ta_hi) - c.mu * c.g * math.sin(params.fall_angle)
+    y0 = s * (x0[0] + cw * x0[1])
+    y1 = s * (x0[2] + cw * x0[3])
+    i_r, base, _ = _hip_accelerations(params, 0.0)
+    ratio = math.sqrt(i_r / params.hip.stop_stiffness)
+    t = np.linspace(0.0, t_end, 401)[1:]
+    m = np.minimum(t, duration)
+    rest = (
+        y0 + y1 * t + 0.5 * q0 * t**2 / (gam + iw)
+        - params.fall_angle - cw * (params.hip.angle_limit + ratio * base * t)
+    )
+    slope = c.push_height * math.cos(params.fall_angle) * (t * m - 0.5 * m**2) / (gam + iw)
+    slope -= cw * ratio * (c.push_height / gam) * m
+    ok = slope > 0.0
+    if not np.any(ok):
+        return math.inf
+    return float(max(np.min(-rest[ok] / slope[ok]), 0.0))

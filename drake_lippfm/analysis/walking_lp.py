@@ -145,13 +145,14 @@ from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
 from drake_lippfm.analysis.walking_intervals import (
+    hip_motion_bound,
     hip_rate_before_contact,
+    push_force_cap,
     pushed_state_intervals,
     sine_lines,
 )
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.closed_loop import hip_speed_bound
 from drake_lippfm.model.params import RobotParams, check_choice
 from drake_lippfm.model.step_geometry import (
     STEPPING_PLANES,
@@ -389,12 +390,29 @@ class _WalkingLp:
         self.n = self.marks[-1] + int(round(horizon / dt))
         ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
         self.x_com = (float(ref.x), float(ref.x_dot))
-        k_s, d_s = pp.hip.stop_stiffness, pp.hip.stop_damping
-        v_max = hip_speed_bound(pp)
-        i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
-        self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
-        self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
         self.stop_impulse = True
+        # a bound on the pushes the plant survives until the first touchdown (for the
+        # first pass's hip bound, which needs one on |F|)
+        self.force_cap = push_force_cap(
+            pp, self._x0(True), sign=self.sign, duration=self.n_push * dt,
+            t_end=self.marks[0] * dt,
+        )
+
+    def hip_bounds(self, force_bound):
+        """(rate, penetration, stop torque) (n+1,) at the samples for pushes up to
+        ``force_bound`` [N] (None: the a-priori cap): |theta_w_dot| <= rate [rad/s],
+        the stop's penetration <= penetration [rad] (walking_intervals.hip_motion_bound),
+        and its torque over [t_k, t_k+1] <= k s_k+1 (1 + d v_k+1) [N·m] (both grow in t)."""
+        pp = self.pp
+        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+        if not math.isfinite(f_max):
+            raise ParameterError("force_bound", force_bound, "a finite bound on the push [N]")
+        hb = hip_motion_bound(pp, force_max=f_max, duration=self.n_push * self.dt)
+        times = self.dt * np.arange(self.n + 1)
+        rate, pen = hb.rate_at(times), hb.penetration_at(times)
+        nxt = np.append(np.arange(1, self.n + 1), self.n)
+        stop = pp.hip.stop_stiffness * pen[nxt] * (1.0 + pp.hip.stop_damping * rate[nxt])
+        return rate, pen, stop
 
     def contact_cases(self, force_bound, until, width) -> list[ContactCase]:
         """The first-contact enumeration's cases (module docstring): windows of
@@ -464,7 +482,7 @@ class _WalkingLp:
             force_max=force_bound,
             duration=self.n_push * self.dt,
             times=self.dt * np.arange(self.marks[0] + 1),
-            hip_range=self.pp.hip.angle_limit + self.s_max,
+            hip_range=self.pp.hip.angle_limit + self.hip_bounds(force_bound)[1][self.marks[0]],
         )
 
     def solve(self, use, force_bound, tighten=None, contact=None, fail_ok=False):
@@ -496,10 +514,11 @@ class _WalkingLp:
             free = 0 if box is None else box.contact  # samples with the stop's torque zero
             if contact is not None:  # no contact before t_start: samples <= start are free
                 free = max(free, contact.start + 1)
-            hip_angle[free:] += self.s_max
+            hip_rate, pen, stop = self.hip_bounds(force_bound)
+            hip_angle[free:] += pen[free:]
             torque_free = max(free - 1, 0)  # torque held over [t_k, t_k+1] with t_k+1 < t_c
-            tw_lo[torque_free:] -= self.stop
-            tw_hi[torque_free:] += self.stop
+            tw_lo[torque_free:] -= stop[torque_free:]
+            tw_hi[torque_free:] += stop[torque_free:]
         cuts = sine_hull_cuts(fall)
         k_g = c.mu * c.g
 
@@ -610,8 +629,10 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
-        if use["hip_stop"] and self.stop_impulse:
-            self._add_stop_impulse(prog, x, u, free)
+        if use["hip_stop"]:
+            prog.AddBoundingBoxConstraint(-hip_rate, hip_rate, x[:, 3])
+            if self.stop_impulse:
+                self._add_stop_impulse(prog, x, u, free, pen)
         if contact is not None and contact.side != 0:
             # side·theta_w(t_start) >= limit - margin (the hip reaches its stop in the window)
             bound = pp.hip.angle_limit - contact.margin
@@ -634,26 +655,28 @@ class _WalkingLp:
             solver=result.get_solver_id().name(),
         )
 
-    def _add_stop_impulse(self, prog, x, u, free):
+    def _add_stop_impulse(self, prog, x, u, free, pen):
         """The hip stop's impulse identity on windows of samples (module docstring):
         penetrations p (past +limit), m (past -limit) with relu <= p <= chord, a
         running impulse c_k, and per window [a, b] inside one stance
         |c_b - c_a + beta| <= T_w (b - a) dt with beta within its boundary bounds."""
         pp, n, dt = self.pp, self.n, self.dt
-        lim, s_max = pp.hip.angle_limit, self.s_max
-        w_max = lim + s_max
+        lim, s_k = pp.hip.angle_limit, np.asarray(pen, float)
         k_s, d_s, t_w = pp.hip.stop_stiffness, pp.hip.stop_damping, pp.hip.torque_limit
         pen = prog.NewContinuousVariables(n + 1, 2, "pen")  # [past +limit, past -limit]
-        ub = np.full((n + 1, 2), s_max)
+        ub = np.column_stack([s_k, s_k])
         ub[:free] = 0.0  # no contact before t_c
         prog.AddBoundingBoxConstraint(np.zeros((n + 1, 2)), ub, pen)
-        chord = s_max / (2.0 * w_max)
-        # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
-        # m + chord theta_w <= chord w_max
-        rows = np.array([[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]])
-        lo = np.array([-lim, -np.inf, -lim, -np.inf])
-        hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
         for k in range(free, n + 1):
+            # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
+            # m + chord theta_w <= chord w_max (the chord of relu over |theta_w| <= w_max)
+            w_max = lim + s_k[k]
+            chord = s_k[k] / (2.0 * w_max)
+            rows = np.array(
+                [[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]]
+            )
+            lo = np.array([-lim, -np.inf, -lim, -np.inf])
+            hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
             prog.AddLinearConstraint(rows, lo, hi, np.array([x[k, 1], pen[k, 0], pen[k, 1]]))
         cum = prog.NewContinuousVariables(n + 1, "impulse")  # [N·m·s]
         prog.AddBoundingBoxConstraint(0.0, 0.0, cum[0])
@@ -668,7 +691,7 @@ class _WalkingLp:
                      pen[k + 1, 1]]
                 ),
             )
-        c_b = 0.5 * k_s * d_s * s_max
+        c_s = 0.5 * k_s * d_s * s_k  # P_k² <= s_k P_k: the boundary term's coefficient
         edges = [0] + [m + 1 for m in self.marks] + [n]
         starts = sorted({e for e in edges if e < n})
         for s0 in starts:
@@ -678,9 +701,10 @@ class _WalkingLp:
                     b = a + length
                     rhs = t_w * length * dt
                     vs = np.array([cum[b], cum[a], pen[b, 1], pen[a, 0], pen[b, 0], pen[a, 1]])
+                    c_a, c_b = c_s[a], c_s[b]
                     prog.AddLinearConstraint(
-                        np.array([[1.0, -1.0, -c_b, -c_b, 0.0, 0.0],
-                                  [1.0, -1.0, 0.0, 0.0, c_b, c_b]]),
+                        np.array([[1.0, -1.0, -c_b, -c_a, 0.0, 0.0],
+                                  [1.0, -1.0, 0.0, 0.0, c_b, c_a]]),
                         [-np.inf, -rhs],
                         [rhs, np.inf],
                         vs,
