@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from drake_lippfm.analysis.walking_intervals import (
+    hip_motion_bound,
     hip_rate_before_contact,
+    push_force_cap,
     pushed_state_intervals,
     sine_lines,
 )
@@ -184,3 +186,87 @@ def test_hip_rate_bound_holds_until_first_contact_and_covers_the_windows(default
                                                 times=[b])[0])
             assert side * xs[k_a, 1, lane] >= lim - v_b * (b - a) - 1e-9
     assert ratio > 0.7
+
+
+def test_hip_motion_bound_holds_through_contacts(default_params):
+    """The hip bound the LP uses after contacts (``hip_motion_bound``, proven by
+    the energy and episode argument) on nonlinear lateral rollouts that slam the
+    hip into its stops (hip at rest at the push, pushes up to 800 N for 0.1 s,
+    hip torque bang-bang along its rate on half the lanes to pump energy,
+    mirrored support changes at 0.2 s and 0.7 s, 1.2 s): at every time
+    |theta_w_dot| <= min(V(t), rate) and the penetration <= min(sqrt(I_r/k) V(t),
+    penetration); many lanes hit a stop, and the bounds are not vacuous (the
+    fastest lane reaches > 70 % of the rate bound, the deepest > 40 % of the
+    penetration bound)."""
+    pp = lateral_params(default_params)
+    c = dynamics.constants_from_params(pp)
+    lim, t_w = pp.hip.angle_limit, pp.hip.torque_limit
+    (ta_lo, ta_hi) = pp.tau_a_limits
+    force_max, duration, h, lanes = 800.0, 0.1, 5e-4, 200
+    rng = np.random.default_rng(5)
+    x = np.tile(np.array([0.12, 0.0, -0.3, 0.0])[:, None], (1, lanes))
+    pump = np.arange(lanes) % 2 == 0
+    frac = rng.random(lanes)
+    times, rates, pens = [0.0], [np.zeros(lanes)], [np.zeros(lanes)]
+    leans = [np.abs(x[0])]
+    u_a = rng.uniform(ta_lo, ta_hi, lanes)
+    u_r = rng.uniform(-t_w, t_w, lanes)
+    for i in range(int(round(1.2 / h))):
+        t = i * h
+        if i % 20 == 0:
+            u_a = rng.uniform(ta_lo, ta_hi, lanes)
+            u_r = rng.uniform(-t_w, t_w, lanes)
+        # pumping lanes: torque along the hip's rate (at rest: along a random side)
+        u_w = np.where(pump, t_w * np.where(x[3] != 0.0, np.sign(x[3]), 1.0), u_r)
+        push = force_max * frac if t < duration else 0.0
+        if any(abs(t - s) < 0.5 * h for s in (0.2, 0.7)):
+            x = np.array(dynamics.switch_support(c, x, 0.25, mirror=True))
+        x = _rk4_under(c, x, h, u_a, u_w, push)
+        times.append((i + 1) * h)
+        rates.append(np.abs(x[3]))
+        pens.append(np.maximum(np.abs(x[1]) - lim, 0.0))
+        leans.append(np.abs(x[0]))
+    times, rates, pens = np.array(times), np.array(rates), np.array(pens)
+    # the bound holds while the robot stands: each lane up to its first fall
+    standing = np.cumprod(np.array(leans) <= pp.fall_angle, axis=0).astype(bool)
+    hb = hip_motion_bound(pp, force_max=force_max, duration=duration)
+    rate_t, pen_t = hb.rate_at(times), hb.penetration_at(times)
+    assert np.all(rate_t <= hb.rate) and np.all(pen_t <= hb.penetration)
+    rates, pens = np.where(standing, rates, 0.0), np.where(standing, pens, 0.0)
+    assert np.all(rates <= rate_t[:, None] + 1e-9)
+    assert np.all(pens <= pen_t[:, None] + 1e-12)
+    assert standing[-1].sum() > 20 and (pens.max(axis=0) > 0).sum() > 50
+    assert rates.max() > 0.7 * hb.rate and pens.max() > 0.4 * hb.penetration
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_push_force_cap_is_never_survived(default_params, sign):
+    """No push above the a-priori cap (``push_force_cap``) survives: nonlinear
+    lateral rollouts pushed at 1.01 x the cap for 0.1 s (random inputs, and the
+    inputs that resist the push hardest: ankle torque against it, hip torque at
+    its limit either way; hip stop on) all leave the standing set
+    (|theta_a| > fall_angle, or the hip past its largest excursion) before the
+    horizon the cap was computed for. (It is only the first pass's a-priori bound
+    on |F|: ~2550 N here against the LP's ~550 N; a finite one is all it needs.)"""
+    pp = lateral_params(default_params)
+    c = dynamics.constants_from_params(pp)
+    x0, duration, t_end, h, lanes = [0.12, 0.0, -0.3, 0.0], 0.1, 0.24, 5e-4, 100
+    cap = push_force_cap(pp, x0, sign=sign, duration=duration, t_end=t_end)
+    assert 100.0 < cap < 3000.0
+    hb = hip_motion_bound(pp, force_max=cap, duration=duration)
+    (ta_lo, ta_hi), t_w = pp.tau_a_limits, pp.hip.torque_limit
+    rng = np.random.default_rng(3)
+    for scale in (1.01, 1.2):
+        x = np.tile(np.asarray(x0, float)[:, None], (1, lanes))
+        standing = np.ones(lanes, bool)
+        for i in range(int(round(t_end / h))):
+            if i % 20 == 0:
+                u_a = rng.uniform(ta_lo, ta_hi, lanes)
+                u_w = rng.uniform(-t_w, t_w, lanes)
+                u_a[:2] = ta_lo if sign > 0 else ta_hi
+                u_w[:2] = [t_w, -t_w]
+            push = sign * scale * cap if i * h < duration else 0.0
+            x = _rk4_under(c, x, h, u_a, u_w, push)
+            lim_t = pp.hip.angle_limit + hb.penetration_at((i + 1) * h)
+            standing &= (np.abs(x[0]) <= pp.fall_angle) & (np.abs(x[1]) <= lim_t)
+        assert not standing.any(), (scale, cap)

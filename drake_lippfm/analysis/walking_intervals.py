@@ -169,6 +169,7 @@ def pushed_state_intervals(
     duration: float,
     times,
     hip_range: float,
+    hip_rate=None,
 ) -> StateIntervals:
     """Sound bounds on the state of the plane ``params`` (a plane's LIPPFM: the
     lateral one from :func:`~drake_lippfm.model.step_geometry.lateral_params`)
@@ -176,7 +177,10 @@ def pushed_state_intervals(
     at ``times`` [s] after it, for every input within the torque limits and every
     push 0 <= sign·F <= ``force_max`` [N] lasting ``duration`` [s], while
     |theta_a| <= fall_angle, with no support change; ``hip_range`` [rad] bounds
-    |theta_w| once the hip may touch its stop (module docstring)."""
+    |theta_w| once the hip may touch its stop (module docstring). ``hip_rate``
+    (a function of the times [s], e.g. :meth:`HipMotionBound.rate_at`) bounds
+    |theta_w_dot| at every time; with it the rates get finite bounds after t_c
+    too: theta_a_dot = Theta_dot - c_w theta_w_dot."""
     c = dynamics.constants_from_params(params)
     gam, iw = c.gamma, c.Iw
     cw = iw / (gam + iw)
@@ -238,8 +242,12 @@ def pushed_state_intervals(
         d_hi, dr_hi = _comparison(x0[0], x0[2], a_hi_acc, duration, tt)
         lo = np.where(before, np.maximum(lo, d_lo), lo)
         hi = np.where(before, np.minimum(hi, d_hi), hi)
-        r_lo = np.where(before, np.maximum(dr_lo, mr_lo - cw * wr_hi), -np.inf)
-        r_hi = np.where(before, np.minimum(dr_hi, mr_hi - cw * wr_lo), np.inf)
+        if hip_rate is None:
+            v_hip = np.full(tt.shape, np.inf)
+        else:
+            v_hip = np.broadcast_to(np.asarray(hip_rate(tt), dtype=float), tt.shape)
+        r_lo = np.where(before, np.maximum(dr_lo, mr_lo - cw * wr_hi), mr_lo - cw * v_hip)
+        r_hi = np.where(before, np.minimum(dr_hi, mr_hi - cw * wr_lo), mr_hi + cw * v_hip)
         return (
             np.clip(lo, -fall, fall),
             np.clip(hi, -fall, fall),
@@ -247,8 +255,8 @@ def pushed_state_intervals(
             r_hi,
             hw_lo,
             hw_hi,
-            np.where(before, wr_lo, -np.inf),
-            np.where(before, wr_hi, np.inf),
+            np.where(before, wr_lo, -v_hip),
+            np.where(before, wr_hi, v_hip),
         )
 
     lo, hi, r_lo, r_hi, hw_lo, hw_hi, hr_lo, hr_hi = theta_bounds(t)

@@ -326,12 +326,20 @@ def walking_push_limit(
             out = dataclasses.replace(out, force=float(sign) * bound)
         bound = abs(out.force)
     passes_bound = bound
+    boxes = f_c = None
     if touchdown_tightening is not None and use["reset"]:
-        out = lp.solve(use, passes_bound, tighten=touchdown_tightening)
-        if abs(out.force) > passes_bound:
-            out = dataclasses.replace(out, force=float(sign) * passes_bound)
+        f_c, boxes = lp.touchdown_boxes(use, passes_bound, touchdown_tightening)
+        if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
+            return lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+        final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
+        if final is _INFEASIBLE:
+            out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+        elif final is not None and abs(final.force) < abs(out.force):
+            out = final if abs(final.force) > abs(f_c) else dataclasses.replace(final, force=f_c)
     if contact_windows is not None and use["hip_stop"]:
-        enum = lp.solve_contact_cases(use, passes_bound, *contact_windows)
+        enum = lp.solve_contact_cases(
+            use, passes_bound, *contact_windows, boxes=boxes, f_min=f_c
+        )
         if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
             out = enum
     return out
@@ -398,16 +406,21 @@ class _WalkingLp:
             t_end=self.marks[0] * dt,
         )
 
+    def _hip_motion(self, force_bound):
+        """walking_intervals.hip_motion_bound for pushes up to ``force_bound`` [N]
+        (None: the a-priori cap)."""
+        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+        if not math.isfinite(f_max):
+            raise ParameterError("force_bound", force_bound, "a finite bound on the push [N]")
+        return hip_motion_bound(self.pp, force_max=f_max, duration=self.n_push * self.dt)
+
     def hip_bounds(self, force_bound):
         """(rate, penetration, stop torque) (n+1,) at the samples for pushes up to
         ``force_bound`` [N] (None: the a-priori cap): |theta_w_dot| <= rate [rad/s],
         the stop's penetration <= penetration [rad] (walking_intervals.hip_motion_bound),
         and its torque over [t_k, t_k+1] <= k s_k+1 (1 + d v_k+1) [N·m] (both grow in t)."""
         pp = self.pp
-        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
-        if not math.isfinite(f_max):
-            raise ParameterError("force_bound", force_bound, "a finite bound on the push [N]")
-        hb = hip_motion_bound(pp, force_max=f_max, duration=self.n_push * self.dt)
+        hb = self._hip_motion(force_bound)
         times = self.dt * np.arange(self.n + 1)
         rate, pen = hb.rate_at(times), hb.penetration_at(times)
         nxt = np.append(np.arange(1, self.n + 1), self.n)
@@ -440,16 +453,21 @@ class _WalkingLp:
         cases.append(ContactCase(max(k_until, first), None, 0, math.inf))
         return cases
 
-    def solve_contact_cases(self, use, force_bound, until, width) -> WalkingPushLimit:
+    def solve_contact_cases(
+        self, use, force_bound, until, width, boxes=None, f_min=None
+    ) -> WalkingPushLimit:
         """The largest limit over :meth:`contact_cases` (infeasible cases
-        dropped; a numerical failure leaves ``force_bound``, which is a bound)."""
+        dropped; a numerical failure leaves ``force_bound``, which is a bound).
+        With the touchdown ``boxes`` (which hold for the pushes sign·F >=
+        sign·``f_min``), the larger of that and |``f_min``|."""
         best = None
+        kw = dict(fail_ok=True, boxes=boxes, f_min=f_min)
         for case in self.contact_cases(force_bound, until, width):
-            out = self.solve(use, force_bound, contact=case, fail_ok=True)
+            out = self.solve(use, force_bound, contact=case, **kw)
             if out is None and case.side != 0:
                 # a numerical failure: the case without its touch constraint contains it
                 wider = dataclasses.replace(case, end=None, side=0, margin=math.inf)
-                out = self.solve(use, force_bound, contact=wider, fail_ok=True)
+                out = self.solve(use, force_bound, contact=wider, **kw)
             if out is None:  # a numerical failure: the passes' bound stands
                 return self._result(
                     self.sign * force_bound, np.full(self.n_steps, np.nan), "passes"
@@ -458,10 +476,13 @@ class _WalkingLp:
                 continue
             if best is None or abs(out.force) > abs(best.force):
                 best = out
-        if best is None:  # no case feasible: no push >= 0 survives (cannot happen: F = 0 is)
-            return self._result(0.0, np.full(self.n_steps, np.nan), "contact")
+        floor = 0.0 if f_min is None else float(f_min)
+        if best is None:  # no case feasible: no push above the floor survives
+            return self._result(floor, np.full(self.n_steps, np.nan), "contact")
         if abs(best.force) > force_bound:
             best = dataclasses.replace(best, force=self.sign * force_bound)
+        if abs(best.force) < abs(floor):
+            best = dataclasses.replace(best, force=floor)
         return best
 
     def _x0(self, relaxed):
@@ -483,17 +504,63 @@ class _WalkingLp:
             duration=self.n_push * self.dt,
             times=self.dt * np.arange(self.marks[0] + 1),
             hip_range=self.pp.hip.angle_limit + self.hip_bounds(force_bound)[1][self.marks[0]],
+            hip_rate=self._hip_motion(force_bound).rate_at,
         )
 
-    def solve(self, use, force_bound, tighten=None, contact=None, fail_ok=False):
-        """The LP with the relaxed terms ``use`` and the push-window intervals for
-        |F| <= ``force_bound`` (None: without them), optionally the touchdown
-        tightening or one first-contact ``contact`` case; with ``fail_ok``,
-        :data:`_INFEASIBLE` or None (a numerical failure) instead of raising."""
-        with _scipy_probe_cached():
-            return self._build_and_solve(use, force_bound, tighten, contact, fail_ok)
+    def _reset_box(self, j, k, box, force_bound, boxes):
+        """Sound boxes at touchdown ``j`` (sample ``k``): theta before (b_lo, b_hi),
+        theta after before the mirror (a_lo, a_hi) [rad], theta_a_dot before
+        (w_lo, w_hi) [rad/s] (module docstring: the push-window intervals at the
+        first touchdown, else the a-priori bounds; intersected with ``boxes[j]``)."""
+        pp, c, dt, fall, lever = self.pp, self.c, self.dt, self.pp.fall_angle, self.lever
+        hb = self._hip_motion(force_bound)
+        cw = c.Iw / (c.gamma + c.Iw)
+        t0 = 0.0 if j == 0 else self.marks[j - 1] * dt
+        span = (self.marks[j] - (0 if j == 0 else self.marks[j - 1])) * dt
+        big = fall + cw * (pp.hip.angle_limit + hb.penetration)
+        q = max(abs(v) for v in pp.tau_a_limits) + c.mu * c.g * math.sin(fall)
+        if t0 < self.n_push * dt:
+            f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+            q += f_max * c.push_height
+        w = 2.0 * big / span + 0.5 * q / (c.gamma + c.Iw) * span + cw * hb.rate
+        b_lo, b_hi, w_lo, w_hi = -fall, fall, -w, w
+        if box is not None and k < len(box.theta_lo):
+            b_lo, b_hi = max(b_lo, float(box.theta_lo[k])), min(b_hi, float(box.theta_hi[k]))
+            w_lo, w_hi = max(w_lo, float(box.rate_lo[k])), min(w_hi, float(box.rate_hi[k]))
+        lo, hi = plane_step_limits(self.params.stepping, self.plane)
+        s_lim = math.sin(fall)
+        a_lo = math.asin(min(max(math.sin(b_lo) - hi / lever, -s_lim), s_lim))
+        a_hi = math.asin(min(max(math.sin(b_hi) - lo / lever, -s_lim), s_lim))
+        if boxes is not None:
+            g = boxes[j]
+            b_lo, b_hi = max(b_lo, g[0]), min(b_hi, g[1])
+            a_lo, a_hi = max(a_lo, g[2]), min(a_hi, g[3])
+            w_lo, w_hi = max(w_lo, g[4]), min(w_hi, g[5])
+        return b_lo, b_hi, a_lo, a_hi, w_lo, w_hi
 
-    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok):
+    def solve(
+        self, use, force_bound, tighten=None, contact=None, fail_ok=False, boxes=None,
+        f_min=None,
+    ):
+        """The LP with the relaxed terms ``use`` and the push-window intervals for
+        |F| <= ``force_bound`` (None: without them), optionally one first-contact
+        ``contact`` case, the touchdown ``boxes`` (:meth:`touchdown_boxes`) and
+        sign·F >= sign·``f_min``; with ``fail_ok``, :data:`_INFEASIBLE` or None (a
+        numerical failure) instead of raising. With ``tighten`` = rho: the touchdown
+        boxes over the pushes sign·F >= rho·``force_bound`` instead (a list, or
+        :data:`_INFEASIBLE` if no such push is feasible)."""
+        with _scipy_probe_cached():
+            return self._build_and_solve(
+                use, force_bound, tighten, contact, fail_ok, boxes, f_min
+            )
+
+    def touchdown_boxes(self, use, force_bound, rho):
+        """(f_c, boxes): the touchdown tightening's F_c = sign·rho·``force_bound``
+        [N] and its boxes (module docstring), or :data:`_INFEASIBLE` for them if no
+        push with sign·F >= rho·``force_bound`` is feasible."""
+        return self.sign * rho * force_bound, self.solve(use, force_bound, tighten=rho)
+
+    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok, boxes, f_min):
         pp, c, lever, n = self.pp, self.c, self.lever, self.n
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
@@ -577,27 +644,51 @@ class _WalkingLp:
                         -eye,
                     ]
                 )
+                pre_state = x[k]
                 if use["reset"]:
                     # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
-                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull
-                    s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
-                    pre = cuts
-                    if box is not None and k < len(box.theta_lo):
-                        pre = sine_lines(float(box.theta_lo[k]), float(box.theta_hi[k]))
+                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull, and
+                    # theta_a_dot+ = rho theta_a_dot, rho = cos(theta)/cos(theta+)
+                    s_pre, delta, z, rho = prog.NewContinuousVariables(4, f"reset{j}")
+                    b_lo, b_hi, a_lo, a_hi, w_lo, w_hi = self._reset_box(
+                        j, k, box, force_bound, boxes
+                    )
+                    if b_lo > b_hi or a_lo > a_hi or w_lo > w_hi:  # no trajectory in the box
+                        return _INFEASIBLE if fail_ok else self._result(
+                            0.0, np.full(self.n_steps, np.nan), "empty box"
+                        )
+                    prog.AddBoundingBoxConstraint(b_lo, b_hi, x[k, 0])
+                    prog.AddLinearConstraint(np.array([[1.0, -1.0]]), [a_lo], [a_hi],
+                                             np.array([x[k, 0], delta]))
+                    prog.AddBoundingBoxConstraint(w_lo, w_hi, x[k, 2])
+                    narrow = b_hi - b_lo < 2 * fall
+                    pre = sine_lines(b_lo, b_hi) if narrow else cuts
                     _add_hull(prog, pre, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+                    post = sine_lines(a_lo, a_hi) if a_hi - a_lo < 2 * fall else cuts
                     _add_hull(
                         prog,
-                        cuts,
+                        post,
                         [0.0, 0.0, 1.0, -1.0 / lever],
                         [1.0, -1.0, 0.0, 0.0],
                         [x[k, 0], delta, s_pre, land[j]],
                     )
                     coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
                     jump, com = delta, s_pre
-                    angles.append((x[k, 0], delta, s_pre, land[j]))
+                    angles.append((x[k, 0], delta, s_pre, land[j], x[k, 2]))
+                    r_lo, r_hi = _cos_ratio_range(b_lo, b_hi, a_lo, a_hi)
+                    prog.AddBoundingBoxConstraint(r_lo, r_hi, rho)
+                    # McCormick's envelope of z = rho w over the box (contains the product)
+                    prog.AddLinearConstraint(
+                        np.array([[1.0, -r_lo, -w_lo], [1.0, -r_hi, -w_hi],
+                                  [1.0, -r_hi, -w_lo], [1.0, -r_lo, -w_hi]]),
+                        np.array([-r_lo * w_lo, -r_hi * w_hi, -np.inf, -np.inf]),
+                        np.array([np.inf, np.inf, -r_hi * w_lo, -r_lo * w_hi]),
+                        np.array([z, x[k, 2], rho]),
+                    )
+                    pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
                 else:
                     jump, com = land[j], x[k, 0]
-                vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
+                vars_ = np.concatenate([pre_state, [jump], u[k], [push_var], x[k + 1]])
                 # the landing in reach of the COM at touchdown
                 prog.AddLinearConstraint(
                     np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
@@ -640,8 +731,10 @@ class _WalkingLp:
                 prog.AddBoundingBoxConstraint(bound, np.inf, x[contact.start, 1])
             else:
                 prog.AddBoundingBoxConstraint(-np.inf, -bound, x[contact.start, 1])
-        if tighten is not None and angles:
-            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, tighten)
+        if f_min is not None:
+            prog.AddLinearConstraint(sign * f >= sign * f_min)
+        if tighten is not None:
+            return self._touchdown_extremes(prog, f, angles, sign * tighten * force_bound)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok)
         if result is None or result is _INFEASIBLE:
@@ -710,64 +803,40 @@ class _WalkingLp:
                         vs,
                     )
 
-    def _tighten(self, prog, f, land, angles, f_c, rho) -> WalkingPushLimit:
+    def _touchdown_extremes(self, prog, f, angles, f_c):
         """Optimisation-based bound tightening at the touchdowns (the module
-        docstring): the extremes of theta before and after each touchdown over
-        the pushes sign·F >= sign·f_c, then the limit with the sine's lines over
-        those intervals; max(|f_c|, that limit) is a bound."""
-        sign, fall, lever = self.sign, self.pp.fall_angle, self.lever
+        docstring): the extremes of theta before and after each touchdown and of
+        theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
+        (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown; :data:`_INFEASIBLE`
+        if no such push is feasible."""
+        sign, fall = self.sign, self.pp.fall_angle
         prog.AddLinearConstraint(sign * f >= sign * f_c)
-        variables = np.concatenate([[f]] + [list(a[:2]) for a in angles])
+        variables = np.concatenate([[f]] + [[a[0], a[1], a[4]] for a in angles])
         cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
         boxes = []
         for i in range(len(angles)):
             ext = []
-            for which in (0, 1):  # theta before (x), after (x - delta)
+            for which, edge in ((0, fall), (1, fall), (2, math.inf)):
                 coef = np.zeros(len(variables))
-                coef[1 + 2 * i] = 1.0
-                if which:
-                    coef[2 + 2 * i] = -1.0
+                # theta before (x), after (x - delta), theta_a_dot before
+                coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
+                if which == 1:
+                    coef[2 + 3 * i] = -1.0
                 vals = []
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
                     result = _solve(prog, fail_ok=True)
                     if result is _INFEASIBLE:  # no push >= f_c is feasible: |f_c| bounds it
-                        return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
-                    # a numerical failure leaves that side at the fall angle (still sound)
+                        return _INFEASIBLE
+                    # a numerical failure leaves that side at its a-priori bound (sound)
                     vals.append(None if result is None else direction * result.get_optimal_cost())
-                ext.append((
-                    -fall if vals[0] is None else max(-fall, vals[0] - 1e-5),
-                    fall if vals[1] is None else min(fall, vals[1] + 1e-5),
-                ))
-            boxes.append(ext)
-        for (th, delta, s_pre, l_j), box in zip(angles, boxes, strict=True):
-            (b_lo, b_hi), (a_lo, a_hi) = box
-            prog.AddLinearConstraint(th >= b_lo)
-            prog.AddLinearConstraint(th <= b_hi)
-            prog.AddLinearConstraint(th - delta >= a_lo)
-            prog.AddLinearConstraint(th - delta <= a_hi)
-            _add_hull(prog, sine_lines(b_lo, b_hi), [0.0, 1.0], [1.0, 0.0], [th, s_pre])
-            _add_hull(
-                prog,
-                sine_lines(a_lo, a_hi),
-                [0.0, 0.0, 1.0, -1.0 / lever],
-                [1.0, -1.0, 0.0, 0.0],
-                [th, delta, s_pre, l_j],
-            )
-        coef = np.zeros(len(variables))
-        coef[0] = -sign
-        cost.evaluator().UpdateCoefficients(coef, 0.0)
-        result = _solve(prog, fail_ok=True)
-        if result is _INFEASIBLE:
-            return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
-        if result is None:  # a numerical failure: the passes' limit stands
-            return self._result(sign * abs(f_c) / rho, np.full(self.n_steps, np.nan), "passes")
-        force = float(result.GetSolution(f))
-        return self._result(
-            force if abs(force) > abs(f_c) else f_c,
-            np.asarray(result.GetSolution(land)),
-            result.get_solver_id().name(),
-        )
+                pad = [1e-5 * (1.0 + abs(v)) if v is not None else 0.0 for v in vals]
+                ext += [
+                    -edge if vals[0] is None else max(-edge, vals[0] - pad[0]),
+                    edge if vals[1] is None else min(edge, vals[1] + pad[1]),
+                ]
+            boxes.append(tuple(ext))
+        return boxes
 
     def _result(self, force, landings, solver) -> WalkingPushLimit:
         return WalkingPushLimit(
@@ -781,6 +850,19 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _cos_range(lo: float, hi: float) -> tuple[float, float]:
+    """(min, max) of cos over [lo, hi] ⊂ (-pi/2, pi/2)."""
+    top = 1.0 if lo <= 0.0 <= hi else math.cos(min(abs(lo), abs(hi)))
+    return math.cos(max(abs(lo), abs(hi))), top
+
+
+def _cos_ratio_range(b_lo, b_hi, a_lo, a_hi) -> tuple[float, float]:
+    """(min, max) of cos(theta)/cos(theta+) over theta in [b_lo, b_hi], theta+ in
+    [a_lo, a_hi] (the reset's rate factor)."""
+    (c_lo, c_hi), (p_lo, p_hi) = _cos_range(b_lo, b_hi), _cos_range(a_lo, a_hi)
+    return c_lo / p_hi, c_hi / p_lo
 
 
 @contextlib.contextmanager
