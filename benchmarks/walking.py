@@ -16,10 +16,13 @@ Prints, for the default robot walking at 0.5 m/s:
     of the limits.
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
-        [--lp-only | --bound-check | --ablation]
+        [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
+         [--n-steps 1 2 3] [--tighten 0.97] [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
+--bound-only prints the relaxed bound alone, stage by stage, for chosen planes
+and N (no walks: --walker gives the walker's forces to compare with).
 """
 
 from __future__ import annotations
@@ -172,6 +175,52 @@ def _bound_check(params, plan, args, kw, ex):
     print(f"relaxed limit exceeded by the simulated controller in: {exceeded or 'no direction'}")
 
 
+def _bound_stages(task):
+    """One (plane, sign, N)'s relaxed limit with its stages: (key, stages, wall [s])."""
+    params, plan, plane, sign, n, kw = task
+    t0 = time.perf_counter()
+    r = walking_push_limit(params, plan, plane=plane, sign=sign, n_steps=n, **kw)
+    return (plane, sign, n), {**r.stages, "bound": abs(r.force)}, time.perf_counter() - t0
+
+
+def _bound_table(params, plan, args, kw, ex):
+    """The relaxed bound only, per plane, sign and N, with what each stage gave
+    (passes, touchdown tightening, first-contact enumeration), then per direction
+    the N <= 3 bound and the % of it that ``--walker`` forces would be."""
+    planes = [(pl, sg) for pl, sg in PLANE_SIGNS if pl in args.planes]
+    cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
+               tightening_rounds=args.tightening_rounds)
+    tasks = [(params, plan, pl, sg, n, cfg) for pl, sg in planes for n in args.n_steps]
+    t0 = time.perf_counter()
+    found = {}
+    print(
+        f"\nrelaxed bound (touchdown tightening {args.tighten}, {args.tightening_rounds} "
+        f"round(s); first-contact enumeration {args.contact_windows}); |F| [N] per stage:"
+    )
+    for key, stages, wall in ex.map(_bound_stages, tasks):
+        found[key] = stages["bound"]
+        cells = " ".join(
+            f"{name} {v:.1f}" for name, v in stages.items() if v is not None
+        )
+        print(f"  {key[0]:>8} {key[1]:+.0f} N={key[2]}: {cells} ({wall:.0f} s)", flush=True)
+    print(f"{len(tasks)} limits in {time.perf_counter() - t0:.1f} s")
+    walker = args.walker
+    print(f"{'dir':>4} " + " ".join(f"{'N=' + str(n):>7}" for n in args.n_steps)
+          + f" {'N<=max':>7}" + (f" {'walker':>7} {'%':>6}" if walker else ""))
+    rows = []
+    for n in args.n_steps:
+        lim = {(pl, sg): sg * found[(pl, sg, n)] for pl, sg in planes}
+        rows.append(direction_limits(plan, args.push_step, lim, ANGLES))
+    best = np.max(rows, axis=0)
+    for j, a in enumerate(ANGLES):
+        if not np.isfinite(best[j]):
+            continue
+        line = f"{a:>4} " + " ".join(f"{r[j]:>7.1f}" for r in rows) + f" {best[j]:>7.1f}"
+        if walker:
+            line += f" {walker[j]:>7.0f} {100 * walker[j] / best[j]:>6.1f}"
+        print(line)
+
+
 def _ablation(params, plan, args, kw, ex):
     """What each relaxation costs: the N = 3 relaxed limit per direction with one
     term at a time replaced by the linear model's (no longer a bound), the
@@ -235,6 +284,26 @@ def main() -> None:
     )
     ap.add_argument("--lp-only", action="store_true", help="print the LP limits only")
     ap.add_argument(
+        "--bound-only",
+        action="store_true",
+        help="only: the relaxed bound per plane, sign and N with each stage's value "
+        "(with --planes, --n-steps, --tighten, --tightening-rounds, --contact-windows, "
+        "--walker)",
+    )
+    ap.add_argument("--planes", nargs="+", default=["sagittal", "lateral"],
+                    choices=["sagittal", "lateral"], help="planes of --bound-only")
+    ap.add_argument("--n-steps", nargs="+", type=int, default=[1, 2, 3],
+                    help="N of --bound-only")
+    ap.add_argument("--tightening-rounds", type=int, default=1,
+                    help="rounds of the touchdown tightening's extremes")
+    ap.add_argument(
+        "--walker",
+        type=lambda t: [float(v) for v in t.split(",")],
+        default=None,
+        help="8 comma-separated walker forces [N] (0, 45, ..., 315 deg) to print as %% "
+        "of the --bound-only bound",
+    )
+    ap.add_argument(
         "--ablation",
         action="store_true",
         help="only: what each relaxation of the LP costs (one term linear at a time)",
@@ -285,6 +354,9 @@ def main() -> None:
         return
     if args.ablation:
         _ablation(params, plan, args, kw, ex)
+        return
+    if args.bound_only:
+        _bound_table(params, plan, args, kw, ex)
         return
     t0 = time.perf_counter()
     T = plan.durations[args.push_step]

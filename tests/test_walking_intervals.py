@@ -14,6 +14,7 @@ from drake_lippfm.analysis.walking_intervals import (
     push_force_cap,
     pushed_state_intervals,
     sine_lines,
+    stance_rate_bound,
 )
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.integrators import rk4_step
@@ -270,3 +271,31 @@ def test_push_force_cap_is_never_survived(default_params, sign):
             lim_t = pp.hip.angle_limit + hb.penetration_at((i + 1) * h)
             standing &= (np.abs(x[0]) <= pp.fall_angle) & (np.abs(x[1]) <= lim_t)
         assert not standing.any(), (scale, cap)
+
+
+def test_stance_rate_bound_holds_at_the_stance_end(default_params):
+    """The a-priori touchdown rate bound (``stance_rate_bound``: Taylor on the
+    inertia-weighted angle over a stance) on nonlinear lateral rollouts over one
+    0.485 s stance from random leans and rates (hip at rest, random inputs, hip
+    stop on, no push): every lane that stands throughout ends with
+    |theta_a_dot| below it (the bound is loose, ~5 rad/s, but finite)."""
+    pp = lateral_params(default_params)
+    c = dynamics.constants_from_params(pp)
+    span, h, lanes = 0.485, 5e-4, 300
+    rng = np.random.default_rng(9)
+    x = np.zeros((4, lanes))
+    x[0] = rng.uniform(-0.3, 0.3, lanes)
+    x[2] = rng.uniform(-1.5, 1.5, lanes)
+    (ta_lo, ta_hi), t_w = pp.tau_a_limits, pp.hip.torque_limit
+    hb = hip_motion_bound(pp, force_max=0.0, duration=0.1)
+    bound = stance_rate_bound(pp, span=span, hip=hb)
+    standing = np.ones(lanes, bool)
+    for i in range(int(round(span / h))):
+        if i % 20 == 0:
+            u_a = rng.uniform(ta_lo, ta_hi, lanes)
+            u_w = rng.choice([-t_w, t_w], lanes)
+        x = _rk4_under(c, x, h, u_a, u_w, 0.0)
+        standing &= np.abs(x[0]) <= pp.fall_angle
+    assert standing.sum() > 20
+    assert np.all(np.abs(x[2, standing]) <= bound)
+    assert 1.0 < bound < 10.0

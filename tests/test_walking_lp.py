@@ -14,11 +14,14 @@ import numpy as np
 import pytest
 
 from drake_lippfm import ParameterError
+from drake_lippfm.analysis import walking_lp
 from drake_lippfm.analysis.walking_lp import (
     direction_limits,
     sine_hull_cuts,
     walking_push_limit,
 )
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.step_geometry import lateral_params, plane_step_limits
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
@@ -201,3 +204,42 @@ def test_first_contact_enumeration_tightens_and_bounds(default_params, plan6):
     assert simulate_walking(default_params, plan6, push=push).verdict == "fell"
     with pytest.raises(ParameterError, match="contact_windows"):
         walking_push_limit(default_params, plan6, contact_windows=(0.1, 0.2), **kw)
+
+
+def test_reset_rate_envelope_contains_the_plant_reset(default_params, plan6):
+    """The sound reset (no LP solved): for random touchdown states in a box and
+    landings in the step box within the leg's reach, the plant's support switch
+    (``switch_support``, mirrored laterally) gives a new lean inside the LP's
+    post-reset box (sin theta+ = sin theta - l/L over the step box) and a rate
+    factor cos(theta)/cos(theta+) inside ``_cos_ratio_range``, and its new rate
+    (un-mirrored) satisfies the McCormick rows the LP holds over the rate box;
+    the old model's carried rate differs from the plant's by up to > 1 % on
+    these states (the reason for the envelope)."""
+    pp = lateral_params(default_params)
+    c = dynamics.constants_from_params(pp)
+    lp = walking_lp._WalkingLp(
+        default_params, plan6, "lateral", 1.0, STEP, 0.5, 0.1, 2, None, 1.0, None
+    )
+    given = [(0.05, 0.25, -0.5, 0.5, 0.1, 0.8)] * 2
+    b_lo, b_hi, a_lo, a_hi, w_lo, w_hi = lp._reset_box(1, lp.marks[1], None, 600.0, given)
+    r_lo, r_hi = walking_lp._cos_ratio_range(b_lo, b_hi, a_lo, a_hi)
+    lo, hi = plane_step_limits(default_params.stepping, "lateral")
+    rng = np.random.default_rng(2)
+    th = rng.uniform(b_lo, b_hi, 4000)
+    w = rng.uniform(w_lo, w_hi, 4000)
+    land = rng.uniform(lo, hi, 4000)
+    reach = np.abs(c.com_height * np.sin(th) - land) <= c.com_height * math.sin(pp.fall_angle)
+    th, w, land = th[reach], w[reach], land[reach]
+    new = dynamics.switch_support(c, [th, np.zeros_like(th), w, np.zeros_like(th)], land, True)
+    th_plus, z = -np.asarray(new[0]), -np.asarray(new[2])  # un-mirrored
+    inside = (th_plus >= a_lo) & (th_plus <= a_hi)
+    assert inside.mean() > 0.3 and np.all(np.abs(th_plus[~inside]) > pp.fall_angle - 1e-12)
+    th, w, th_plus, z = th[inside], w[inside], th_plus[inside], z[inside]
+    rho = np.cos(th) / np.cos(th_plus)
+    assert np.all((rho >= r_lo - 1e-12) & (rho <= r_hi + 1e-12))
+    tol = 1e-12
+    assert np.all(z - r_lo * w - w_lo * rho >= -r_lo * w_lo - tol)
+    assert np.all(z - r_hi * w - w_hi * rho >= -r_hi * w_hi - tol)
+    assert np.all(z - r_hi * w - w_lo * rho <= -r_hi * w_lo + tol)
+    assert np.all(z - r_lo * w - w_hi * rho <= -r_lo * w_hi + tol)
+    assert np.max(np.abs(z - w) / np.abs(w)) > 0.01

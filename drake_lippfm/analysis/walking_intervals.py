@@ -67,6 +67,7 @@ __all__ = [
     "push_force_cap",
     "pushed_state_intervals",
     "sine_lines",
+    "stance_rate_bound",
 ]
 
 
@@ -492,3 +493,28 @@ def push_force_cap(params: RobotParams, x0, *, sign: float, duration: float, t_e
     if not np.any(ok):
         return math.inf
     return float(max(np.min(-rest[ok] / slope[ok]), 0.0))
+
+
+def stance_rate_bound(
+    params: RobotParams, *, span: float, hip: HipMotionBound, push_force: float = 0.0
+) -> float:
+    """A sound bound [rad/s] on |theta_a_dot| at the end of any stance of length
+    ``span`` [s] (no support change inside it) during which the robot stands,
+    with the hip within ``hip`` (:func:`hip_motion_bound`) and a push of at most
+    ``push_force`` [N] acting on part of it.
+
+    Theta = theta_a + c_w theta_w stays within M = fall_angle + c_w (limit +
+    s_max) and |Theta''| = |Q_a|/(gamma + Iw) <= B = (max|tau_a| + mu g
+    sin(fall_angle) + |F| d)/(gamma + Iw); by Taylor from t - T,
+    Theta(t - T) = Theta(t) - T Theta_dot(t) + ∫ (s - t + T) Theta''(s) ds, so
+    T |Theta_dot(t)| <= 2 M + B T²/2, and theta_a_dot = Theta_dot - c_w theta_w_dot
+    with |theta_w_dot| <= the hip's rate bound."""
+    c = dynamics.constants_from_params(params)
+    cw = c.Iw / (c.gamma + c.Iw)
+    big = params.fall_angle + cw * (params.hip.angle_limit + hip.penetration)
+    q = (
+        max(abs(v) for v in params.tau_a_limits)
+        + c.mu * c.g * math.sin(params.fall_angle)
+        + abs(push_force) * c.push_height
+    )
+    return 2.0 * big / span + 0.5 * q / (c.gamma + c.Iw) * span + cw * hip.rate

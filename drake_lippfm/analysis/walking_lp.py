@@ -49,14 +49,37 @@ contains it for every state the plant can be in without falling
   (:func:`sine_hull_cuts`; theta at the middle of each sample interval);
 * the support reset sin(theta+) = sin(theta) - l/L: S = sin(theta) and
   S+ = S - l/L with (theta, S) and (theta+, S+) in the same hull; the reach on
-  the true COM, |L S - l| <= L sin(fall_angle) (rates theta_dot carried over);
+  the true COM, |L S - l| <= L sin(fall_angle);
+* the reset's rate: the plant keeps the COM's velocity L cos(theta) theta_dot,
+  so theta_dot+ = rho theta_dot with rho = cos(theta)/cos(theta+). With
+  theta, theta+ and theta_dot in sound boxes at the touchdown (below), rho lies
+  in [min cos theta / max cos theta+, max cos theta / min cos theta+] and the
+  product z = rho theta_dot in McCormick's envelope over the box (four linear
+  inequalities that every product of the box satisfies); z is the rate the
+  dynamics continue from. Boxes: at the first touchdown the push-window
+  intervals (theta_a_dot = Theta_dot - c_w theta_w_dot with the hip-rate bound
+  after t_c); theta+ from sin(theta+) = sin(theta) - l/L over the step box;
+  elsewhere |theta|, |theta+| <= fall_angle and the a-priori rate bound
+  :func:`~drake_lippfm.analysis.walking_intervals.stance_rate_bound` (Theta =
+  theta_a + c_w theta_w stays within M = fall_angle + c_w (limit + s_max) over the
+  stance of length T before the touchdown and |Theta''| <= B, so
+  T |Theta_dot| <= 2 M + B T²/2 by Taylor; plus c_w times the hip-rate bound);
+  these are loose (~5 rad/s) and the touchdown tightening (below) replaces them
+  by the LP's own extremes;
 * the push's arm F d cos(theta_a): a push torque between F d cos(fall_angle)
   and F d;
 * the hip: past its angle limit the compliant stop acts (Hunt–Crossley, stiff):
-  theta_w within the limit plus the stop's largest penetration s_max and the
-  hip torque within the motor's limit plus the stop's largest torque
-  k s_max (1 + d v_max) (v_max = :func:`~drake_lippfm.model.closed_loop.hip_speed_bound`,
-  s_max as :func:`~drake_lippfm.model.closed_loop.loop_eigenvalues` bounds it).
+  theta_w within the limit plus the stop's penetration bound s(t), the hip rate
+  within V(t) and the hip torque within the motor's limit plus the stop's
+  largest torque k s(t) (1 + d V(t)), with s(t) = min(sqrt(I_r/k) V(t), s_max)
+  and V(t) = min(∫A, V*) from :func:`~drake_lippfm.analysis.walking_intervals.hip_motion_bound`
+  (proven there: the energy I_r theta_w_dot²/2 + k s²/2 grows at most at
+  I_r A |theta_w_dot| since the stop's damping dissipates, and time-uniformly by
+  an induction over the contact episodes: a free stretch adds at most 4 A limit
+  to theta_w_dot², a penetration is bounded by its entry speed, and the
+  Hunt–Crossley stop cannot throw the hip out faster than 1/d + A d s_max).
+  These need a bound on |F|: the previous pass's limit, and for the first pass
+  the a-priori :func:`~drake_lippfm.analysis.walking_intervals.push_force_cap`.
 
 Over the push window (until the first touchdown) these sets are tightened by
 sound intervals (:func:`~drake_lippfm.analysis.walking_intervals.pushed_state_intervals`:
@@ -86,13 +109,21 @@ forbids parking the hip deep in its stop (the stop's spring would need a motor
 torque of k s to hold it); in the middle of the range the chords leave it loose.
 
 Optionally (``touchdown_tightening=rho``), optimisation-based bound tightening
-at the touchdowns: with F_c = rho times the last pass's limit, four LPs per
-touchdown give the extremes of theta before and after it over the relaxed
-pushes with sign·F >= F_c, and the last LP adds those boxes and the sine's
-lines over them to the reset's hulls. Its limit F' gives the bound max(F_c, F'):
-if the plant survived some push above F_c, that push's trajectory lies in the
-boxes (it is one of those the extremes were taken over), so it is feasible in
-the last LP and at most F'. It costs 4 N + 1 LPs more.
+at the touchdowns: with F_c = rho times an estimate of the limit (the smaller of
+the passes' limit and the LP whose reset carries theta_dot unchanged: a
+heuristic choice, the argument holds for any F_c), six LPs per touchdown give
+the extremes of theta before and after it and of theta_a_dot before it over the
+relaxed pushes with sign·F >= F_c (touchdown by touchdown, each LP with the
+boxes of the touchdowns before it), and the last LP adds those boxes (the sine's
+lines over them in the reset's hulls, and the rate factor's McCormick envelope
+over them). Its limit F' gives the bound max(F_c, F'): if the plant survived
+some push above F_c, that push's trajectory lies in the boxes (it is one of
+those the extremes were taken over), so it is feasible in the last LP and at
+most F'. ``tightening_rounds`` repeats the extremes with the previous round's
+boxes (each round's LPs contain every such trajectory too). It costs 6 N + 2 LPs
+per round more. With the first-contact enumeration, the boxes are computed
+once and every case's LP adds them and sign·F >= F_c; the bound is then the
+larger of F_c and the largest case.
 
 First-contact enumeration (``contact_windows=(until, width)``). The LP above
 lets the stop's torque act at any hip angle from t_c on, and its optimum uses it
@@ -119,9 +150,9 @@ replaced by the same case without its touch constraint, which contains it).
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
-the discretisation (ZOH inputs, constraints at samples, dt) and to the carried
-over rates at a reset. ``linearize=`` replaces chosen terms by the linear
-model's, to measure what each relaxation costs.
+the discretisation (ZOH inputs, constraints at samples, dt). ``linearize=``
+replaces chosen terms by the linear model's, to measure what each relaxation
+costs.
 """
 
 from __future__ import annotations
@@ -150,6 +181,7 @@ from drake_lippfm.analysis.walking_intervals import (
     push_force_cap,
     pushed_state_intervals,
     sine_lines,
+    stance_rate_bound,
 )
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
@@ -185,7 +217,9 @@ RELAXED_TERMS = ("gravity", "reset", "push_arm", "hip_stop")
 class WalkingPushLimit:
     """One plane's limit: the largest ``force`` [N] (signed, along the plane's
     plant +x at the push) with ``n_steps`` steps; ``landings`` (n_steps,) the
-    optimal landing offsets [m]; the solver's name."""
+    optimal landing offsets [m]; the solver's name; ``stages`` {name: |F| [N]}
+    what each stage of :func:`walking_push_limit` gave ("passes", "estimate",
+    "f_c", "tightened", "enumerated"; the bound is the smallest bound among them)."""
 
     plane: str
     sign: float
@@ -193,6 +227,7 @@ class WalkingPushLimit:
     force: float
     landings: np.ndarray
     solver: str
+    stages: dict = dataclasses.field(default_factory=dict, compare=False)
 
 
 def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, bool]]:
@@ -259,6 +294,7 @@ def walking_push_limit(
     passes: int = 2,
     touchdown_tightening: float | None = None,
     contact_windows: tuple[float, float] | None = None,
+    tightening_rounds: int = 1,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -326,23 +362,31 @@ def walking_push_limit(
             out = dataclasses.replace(out, force=float(sign) * bound)
         bound = abs(out.force)
     passes_bound = bound
+    stages = {"passes": passes_bound}
     boxes = f_c = None
     if touchdown_tightening is not None and use["reset"]:
-        f_c, boxes = lp.touchdown_boxes(use, passes_bound, touchdown_tightening)
+        est = lp.carried_rate_estimate(use, passes_bound)
+        f_c = sign * touchdown_tightening * min(passes_bound, est or passes_bound)
+        stages.update(estimate=est, f_c=abs(f_c))
+        boxes = lp.touchdown_boxes(use, passes_bound, f_c, rounds=tightening_rounds)
         if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
-            return lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+            stages["tightened"] = abs(f_c)
+            out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+            return dataclasses.replace(out, stages=stages)
         final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
         if final is _INFEASIBLE:
             out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
         elif final is not None and abs(final.force) < abs(out.force):
             out = final if abs(final.force) > abs(f_c) else dataclasses.replace(final, force=f_c)
+        stages["tightened"] = abs(out.force)
     if contact_windows is not None and use["hip_stop"]:
         enum = lp.solve_contact_cases(
             use, passes_bound, *contact_windows, boxes=boxes, f_min=f_c
         )
+        stages["enumerated"] = abs(enum.force)
         if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
             out = enum
-    return out
+    return dataclasses.replace(out, stages=stages)
 
 
 @dataclass(frozen=True)
@@ -399,6 +443,7 @@ class _WalkingLp:
         ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
         self.x_com = (float(ref.x), float(ref.x_dot))
         self.stop_impulse = True
+        self._carried = False  # (carried_rate_estimate)
         # a bound on the pushes the plant survives until the first touchdown (for the
         # first pass's hip bound, which needs one on |F|)
         self.force_cap = push_force_cap(
@@ -512,17 +557,14 @@ class _WalkingLp:
         theta after before the mirror (a_lo, a_hi) [rad], theta_a_dot before
         (w_lo, w_hi) [rad/s] (module docstring: the push-window intervals at the
         first touchdown, else the a-priori bounds; intersected with ``boxes[j]``)."""
-        pp, c, dt, fall, lever = self.pp, self.c, self.dt, self.pp.fall_angle, self.lever
-        hb = self._hip_motion(force_bound)
-        cw = c.Iw / (c.gamma + c.Iw)
+        dt, fall, lever = self.dt, self.pp.fall_angle, self.lever
         t0 = 0.0 if j == 0 else self.marks[j - 1] * dt
         span = (self.marks[j] - (0 if j == 0 else self.marks[j - 1])) * dt
-        big = fall + cw * (pp.hip.angle_limit + hb.penetration)
-        q = max(abs(v) for v in pp.tau_a_limits) + c.mu * c.g * math.sin(fall)
-        if t0 < self.n_push * dt:
-            f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
-            q += f_max * c.push_height
-        w = 2.0 * big / span + 0.5 * q / (c.gamma + c.Iw) * span + cw * hb.rate
+        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+        w = stance_rate_bound(
+            self.pp, span=span, hip=self._hip_motion(force_bound),
+            push_force=f_max if t0 < self.n_push * dt else 0.0,
+        )
         b_lo, b_hi, w_lo, w_hi = -fall, fall, -w, w
         if box is not None and k < len(box.theta_lo):
             b_lo, b_hi = max(b_lo, float(box.theta_lo[k])), min(b_hi, float(box.theta_hi[k]))
@@ -546,19 +588,41 @@ class _WalkingLp:
         |F| <= ``force_bound`` (None: without them), optionally one first-contact
         ``contact`` case, the touchdown ``boxes`` (:meth:`touchdown_boxes`) and
         sign·F >= sign·``f_min``; with ``fail_ok``, :data:`_INFEASIBLE` or None (a
-        numerical failure) instead of raising. With ``tighten`` = rho: the touchdown
-        boxes over the pushes sign·F >= rho·``force_bound`` instead (a list, or
+        numerical failure) instead of raising. With ``tighten`` = (rho, j): touchdown
+        j's box over the pushes sign·F >= rho·``force_bound`` instead (a list, or
         :data:`_INFEASIBLE` if no such push is feasible)."""
         with _scipy_probe_cached():
             return self._build_and_solve(
                 use, force_bound, tighten, contact, fail_ok, boxes, f_min
             )
 
-    def touchdown_boxes(self, use, force_bound, rho):
-        """(f_c, boxes): the touchdown tightening's F_c = sign·rho·``force_bound``
-        [N] and its boxes (module docstring), or :data:`_INFEASIBLE` for them if no
-        push with sign·F >= rho·``force_bound`` is feasible."""
-        return self.sign * rho * force_bound, self.solve(use, force_bound, tighten=rho)
+    def touchdown_boxes(self, use, force_bound, f_c, rounds=1):
+        """The touchdown tightening's boxes (module docstring) over the pushes
+        sign·F >= |``f_c``| [N], ``rounds`` times (each round's LPs use the
+        previous round's boxes), or :data:`_INFEASIBLE` if no such push is
+        feasible."""
+        boxes = None
+        for _ in range(rounds):
+            for j in range(self.n_steps):  # touchdown by touchdown, each with the earlier boxes
+                new = self.solve(
+                    use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes
+                )
+                if new is _INFEASIBLE:
+                    return _INFEASIBLE
+                boxes = list(new) if boxes is None else boxes
+                boxes[j] = new[j]
+        return boxes
+
+    def carried_rate_estimate(self, use, force_bound):
+        """|F| [N] of the LP with the reset carrying theta_a_dot unchanged (the
+        previous model: not a bound, the plant scales the rate by
+        cos(theta)/cos(theta+)); only used to choose the tightening's F_c."""
+        self._carried = True
+        try:
+            out = self.solve(use, force_bound, fail_ok=True)
+        finally:
+            self._carried = False
+        return None if out is None or out is _INFEASIBLE else abs(out.force)
 
     def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok, boxes, f_min):
         pp, c, lever, n = self.pp, self.c, self.lever, self.n
@@ -685,7 +749,8 @@ class _WalkingLp:
                         np.array([np.inf, np.inf, -r_hi * w_lo, -r_lo * w_hi]),
                         np.array([z, x[k, 2], rho]),
                     )
-                    pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
+                    if not self._carried:
+                        pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
                 else:
                     jump, com = land[j], x[k, 0]
                 vars_ = np.concatenate([pre_state, [jump], u[k], [push_var], x[k + 1]])
@@ -734,7 +799,8 @@ class _WalkingLp:
         if f_min is not None:
             prog.AddLinearConstraint(sign * f >= sign * f_min)
         if tighten is not None:
-            return self._touchdown_extremes(prog, f, angles, sign * tighten * force_bound)
+            rho, only = tighten
+            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok)
         if result is None or result is _INFEASIBLE:
@@ -803,18 +869,21 @@ class _WalkingLp:
                         vs,
                     )
 
-    def _touchdown_extremes(self, prog, f, angles, f_c):
+    def _touchdown_extremes(self, prog, f, angles, f_c, only):
         """Optimisation-based bound tightening at the touchdowns (the module
-        docstring): the extremes of theta before and after each touchdown and of
-        theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
-        (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown; :data:`_INFEASIBLE`
-        if no such push is feasible."""
+        docstring): the extremes of theta before and after touchdown ``only`` and
+        of theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
+        (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown (the others ±inf);
+        :data:`_INFEASIBLE` if no such push is feasible."""
         sign, fall = self.sign, self.pp.fall_angle
         prog.AddLinearConstraint(sign * f >= sign * f_c)
         variables = np.concatenate([[f]] + [[a[0], a[1], a[4]] for a in angles])
         cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
         boxes = []
         for i in range(len(angles)):
+            if i != only:
+                boxes.append((-math.inf, math.inf) * 3)
+                continue
             ext = []
             for which, edge in ((0, fall), (1, fall), (2, math.inf)):
                 coef = np.zeros(len(variables))
