@@ -168,17 +168,21 @@ def test_free_timing_never_lowers_the_limit(default_params, plan6):
 
 def test_touchdown_tightening_only_tightens(default_params, plan6):
     """The bound tightening at the touchdowns never raises the relaxed limit,
-    never lowers it below its floor F_c (rho x the passes' limit) nor below the
-    linearised plant's, and lowers it laterally (one step, a coarse grid for speed);
-    a fraction outside (0, 1) is refused."""
+    never lowers it below its floor F_c (rho x the smaller of the passes' limit
+    and the carried-rate estimate) nor below the linearised plant's, and lowers
+    it laterally (one step, a coarse grid for speed); a fraction outside (0, 1)
+    is refused."""
     kw = dict(
         plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.005,
         horizon=1.0,
     )
     plain = walking_push_limit(default_params, plan6, **kw).force
-    tight = walking_push_limit(default_params, plan6, touchdown_tightening=0.9, **kw).force
+    out = walking_push_limit(default_params, plan6, touchdown_tightening=0.9, **kw)
+    tight = out.force
     lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
-    assert max(0.9 * plain, lin) <= tight < plain * (1 - 1e-3)
+    assert out.stages["passes"] == pytest.approx(plain, rel=1e-9)
+    assert out.stages["f_c"] == pytest.approx(0.9 * min(plain, out.stages["estimate"]))
+    assert max(out.stages["f_c"], lin) <= tight < plain * (1 - 1e-3)
     with pytest.raises(ParameterError, match="touchdown_tightening"):
         walking_push_limit(default_params, plan6, touchdown_tightening=1.0, **kw)
 

@@ -55,7 +55,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 
@@ -409,8 +408,8 @@ def hip_motion_bound(
     induction over the contact episodes (each free stretch's bound uses the
     previous exit, each penetration its entry, each exit its penetration; the
     push start is at rest). They are the least fixed point of 1–3, reached by
-    iterating from v_x = 1/d (monotone; a contraction when A_p d sqrt(I_r/k)
-    < 1, else a :class:`~drake_lippfm.exceptions.ParameterError`), inflated by
+    iterating from v_x = 1/d (monotone; a contraction when A d sqrt(I_r/k)
+    < 1, else the uniform bounds are inf and only V(t) is used), inflated by
     1e-9 relative. The time-varying V(t) of :func:`hip_rate_before_contact`
     also holds throughout, and is tighter early on (:meth:`HipMotionBound.rate_at`)."""
     i_r, a, extra = _hip_accelerations(params, force_max)
@@ -422,12 +421,9 @@ def hip_motion_bound(
     else:
         a_s, w_s = a_p, w_p
     ratio = math.sqrt(i_r / k)
-    if not (d > 0.0 and a_s * d * ratio < 1.0):
-        raise ParameterError(
-            "hip.stop_damping",
-            d,
-            f"> 0 with A d sqrt(I_r/k) < 1 (A = {a_s:.3g} rad/s², sqrt(I_r/k) = {ratio:.3g} s)",
-        )
+    if not (d > 0.0 and a_s * d * ratio < 1.0):  # no uniform bound: V(t) alone holds
+        inf = math.inf
+        return HipMotionBound(inf, inf, inf, inf, ratio, (params, float(force_max), duration))
 
     def pen(v_f):  # positive root of k s²/2 - I_r a s - I_r (v_f² + W_p)/2 = 0
         return (i_r * a_s + math.sqrt((i_r * a_s) ** 2 + k * i_r * (v_f**2 + w_s))) / k

@@ -741,14 +741,16 @@ class _WalkingLp:
                     angles.append((x[k, 0], delta, s_pre, land[j], x[k, 2]))
                     r_lo, r_hi = _cos_ratio_range(b_lo, b_hi, a_lo, a_hi)
                     prog.AddBoundingBoxConstraint(r_lo, r_hi, rho)
-                    # McCormick's envelope of z = rho w over the box (contains the product)
-                    prog.AddLinearConstraint(
-                        np.array([[1.0, -r_lo, -w_lo], [1.0, -r_hi, -w_hi],
-                                  [1.0, -r_hi, -w_lo], [1.0, -r_lo, -w_hi]]),
-                        np.array([-r_lo * w_lo, -r_hi * w_hi, -np.inf, -np.inf]),
-                        np.array([np.inf, np.inf, -r_hi * w_lo, -r_lo * w_hi]),
-                        np.array([z, x[k, 2], rho]),
-                    )
+                    # McCormick's envelope of z = rho w over the box (contains the product;
+                    # with no finite rate box, z is left free)
+                    if math.isfinite(w_lo) and math.isfinite(w_hi):
+                        prog.AddLinearConstraint(
+                            np.array([[1.0, -r_lo, -w_lo], [1.0, -r_hi, -w_hi],
+                                      [1.0, -r_hi, -w_lo], [1.0, -r_lo, -w_hi]]),
+                            np.array([-r_lo * w_lo, -r_hi * w_hi, -np.inf, -np.inf]),
+                            np.array([np.inf, np.inf, -r_hi * w_lo, -r_lo * w_hi]),
+                            np.array([z, x[k, 2], rho]),
+                        )
                     if not self._carried:
                         pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
                 else:
