@@ -187,10 +187,13 @@ def _bound_table(params, plan, args, kw, ex):
     """The relaxed bound only, per plane, sign and N, with what each stage gave
     (passes, touchdown tightening, first-contact enumeration), then per direction
     the N <= 3 bound and the % of it that ``--walker`` forces would be."""
-    planes = [(pl, sg) for pl, sg in PLANE_SIGNS if pl in args.planes]
+    planes = [(pl, sg) for name in args.planes for pl, sg in PLANE_SIGNS if pl == name]
     cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
                tightening_rounds=args.tightening_rounds)
-    tasks = [(params, plan, pl, sg, n, cfg) for pl, sg in planes for n in args.n_steps]
+    tasks = [
+        (params, plan, pl, sg, n, cfg) for n in sorted(args.n_steps, reverse=True)
+        for pl, sg in planes
+    ]  # the slowest (largest N) first
     t0 = time.perf_counter()
     found = {}
     print(

@@ -170,19 +170,27 @@ def test_touchdown_tightening_only_tightens(default_params, plan6):
     """The bound tightening at the touchdowns never raises the relaxed limit,
     never lowers it below its floor F_c (rho x the smaller of the passes' limit
     and the carried-rate estimate) nor below the linearised plant's, and lowers
-    it laterally (one step, a coarse grid for speed); a fraction outside (0, 1)
-    is refused."""
+    it laterally (one step, a coarse grid for speed); combined with the
+    first-contact enumeration (the boxes shared by its cases) the enumerated
+    limit is between F_c and the passes' and the bound is the smaller of the
+    two; a fraction outside (0, 1) is refused."""
     kw = dict(
         plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.005,
         horizon=1.0,
     )
     plain = walking_push_limit(default_params, plan6, **kw).force
-    out = walking_push_limit(default_params, plan6, touchdown_tightening=0.9, **kw)
-    tight = out.force
+    out = walking_push_limit(
+        default_params, plan6, touchdown_tightening=0.9, contact_windows=(0.35, 0.1), **kw
+    )
+    st = out.stages
+    tight = st["tightened"]
     lin = walking_push_limit(default_params, plan6, model="linear", **kw).force
-    assert out.stages["passes"] == pytest.approx(plain, rel=1e-9)
-    assert out.stages["f_c"] == pytest.approx(0.9 * min(plain, out.stages["estimate"]))
-    assert max(out.stages["f_c"], lin) <= tight < plain * (1 - 1e-3)
+    assert st["passes"] == pytest.approx(plain, rel=1e-9)
+    assert st["f_c"] == pytest.approx(0.9 * min(plain, st["estimate"]))
+    assert max(st["f_c"], lin) <= tight < plain * (1 - 1e-3)
+    # the enumeration with the shared boxes: never below F_c, the bound the smaller
+    assert st["f_c"] <= st["enumerated"] <= plain * (1 + 1e-9)
+    assert out.force == pytest.approx(min(tight, st["enumerated"]), rel=1e-12)
     with pytest.raises(ParameterError, match="touchdown_tightening"):
         walking_push_limit(default_params, plan6, touchdown_tightening=1.0, **kw)
 
@@ -215,8 +223,10 @@ def test_reset_rate_envelope_contains_the_plant_reset(default_params, plan6):
     landings in the step box within the leg's reach, the plant's support switch
     (``switch_support``, mirrored laterally) gives a new lean inside the LP's
     post-reset box (sin theta+ = sin theta - l/L over the step box) and a rate
-    factor cos(theta)/cos(theta+) inside ``_cos_ratio_range``, and its new rate
-    (un-mirrored) satisfies the McCormick rows the LP holds over the rate box;
+    factor cos(theta)/cos(theta+) inside ``_cos_ratio_range``, its new rate
+    (un-mirrored) satisfies the McCormick rows the LP holds over the rate box,
+    it keeps the COM's velocity cos(theta) w = cos(theta+) z, and the cosines lie
+    between the tangents and chords the LP holds;
     the old model's carried rate differs from the plant's by up to > 1 % on
     these states (the reason for the envelope)."""
     pp = lateral_params(default_params)
@@ -247,3 +257,11 @@ def test_reset_rate_envelope_contains_the_plant_reset(default_params, plan6):
     assert np.all(z - r_hi * w - w_lo * rho <= -r_hi * w_lo + tol)
     assert np.all(z - r_lo * w - w_hi * rho <= -r_lo * w_hi + tol)
     assert np.max(np.abs(z - w) / np.abs(w)) > 0.01
+    # the COM-velocity form the LP also holds: cos(theta) w = cos(theta+) z, each
+    # cosine below its tangents and above its chord over its box
+    for ang, lo_, hi_ in ((th, b_lo, b_hi), (th_plus, a_lo, a_hi)):
+        for t in np.linspace(lo_, hi_, 4):
+            assert np.all(np.cos(ang) <= math.cos(t) - math.sin(t) * (ang - t) + tol)
+        slope = (math.cos(hi_) - math.cos(lo_)) / (hi_ - lo_)
+        assert np.all(np.cos(ang) >= math.cos(lo_) + slope * (ang - lo_) - tol)
+    assert np.allclose(np.cos(th) * w, np.cos(th_plus) * z, rtol=1e-12, atol=1e-12)

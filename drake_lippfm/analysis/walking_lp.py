@@ -739,18 +739,26 @@ class _WalkingLp:
                     coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
                     jump, com = delta, s_pre
                     angles.append((x[k, 0], delta, s_pre, land[j], x[k, 2]))
+                    # the COM's velocity is kept: cos(theta) w = cos(theta+) z, both
+                    # products in McCormick's envelope over the boxes, cos(theta) and
+                    # cos(theta+) between the chord and tangents of cos over their boxes
                     r_lo, r_hi = _cos_ratio_range(b_lo, b_hi, a_lo, a_hi)
                     prog.AddBoundingBoxConstraint(r_lo, r_hi, rho)
-                    # McCormick's envelope of z = rho w over the box (contains the product;
-                    # with no finite rate box, z is left free)
                     if math.isfinite(w_lo) and math.isfinite(w_hi):
-                        prog.AddLinearConstraint(
-                            np.array([[1.0, -r_lo, -w_lo], [1.0, -r_hi, -w_hi],
-                                      [1.0, -r_hi, -w_lo], [1.0, -r_lo, -w_hi]]),
-                            np.array([-r_lo * w_lo, -r_hi * w_hi, -np.inf, -np.inf]),
-                            np.array([np.inf, np.inf, -r_hi * w_lo, -r_lo * w_hi]),
-                            np.array([z, x[k, 2], rho]),
-                        )
+                        corners = [r * v for r in (r_lo, r_hi) for v in (w_lo, w_hi)]
+                        z_lo, z_hi = min(corners), max(corners)
+                        prog.AddBoundingBoxConstraint(z_lo, z_hi, z)
+                        c_pre, c_post, vel = prog.NewContinuousVariables(3, f"com_rate{j}")
+                        _add_cos_hull(prog, b_lo, b_hi, np.array([1.0, 0.0]),
+                                      np.array([x[k, 0], c_pre]))
+                        _add_cos_hull(prog, a_lo, a_hi, np.array([1.0, -1.0, 0.0]),
+                                      np.array([x[k, 0], delta, c_post]))
+                        _add_mccormick(prog, vel, x[k, 2], c_pre, (w_lo, w_hi),
+                                       _cos_range(b_lo, b_hi))
+                        _add_mccormick(prog, vel, z, c_post, (z_lo, z_hi),
+                                       _cos_range(a_lo, a_hi))
+                        # and the ratio's envelope itself (z = rho w)
+                        _add_mccormick(prog, z, x[k, 2], rho, (w_lo, w_hi), (r_lo, r_hi))
                     if not self._carried:
                         pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
                 else:
@@ -927,6 +935,39 @@ def _cos_range(lo: float, hi: float) -> tuple[float, float]:
     """(min, max) of cos over [lo, hi] ⊂ (-pi/2, pi/2)."""
     top = 1.0 if lo <= 0.0 <= hi else math.cos(min(abs(lo), abs(hi)))
     return math.cos(max(abs(lo), abs(hi))), top
+
+
+def _add_cos_hull(prog, lo, hi, theta_coeffs, variables, count: int = 4):
+    """C = cos(theta) on [lo, hi] ⊂ (-pi/2, pi/2), theta = theta_coeffs·variables[:-1],
+    C = variables[-1]: C below the tangents at ``count`` points (cos is concave
+    there) and above the chord over [lo, hi]."""
+    th = np.zeros(len(variables))
+    th[:-1] = theta_coeffs
+    e_c = np.zeros(len(variables))
+    e_c[-1] = 1.0
+    rows, lb, ub = [], [], []
+    for t in np.linspace(lo, hi, count):  # C <= cos t - sin t (theta - t)
+        rows.append(e_c + math.sin(t) * th)
+        lb.append(-np.inf)
+        ub.append(math.cos(t) + math.sin(t) * t)
+    if hi - lo > 1e-12:  # C >= cos lo + slope (theta - lo)
+        slope = (math.cos(hi) - math.cos(lo)) / (hi - lo)
+        rows.append(e_c - slope * th)
+        lb.append(math.cos(lo) - slope * lo)
+        ub.append(np.inf)
+    prog.AddLinearConstraint(np.array(rows), np.array(lb), np.array(ub), variables)
+
+
+def _add_mccormick(prog, product, a, b, a_box, b_box):
+    """``product`` = a·b in McCormick's envelope over a in ``a_box``, b in ``b_box``
+    (four linear inequalities every such product satisfies)."""
+    (al, ah), (bl, bh) = a_box, b_box
+    prog.AddLinearConstraint(
+        np.array([[1.0, -bl, -al], [1.0, -bh, -ah], [1.0, -bh, -al], [1.0, -bl, -ah]]),
+        np.array([-al * bl, -ah * bh, -np.inf, -np.inf]),
+        np.array([np.inf, np.inf, -al * bh, -ah * bl]),
+        np.array([product, a, b]),
+    )
 
 
 def _cos_ratio_range(b_lo, b_hi, a_lo, a_hi) -> tuple[float, float]:
