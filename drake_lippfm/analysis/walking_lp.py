@@ -119,11 +119,12 @@ lines over them in the reset's hulls, and the rate factor's McCormick envelope
 over them). Its limit F' gives the bound max(F_c, F'): if the plant survived
 some push above F_c, that push's trajectory lies in the boxes (it is one of
 those the extremes were taken over), so it is feasible in the last LP and at
-most F'. ``tightening_rounds`` repeats the extremes with the previous round's
-boxes (each round's LPs contain every such trajectory too). It costs 6 N + 2 LPs
-per round more. With the first-contact enumeration, the boxes are computed
-once and every case's LP adds them and sign·F >= F_c; the bound is then the
-larger of F_c and the largest case.
+most F'. ``tightening_rounds`` repeats it with F_c = rho times the last round's
+bound while that is above F_c/rho (the boxes start from the previous round's,
+which hold for those pushes too: a smaller range of pushes, narrower boxes). It
+costs 6 N + 1 LPs per round, and one for the estimate. With the first-contact
+enumeration, the boxes are computed once and every case's LP adds them and
+sign·F >= F_c; the bound is then the larger of F_c and the largest case.
 
 First-contact enumeration (``contact_windows=(until, width)``). The LP above
 lets the stop's torque act at any hip angle from t_c on, and its optimum uses it
@@ -364,21 +365,34 @@ def walking_push_limit(
     passes_bound = bound
     stages = {"passes": passes_bound}
     boxes = f_c = None
+    if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
+        raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
     if touchdown_tightening is not None and use["reset"]:
         est = lp.carried_rate_estimate(use, passes_bound)
         f_c = sign * touchdown_tightening * min(passes_bound, est or passes_bound)
-        stages.update(estimate=est, f_c=abs(f_c))
-        boxes = lp.touchdown_boxes(use, passes_bound, f_c, rounds=tightening_rounds)
-        if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
-            stages["tightened"] = abs(f_c)
-            out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
-            return dataclasses.replace(out, stages=stages)
-        final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
-        if final is _INFEASIBLE:
-            out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
-        elif final is not None and abs(final.force) < abs(out.force):
-            out = final if abs(final.force) > abs(f_c) else dataclasses.replace(final, force=f_c)
-        stages["tightened"] = abs(out.force)
+        stages.update(estimate=est)
+        for rnd in range(tightening_rounds):
+            # each round: F_c, the boxes over the pushes above it (starting from the
+            # previous round's, which hold for them too), the final LP; the next F_c is
+            # rho times this round's bound when that is above F_c / rho
+            stages[f"f_c{rnd}"] = abs(f_c)
+            boxes = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
+            if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
+                stages[f"tightened{rnd}"] = abs(f_c)
+                out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+                return dataclasses.replace(out, stages=stages)
+            final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
+            if final is _INFEASIBLE:
+                out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+            elif final is not None and abs(final.force) < abs(out.force):
+                out = final if abs(final.force) > abs(f_c) else dataclasses.replace(
+                    final, force=f_c
+                )
+            stages[f"tightened{rnd}"] = abs(out.force)
+            stages["f_c"], stages["tightened"] = abs(f_c), abs(out.force)
+            if abs(out.force) * touchdown_tightening <= abs(f_c) * (1 + 1e-9):
+                break
+            f_c = sign * touchdown_tightening * abs(out.force)  # (the next round's)
     if contact_windows is not None and use["hip_stop"]:
         enum = lp.solve_contact_cases(
             use, passes_bound, *contact_windows, boxes=boxes, f_min=f_c
@@ -596,21 +610,18 @@ class _WalkingLp:
                 use, force_bound, tighten, contact, fail_ok, boxes, f_min
             )
 
-    def touchdown_boxes(self, use, force_bound, f_c, rounds=1):
+    def touchdown_boxes(self, use, force_bound, f_c, start=None):
         """The touchdown tightening's boxes (module docstring) over the pushes
-        sign·F >= |``f_c``| [N], ``rounds`` times (each round's LPs use the
-        previous round's boxes), or :data:`_INFEASIBLE` if no such push is
-        feasible."""
-        boxes = None
-        for _ in range(rounds):
-            for j in range(self.n_steps):  # touchdown by touchdown, each with the earlier boxes
-                new = self.solve(
-                    use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes
-                )
-                if new is _INFEASIBLE:
-                    return _INFEASIBLE
-                boxes = list(new) if boxes is None else boxes
-                boxes[j] = new[j]
+        sign·F >= |``f_c``| [N], touchdown by touchdown (each LP with the boxes
+        found before it and ``start``, boxes that hold for those pushes), or
+        :data:`_INFEASIBLE` if no such push is feasible."""
+        boxes = None if start is None else list(start)
+        for j in range(self.n_steps):
+            new = self.solve(use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes)
+            if new is _INFEASIBLE:
+                return _INFEASIBLE
+            boxes = list(new) if boxes is None else boxes
+            boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
         return boxes
 
     def carried_rate_estimate(self, use, force_bound):
@@ -749,9 +760,9 @@ class _WalkingLp:
                         z_lo, z_hi = min(corners), max(corners)
                         prog.AddBoundingBoxConstraint(z_lo, z_hi, z)
                         c_pre, c_post, vel = prog.NewContinuousVariables(3, f"com_rate{j}")
-                        _add_cos_hull(prog, b_lo, b_hi, np.array([1.0, 0.0]),
+                        _add_cos_hull(prog, b_lo, b_hi, np.array([1.0]),
                                       np.array([x[k, 0], c_pre]))
-                        _add_cos_hull(prog, a_lo, a_hi, np.array([1.0, -1.0, 0.0]),
+                        _add_cos_hull(prog, a_lo, a_hi, np.array([1.0, -1.0]),
                                       np.array([x[k, 0], delta, c_post]))
                         _add_mccormick(prog, vel, x[k, 2], c_pre, (w_lo, w_hi),
                                        _cos_range(b_lo, b_hi))
@@ -929,6 +940,12 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _intersect(box, other):
+    """The intersection of two touchdown boxes (lo, hi pairs)."""
+    pairs = zip(box, other, strict=True)
+    return tuple(max(a, b) if i % 2 == 0 else min(a, b) for i, (a, b) in enumerate(pairs))
 
 
 def _cos_range(lo: float, hi: float) -> tuple[float, float]:
