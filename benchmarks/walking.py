@@ -261,10 +261,11 @@ def main() -> None:
     ap.add_argument("--grid2", type=int, default=2, help="free-timing grid per duration (N>=2)")
     ap.add_argument(
         "--tighten",
-        type=float,
-        default=None,
+        type=lambda t: None if t == "none" else float(t),
+        default=0.97,
         help="bound tightening at the touchdowns for the fixed-timing LPs (F_c = this "
-        "fraction of the limit; 4 N + 1 more LPs each)",
+        "fraction of the carried-rate estimate; 6 N + 2 more LPs each; \"none\": off, "
+        "the sound reset's limits are then loose for N >= 2)",
     )
     ap.add_argument(
         "--free-passes",
@@ -276,9 +277,10 @@ def main() -> None:
     ap.add_argument(
         "--contact-windows",
         type=_contact_windows,
-        default="0.35,0.02",
+        default="none",
         help="UNTIL,WIDTH [s]: the hip's first-contact enumeration on the fixed-timing LPs "
-        "(\"none\": the passes' bound only)",
+        "(\"none\", the default: off; session 6 used 0.35,0.02; with --tighten its cases "
+        "share the touchdown boxes)",
     )
     ap.add_argument(
         "--no-free-timing",
@@ -384,8 +386,8 @@ def main() -> None:
     if windows is not None:
         t1 = time.perf_counter()
         tasks = [
-            (params, plan, pl, sg, kw, {n: plane_rows[n - 1][(pl, sg)] for n in (1, 2, 3)},
-             windows)
+            (params, plan, pl, sg, dict(kw, touchdown_tightening=args.tighten),
+             {n: plane_rows[n - 1][(pl, sg)] for n in (1, 2, 3)}, windows)
             for pl, sg in PLANE_SIGNS
         ]
         enum = dict(zip(PLANE_SIGNS, ex.map(_enumerated, tasks), strict=True))
