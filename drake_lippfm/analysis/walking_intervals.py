@@ -42,6 +42,15 @@ The interval of theta_a is the intersection of 2 (before t_c), 3 and
 continuous time, so between samples too (:meth:`StateIntervals.over_samples`
 gives each sample interval's extremes of the quadratic bounds).
 
+After contacts (for the LP's hip stop and the touchdowns):
+:func:`hip_motion_bound` bounds the hip's rate and the stop's penetration at every
+time (an energy argument, and an induction over contact episodes with the
+Hunt–Crossley stop's exit speed), :func:`push_force_cap` bounds the push any
+standing robot can have taken (for the LP's first pass, which has no bound on
+|F| yet), and :func:`stance_rate_bound` bounds theta_a_dot at the end of a stance
+(Taylor on Theta). Each is derived in its docstring and tested on nonlinear
+rollouts.
+
 :func:`sine_lines` gives exact supporting lines of the sine over any interval
 inside (-pi/2, pi/2): for a slope a, the offset is the extreme of sin(t) - a t,
 attained at an end or where cos t = a.
