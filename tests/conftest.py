@@ -142,6 +142,17 @@ def _saturated_certificate():
 
 
 @pytest.fixture(scope="session")
+def once_per_run(tmp_path_factory):
+    """:func:`computed_once_per_run` bound to this run: ``once_per_run(name, compute)``."""
+    return lambda name, compute: computed_once_per_run(tmp_path_factory, name, compute)
+
+
+def worker_index() -> int:
+    """This pytest-xdist worker's number (0 without xdist)."""
+    return int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
+
+
+@pytest.fixture(scope="session")
 def saturated_certificate(tmp_path_factory):
     """The saturation-aware SOS certificate of the default robot's plain LQR loop,
     with few alternation steps (shared by the ROA and reach tests: ~20 s CPU, once

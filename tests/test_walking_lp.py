@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import worker_index
 
 from drake_lippfm import ParameterError
 from drake_lippfm.analysis import walking_lp
@@ -41,17 +42,25 @@ AXES = (0.0, 90.0, 180.0, 270.0)
 
 
 @pytest.fixture(scope="module")
-def plane_limits(default_params, plan6):
+def plane_limits(default_params, plan6, once_per_run):
     """{(model, plane, sign): force [N]} of the benchmark's walking state (0.5 m/s,
-    50 % of a middle step's single support, 0.1 s, every remaining step)."""
+    50 % of a middle step's single support, 0.1 s, every remaining step). Each limit
+    is solved once per run (``once_per_run``, a pickle behind a file lock): the test
+    processes take the keys in opposite orders, so two processes that both need the
+    table solve half of it each instead of all of it twice."""
     kw = dict(step=STEP, phase=0.5, duration=0.1, n_steps=plan6.num_steps - STEP)
-    return {
-        (model, plane, sign): walking_push_limit(
-            default_params, plan6, plane=plane, sign=sign, model=model, **kw
-        ).force
-        for model in ("relaxed", "linear")
-        for plane, sign in PLANE_SIGNS
-    }
+    keys = [(model, plane, sign) for model in ("relaxed", "linear") for plane, sign in PLANE_SIGNS]
+    if worker_index() % 2:
+        keys.reverse()
+    limits = {}
+    for model, plane, sign in keys:
+        limits[(model, plane, sign)] = once_per_run(
+            f"walking_lp_limit_{model}_{plane}_{sign:+.0f}",
+            lambda model=model, plane=plane, sign=sign: walking_push_limit(
+                default_params, plan6, plane=plane, sign=sign, model=model, **kw
+            ).force,
+        )
+    return limits
 
 
 def _by_direction(plan, limits, model, angles=ANGLES):
