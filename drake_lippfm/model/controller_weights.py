@@ -88,6 +88,7 @@ class WeightRule:
         dcm: s_d, the calibration's DCM weight: the acceptable capture DCM is s_d·e
             (part 2 only; part 1, the adult's hand-tuned weights, has no DCM term).
         short_theta_a: s_s, the short side's theta_a as a fraction of the long side's.
+        short_grid: (first, last, count) of the geometric grid of s_s.
         theta_w_grid: (first, last, count) of the geometric grid of s_w.
         theta_a_grid: the grid of a, in units of ``theta_a``.
         keep: long-side values of s_w kept per value of a for the short-side search.
@@ -111,6 +112,7 @@ class WeightRule:
     theta_w: float = 0.2
     theta_w_dot: float = 1.86
     short_theta_a: float = 0.725
+    short_grid: tuple = (0.3, 1.6, 18)
     theta_w_grid: tuple = (0.08, 1.6, 27)
     theta_a_grid: tuple = (1.0, 1.5, 2.25, 3.4, 5.0, 7.5)
     tau_w_grid: tuple = (4.0,)
@@ -356,7 +358,7 @@ def _calibrate(params: RobotParams, design, r: WeightRule) -> CalibratedWeights:
         tw, ta, _, st = cands[i]
         q, rr, _, _ = bryson_weights(params, tw, 1.0, at(ta, st), r.dcm)
         return CalibratedWeights(q, rr, q.copy(), tw, 1.0, j[i], j[i])
-    sh = np.geomspace(0.5, 1.6, 13)
+    sh = np.geomspace(r.short_grid[0], r.short_grid[1], r.short_grid[2])
     sh = sh[np.argsort(np.abs(np.log(sh)))]  # ties: the scale nearest 1 (the smallest term)
     short_speeds, short_top = speeds_for(s["short_edge"], -long_sign)
     both = [(cands[i][0], cands[i][1], x, cands[i][3]) for i in order for x in sh]
