@@ -174,7 +174,7 @@ def test_a_short_heel_gains_from_the_loose_hip_torque_weight():
     12 % of the toe). With the derived weights (hip torque acceptable 6 T) Drake's
     Simulator recovers 99.5 % of the capture LP's backward limit with the hip (it
     reaches 99.96 %); calibrated with the adult's hip torque weight (acceptable 1.5 T,
-    the other knobs calibrated again) it does not (99.0 %): on this short heel the looser
+    the other knobs calibrated again) it does not (98.7 %): on this short heel the looser
     hip torque weight is worth about a point of the limit."""
     from drake_lippfm.analysis.capture_lp import numerical_capture_limit
     from drake_lippfm.systems.controller import linearize_plant
