@@ -216,8 +216,8 @@ def _simulate(
     for k in range(n_ticks + 1):
         t = k * period
         # zeta_dot is read only by the landing law, where a swing lands: only if one is due
-        due = bool(np.any(touchdown_now(state, t)))
-        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push, rate=due)
+        due = touchdown_now(state, t)
+        (zeta, zeta_dot), u, u_star, pieces = model.tick_values(x, any_push, rate=due.any())
         if any_push:
             after = t >= end - 1e-12
             zeta_end = np.where(np.isnan(zeta_end) & after, zeta, zeta_end)
@@ -262,7 +262,7 @@ def _simulate(
                 zeta = zeta[live]
                 zeta_dot = None if zeta_dot is None else zeta_dot[live]
                 zeta_end, t_fall, hip_rate = zeta_end[live], t_fall[live], hip_rate[live]
-                state = state.compress(live)
+                state, due = state.compress(live), due[live]
                 sin_a, cos_a, applied, rates = pieces
                 pieces = (
                     sin_a[live],
@@ -275,7 +275,7 @@ def _simulate(
             else:  # finished lanes are carried along (their outcome is recorded), at rest
                 _freeze(done, x, force, pieces)
         # ----- decision tick (same pre-event state for plant and adjuster) -----
-        tick = law.tick(
+        tick = law.tick_lanes(
             t,
             state,
             zeta=zeta[None, :],
@@ -283,6 +283,7 @@ def _simulate(
             com_x=(lever * pieces[0])[None, :],
             actuation=u,
             unsaturated_actuation=u_star,
+            due=due,
         )
         state = tick.state
         if np.any(tick.land):

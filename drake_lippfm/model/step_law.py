@@ -44,6 +44,7 @@ from drake_lippfm.model.params import (
     SteppingParams,
 )
 from drake_lippfm.model.step_geometry import (
+    SATURATION_TOL,
     capture_region,
     is_saturated,
     landing_offset,
@@ -494,6 +495,135 @@ class StepLaw:
             due=due,
         )
         return AdjusterTick(new, land, offsets)
+
+    def tick_lanes(
+        self,
+        t: float,
+        state: AdjusterState,
+        *,
+        zeta,
+        zeta_dot,
+        com_x,
+        actuation,
+        unsaturated_actuation,
+        due=None,
+    ) -> AdjusterTick:
+        """:meth:`tick` on float lanes, fused: the same values bit for bit, in
+        fewer array passes (for the fast sweep, which ticks thousands of lanes
+        every ``update_period``).
+
+        ``zeta``, ``zeta_dot``, ``com_x``: float arrays (k, N); ``actuation``
+        and ``unsaturated_actuation``: (2k, N); the state's scalar fields (N,)
+        and per-plane fields (k, N), as :meth:`tick` with zero references.
+        ``due``: whether a swing is under way and due at ``t`` (boolean (N,),
+        as :func:`touchdown_now` without ``stepping`` computes it) if the
+        caller has it. A swing is 0 or 1 (as the adjuster sets it).
+
+        The same operations on the same operands as :meth:`tick` (each value
+        is computed by the same IEEE operations, only commuted or written
+        into a buffer), with the passes whose result is known skipped: no
+        capture test that nothing reads (the DCM itself only where a swing
+        is due, neither with the ``"saturation"`` trigger and no abort), the
+        trigger's look-ahead without its finiteness guard when every
+        previous DCM is finite, the timer and the swing updates only where
+        something is saturated, lands, aborts or lifts off.
+        ``tests/test_fast_sweep_tick.py`` checks every field against
+        :meth:`tick` on every branch.
+        """
+        st = self.stepping
+        period = st.update_period
+        zeta = np.asarray(zeta, dtype=float)
+        n = zeta.shape[-1]
+        steps = state.steps
+        may_abort = swing_may_abort(st)
+        capture = st.trigger == "capture"
+        if due is None:
+            due = state.swing > 0.5
+            due &= t >= state.touchdown_time - _TIME_EPS
+        any_due = bool(due.any())
+        # ----- the capture tests: the trigger's DCM and (where due) the DCM itself -----
+        outside = None
+        if capture or may_abort:
+            trig_dcm = zeta
+            h = st.capture_horizon
+            if h != 0.0:
+                prev = state.previous_dcm
+                if math.isfinite(float(np.add.reduce(prev, axis=None))):  # all finite
+                    ahead = np.subtract(zeta, prev)
+                else:
+                    ahead = zeta - np.where(np.isfinite(prev), prev, zeta)
+                ahead /= period
+                ahead *= h
+                ahead += zeta  # zeta + h * rate
+                first = steps < 0.5
+                n_first = int(np.count_nonzero(first))
+                if n_first == n:
+                    trig_dcm = ahead
+                elif n_first:
+                    trig_dcm = np.where(first, ahead, zeta)
+            outside = self._outside_lanes(trig_dcm)
+        if may_abort and any_due:  # lands where the DCM itself is outside, else waits or aborts
+            land = due & self._outside_lanes(zeta)
+            abort = due & ~land
+            abort &= ~outside
+            any_land, any_abort = bool(land.any()), bool(abort.any())
+        else:  # lands where due (nothing is due where a swing may abort)
+            land, abort, any_land, any_abort = due, None, any_due and not may_abort, False
+        # ----- saturation: |u - u*| > tol (1 + |u*|) in any component -----
+        u_star = np.asarray(unsaturated_actuation, dtype=float)
+        gap = np.subtract(actuation, u_star)
+        np.abs(gap, out=gap)
+        scale = np.abs(u_star)
+        scale += 1.0
+        scale *= SATURATION_TOL
+        clipped = gap > scale
+        saturated = clipped[0] | clipped[1] if len(clipped) == 2 else clipped.any(axis=0)
+        n_sat = int(np.count_nonzero(saturated))
+        if n_sat:
+            sat_time = np.where(saturated, state.saturated_time + period, 0.0)
+            sat_ticks = state.saturated_ticks + saturated
+        else:
+            sat_time, sat_ticks = np.zeros(n), state.saturated_ticks
+        # ----- touchdown: landing law, stance, frame, previous DCM, count -----
+        stance, sign, z = state.stance, state.sign, zeta
+        last = state.last_touchdown
+        offsets = None
+        if any_land:
+            offsets = np.asarray(self.offsets(zeta, zeta_dot, com_x=com_x), dtype=float)
+            flip = self.mirror.reshape((-1,) + (1,) * (np.ndim(stance) - 1))
+            stance = np.where(land, stance + sign * offsets, stance)
+            sign = np.where(land & flip, -sign, sign)
+            z = np.where(land, np.where(flip, -1.0, 1.0) * (zeta - offsets), zeta)
+            steps = steps + land
+            if n_sat:
+                sat_time = np.where(land, 0.0, sat_time)
+            last = np.where(land, t, last)
+        swing = state.swing
+        if any_land or any_abort:
+            swing = np.where(land if abort is None else land | abort, 0.0, swing)
+        aborted = state.aborted + abort if any_abort else state.aborted
+        # ----- lift-off -----
+        if capture:
+            trig = outside
+        else:
+            trig = sat_time >= st.saturation_time - _TIME_EPS
+        td = state.touchdown_time
+        if trig.any():
+            start = trig & (swing < 0.5)
+            start &= steps < st.max_steps
+            if any_land:
+                start &= ~land
+            if start.any():
+                swing = np.where(start, 1.0, swing)
+                td = np.where(start, t + st.swing_time, td)
+        new = AdjusterState(sat_time, sat_ticks, swing, td, steps, last, aborted, stance, sign, z)
+        return AdjusterTick(new, land, offsets)
+
+    def _outside_lanes(self, zeta):
+        """:meth:`outside` on float lanes (k, N)."""
+        out = zeta < self.capture[:, :1]
+        out |= zeta > self.capture[:, 1:]
+        return out[0] if len(out) == 1 else np.logical_or.reduce(out, axis=0)
 
     def switch_support(self, c, x, tick: AdjusterTick, plane: int = 0, *, overwrite=False):
         """The state of ``plane`` after the tick (x stacked (4, ...)):
