@@ -95,6 +95,25 @@ class ClosedLoop:
         o = self.edge_dcm
         return dcm_stage(self.c, x, lever=self.edge_lever, omega=self.edge_omega, angle=o.angle)
 
+    def _edge_stage_lanes(self, x):
+        """:meth:`edge_stage` on float lanes (4, N): the same operations on the same
+        operands (the lever's angle and rate as one product and one sum over the
+        rows (theta_w, theta_w_dot) and (theta_a, theta_a_dot); the DCM's products
+        in place), in fewer passes and calls."""
+        o = self.edge_dcm
+        if o.angle != "momentum":
+            return self.edge_stage(x)
+        angle = np.multiply(x[1::2], self.c.flywheel_weight)  # c_w·(theta_w, theta_w_dot)
+        angle += x[0::2]  # (theta_a + c_w theta_w, theta_a_dot + c_w theta_w_dot)
+        th, thd = angle[0], angle[1]
+        trig = (np.sin(th), np.cos(th))
+        zeta = np.multiply(trig[0], self.edge_lever)  # L sin + ((L cos)·rate)/omega
+        rate = np.multiply(trig[1], self.edge_lever)
+        rate *= thd
+        rate /= self.edge_omega
+        zeta += rate
+        return zeta, th, thd, trig
+
     def actuation(self, x):
         """((tau_a, tau_w) applied to the plant, u of the controller (2, N), u* of
         the controller (2, N)) [N·m]."""
@@ -105,7 +124,8 @@ class ClosedLoop:
         u, u_star = self.law(x)
         if self.edge_dcm is None:
             return (u[0], u[1]), u, u_star, None
-        stage = self.edge_stage(x)
+        lanes = type(x) is np.ndarray and x.dtype.kind == "f" and x.ndim == 2
+        stage = self._edge_stage_lanes(x) if lanes else self.edge_stage(x)
         ta = dcm_edge_ankle_torque(
             u[0],
             stage[0],
