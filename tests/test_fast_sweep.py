@@ -1,10 +1,14 @@
-"""The fast sweep's bookkeeping changes no lane's bits: lanes carried at rest or
-compacted against the same lanes in other stacks, and the DCM without its rate
-(ticks where no swing is due) against the DCM with it."""
+"""The fast sweep's bookkeeping and float-lane forms change no lane's bits: lanes
+carried at rest or compacted against the same lanes in other stacks, the DCM
+without its rate (ticks where no swing is due) against the DCM with it, the RK4
+step on its own stage arrays and the edge rule's DCM on lanes against the
+generic forms."""
 
 import numpy as np
 
 from drake_lippfm.analysis.fast_sweep import _FastModel, _simulate, case_array
+from drake_lippfm.model.dcm import dcm_stage
+from drake_lippfm.model.integrators import rk4_step
 
 
 def _grid_and_pushes(p, n_grid, n_push, seed):
@@ -76,3 +80,42 @@ def test_stacked_law_product_within_ulps_of_the_entrywise_law(default_params):
     for i in (0, 5, 1999):
         assert np.array_equal(law(x[:, i : i + 1])[1][:, 0], u_star[:, i])
         assert np.array_equal(law(x[:, max(0, i - 3) : i + 4])[1][:, min(i, 3)], u_star[:, i])
+
+
+def _random_lanes(n, seed):
+    rng = np.random.default_rng(seed)
+    return np.vstack([rng.uniform(-0.5, 0.5, n), rng.uniform(-0.7, 0.7, n),
+                      rng.uniform(-3, 3, n), rng.uniform(-9, 9, n)])
+
+
+def test_rk4_step_on_its_own_stages_is_the_same_step(default_params):
+    """rk4_step(own_stages=True) (the sweep's: sums written into the stage
+    arrays) gives the default step's bits on the closed loop's lanes, hip stop
+    engaged on some, pushed or not, with and without a given k1, and leaves x
+    and k1 as they were."""
+    loop = _FastModel.build(default_params).loop
+    x = _random_lanes(500, 9)
+    assert np.any(np.abs(x[1]) > default_params.hip.angle_limit)
+    for force in (0.0, np.linspace(-300.0, 300.0, 500)):
+        k1 = loop(x, force)
+        x0, k10 = x.copy(), k1.copy()
+        for given in (None, k1):
+            a = rk4_step(lambda y, f=force: loop(y, f), x, 0.005, k1=given)
+            b = rk4_step(lambda y, f=force: loop(y, f), x, 0.005, k1=given, own_stages=True)
+            assert np.array_equal(a, b)
+        assert np.array_equal(x, x0) and np.array_equal(k1, k10)
+
+
+def test_edge_stage_on_lanes_is_the_generic_stage(default_params):
+    """The DCM-edge rule's DCM on float lanes (one product and one sum over row
+    pairs) gives the generic dcm_stage's zeta, angle, rate and trigonometry
+    bit for bit, and the same applied torques."""
+    loop = _FastModel.build(default_params).loop
+    x = _random_lanes(700, 10)
+    fused = loop._edge_stage_lanes(x)
+    generic = dcm_stage(loop.c, x, lever=loop.edge_lever, omega=loop.edge_omega, angle="momentum")
+    for a, b in zip(fused[:3], generic[:3], strict=True):
+        assert np.array_equal(a, b)
+    assert all(np.array_equal(a, b) for a, b in zip(fused[3], generic[3], strict=True))
+    toe = loop.toe
+    assert np.any(fused[0] > toe) and np.any(fused[0] < -loop.heel)

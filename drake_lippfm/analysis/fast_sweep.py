@@ -302,7 +302,7 @@ def _simulate(
                     k1 = rates
                 else:
                     k1 = loop(x, f, pieces[:3])
-            x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1)
+            x = rk4_step(lambda y, f=f: loop(y, f), x, dt, k1=k1, own_stages=True)
             np.maximum(hip_rate, np.abs(x[3]), out=hip_rate)
             lean = np.abs(x[0])
             if not lean.max(initial=0.0) < fall_angle:  # some lane is down (or NaN)

@@ -25,10 +25,15 @@ __all__ = [
 RK4_STABILITY_RADIUS = 2.78
 
 
-def rk4_step(f, x, h, k1=None):
+def rk4_step(f, x, h, k1=None, *, own_stages: bool = False):
     """x(t + h) by one RK4 step of ẋ = f(x) (x an array, e.g. (4, N)).
 
     ``k1`` = f(x) if the caller has it already (it is then not evaluated again).
+    ``own_stages``: on float arrays, ``f`` returns a new array on every call and
+    keeps no reference to its argument (as
+    :class:`~drake_lippfm.model.closed_loop.ClosedLoop`), so the step writes its
+    sums into the stage arrays it was given (fewer temporaries; the same
+    operations, the same values). ``k1`` is never written.
     """
     k1 = f(x) if k1 is None else k1
     if not (type(x) is np.ndarray and x.dtype.kind == "f"):
@@ -38,6 +43,23 @@ def rk4_step(f, x, h, k1=None):
         return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     # Float arrays: the same sums in the same order, in fewer temporaries.
     half = 0.5 * h
+    if own_stages:
+        y = np.multiply(k1, half)
+        y += x
+        k2 = f(y)
+        np.multiply(k2, half, out=y)  # y is f's no longer
+        y += x
+        k3 = f(y)
+        np.multiply(k3, h, out=y)
+        y += x
+        k4 = f(y)
+        total = np.multiply(k2, 2.0, out=k2)  # the stages are the step's
+        total += k1
+        total += np.multiply(k3, 2.0, out=k3)
+        total += k4
+        total *= h / 6.0
+        total += x
+        return total
     y = np.multiply(k1, half)
     y += x
     k2 = f(y)
