@@ -7,6 +7,7 @@ generic forms."""
 import numpy as np
 
 from drake_lippfm.analysis.fast_sweep import _FastModel, _simulate, case_array
+from drake_lippfm.model import dynamics
 from drake_lippfm.model.dcm import dcm_stage
 from drake_lippfm.model.integrators import rk4_step
 
@@ -119,3 +120,23 @@ def test_edge_stage_on_lanes_is_the_generic_stage(default_params):
     assert all(np.array_equal(a, b) for a, b in zip(fused[3], generic[3], strict=True))
     toe = loop.toe
     assert np.any(fused[0] > toe) and np.any(fused[0] < -loop.heel)
+
+
+def test_accelerations_on_lanes_are_eq1s(default_params):
+    """The loop's accelerations on float lanes (sums in its own temporaries)
+    equal dynamics.accelerations_from_trig bit for bit: hip stop engaged on some
+    lanes and on none, pushed by an array, by a float and not at all."""
+    loop = _FastModel.build(default_params).loop
+    lim = default_params.hip.angle_limit
+    for hip in (0.7, 0.5 * lim):
+        x = _random_lanes(600, 11)
+        x[1] = np.clip(x[1], -hip, hip)
+        assert np.any(np.abs(x[1]) > lim) == (hip > lim)
+        applied = tuple(loop.actuation(x)[0])
+        sin_a, cos_a = np.sin(x[0]), np.cos(x[0])
+        for force in (0.0, 120.0, np.linspace(-400.0, 400.0, 600)):
+            got = loop.accelerations(x, applied, sin_a, cos_a, force, out=np.empty((2, 600)))
+            want = dynamics.accelerations_from_trig(
+                loop.c, sin_a, cos_a, x[1], x[3], applied[0], applied[1], 0.0, force, True
+            )
+            assert np.array_equal(got, np.stack(want))

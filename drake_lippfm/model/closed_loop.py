@@ -138,6 +138,8 @@ class ClosedLoop:
     def accelerations(self, x, applied, sin_a, cos_a, force=0.0, out=None):
         """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques
         (written into ``out`` (2, N) if given)."""
+        if out is not None and self.hip_stop and type(sin_a) is np.ndarray:
+            return self._accelerations_lanes(x, applied, sin_a, cos_a, force, out)
         return dynamics.accelerations_from_trig(
             self.c,
             sin_a,
@@ -151,6 +153,29 @@ class ClosedLoop:
             self.hip_stop,
             out=out,
         )
+
+    def _accelerations_lanes(self, x, applied, sin_a, cos_a, force, out):
+        """:meth:`accelerations` (hip stop on) into ``out`` (2, N) on float lanes:
+        :func:`~drake_lippfm.model.dynamics.accelerations_from_trig`'s operations
+        on the same operands, the sums written into its own temporaries."""
+        c = self.c
+        qa = np.multiply(sin_a, c.mu * (c.g + 0.0))  # tau_a + mu (g + 0) sin
+        qa += applied[0]
+        if not (type(force) is float and force == 0.0):
+            push = np.multiply(force, c.push_height)
+            push *= cos_a
+            qa += push
+        qw = dynamics.hip_stop_torque(c, x[1], x[3])  # a new array
+        qw += applied[1]  # tau_w + stop
+        gamma = c.gamma
+        a, w = out[0], out[1]
+        np.subtract(qa, qw, out=a)
+        a /= gamma
+        np.divide(qa, -gamma, out=w)
+        qw *= gamma + c.Iw
+        qw /= gamma * c.Iw
+        w += qw
+        return out
 
     def __call__(self, x, force=0.0, pieces=None):
         """ẋ (4, N) at states x (4, N) under a horizontal push ``force`` [N].
