@@ -49,14 +49,37 @@ contains it for every state the plant can be in without falling
   (:func:`sine_hull_cuts`; theta at the middle of each sample interval);
 * the support reset sin(theta+) = sin(theta) - l/L: S = sin(theta) and
   S+ = S - l/L with (theta, S) and (theta+, S+) in the same hull; the reach on
-  the true COM, |L S - l| <= L sin(fall_angle) (rates theta_dot carried over);
+  the true COM, |L S - l| <= L sin(fall_angle);
+* the reset's rate: the plant keeps the COM's velocity L cos(theta) theta_dot,
+  so theta_dot+ = rho theta_dot with rho = cos(theta)/cos(theta+). With
+  theta, theta+ and theta_dot in sound boxes at the touchdown (below), rho lies
+  in [min cos theta / max cos theta+, max cos theta / min cos theta+] and the
+  product z = rho theta_dot in McCormick's envelope over the box (four linear
+  inequalities that every product of the box satisfies); z is the rate the
+  dynamics continue from. Boxes: at the first touchdown the push-window
+  intervals (theta_a_dot = Theta_dot - c_w theta_w_dot with the hip-rate bound
+  after t_c); theta+ from sin(theta+) = sin(theta) - l/L over the step box;
+  elsewhere |theta|, |theta+| <= fall_angle and the a-priori rate bound
+  :func:`~drake_lippfm.analysis.walking_intervals.stance_rate_bound` (Theta =
+  theta_a + c_w theta_w stays within M = fall_angle + c_w (limit + s_max) over the
+  stance of length T before the touchdown and |Theta''| <= B, so
+  T |Theta_dot| <= 2 M + B T²/2 by Taylor; plus c_w times the hip-rate bound);
+  these are loose (~5 rad/s) and the touchdown tightening (below) replaces them
+  by the LP's own extremes;
 * the push's arm F d cos(theta_a): a push torque between F d cos(fall_angle)
   and F d;
 * the hip: past its angle limit the compliant stop acts (Hunt–Crossley, stiff):
-  theta_w within the limit plus the stop's largest penetration s_max and the
-  hip torque within the motor's limit plus the stop's largest torque
-  k s_max (1 + d v_max) (v_max = :func:`~drake_lippfm.model.closed_loop.hip_speed_bound`,
-  s_max as :func:`~drake_lippfm.model.closed_loop.loop_eigenvalues` bounds it).
+  theta_w within the limit plus the stop's penetration bound s(t), the hip rate
+  within V(t) and the hip torque within the motor's limit plus the stop's
+  largest torque k s(t) (1 + d V(t)), with s(t) = min(sqrt(I_r/k) V(t), s_max)
+  and V(t) = min(∫A, V*) from :func:`~drake_lippfm.analysis.walking_intervals.hip_motion_bound`
+  (proven there: the energy I_r theta_w_dot²/2 + k s²/2 grows at most at
+  I_r A |theta_w_dot| since the stop's damping dissipates, and time-uniformly by
+  an induction over the contact episodes: a free stretch adds at most 4 A limit
+  to theta_w_dot², a penetration is bounded by its entry speed, and the
+  Hunt–Crossley stop cannot throw the hip out faster than 1/d + A d s_max).
+  These need a bound on |F|: the previous pass's limit, and for the first pass
+  the a-priori :func:`~drake_lippfm.analysis.walking_intervals.push_force_cap`.
 
 Over the push window (until the first touchdown) these sets are tightened by
 sound intervals (:func:`~drake_lippfm.analysis.walking_intervals.pushed_state_intervals`:
@@ -86,13 +109,22 @@ forbids parking the hip deep in its stop (the stop's spring would need a motor
 torque of k s to hold it); in the middle of the range the chords leave it loose.
 
 Optionally (``touchdown_tightening=rho``), optimisation-based bound tightening
-at the touchdowns: with F_c = rho times the last pass's limit, four LPs per
-touchdown give the extremes of theta before and after it over the relaxed
-pushes with sign·F >= F_c, and the last LP adds those boxes and the sine's
-lines over them to the reset's hulls. Its limit F' gives the bound max(F_c, F'):
-if the plant survived some push above F_c, that push's trajectory lies in the
-boxes (it is one of those the extremes were taken over), so it is feasible in
-the last LP and at most F'. It costs 4 N + 1 LPs more.
+at the touchdowns: with F_c = rho times an estimate of the limit (the smaller of
+the passes' limit and the LP whose reset carries theta_dot unchanged: a
+heuristic choice, the argument holds for any F_c), six LPs per touchdown give
+the extremes of theta before and after it and of theta_a_dot before it over the
+relaxed pushes with sign·F >= F_c (touchdown by touchdown, each LP with the
+boxes of the touchdowns before it), and the last LP adds those boxes (the sine's
+lines over them in the reset's hulls, and the rate factor's McCormick envelope
+over them). Its limit F' gives the bound max(F_c, F'): if the plant survived
+some push above F_c, that push's trajectory lies in the boxes (it is one of
+those the extremes were taken over), so it is feasible in the last LP and at
+most F'. ``tightening_rounds`` repeats it with F_c = rho times the last round's
+bound while that is above F_c/rho (the boxes start from the previous round's,
+which hold for those pushes too: a smaller range of pushes, narrower boxes). It
+costs 6 N + 1 LPs per round, and one for the estimate. With the first-contact
+enumeration, the boxes are computed once and every case's LP adds them and
+sign·F >= F_c; the bound is then the larger of F_c and the largest case.
 
 First-contact enumeration (``contact_windows=(until, width)``). The LP above
 lets the stop's torque act at any hip angle from t_c on, and its optimum uses it
@@ -119,9 +151,9 @@ replaced by the same case without its touch constraint, which contains it).
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
-the discretisation (ZOH inputs, constraints at samples, dt) and to the carried
-over rates at a reset. ``linearize=`` replaces chosen terms by the linear
-model's, to measure what each relaxation costs.
+the discretisation (ZOH inputs, constraints at samples, dt). ``linearize=``
+replaces chosen terms by the linear model's, to measure what each relaxation
+costs.
 """
 
 from __future__ import annotations
@@ -145,13 +177,15 @@ from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
 from drake_lippfm.analysis.walking_intervals import (
+    hip_motion_bound,
     hip_rate_before_contact,
+    push_force_cap,
     pushed_state_intervals,
     sine_lines,
+    stance_rate_bound,
 )
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
-from drake_lippfm.model.closed_loop import hip_speed_bound
 from drake_lippfm.model.params import RobotParams, check_choice
 from drake_lippfm.model.step_geometry import (
     STEPPING_PLANES,
@@ -184,7 +218,9 @@ RELAXED_TERMS = ("gravity", "reset", "push_arm", "hip_stop")
 class WalkingPushLimit:
     """One plane's limit: the largest ``force`` [N] (signed, along the plane's
     plant +x at the push) with ``n_steps`` steps; ``landings`` (n_steps,) the
-    optimal landing offsets [m]; the solver's name."""
+    optimal landing offsets [m]; the solver's name; ``stages`` {name: |F| [N]}
+    what each stage of :func:`walking_push_limit` gave ("passes", "estimate",
+    "f_c", "tightened", "enumerated"; the bound is the smallest bound among them)."""
 
     plane: str
     sign: float
@@ -192,6 +228,7 @@ class WalkingPushLimit:
     force: float
     landings: np.ndarray
     solver: str
+    stages: dict = dataclasses.field(default_factory=dict, compare=False)
 
 
 def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, bool]]:
@@ -258,6 +295,7 @@ def walking_push_limit(
     passes: int = 2,
     touchdown_tightening: float | None = None,
     contact_windows: tuple[float, float] | None = None,
+    tightening_rounds: int = 1,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -325,15 +363,44 @@ def walking_push_limit(
             out = dataclasses.replace(out, force=float(sign) * bound)
         bound = abs(out.force)
     passes_bound = bound
+    stages = {"passes": passes_bound}
+    boxes = f_c = None
+    if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
+        raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
     if touchdown_tightening is not None and use["reset"]:
-        out = lp.solve(use, passes_bound, tighten=touchdown_tightening)
-        if abs(out.force) > passes_bound:
-            out = dataclasses.replace(out, force=float(sign) * passes_bound)
+        est = lp.carried_rate_estimate(use, passes_bound)
+        f_c = sign * touchdown_tightening * min(passes_bound, est or passes_bound)
+        stages.update(estimate=est)
+        for rnd in range(tightening_rounds):
+            # each round: F_c, the boxes over the pushes above it (starting from the
+            # previous round's, which hold for them too), the final LP; the next F_c is
+            # rho times this round's bound when that is above F_c / rho
+            stages[f"f_c{rnd}"] = abs(f_c)
+            boxes = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
+            if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
+                stages[f"tightened{rnd}"] = abs(f_c)
+                out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+                return dataclasses.replace(out, stages=stages)
+            final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
+            if final is _INFEASIBLE:
+                out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
+            elif final is not None and abs(final.force) < abs(out.force):
+                out = final if abs(final.force) > abs(f_c) else dataclasses.replace(
+                    final, force=f_c
+                )
+            stages[f"tightened{rnd}"] = abs(out.force)
+            stages["f_c"], stages["tightened"] = abs(f_c), abs(out.force)
+            if abs(out.force) * touchdown_tightening <= abs(f_c) * (1 + 1e-9):
+                break
+            f_c = sign * touchdown_tightening * abs(out.force)  # (the next round's)
     if contact_windows is not None and use["hip_stop"]:
-        enum = lp.solve_contact_cases(use, passes_bound, *contact_windows)
+        enum = lp.solve_contact_cases(
+            use, passes_bound, *contact_windows, boxes=boxes, f_min=f_c
+        )
+        stages["enumerated"] = abs(enum.force)
         if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
             out = enum
-    return out
+    return dataclasses.replace(out, stages=stages)
 
 
 @dataclass(frozen=True)
@@ -389,12 +456,35 @@ class _WalkingLp:
         self.n = self.marks[-1] + int(round(horizon / dt))
         ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
         self.x_com = (float(ref.x), float(ref.x_dot))
-        k_s, d_s = pp.hip.stop_stiffness, pp.hip.stop_damping
-        v_max = hip_speed_bound(pp)
-        i_r = c.gamma * c.Iw / (c.gamma + c.Iw)
-        self.s_max = v_max * math.sqrt(i_r / k_s) + pp.hip.torque_limit / k_s
-        self.stop = k_s * self.s_max * (1.0 + d_s * v_max)
         self.stop_impulse = True
+        self._carried = False  # (carried_rate_estimate)
+        # a bound on the pushes the plant survives until the first touchdown (for the
+        # first pass's hip bound, which needs one on |F|)
+        self.force_cap = push_force_cap(
+            pp, self._x0(True), sign=self.sign, duration=self.n_push * dt,
+            t_end=self.marks[0] * dt,
+        )
+
+    def _hip_motion(self, force_bound):
+        """walking_intervals.hip_motion_bound for pushes up to ``force_bound`` [N]
+        (None: the a-priori cap)."""
+        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+        if not math.isfinite(f_max):
+            raise ParameterError("force_bound", force_bound, "a finite bound on the push [N]")
+        return hip_motion_bound(self.pp, force_max=f_max, duration=self.n_push * self.dt)
+
+    def hip_bounds(self, force_bound):
+        """(rate, penetration, stop torque) (n+1,) at the samples for pushes up to
+        ``force_bound`` [N] (None: the a-priori cap): |theta_w_dot| <= rate [rad/s],
+        the stop's penetration <= penetration [rad] (walking_intervals.hip_motion_bound),
+        and its torque over [t_k, t_k+1] <= k s_k+1 (1 + d v_k+1) [N·m] (both grow in t)."""
+        pp = self.pp
+        hb = self._hip_motion(force_bound)
+        times = self.dt * np.arange(self.n + 1)
+        rate, pen = hb.rate_at(times), hb.penetration_at(times)
+        nxt = np.append(np.arange(1, self.n + 1), self.n)
+        stop = pp.hip.stop_stiffness * pen[nxt] * (1.0 + pp.hip.stop_damping * rate[nxt])
+        return rate, pen, stop
 
     def contact_cases(self, force_bound, until, width) -> list[ContactCase]:
         """The first-contact enumeration's cases (module docstring): windows of
@@ -422,16 +512,21 @@ class _WalkingLp:
         cases.append(ContactCase(max(k_until, first), None, 0, math.inf))
         return cases
 
-    def solve_contact_cases(self, use, force_bound, until, width) -> WalkingPushLimit:
+    def solve_contact_cases(
+        self, use, force_bound, until, width, boxes=None, f_min=None
+    ) -> WalkingPushLimit:
         """The largest limit over :meth:`contact_cases` (infeasible cases
-        dropped; a numerical failure leaves ``force_bound``, which is a bound)."""
+        dropped; a numerical failure leaves ``force_bound``, which is a bound).
+        With the touchdown ``boxes`` (which hold for the pushes sign·F >=
+        sign·``f_min``), the larger of that and |``f_min``|."""
         best = None
+        kw = dict(fail_ok=True, boxes=boxes, f_min=f_min)
         for case in self.contact_cases(force_bound, until, width):
-            out = self.solve(use, force_bound, contact=case, fail_ok=True)
+            out = self.solve(use, force_bound, contact=case, **kw)
             if out is None and case.side != 0:
                 # a numerical failure: the case without its touch constraint contains it
                 wider = dataclasses.replace(case, end=None, side=0, margin=math.inf)
-                out = self.solve(use, force_bound, contact=wider, fail_ok=True)
+                out = self.solve(use, force_bound, contact=wider, **kw)
             if out is None:  # a numerical failure: the passes' bound stands
                 return self._result(
                     self.sign * force_bound, np.full(self.n_steps, np.nan), "passes"
@@ -440,10 +535,13 @@ class _WalkingLp:
                 continue
             if best is None or abs(out.force) > abs(best.force):
                 best = out
-        if best is None:  # no case feasible: no push >= 0 survives (cannot happen: F = 0 is)
-            return self._result(0.0, np.full(self.n_steps, np.nan), "contact")
+        floor = 0.0 if f_min is None else float(f_min)
+        if best is None:  # no case feasible: no push above the floor survives
+            return self._result(floor, np.full(self.n_steps, np.nan), "contact")
         if abs(best.force) > force_bound:
             best = dataclasses.replace(best, force=self.sign * force_bound)
+        if abs(best.force) < abs(floor):
+            best = dataclasses.replace(best, force=floor)
         return best
 
     def _x0(self, relaxed):
@@ -464,18 +562,80 @@ class _WalkingLp:
             force_max=force_bound,
             duration=self.n_push * self.dt,
             times=self.dt * np.arange(self.marks[0] + 1),
-            hip_range=self.pp.hip.angle_limit + self.s_max,
+            hip_range=self.pp.hip.angle_limit + self.hip_bounds(force_bound)[1][self.marks[0]],
+            hip_rate=self._hip_motion(force_bound).rate_at,
         )
 
-    def solve(self, use, force_bound, tighten=None, contact=None, fail_ok=False):
-        """The LP with the relaxed terms ``use`` and the push-window intervals for
-        |F| <= ``force_bound`` (None: without them), optionally the touchdown
-        tightening or one first-contact ``contact`` case; with ``fail_ok``,
-        :data:`_INFEASIBLE` or None (a numerical failure) instead of raising."""
-        with _scipy_probe_cached():
-            return self._build_and_solve(use, force_bound, tighten, contact, fail_ok)
+    def _reset_box(self, j, k, box, force_bound, boxes):
+        """Sound boxes at touchdown ``j`` (sample ``k``): theta before (b_lo, b_hi),
+        theta after before the mirror (a_lo, a_hi) [rad], theta_a_dot before
+        (w_lo, w_hi) [rad/s] (module docstring: the push-window intervals at the
+        first touchdown, else the a-priori bounds; intersected with ``boxes[j]``)."""
+        dt, fall, lever = self.dt, self.pp.fall_angle, self.lever
+        t0 = 0.0 if j == 0 else self.marks[j - 1] * dt
+        span = (self.marks[j] - (0 if j == 0 else self.marks[j - 1])) * dt
+        f_max = self.force_cap if force_bound is None else min(force_bound, self.force_cap)
+        w = stance_rate_bound(
+            self.pp, span=span, hip=self._hip_motion(force_bound),
+            push_force=f_max if t0 < self.n_push * dt else 0.0,
+        )
+        b_lo, b_hi, w_lo, w_hi = -fall, fall, -w, w
+        if box is not None and k < len(box.theta_lo):
+            b_lo, b_hi = max(b_lo, float(box.theta_lo[k])), min(b_hi, float(box.theta_hi[k]))
+            w_lo, w_hi = max(w_lo, float(box.rate_lo[k])), min(w_hi, float(box.rate_hi[k]))
+        lo, hi = plane_step_limits(self.params.stepping, self.plane)
+        s_lim = math.sin(fall)
+        a_lo = math.asin(min(max(math.sin(b_lo) - hi / lever, -s_lim), s_lim))
+        a_hi = math.asin(min(max(math.sin(b_hi) - lo / lever, -s_lim), s_lim))
+        if boxes is not None:
+            g = boxes[j]
+            b_lo, b_hi = max(b_lo, g[0]), min(b_hi, g[1])
+            a_lo, a_hi = max(a_lo, g[2]), min(a_hi, g[3])
+            w_lo, w_hi = max(w_lo, g[4]), min(w_hi, g[5])
+        return b_lo, b_hi, a_lo, a_hi, w_lo, w_hi
 
-    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok):
+    def solve(
+        self, use, force_bound, tighten=None, contact=None, fail_ok=False, boxes=None,
+        f_min=None,
+    ):
+        """The LP with the relaxed terms ``use`` and the push-window intervals for
+        |F| <= ``force_bound`` (None: without them), optionally one first-contact
+        ``contact`` case, the touchdown ``boxes`` (:meth:`touchdown_boxes`) and
+        sign·F >= sign·``f_min``; with ``fail_ok``, :data:`_INFEASIBLE` or None (a
+        numerical failure) instead of raising. With ``tighten`` = (rho, j): touchdown
+        j's box over the pushes sign·F >= rho·``force_bound`` instead (a list, or
+        :data:`_INFEASIBLE` if no such push is feasible)."""
+        with _scipy_probe_cached():
+            return self._build_and_solve(
+                use, force_bound, tighten, contact, fail_ok, boxes, f_min
+            )
+
+    def touchdown_boxes(self, use, force_bound, f_c, start=None):
+        """The touchdown tightening's boxes (module docstring) over the pushes
+        sign·F >= |``f_c``| [N], touchdown by touchdown (each LP with the boxes
+        found before it and ``start``, boxes that hold for those pushes), or
+        :data:`_INFEASIBLE` if no such push is feasible."""
+        boxes = None if start is None else list(start)
+        for j in range(self.n_steps):
+            new = self.solve(use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes)
+            if new is _INFEASIBLE:
+                return _INFEASIBLE
+            boxes = list(new) if boxes is None else boxes
+            boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
+        return boxes
+
+    def carried_rate_estimate(self, use, force_bound):
+        """|F| [N] of the LP with the reset carrying theta_a_dot unchanged (the
+        previous model: not a bound, the plant scales the rate by
+        cos(theta)/cos(theta+)); only used to choose the tightening's F_c."""
+        self._carried = True
+        try:
+            out = self.solve(use, force_bound, fail_ok=True)
+        finally:
+            self._carried = False
+        return None if out is None or out is _INFEASIBLE else abs(out.force)
+
+    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok, boxes, f_min):
         pp, c, lever, n = self.pp, self.c, self.lever, self.n
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
@@ -496,10 +656,11 @@ class _WalkingLp:
             free = 0 if box is None else box.contact  # samples with the stop's torque zero
             if contact is not None:  # no contact before t_start: samples <= start are free
                 free = max(free, contact.start + 1)
-            hip_angle[free:] += self.s_max
+            hip_rate, pen, stop = self.hip_bounds(force_bound)
+            hip_angle[free:] += pen[free:]
             torque_free = max(free - 1, 0)  # torque held over [t_k, t_k+1] with t_k+1 < t_c
-            tw_lo[torque_free:] -= self.stop
-            tw_hi[torque_free:] += self.stop
+            tw_lo[torque_free:] -= stop[torque_free:]
+            tw_hi[torque_free:] += stop[torque_free:]
         cuts = sine_hull_cuts(fall)
         k_g = c.mu * c.g
 
@@ -558,27 +719,62 @@ class _WalkingLp:
                         -eye,
                     ]
                 )
+                pre_state = x[k]
                 if use["reset"]:
                     # theta+ = theta - delta with S = sin(theta), S+ = S - l/L:
-                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull
-                    s_pre, delta = prog.NewContinuousVariables(2, f"reset{j}")
-                    pre = cuts
-                    if box is not None and k < len(box.theta_lo):
-                        pre = sine_lines(float(box.theta_lo[k]), float(box.theta_hi[k]))
+                    # (theta, S) and (theta - delta, S - l/L) in the sine's hull, and
+                    # theta_a_dot+ = rho theta_a_dot, rho = cos(theta)/cos(theta+)
+                    s_pre, delta, z, rho = prog.NewContinuousVariables(4, f"reset{j}")
+                    b_lo, b_hi, a_lo, a_hi, w_lo, w_hi = self._reset_box(
+                        j, k, box, force_bound, boxes
+                    )
+                    if b_lo > b_hi or a_lo > a_hi or w_lo > w_hi:  # no trajectory in the box
+                        return _INFEASIBLE if fail_ok else self._result(
+                            0.0, np.full(self.n_steps, np.nan), "empty box"
+                        )
+                    prog.AddBoundingBoxConstraint(b_lo, b_hi, x[k, 0])
+                    prog.AddLinearConstraint(np.array([[1.0, -1.0]]), [a_lo], [a_hi],
+                                             np.array([x[k, 0], delta]))
+                    prog.AddBoundingBoxConstraint(w_lo, w_hi, x[k, 2])
+                    narrow = b_hi - b_lo < 2 * fall
+                    pre = sine_lines(b_lo, b_hi) if narrow else cuts
                     _add_hull(prog, pre, [0.0, 1.0], [1.0, 0.0], [x[k, 0], s_pre])
+                    post = sine_lines(a_lo, a_hi) if a_hi - a_lo < 2 * fall else cuts
                     _add_hull(
                         prog,
-                        cuts,
+                        post,
                         [0.0, 0.0, 1.0, -1.0 / lever],
                         [1.0, -1.0, 0.0, 0.0],
                         [x[k, 0], delta, s_pre, land[j]],
                     )
                     coeffs[:, 4] *= lever  # the jump's column now multiplies delta [rad]
                     jump, com = delta, s_pre
-                    angles.append((x[k, 0], delta, s_pre, land[j]))
+                    angles.append((x[k, 0], delta, s_pre, land[j], x[k, 2]))
+                    # the COM's velocity is kept: cos(theta) w = cos(theta+) z, both
+                    # products in McCormick's envelope over the boxes, cos(theta) and
+                    # cos(theta+) between the chord and tangents of cos over their boxes
+                    r_lo, r_hi = _cos_ratio_range(b_lo, b_hi, a_lo, a_hi)
+                    prog.AddBoundingBoxConstraint(r_lo, r_hi, rho)
+                    if math.isfinite(w_lo) and math.isfinite(w_hi):
+                        corners = [r * v for r in (r_lo, r_hi) for v in (w_lo, w_hi)]
+                        z_lo, z_hi = min(corners), max(corners)
+                        prog.AddBoundingBoxConstraint(z_lo, z_hi, z)
+                        c_pre, c_post, vel = prog.NewContinuousVariables(3, f"com_rate{j}")
+                        _add_cos_hull(prog, b_lo, b_hi, np.array([1.0]),
+                                      np.array([x[k, 0], c_pre]))
+                        _add_cos_hull(prog, a_lo, a_hi, np.array([1.0, -1.0]),
+                                      np.array([x[k, 0], delta, c_post]))
+                        _add_mccormick(prog, vel, x[k, 2], c_pre, (w_lo, w_hi),
+                                       _cos_range(b_lo, b_hi))
+                        _add_mccormick(prog, vel, z, c_post, (z_lo, z_hi),
+                                       _cos_range(a_lo, a_hi))
+                        # and the ratio's envelope itself (z = rho w)
+                        _add_mccormick(prog, z, x[k, 2], rho, (w_lo, w_hi), (r_lo, r_hi))
+                    if not self._carried:
+                        pre_state = np.array([x[k, 0], x[k, 1], z, x[k, 3]])
                 else:
                     jump, com = land[j], x[k, 0]
-                vars_ = np.concatenate([x[k], [jump], u[k], [push_var], x[k + 1]])
+                vars_ = np.concatenate([pre_state, [jump], u[k], [push_var], x[k + 1]])
                 # the landing in reach of the COM at touchdown
                 prog.AddLinearConstraint(
                     np.array([[lever, -1.0]]), [-reach], [reach], np.array([com, land[j]])
@@ -610,8 +806,10 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
-        if use["hip_stop"] and self.stop_impulse:
-            self._add_stop_impulse(prog, x, u, free)
+        if use["hip_stop"]:
+            prog.AddBoundingBoxConstraint(-hip_rate, hip_rate, x[:, 3])
+            if self.stop_impulse:
+                self._add_stop_impulse(prog, x, u, free, pen)
         if contact is not None and contact.side != 0:
             # side·theta_w(t_start) >= limit - margin (the hip reaches its stop in the window)
             bound = pp.hip.angle_limit - contact.margin
@@ -619,8 +817,11 @@ class _WalkingLp:
                 prog.AddBoundingBoxConstraint(bound, np.inf, x[contact.start, 1])
             else:
                 prog.AddBoundingBoxConstraint(-np.inf, -bound, x[contact.start, 1])
-        if tighten is not None and angles:
-            return self._tighten(prog, f, land, angles, sign * tighten * force_bound, tighten)
+        if f_min is not None:
+            prog.AddLinearConstraint(sign * f >= sign * f_min)
+        if tighten is not None:
+            rho, only = tighten
+            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok)
         if result is None or result is _INFEASIBLE:
@@ -634,26 +835,28 @@ class _WalkingLp:
             solver=result.get_solver_id().name(),
         )
 
-    def _add_stop_impulse(self, prog, x, u, free):
+    def _add_stop_impulse(self, prog, x, u, free, pen):
         """The hip stop's impulse identity on windows of samples (module docstring):
         penetrations p (past +limit), m (past -limit) with relu <= p <= chord, a
         running impulse c_k, and per window [a, b] inside one stance
         |c_b - c_a + beta| <= T_w (b - a) dt with beta within its boundary bounds."""
         pp, n, dt = self.pp, self.n, self.dt
-        lim, s_max = pp.hip.angle_limit, self.s_max
-        w_max = lim + s_max
+        lim, s_k = pp.hip.angle_limit, np.asarray(pen, float)
         k_s, d_s, t_w = pp.hip.stop_stiffness, pp.hip.stop_damping, pp.hip.torque_limit
         pen = prog.NewContinuousVariables(n + 1, 2, "pen")  # [past +limit, past -limit]
-        ub = np.full((n + 1, 2), s_max)
+        ub = np.column_stack([s_k, s_k])
         ub[:free] = 0.0  # no contact before t_c
         prog.AddBoundingBoxConstraint(np.zeros((n + 1, 2)), ub, pen)
-        chord = s_max / (2.0 * w_max)
-        # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
-        # m + chord theta_w <= chord w_max
-        rows = np.array([[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]])
-        lo = np.array([-lim, -np.inf, -lim, -np.inf])
-        hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
         for k in range(free, n + 1):
+            # p - theta_w >= -lim, p - chord theta_w <= chord w_max; m + theta_w >= -lim,
+            # m + chord theta_w <= chord w_max (the chord of relu over |theta_w| <= w_max)
+            w_max = lim + s_k[k]
+            chord = s_k[k] / (2.0 * w_max)
+            rows = np.array(
+                [[-1.0, 1.0, 0.0], [-chord, 1.0, 0.0], [1.0, 0.0, 1.0], [chord, 0.0, 1.0]]
+            )
+            lo = np.array([-lim, -np.inf, -lim, -np.inf])
+            hi = np.array([np.inf, chord * w_max, np.inf, chord * w_max])
             prog.AddLinearConstraint(rows, lo, hi, np.array([x[k, 1], pen[k, 0], pen[k, 1]]))
         cum = prog.NewContinuousVariables(n + 1, "impulse")  # [N·m·s]
         prog.AddBoundingBoxConstraint(0.0, 0.0, cum[0])
@@ -668,7 +871,7 @@ class _WalkingLp:
                      pen[k + 1, 1]]
                 ),
             )
-        c_b = 0.5 * k_s * d_s * s_max
+        c_s = 0.5 * k_s * d_s * s_k  # P_k² <= s_k P_k: the boundary term's coefficient
         edges = [0] + [m + 1 for m in self.marks] + [n]
         starts = sorted({e for e in edges if e < n})
         for s0 in starts:
@@ -678,72 +881,52 @@ class _WalkingLp:
                     b = a + length
                     rhs = t_w * length * dt
                     vs = np.array([cum[b], cum[a], pen[b, 1], pen[a, 0], pen[b, 0], pen[a, 1]])
+                    c_a, c_b = c_s[a], c_s[b]
                     prog.AddLinearConstraint(
-                        np.array([[1.0, -1.0, -c_b, -c_b, 0.0, 0.0],
-                                  [1.0, -1.0, 0.0, 0.0, c_b, c_b]]),
+                        np.array([[1.0, -1.0, -c_b, -c_a, 0.0, 0.0],
+                                  [1.0, -1.0, 0.0, 0.0, c_b, c_a]]),
                         [-np.inf, -rhs],
                         [rhs, np.inf],
                         vs,
                     )
 
-    def _tighten(self, prog, f, land, angles, f_c, rho) -> WalkingPushLimit:
+    def _touchdown_extremes(self, prog, f, angles, f_c, only):
         """Optimisation-based bound tightening at the touchdowns (the module
-        docstring): the extremes of theta before and after each touchdown over
-        the pushes sign·F >= sign·f_c, then the limit with the sine's lines over
-        those intervals; max(|f_c|, that limit) is a bound."""
-        sign, fall, lever = self.sign, self.pp.fall_angle, self.lever
+        docstring): the extremes of theta before and after touchdown ``only`` and
+        of theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
+        (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown (the others ±inf);
+        :data:`_INFEASIBLE` if no such push is feasible."""
+        sign, fall = self.sign, self.pp.fall_angle
         prog.AddLinearConstraint(sign * f >= sign * f_c)
-        variables = np.concatenate([[f]] + [list(a[:2]) for a in angles])
+        variables = np.concatenate([[f]] + [[a[0], a[1], a[4]] for a in angles])
         cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
         boxes = []
         for i in range(len(angles)):
+            if i != only:
+                boxes.append((-math.inf, math.inf) * 3)
+                continue
             ext = []
-            for which in (0, 1):  # theta before (x), after (x - delta)
+            for which, edge in ((0, fall), (1, fall), (2, math.inf)):
                 coef = np.zeros(len(variables))
-                coef[1 + 2 * i] = 1.0
-                if which:
-                    coef[2 + 2 * i] = -1.0
+                # theta before (x), after (x - delta), theta_a_dot before
+                coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
+                if which == 1:
+                    coef[2 + 3 * i] = -1.0
                 vals = []
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
                     result = _solve(prog, fail_ok=True)
                     if result is _INFEASIBLE:  # no push >= f_c is feasible: |f_c| bounds it
-                        return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
-                    # a numerical failure leaves that side at the fall angle (still sound)
+                        return _INFEASIBLE
+                    # a numerical failure leaves that side at its a-priori bound (sound)
                     vals.append(None if result is None else direction * result.get_optimal_cost())
-                ext.append((
-                    -fall if vals[0] is None else max(-fall, vals[0] - 1e-5),
-                    fall if vals[1] is None else min(fall, vals[1] + 1e-5),
-                ))
-            boxes.append(ext)
-        for (th, delta, s_pre, l_j), box in zip(angles, boxes, strict=True):
-            (b_lo, b_hi), (a_lo, a_hi) = box
-            prog.AddLinearConstraint(th >= b_lo)
-            prog.AddLinearConstraint(th <= b_hi)
-            prog.AddLinearConstraint(th - delta >= a_lo)
-            prog.AddLinearConstraint(th - delta <= a_hi)
-            _add_hull(prog, sine_lines(b_lo, b_hi), [0.0, 1.0], [1.0, 0.0], [th, s_pre])
-            _add_hull(
-                prog,
-                sine_lines(a_lo, a_hi),
-                [0.0, 0.0, 1.0, -1.0 / lever],
-                [1.0, -1.0, 0.0, 0.0],
-                [th, delta, s_pre, l_j],
-            )
-        coef = np.zeros(len(variables))
-        coef[0] = -sign
-        cost.evaluator().UpdateCoefficients(coef, 0.0)
-        result = _solve(prog, fail_ok=True)
-        if result is _INFEASIBLE:
-            return self._result(f_c, np.full(self.n_steps, np.nan), "tightening")
-        if result is None:  # a numerical failure: the passes' limit stands
-            return self._result(sign * abs(f_c) / rho, np.full(self.n_steps, np.nan), "passes")
-        force = float(result.GetSolution(f))
-        return self._result(
-            force if abs(force) > abs(f_c) else f_c,
-            np.asarray(result.GetSolution(land)),
-            result.get_solver_id().name(),
-        )
+                pad = [1e-5 * (1.0 + abs(v)) if v is not None else 0.0 for v in vals]
+                ext += [
+                    -edge if vals[0] is None else max(-edge, vals[0] - pad[0]),
+                    edge if vals[1] is None else min(edge, vals[1] + pad[1]),
+                ]
+            boxes.append(tuple(ext))
+        return boxes
 
     def _result(self, force, landings, solver) -> WalkingPushLimit:
         return WalkingPushLimit(
@@ -757,6 +940,58 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _intersect(box, other):
+    """The intersection of two touchdown boxes (lo, hi pairs)."""
+    pairs = zip(box, other, strict=True)
+    return tuple(max(a, b) if i % 2 == 0 else min(a, b) for i, (a, b) in enumerate(pairs))
+
+
+def _cos_range(lo: float, hi: float) -> tuple[float, float]:
+    """(min, max) of cos over [lo, hi] ⊂ (-pi/2, pi/2)."""
+    top = 1.0 if lo <= 0.0 <= hi else math.cos(min(abs(lo), abs(hi)))
+    return math.cos(max(abs(lo), abs(hi))), top
+
+
+def _add_cos_hull(prog, lo, hi, theta_coeffs, variables, count: int = 4):
+    """C = cos(theta) on [lo, hi] ⊂ (-pi/2, pi/2), theta = theta_coeffs·variables[:-1],
+    C = variables[-1]: C below the tangents at ``count`` points (cos is concave
+    there) and above the chord over [lo, hi]."""
+    th = np.zeros(len(variables))
+    th[:-1] = theta_coeffs
+    e_c = np.zeros(len(variables))
+    e_c[-1] = 1.0
+    rows, lb, ub = [], [], []
+    for t in np.linspace(lo, hi, count):  # C <= cos t - sin t (theta - t)
+        rows.append(e_c + math.sin(t) * th)
+        lb.append(-np.inf)
+        ub.append(math.cos(t) + math.sin(t) * t)
+    if hi - lo > 1e-12:  # C >= cos lo + slope (theta - lo)
+        slope = (math.cos(hi) - math.cos(lo)) / (hi - lo)
+        rows.append(e_c - slope * th)
+        lb.append(math.cos(lo) - slope * lo)
+        ub.append(np.inf)
+    prog.AddLinearConstraint(np.array(rows), np.array(lb), np.array(ub), variables)
+
+
+def _add_mccormick(prog, product, a, b, a_box, b_box):
+    """``product`` = a·b in McCormick's envelope over a in ``a_box``, b in ``b_box``
+    (four linear inequalities every such product satisfies)."""
+    (al, ah), (bl, bh) = a_box, b_box
+    prog.AddLinearConstraint(
+        np.array([[1.0, -bl, -al], [1.0, -bh, -ah], [1.0, -bh, -al], [1.0, -bl, -ah]]),
+        np.array([-al * bl, -ah * bh, -np.inf, -np.inf]),
+        np.array([np.inf, np.inf, -al * bh, -ah * bl]),
+        np.array([product, a, b]),
+    )
+
+
+def _cos_ratio_range(b_lo, b_hi, a_lo, a_hi) -> tuple[float, float]:
+    """(min, max) of cos(theta)/cos(theta+) over theta in [b_lo, b_hi], theta+ in
+    [a_lo, a_hi] (the reset's rate factor)."""
+    (c_lo, c_hi), (p_lo, p_hi) = _cos_range(b_lo, b_hi), _cos_range(a_lo, a_hi)
+    return c_lo / p_hi, c_hi / p_lo
 
 
 @contextlib.contextmanager
