@@ -95,6 +95,25 @@ class ClosedLoop:
         o = self.edge_dcm
         return dcm_stage(self.c, x, lever=self.edge_lever, omega=self.edge_omega, angle=o.angle)
 
+    def _edge_stage_lanes(self, x):
+        """:meth:`edge_stage` on float lanes (4, N): the same operations on the same
+        operands (the lever's angle and rate as one product and one sum over the
+        rows (theta_w, theta_w_dot) and (theta_a, theta_a_dot); the DCM's products
+        in place), in fewer passes and calls."""
+        o = self.edge_dcm
+        if o.angle != "momentum":
+            return self.edge_stage(x)
+        angle = np.multiply(x[1::2], self.c.flywheel_weight)  # c_w·(theta_w, theta_w_dot)
+        angle += x[0::2]  # (theta_a + c_w theta_w, theta_a_dot + c_w theta_w_dot)
+        th, thd = angle[0], angle[1]
+        trig = (np.sin(th), np.cos(th))
+        zeta = np.multiply(trig[0], self.edge_lever)  # L sin + ((L cos)·rate)/omega
+        rate = np.multiply(trig[1], self.edge_lever)
+        rate *= thd
+        rate /= self.edge_omega
+        zeta += rate
+        return zeta, th, thd, trig
+
     def actuation(self, x):
         """((tau_a, tau_w) applied to the plant, u of the controller (2, N), u* of
         the controller (2, N)) [N·m]."""
@@ -105,7 +124,8 @@ class ClosedLoop:
         u, u_star = self.law(x)
         if self.edge_dcm is None:
             return (u[0], u[1]), u, u_star, None
-        stage = self.edge_stage(x)
+        lanes = type(x) is np.ndarray and x.dtype.kind == "f" and x.ndim == 2
+        stage = self._edge_stage_lanes(x) if lanes else self.edge_stage(x)
         ta = dcm_edge_ankle_torque(
             u[0],
             stage[0],
@@ -118,6 +138,8 @@ class ClosedLoop:
     def accelerations(self, x, applied, sin_a, cos_a, force=0.0, out=None):
         """(theta_a_ddot, theta_w_ddot) (N,) each at x under the ``applied`` torques
         (written into ``out`` (2, N) if given)."""
+        if out is not None and self.hip_stop and type(sin_a) is np.ndarray:
+            return self._accelerations_lanes(x, applied, sin_a, cos_a, force, out)
         return dynamics.accelerations_from_trig(
             self.c,
             sin_a,
@@ -131,6 +153,29 @@ class ClosedLoop:
             self.hip_stop,
             out=out,
         )
+
+    def _accelerations_lanes(self, x, applied, sin_a, cos_a, force, out):
+        """:meth:`accelerations` (hip stop on) into ``out`` (2, N) on float lanes:
+        :func:`~drake_lippfm.model.dynamics.accelerations_from_trig`'s operations
+        on the same operands, the sums written into its own temporaries."""
+        c = self.c
+        qa = np.multiply(sin_a, c.mu * (c.g + 0.0))  # tau_a + mu (g + 0) sin
+        qa += applied[0]
+        if not (type(force) is float and force == 0.0):
+            push = np.multiply(force, c.push_height)
+            push *= cos_a
+            qa += push
+        qw = dynamics.hip_stop_torque(c, x[1], x[3])  # a new array
+        qw += applied[1]  # tau_w + stop
+        gamma = c.gamma
+        a, w = out[0], out[1]
+        np.subtract(qa, qw, out=a)
+        a /= gamma
+        np.divide(qa, -gamma, out=w)
+        qw *= gamma + c.Iw
+        qw /= gamma * c.Iw
+        w += qw
+        return out
 
     def __call__(self, x, force=0.0, pieces=None):
         """ẋ (4, N) at states x (4, N) under a horizontal push ``force`` [N].
