@@ -16,7 +16,6 @@ from drake_lippfm.model.params import (
 )
 
 __all__ = [
-    "SATURATION_TOL",
     "STEPPING_PLANES",
     "capture_region",
     "is_saturated",
@@ -31,7 +30,7 @@ STEPPING_PLANES = ("sagittal", "lateral")
 
 
 #: Relative tolerance on |u - u*| for "saturated" (:func:`saturated_components`).
-SATURATION_TOL = 1e-9
+_SATURATION_TOL = 1e-9
 
 
 def lateral_params(params: RobotParams) -> RobotParams:
@@ -107,7 +106,7 @@ def landing_offset(
     return ew.clip(raw, lo, hi)
 
 
-def saturated_components(u, u_star, tol: float = SATURATION_TOL):
+def saturated_components(u, u_star, tol: float = _SATURATION_TOL):
     """True where the saturation clipped u* [N·m], element-wise:
     |u - u*| > tol (1 + |u*|), tol = 1e-9 by default. The one saturation check
     (the adjuster, the sweeps and the runners' saturated time all use it)."""

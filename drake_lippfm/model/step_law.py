@@ -44,7 +44,6 @@ from drake_lippfm.model.params import (
     SteppingParams,
 )
 from drake_lippfm.model.step_geometry import (
-    SATURATION_TOL,
     capture_region,
     is_saturated,
     landing_offset,
@@ -538,8 +537,7 @@ class StepLaw:
         may_abort = swing_may_abort(st)
         capture = st.trigger == "capture"
         if due is None:
-            due = state.swing > 0.5
-            due &= t >= state.touchdown_time - _TIME_EPS
+            due = _swing_due(state, t)
         any_due = bool(due.any())
         # ----- the capture tests: the trigger's DCM and (where due) the DCM itself -----
         outside = None
@@ -569,15 +567,8 @@ class StepLaw:
             any_land, any_abort = bool(land.any()), bool(abort.any())
         else:  # lands where due (nothing is due where a swing may abort)
             land, abort, any_land, any_abort = due, None, any_due and not may_abort, False
-        # ----- saturation: |u - u*| > tol (1 + |u*|) in any component -----
-        u_star = np.asarray(unsaturated_actuation, dtype=float)
-        gap = np.subtract(actuation, u_star)
-        np.abs(gap, out=gap)
-        scale = np.abs(u_star)
-        scale += 1.0
-        scale *= SATURATION_TOL
-        clipped = gap > scale
-        saturated = clipped[0] | clipped[1] if len(clipped) == 2 else clipped.any(axis=0)
+        # ----- saturation (the one check, as tick) -----
+        saturated = is_saturated(actuation, unsaturated_actuation, axis=0)
         n_sat = int(np.count_nonzero(saturated))
         if n_sat:
             sat_time = np.where(saturated, state.saturated_time + period, 0.0)
