@@ -135,7 +135,7 @@ class _WalkModel:
             walking_reach(params),
             nominal,
             max_extra,
-            (1.0, float(plan.walking.lateral_torso_stiffness)),
+            tuple(float(plan.walking.torso_stiffness(p)) for p in STEPPING_PLANES),
         )
 
     def reference(self, j: int, phase, s):

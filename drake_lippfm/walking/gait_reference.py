@@ -84,8 +84,8 @@ class GaitReference(LeafSystem):
         )
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         self._state = self.DeclareVectorInputPort("state", 4 * len(planes))
-        stiffness = {"sagittal": 1.0, "lateral": plan.walking.lateral_torso_stiffness}
         for i, plane in enumerate(planes):
+            stiffness = plan.walking.torso_stiffness(plane)
             # [desired state (4), feed-forward (2)], computed once per time/clock.
             cache = self.DeclareCacheEntry(
                 f"{plane}_reference",
@@ -98,7 +98,7 @@ class GaitReference(LeafSystem):
             self.DeclareVectorOutputPort(
                 f"{plane}_desired_state",
                 4,
-                lambda ctx, out, c=cache, i=i, s=stiffness[plane]: out.SetFromVector(
+                lambda ctx, out, c=cache, i=i, s=stiffness: out.SetFromVector(
                     self._desired(ctx, c.Eval(ctx)[:4], i, s)
                 ),
                 prerequisites_of_calc={cache.ticket(), self._state.ticket()},

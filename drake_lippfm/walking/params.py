@@ -115,6 +115,13 @@ class WalkingParams:
     lateral_torso_stiffness: float = 0.2
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
+    def torso_stiffness(self, plane: str) -> float:
+        """The share of the LQR's hip-angle feedback ``plane`` keeps while walking:
+        ``lateral_torso_stiffness`` on the lateral plane, 1 (plain tracking) on the
+        sagittal one (the Drake ``GaitReference`` and the fast walking path both read
+        it here)."""
+        return self.lateral_torso_stiffness if plane == "lateral" else 1.0
+
     def resolved(self, params: RobotParams, source: str | None = None) -> "WalkingParams":
         """A validated copy with every NaN field replaced by its robot default."""
         st = params.stepping
