@@ -304,9 +304,7 @@ def _walking_result(h: MultibodyWalkingDiagram, run: MultibodyRun) -> WalkingRes
         final = h.diagram.GetOutputPort("dcm").Eval(run.context)
         message = final_dcm_message(_PLANES, {"sagittal": h.params}, final, run.t_end)
     adjusted = int(h.adjuster.get_state(h.adjuster.GetMyContextFromRoot(run.context)).adjusted)
-    m = min(len(footholds), plan.num_steps + 1)  # extra steps have no plan
-    planned = plan.positions[:m, :1]
-    fh_err = float(np.max(np.abs(footholds[:m] - planned))) if m else math.nan
+    fh_err = plan.foothold_error(footholds)
     return WalkingResult(
         verdict="fell" if message else "walked",
         message=message,

@@ -74,6 +74,26 @@ class FootstepPlan:
         """Forward distance of the plan [m]."""
         return float(self.positions[-1, 0] - self.positions[0, 0])
 
+    def foothold_error(self, footholds) -> float:
+        """Largest distance [m] between actual footholds and this plan's, over the
+        planned phases only: a recovery that takes extra steps lands more footholds
+        than the plan has rows, and those have no plan to compare with.
+
+        Args:
+            footholds: (M, k) actual stance-ankle positions per phase [m], k = 1
+                (x only) or 2 (x, y); M may exceed ``num_steps + 1``.
+
+        Returns:
+            The largest Euclidean distance over the first min(M, N + 1) rows
+            [m]; NaN if there are none.
+        """
+        footholds = np.asarray(footholds, dtype=float)
+        m = min(len(footholds), self.num_steps + 1)
+        if m == 0:
+            return math.nan
+        k = footholds.shape[1]
+        return float(np.max(np.linalg.norm(footholds[:m] - self.positions[:m, :k], axis=1)))
+
     def plane_signs(self, plane: str) -> np.ndarray:
         return np.ones(len(self.stance_signs)) if plane == "sagittal" else self.stance_signs
 

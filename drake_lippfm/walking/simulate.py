@@ -253,9 +253,7 @@ def simulate_walking(
         tds = np.append(tds, adj.last_touchdown)
     k = len(planes)
     rms = dcm_tracking_rms(data["dcm"], data["dcm_reference"], k)
-    m = min(len(footholds), plan.num_steps + 1)  # extra steps have no plan
-    planned = plan.positions[:m, :k]
-    fh_err = float(np.max(np.linalg.norm(footholds[:m] - planned, axis=1)))
+    fh_err = plan.foothold_error(footholds)
     message = status.message() if fell else ""
     if not fell and len(tds) < plan.num_steps:
         message = "not every step was taken"
