@@ -172,6 +172,7 @@ from pydrake.solvers import (
     MathematicalProgram,
     SolutionResult,
     Solve,
+    SolverOptions,
 )
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
@@ -196,6 +197,7 @@ from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = [
     "LP_MODELS",
+    "LP_SOLVERS",
     "RELAXED_TERMS",
     "WalkingPushLimit",
     "direction_limits",
@@ -296,6 +298,7 @@ def walking_push_limit(
     touchdown_tightening: float | None = None,
     contact_windows: tuple[float, float] | None = None,
     tightening_rounds: int = 1,
+    solver: str = "clarabel",
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -321,8 +324,9 @@ def walking_push_limit(
     first contact with its stop (module docstring): one LP per window of
     ``width`` from t_c to ``until`` after the push start and per side, and one
     for a first contact after ``until`` (or none); the bound is the largest of
-    them (at most the passes' limit)."""
+    them (at most the passes' limit). ``solver`` is one of :data:`LP_SOLVERS`."""
     check_choice("model", model, LP_MODELS)
+    check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
         check_choice("linearize", term, RELAXED_TERMS)
     if plane not in STEPPING_PLANES:
@@ -352,6 +356,7 @@ def walking_push_limit(
     lp = _WalkingLp(
         params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
     )
+    lp.solver = solver
     if model == "linear":
         return lp.solve({t: False for t in RELAXED_TERMS}, None)
     use = {t: t not in linearize for t in RELAXED_TERMS}
@@ -457,6 +462,7 @@ class _WalkingLp:
         ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
         self.x_com = (float(ref.x), float(ref.x_dot))
         self.stop_impulse = True
+        self.solver = "clarabel"  # (LP_SOLVERS)
         self._carried = False  # (carried_rate_estimate)
         # a bound on the pushes the plant survives until the first touchdown (for the
         # first pass's hip bound, which needs one on |F|)
@@ -823,7 +829,7 @@ class _WalkingLp:
             rho, only = tighten
             return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only)
         prog.AddLinearCost(-sign * f)
-        result = _solve(prog, fail_ok=fail_ok)
+        result = _solve(prog, fail_ok=fail_ok, solver=self.solver)
         if result is None or result is _INFEASIBLE:
             return result
         return WalkingPushLimit(
@@ -915,7 +921,7 @@ class _WalkingLp:
                 vals = []
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
-                    result = _solve(prog, fail_ok=True)
+                    result = _solve(prog, fail_ok=True, solver=self.solver)
                     if result is _INFEASIBLE:  # no push >= f_c is feasible: |f_c| bounds it
                         return _INFEASIBLE
                     # a numerical failure leaves that side at its a-priori bound (sound)
@@ -1012,18 +1018,48 @@ def _scipy_probe_cached():
             del sys.modules["scipy.sparse"]
 
 
-def _solve(prog, fail_ok: bool = False):
-    """Clarabel (bundled with Drake) on ``prog``, and CLP's simplex (also bundled)
-    where Clarabel stops on a numerical error; with ``fail_ok``,
-    :data:`_INFEASIBLE` if infeasible and None on any other failure."""
-    clarabel = ClarabelSolver()
-    result = clarabel.Solve(prog) if clarabel.available() else Solve(prog)
-    if not result.is_success() and result.get_solution_result() != (
-        SolutionResult.kInfeasibleConstraints
-    ):
-        clp = ClpSolver()
-        if clp.available():
-            result = clp.Solve(prog)
+#: The LP's solver paths (``solver=`` of :func:`walking_push_limit`): "clarabel"
+#: (Clarabel without its static regularisation, the default), "clarabel-regularized"
+#: (Clarabel's default settings: the path up to session 7), "clp" (CLP's simplex).
+LP_SOLVERS = ("clarabel", "clarabel-regularized", "clp")
+
+
+def _clarabel_options(regularized: bool) -> SolverOptions:
+    """Clarabel's options for the walking LP. Its default static regularisation
+    (1e-8 on the KKT system's diagonal) perturbs this badly scaled LP (hip-stop
+    torques of 1e4 N·m beside angles of 0.1 rad): with it the interior point
+    takes ~150 iterations and stops 2–4e-4 (relative) *below* the LP's optimum
+    (CLP's simplex vertex); without it ~45 iterations end within ~1e-6 of the
+    vertex (``benchmarks/walking_lp_speed.py``)."""
+    options = SolverOptions()
+    if not regularized:
+        options.SetOption(ClarabelSolver.id(), "static_regularization_enable", False)
+    return options
+
+
+def _solve(prog, fail_ok: bool = False, solver: str = "clarabel"):
+    """``prog`` on the ``solver`` path (:data:`LP_SOLVERS`): Clarabel (bundled
+    with Drake; unregularised, then with its default settings where that stops on
+    a numerical error), then CLP's simplex (also bundled) where Clarabel stops on
+    a numerical error; with ``fail_ok``, :data:`_INFEASIBLE` if infeasible and
+    None on any other failure."""
+    clarabel, clp = ClarabelSolver(), ClpSolver()
+    attempts = []
+    if solver != "clp" and clarabel.available():
+        if solver == "clarabel":
+            attempts.append((clarabel, _clarabel_options(False)))
+        attempts.append((clarabel, _clarabel_options(True)))
+    if clp.available():
+        attempts.append((clp, SolverOptions()))
+    result = None
+    for engine, options in attempts:
+        result = engine.Solve(prog, None, options)
+        if result.is_success() or result.get_solution_result() == (
+            SolutionResult.kInfeasibleConstraints
+        ):
+            break
+    if result is None:
+        result = Solve(prog)
     if not result.is_success():
         if fail_ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
             return _INFEASIBLE
