@@ -42,25 +42,35 @@ AXES = (0.0, 90.0, 180.0, 270.0)
 
 
 @pytest.fixture(scope="module")
-def plane_limits(default_params, plan6, once_per_run):
-    """{(model, plane, sign): force [N]} of the benchmark's walking state (0.5 m/s,
-    50 % of a middle step's single support, 0.1 s, every remaining step). Each limit
-    is solved once per run (``once_per_run``, a pickle behind a file lock): the test
-    processes take the keys in opposite orders, so two processes that both need the
-    table solve half of it each instead of all of it twice."""
+def plane_results(default_params, plan6, once_per_run):
+    """{(model, plane, sign): (force [N], stages)} of the benchmark's walking state
+    (0.5 m/s, 50 % of a middle step's single support, 0.1 s, every remaining step;
+    ``stages`` holds each pass's limit). Each limit is solved once per run
+    (``once_per_run``, a pickle behind a file lock): the test processes take the
+    keys in opposite orders, so two processes that both need the table solve half
+    of it each instead of all of it twice."""
     kw = dict(step=STEP, phase=0.5, duration=0.1, n_steps=plan6.num_steps - STEP)
     keys = [(model, plane, sign) for model in ("relaxed", "linear") for plane, sign in PLANE_SIGNS]
     if worker_index() % 2:
         keys.reverse()
-    limits = {}
-    for model, plane, sign in keys:
-        limits[(model, plane, sign)] = once_per_run(
+
+    def solve(model, plane, sign):
+        r = walking_push_limit(default_params, plan6, plane=plane, sign=sign, model=model, **kw)
+        return r.force, r.stages
+
+    return {
+        (model, plane, sign): once_per_run(
             f"walking_lp_limit_{model}_{plane}_{sign:+.0f}",
-            lambda model=model, plane=plane, sign=sign: walking_push_limit(
-                default_params, plan6, plane=plane, sign=sign, model=model, **kw
-            ).force,
+            lambda model=model, plane=plane, sign=sign: solve(model, plane, sign),
         )
-    return limits
+        for model, plane, sign in keys
+    }
+
+
+@pytest.fixture(scope="module")
+def plane_limits(plane_results):
+    """{(model, plane, sign): force [N]} of :func:`plane_results`."""
+    return {key: force for key, (force, _) in plane_results.items()}
 
 
 def _by_direction(plan, limits, model, angles=ANGLES):
@@ -91,16 +101,19 @@ def test_simulated_walker_never_exceeds_relaxed_lp_limit(default_params, plan6, 
         assert r.verdict == "fell", (angle, by_angle[angle])
 
 
-def test_passes_only_tighten_the_bound(default_params, plan6, plane_limits):
+def test_passes_only_tighten_the_bound(default_params, plan6, plane_results):
     """The push-window intervals tighten the relaxed limit: the second pass (its
     intervals from the first pass's limit) is below the first and above the
     linearised plant's limit, by a measurable amount forward (the push arm and
     the hip's contact-free window are worth > 5 %); the same with the first
-    pass's limit given as ``force_bound``; a bad bound is refused."""
+    pass's limit given as ``force_bound``; a bad bound is refused. (The first
+    pass is the fixture's: the LP of ``passes=1``.)"""
     kw = dict(plane="sagittal", sign=1.0, step=STEP, phase=0.5, duration=0.1,
               n_steps=plan6.num_steps - STEP)
-    first = walking_push_limit(default_params, plan6, passes=1, **kw).force
-    second = plane_limits[("relaxed", "sagittal", 1.0)]
+    second, stages = plane_results[("relaxed", "sagittal", 1.0)]
+    first = stages["pass1"]
+    assert stages["pass2"] == second
+    plane_limits = {key: force for key, (force, _) in plane_results.items()}
     lin = plane_limits[("linear", "sagittal", 1.0)]
     assert lin < second < 0.95 * first
     given = walking_push_limit(default_params, plan6, passes=1, force_bound=first, **kw).force

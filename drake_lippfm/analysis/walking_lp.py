@@ -222,7 +222,8 @@ class WalkingPushLimit:
     plant +x at the push) with ``n_steps`` steps; ``landings`` (n_steps,) the
     optimal landing offsets [m]; the solver's name; ``stages`` {name: |F| [N]}
     what each stage of :func:`walking_push_limit` gave ("passes", "estimate",
-    "f_c", "tightened", "enumerated"; the bound is the smallest bound among them)."""
+    "f_c", "tightened", "enumerated"; the bound is the smallest bound among them;
+    "pass1", "pass2", ... each pass's limit)."""
 
     plane: str
     sign: float
@@ -362,13 +363,14 @@ def walking_push_limit(
     use = {t: t not in linearize for t in RELAXED_TERMS}
     bound = force_bound
     out = None
-    for _ in range(passes):
+    each = {}
+    for i in range(passes):
         out = lp.solve(use, bound)
         if bound is not None and abs(out.force) > bound:  # (only by the solver's tolerance)
             out = dataclasses.replace(out, force=float(sign) * bound)
-        bound = abs(out.force)
+        bound = each[f"pass{i + 1}"] = abs(out.force)
     passes_bound = bound
-    stages = {"passes": passes_bound}
+    stages = {"passes": passes_bound, **each}
     boxes = f_c = None
     if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
         raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
