@@ -300,6 +300,7 @@ def walking_push_limit(
     contact_windows: tuple[float, float] | None = None,
     tightening_rounds: int = 1,
     solver: str = "clarabel",
+    push_ranges: tuple[float, int] | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -325,7 +326,15 @@ def walking_push_limit(
     first contact with its stop (module docstring): one LP per window of
     ``width`` from t_c to ``until`` after the push start and per side, and one
     for a first contact after ``until`` (or none); the bound is the largest of
-    them (at most the passes' limit). ``solver`` is one of :data:`LP_SOLVERS`."""
+    them (at most the passes' limit). ``solver`` is one of :data:`LP_SOLVERS`.
+
+    ``push_ranges`` = (fraction, count) (with ``touchdown_tightening``) splits the
+    pushes [fraction·B, B] below the bound B found so far into ``count`` equal
+    sub-ranges [a, b], each with its own touchdown boxes (over the pushes
+    a <= sign·F <= b, the push-window intervals for |F| <= b) and its own final LP
+    (and enumeration, with ``contact_windows``); the bound is then the largest of
+    fraction·B and the sub-ranges' limits (a sub-range whose LP is infeasible
+    contributes nothing: no surviving push lies in it)."""
     check_choice("model", model, LP_MODELS)
     check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
@@ -348,6 +357,10 @@ def walking_push_limit(
         raise ParameterError("passes", passes, "an integer >= 1")
     if touchdown_tightening is not None and not (0.0 < touchdown_tightening < 1.0):
         raise ParameterError("touchdown_tightening", touchdown_tightening, "0 < value < 1")
+    if push_ranges is not None and not (
+        0.0 < float(push_ranges[0]) < 1.0 and int(push_ranges[1]) >= 1
+    ):
+        raise ParameterError("push_ranges", push_ranges, "(fraction in (0, 1), count >= 1)")
     if contact_windows is not None:
         until, width = (float(v) for v in contact_windows)
         if not (0.0 < width <= until < math.inf):
@@ -371,7 +384,7 @@ def walking_push_limit(
         bound = each[f"pass{i + 1}"] = abs(out.force)
     passes_bound = bound
     stages = {"passes": passes_bound, **each}
-    boxes = f_c = None
+    boxes = f_c = box_floor = None
     if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
         raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
     if touchdown_tightening is not None and use["reset"]:
@@ -383,11 +396,13 @@ def walking_push_limit(
             # previous round's, which hold for them too), the final LP; the next F_c is
             # rho times this round's bound when that is above F_c / rho
             stages[f"f_c{rnd}"] = abs(f_c)
-            boxes = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
-            if boxes is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
+            new = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
+            if new is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
                 stages[f"tightened{rnd}"] = abs(f_c)
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
-                return dataclasses.replace(out, stages=stages)
+                return _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor,
+                                    contact_windows)
+            boxes, box_floor = new, abs(f_c)
             final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
             if final is _INFEASIBLE:
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
@@ -407,6 +422,31 @@ def walking_push_limit(
         stages["enumerated"] = abs(enum.force)
         if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
             out = enum
+    return _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows)
+
+
+def _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows):
+    """``out`` with ``stages``, lowered by ``walking_push_limit``'s ``push_ranges``
+    if given: the sub-ranges from the top down, each with its own touchdown boxes
+    (``boxes``, which hold for the pushes >= ``box_floor``, are shared by the
+    sub-ranges above it); the first feasible one's limit is the bound (every
+    sub-range above it is infeasible, every one below has a limit <= its top)."""
+    if push_ranges is not None and "f_c0" in stages:
+        frac, count = float(push_ranges[0]), int(push_ranges[1])
+        top = abs(out.force)
+        edges = np.linspace(frac * top, top, count + 1)
+        best = float(edges[0])  # the pushes below the lowest sub-range
+        for i in range(count - 1, -1, -1):
+            a_, b_ = float(edges[i]), float(edges[i + 1])
+            shared = boxes if box_floor is not None and a_ >= box_floor else None
+            sub = lp.range_limit(use, a_, b_, shared, contact_windows)
+            stages[f"range{i}"] = sub
+            if sub is not None:
+                best = sub
+                break
+        stages["ranges"] = best
+        if best < abs(out.force):
+            out = lp._result(lp.sign * best, np.full(lp.n_steps, np.nan), "push ranges")
     return dataclasses.replace(out, stages=stages)
 
 
@@ -631,6 +671,29 @@ class _WalkingLp:
             boxes = list(new) if boxes is None else boxes
             boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
         return boxes
+
+    def range_limit(self, use, f_lo, f_hi, start=None, contact_windows=None):
+        """The largest |F| [N] of the pushes f_lo <= sign·F <= f_hi that the relaxed
+        LP allows with the push-window intervals for |F| <= f_hi and the touchdown
+        boxes over these pushes (``start``: boxes that hold for them too), and with
+        ``contact_windows`` the first-contact enumeration's too (the smaller);
+        None if no such push is feasible (``walking_push_limit``'s ``push_ranges``).
+        A numerical failure gives f_hi (a bound on the range)."""
+        boxes = self.touchdown_boxes(use, f_hi, self.sign * f_lo, start=start)
+        if boxes is _INFEASIBLE:
+            return None
+        final = self.solve(use, f_hi, boxes=boxes, f_min=self.sign * f_lo, fail_ok=True)
+        if final is _INFEASIBLE:
+            return None
+        limit = f_hi if final is None else min(abs(final.force), f_hi)
+        if contact_windows is not None and use["hip_stop"]:
+            enum = self.solve_contact_cases(
+                use, f_hi, *contact_windows, boxes=boxes, f_min=self.sign * f_lo
+            )
+            if enum.solver == "contact":  # no case feasible: no push in the range survives
+                return None
+            limit = min(limit, abs(enum.force))
+        return max(limit, f_lo)
 
     def carried_rate_estimate(self, use, force_bound):
         """|F| [N] of the LP with the reset carrying theta_a_dot unchanged (the
