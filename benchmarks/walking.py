@@ -17,7 +17,7 @@ Prints, for the default robot walking at 0.5 m/s:
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
-         [--n-steps 1 2 3] [--tighten 0.97] [--walker F0,F45,...]]
+         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
@@ -189,7 +189,7 @@ def _bound_table(params, plan, args, kw, ex):
     the N <= 3 bound and the % of it that ``--walker`` forces would be."""
     planes = [(pl, sg) for name in args.planes for pl, sg in PLANE_SIGNS if pl == name]
     cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
-               tightening_rounds=args.tightening_rounds)
+               tightening_rounds=args.tightening_rounds, push_ranges=args.push_ranges)
     tasks = [
         (params, plan, pl, sg, n, cfg) for n in sorted(args.n_steps, reverse=True)
         for pl, sg in planes
@@ -198,7 +198,8 @@ def _bound_table(params, plan, args, kw, ex):
     found = {}
     print(
         f"\nrelaxed bound (touchdown tightening {args.tighten}, {args.tightening_rounds} "
-        f"round(s); first-contact enumeration {args.contact_windows}); |F| [N] per stage:"
+        f"round(s); first-contact enumeration {args.contact_windows}; push sub-ranges "
+        f"{args.push_ranges}); |F| [N] per stage:"
     )
     for key, stages, wall in ex.map(_bound_stages, tasks):
         found[key] = stages["bound"]
@@ -301,6 +302,13 @@ def main() -> None:
                     help="N of --bound-only")
     ap.add_argument("--tightening-rounds", type=int, default=1,
                     help="rounds of the touchdown tightening's extremes")
+    ap.add_argument(
+        "--push-ranges",
+        type=lambda t: None if t == "none" else (float(t.split(",")[0]), int(t.split(",")[1])),
+        default=None,
+        help="FRACTION,COUNT: split the pushes [FRACTION B, B] below the tightened bound B "
+        "into COUNT sub-ranges with their own touchdown boxes (--bound-only; default none)",
+    )
     ap.add_argument(
         "--walker",
         type=lambda t: [float(v) for v in t.split(",")],
