@@ -23,7 +23,8 @@ start t_p:
 * every sample: tau_a on the foot, |tau_w| <= torque limit, |theta_a| <=
   fall_angle, |theta_w| <= hip angle limit; after the N-th touchdown a
   horizon ends at rest (A x_K + B u_K = 0);
-* objective: maximise sign·F. Solved with Clarabel (bundled with Drake).
+* objective: maximise sign·F. Solved with Clarabel (bundled with Drake) without
+  its static regularisation (:data:`LP_SOLVERS`, :func:`_clarabel_options`).
 
 The two planes are independent given their share of the push, so the limit in
 a ground direction alpha is the smaller of the planes' limits over the
