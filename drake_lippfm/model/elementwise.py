@@ -52,6 +52,7 @@ __all__ = [
     "clip",
     "cos",
     "count",
+    "exp",
     "false_like",
     "greater",
     "greater_equal",
@@ -244,6 +245,11 @@ def cos(a):
     return _vectorized(drake_math.cos)(a) if is_symbolic(a) else np.cos(a)
 
 
+def exp(a):
+    """``np.exp``; Drake's ``exp`` element-wise if symbolic."""
+    return _vectorized(drake_math.exp)(a) if is_symbolic(a) else np.exp(a)
+
+
 class _Namespace:
     """The element-wise functions of one scalar kind, as attributes."""
 
@@ -278,6 +284,7 @@ NUMPY = _Namespace(
     isfinite=np.isfinite,
     arcsin=np.arcsin,
     cos=np.cos,
+    exp=np.exp,
 )
 
 #: The same functions on symbolic Expressions (this module's functions).

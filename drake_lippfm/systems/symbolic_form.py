@@ -134,10 +134,13 @@ class RobotConstants:
         return LippfmConstants.from_vector(self.raw.get_source_value(sub).CopyToVector())
 
 
-def symbolic_function(inputs, outputs, time_period: float = 0.0) -> SymbolicVectorSystem:
+def symbolic_function(
+    inputs, outputs, time_period: float = 0.0, time: Variable | None = None
+) -> SymbolicVectorSystem:
     """A C++ system y = outputs(inputs) (direct feedthrough), valid in
     continuous-time diagrams (one zero-derivative state entry, see the module
-    docstring).
+    docstring). ``time``: the Variable that stands for the context's time in
+    ``outputs`` (None: they do not read it).
 
     ``time_period`` > 0 [s] makes that entry discrete, updated (to zero) at
     that period instead: for discrete diagrams (the multibody ones, with the
@@ -147,6 +150,7 @@ def symbolic_function(inputs, outputs, time_period: float = 0.0) -> SymbolicVect
     """
     unused = MakeVectorVariable(1, "unused")
     return SymbolicVectorSystem(
+        time=time,
         state=unused,
         input=np.asarray(inputs, dtype=object),
         dynamics=np.array([Expression(0.0)]),

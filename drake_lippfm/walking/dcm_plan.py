@@ -36,7 +36,12 @@ Frames
 :meth:`DcmPlan.evaluate` returns the reference about the stance ankle of the
 phase in the plant's frame: rel = sign_i (world - f_i), sign_i = +1 in the
 sagittal plane and ±1 in the lateral one (the plant's +x points to the swing
-side). The dynamics above are invariant under that change of frame.
+side). The dynamics above are invariant under that change of frame, so the
+reference in phase i is :func:`phase_reference` of the phase's three
+coefficients in the plant frame (:meth:`DcmPlan.phase_coefficients`: CoP,
+initial DCM and initial COM, which change only at touchdowns) and of s alone;
+the C++ gait reference (:mod:`~drake_lippfm.walking.symbolic_gait_reference`)
+evaluates that same function on symbolic variables.
 """
 
 from __future__ import annotations
@@ -45,7 +50,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DcmPlan", "PlaneReference", "dcm_backward_recursion", "start_cop"]
+from drake_lippfm.model import elementwise
+
+__all__ = [
+    "DcmPlan",
+    "PlaneReference",
+    "dcm_backward_recursion",
+    "phase_reference",
+    "start_cop",
+]
 
 
 def start_cop(xi_ini, xi_end, omega, duration):
@@ -79,9 +92,26 @@ def dcm_backward_recursion(footholds, durations, omega, initial_dcm):
     return xi_ini, cop
 
 
+def phase_reference(omega, cop, dcm0, com0, s) -> PlaneReference:
+    """The LIPM reference ``s`` [s] into a phase with constant CoP ``cop`` that
+    starts with DCM ``dcm0`` and COM ``com0`` [m] (one frame; the module
+    docstring's closed form): xi = p + e^{omega s}(xi_0 - p), x = p + (x_0 - p)
+    e^{-omega s} + (xi_0 - p) sinh(omega s), x_dot = omega (xi - x), x_ddot =
+    omega² (x - p), xi_dot = omega (xi - p). Floats, arrays (broadcast) or
+    symbolic Expressions (:func:`~drake_lippfm.model.elementwise.exp`)."""
+    e = elementwise.exp(omega * s)
+    a = dcm0 - cop
+    xi = cop + e * a
+    x = cop + (com0 - cop) / e + a * 0.5 * (e - 1.0 / e)
+    return PlaneReference(
+        x, omega * (xi - x), omega * omega * (x - cop), xi, omega * (xi - cop), cop
+    )
+
+
 @dataclass(frozen=True)
 class PlaneReference:
-    """Reference quantities about the stance ankle in the plant frame (arrays):
+    """Reference quantities about the stance ankle in the plant frame (arrays, or
+    symbolic Expressions in the C++ gait reference):
     COM x, x_dot, x_ddot [m, m/s, m/s²], DCM xi, xi_dot [m, m/s] and CoP [m]."""
 
     x: np.ndarray
@@ -138,28 +168,30 @@ class DcmPlan:
         return np.clip(np.searchsorted(self.start_times, t, side="right") - 1, 0, self.num_steps)
 
     def _world(self, i, s):
-        w = self.omega
-        p = self.cop[i]
-        a = self.xi_ini[i] - p
-        e = np.exp(w * s)
-        xi = p + e * a
-        x = p + (self.x_ini[i] - p) / e + a * 0.5 * (e - 1.0 / e)
-        return x, xi, p
+        ref = phase_reference(self.omega, self.cop[i], self.xi_ini[i], self.x_ini[i], s)
+        return ref.x, ref.xi, ref.cop
+
+    def phase_coefficients(self, i):
+        """(CoP, initial DCM, initial COM) [m] of phase ``i`` about its stance
+        ankle in the plant frame, sign_i (world - f_i) (arrays ok): the
+        coefficients of :func:`phase_reference`. Phases after the plan's last
+        (extra steps) stand at rest over their ankle: all zero."""
+        i = np.asarray(i, dtype=int)
+        after = i > self.num_steps
+        i = np.minimum(i, self.num_steps)
+        sg, f = self.signs[i], self.footholds[i]
+        return tuple(
+            np.where(after, 0.0, sg * (v[i] - f)) for v in (self.cop, self.xi_ini, self.x_ini)
+        )
 
     def evaluate(self, i, s) -> PlaneReference:
         """The reference ``s`` [s] into phase ``i``, about that phase's stance
-        ankle in the plant frame (arrays broadcast). Phases after the plan's
-        last (extra steps) stand at rest over their ankle: all zero."""
-        i = np.asarray(i, dtype=int)
-        s = np.asarray(s, dtype=float)
-        after = i > self.num_steps
-        i = np.minimum(i, self.num_steps)
-        x, xi, p = self._world(i, s)
-        sg, f, w = self.signs[i], self.footholds[i], self.omega
-        x, xi, p = (np.where(after, 0.0, sg * (v - f)) for v in (x, xi, p))
-        xi_dot = w * (xi - p)
-        x_dot = w * (xi - x)
-        return PlaneReference(x, x_dot, w * w * (x - p), xi, xi_dot, p)
+        ankle in the plant frame (arrays broadcast): :func:`phase_reference` of
+        :meth:`phase_coefficients`. Phases after the plan's last (extra
+        steps) stand at rest over their ankle: all zero."""
+        return phase_reference(
+            self.omega, *self.phase_coefficients(i), np.asarray(s, dtype=float)
+        )
 
     def evaluate_world(self, t):
         """(COM, DCM) [m] in world coordinates at times ``t`` (arrays ok)."""

@@ -17,6 +17,21 @@ estimator measures on a perfectly tracked gait.
 The stepping diagram's DCM-edge ankle rule is not used: while walking the DCM
 is ahead of the toe at the end of every step by design (it is the next
 foothold that catches it), so that rule would fire at every step.
+
+Implementations (``implementation``, as the stepping diagram's,
+:mod:`~drake_lippfm.systems.implementation`): ``"symbolic"`` (the default)
+evaluates the derivative loop in C++ — the
+:class:`~drake_lippfm.walking.symbolic_gait_reference.SymbolicGaitReference`
+(the DCM closed form of each phase, its coefficients held between
+touchdowns), the :class:`~drake_lippfm.systems.symbolic_plant.LippfmSymbolicPlant`
+(support switch as a held offset), the ``BalanceController``'s primitives,
+the :class:`~drake_lippfm.systems.symbolic_dcm_estimator.SymbolicDcmEstimator`
+and the :class:`~drake_lippfm.systems.symbolic_stance_frame_force.SymbolicStanceFrameForce`
+—; the footstep adjuster (its tick and the optional timing QP) and the fall
+witness stay Python, run at the adjuster's ticks and the integrator's steps.
+``"python"`` builds the readable Python systems (``GaitReference``,
+``LippfmPlant``, ``DcmEstimator``, ``StanceFrameForce``): the reference,
+which gives the same walks (tests/test_walking_cpp.py).
 """
 
 from __future__ import annotations
@@ -35,13 +50,21 @@ from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.systems.controller import AddBalanceController, BalanceController
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.fall_detector import FallDetector
+from drake_lippfm.systems.implementation import (
+    AddDcmEstimator,
+    AddLippfmPlant,
+    AddStanceFrameForce,
+    check_implementation,
+)
 from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
-from drake_lippfm.systems.stance_frame_force import StanceFrameForce
+from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
+from drake_lippfm.systems.symbolic_plant import LippfmSymbolicPlant
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.gait_reference import GaitReference
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 
 __all__ = ["WalkingDiagram", "MakeWalkingDiagram"]
 
@@ -58,11 +81,11 @@ class WalkingDiagram:
     diagram: Diagram
     planes: tuple[str, ...]
     plan: FootstepPlan
-    plants: dict[str, LippfmPlant]
+    plants: dict[str, LippfmPlant | LippfmSymbolicPlant]
     controllers: dict[str, BalanceController]
-    dcm_estimators: dict[str, DcmEstimator]
+    dcm_estimators: dict[str, DcmEstimator | SymbolicDcmEstimator]
     fall_detectors: dict[str, FallDetector]
-    reference: GaitReference
+    reference: GaitReference | SymbolicGaitReference
     adjuster: WalkingFootstepAdjuster
     loggers: dict[str, VectorLogSink]
     plane_params: dict[str, RobotParams]
@@ -78,6 +101,7 @@ def MakeWalkingDiagram(
     timing=None,
     design: str | None = None,
     log_period: float = 0.01,
+    implementation: str = "symbolic",
 ) -> WalkingDiagram:
     """Build the walking diagram of ``plan`` for ``params``.
 
@@ -90,17 +114,24 @@ def MakeWalkingDiagram(
             adjuster (:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`).
         design: LQR design (default from params).
         log_period: logger period [s] (> 0).
+        implementation: ``"symbolic"`` (C++ derivative loop, the default) or
+            ``"python"`` (the reference systems); see the module docstring.
     """
     planes = tuple(planes)
     if planes not in (("sagittal",), ("sagittal", "lateral")):
         raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
     if not (0.0 < log_period < math.inf):
         raise ParameterError("log_period", log_period, "a finite value > 0 [s]")
+    python = check_implementation(implementation) == "python"
     k = len(planes)
     period = params.stepping.update_period
     b = DiagramBuilder()
     plane_params = {p: params if p == "sagittal" else lateral_params(params) for p in planes}
-    ref = b.AddNamedSystem("gait_reference", GaitReference(params, plan, planes=planes))
+    if python:
+        gait = GaitReference(params, plan, planes=planes)
+    else:
+        gait = SymbolicGaitReference(params, plan, planes=planes, state="connected")
+    ref = b.AddNamedSystem("gait_reference", gait)
     adjuster = b.AddNamedSystem(
         "walking_footstep_adjuster",
         WalkingFootstepAdjuster(params, plan, planes=planes, timing=timing),
@@ -111,14 +142,27 @@ def MakeWalkingDiagram(
         name: b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
         for name, size in (("state", 4), ("dcm", 2), ("com", 4), ("actuation", 2))
     }
-    force_frame = b.AddNamedSystem("stance_frame_force", StanceFrameForce(k))
+    force_frame = AddStanceFrameForce(
+        b,
+        "stance_frame_force",
+        k,
+        implementation,
+        world_force="optional" if push is None else "connected",
+    )
     force_demux = b.AddNamedSystem("force_demux", Demultiplexer(k, 1))
     b.Connect(adjuster.GetOutputPort("stance_sign"), force_frame.GetInputPort("stance_sign"))
     b.Connect(force_frame.GetOutputPort("stance_force"), force_demux.get_input_port())
     plants, ctrls, ests, falls = {}, {}, {}, {}
     for i, plane in enumerate(planes):
         pp = plane_params[plane]
-        plant = b.AddNamedSystem(f"{plane}_plant", LippfmPlant(pp, touchdown_period=period))
+        plant = AddLippfmPlant(
+            b,
+            f"{plane}_plant",
+            pp,
+            implementation,
+            touchdown_period=period,
+            external_force="connected",
+        )
         ctrl = AddBalanceController(
             b,
             plant,
@@ -129,10 +173,7 @@ def MakeWalkingDiagram(
             prefix=f"{plane}_",
         )
         ctrl.set_name(f"{plane}_balance_controller")
-        est = b.AddNamedSystem(
-            f"{plane}_dcm_estimator",
-            DcmEstimator(pp, DcmOptions()),
-        )
+        est = AddDcmEstimator(b, f"{plane}_dcm_estimator", pp, DcmOptions(), implementation)
         b.Connect(plant.GetOutputPort("state"), est.GetInputPort("state"))
         b.Connect(ctrl.GetOutputPort("actuation"), est.GetInputPort("actuation"))
         fall = b.AddNamedSystem(f"{plane}_fall_detector", FallDetector(pp))

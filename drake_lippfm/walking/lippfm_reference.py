@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model import dynamics
+from drake_lippfm.model import dynamics, elementwise
 from drake_lippfm.model.dynamics import LippfmConstants
 
 __all__ = ["TORSO_POSTURES", "lippfm_reference", "torso_reference"]
@@ -39,15 +39,18 @@ def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot, torso: str = "leg"):
     reference x, x_dot, x_ddot [m, m/s, m/s²] about the stance ankle, with the
     torso posture ``torso`` (:data:`TORSO_POSTURES`; ``"upright"`` sets
     theta_w = -theta_a and its rates, for which the inverse dynamics give
-    tau_w = 0 and tau_a = gamma theta_a'' - mu g sin theta_a)."""
+    tau_w = 0 and tau_a = gamma theta_a'' - mu g sin theta_a). Floats, arrays,
+    or symbolic Expressions (``c`` then symbolic constants: the C++ gait
+    reference builds its expression with this function)."""
     if torso not in TORSO_POSTURES:
         raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+    ew = elementwise.namespace(x, x_dot, x_ddot, c.com_height)
     lever = c.com_height
-    ratio = np.clip(np.asarray(x, dtype=float) / lever, -1.0, 1.0)
-    th = np.arcsin(ratio)
-    co = np.maximum(np.cos(th), 1e-9)
-    thd = np.asarray(x_dot, dtype=float) / (lever * co)
-    thdd = (np.asarray(x_ddot, dtype=float) / lever + ratio * thd**2) / co
+    ratio = ew.clip(ew.as_float(x) / lever, -1.0, 1.0)
+    th = ew.arcsin(ratio)
+    co = ew.maximum(ew.cos(th), 1e-9)
+    thd = ew.as_float(x_dot) / (lever * co)
+    thdd = (ew.as_float(x_ddot) / lever + ratio * thd**2) / co
     k = 0.0 if torso == "leg" else -1.0
     tau_a, tau_w = dynamics.inverse_dynamics(c, th, thdd, k * thdd)
     return np.array([th, k * th, thd, k * thd]), np.array([tau_a, tau_w])
@@ -64,9 +67,10 @@ def torso_reference(desired_state, hip_angle, stiffness):
     ``hip_angle`` (...) are floats or arrays of lanes (broadcast, e.g. a
     (4, 1) reference shared by the lanes); returns a new array.
     """
-    desired = np.asarray(desired_state, dtype=float)
-    hip = np.asarray(hip_angle, dtype=float)
+    desired = elementwise.as_float(desired_state)
+    hip = elementwise.as_float(hip_angle)
     shape = np.broadcast_shapes(desired.shape, (4,) + hip.shape)
-    out = np.array(np.broadcast_to(desired, shape), dtype=float, copy=True)
+    kind = object if desired.dtype == object or hip.dtype == object else float
+    out = np.array(np.broadcast_to(desired, shape), dtype=kind, copy=True)
     out[1] = out[1] + (1.0 - stiffness) * (hip - out[1])
     return out

@@ -212,6 +212,7 @@ def simulate_walking(
     accuracy: float = 1e-6,
     log_period: float = 0.01,
     handles: WalkingDiagram | None = None,
+    implementation: str = "symbolic",
 ) -> WalkingResult:
     """Walk ``walking`` (a command or a plan) with Drake's Simulator.
 
@@ -220,7 +221,10 @@ def simulate_walking(
             the simulated planes).
         timing: None or a step-timing policy (see :func:`MakeWalkingDiagram`).
         accuracy: integrator accuracy (the fall witness needs one).
-        handles: reuse a built diagram (its plan, push and timing then apply).
+        handles: reuse a built diagram (its plan, push, timing and
+            implementation then apply).
+        implementation: ``"symbolic"`` (the C++ derivative loop) or
+            ``"python"`` (the reference systems), see :func:`MakeWalkingDiagram`.
     """
     if not (0.0 < accuracy < 1.0):
         raise ParameterError("accuracy", accuracy, "0 < value < 1")
@@ -235,6 +239,7 @@ def simulate_walking(
             push_direction=None if push is None else push.direction()[: len(planes)],
             timing=timing,
             log_period=log_period,
+            implementation=implementation,
         )
     plan, planes = handles.plan, handles.planes
     sim = Simulator(handles.diagram)

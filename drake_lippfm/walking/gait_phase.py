@@ -1,0 +1,69 @@
+"""GaitPhase: the coefficients of the current phase of a footstep plan's DCM reference."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_lippfm.exceptions import DrakeLippfmError, ParameterError
+from drake_lippfm.walking.footsteps import FootstepPlan
+
+__all__ = ["GaitPhase"]
+
+
+class GaitPhase(LeafSystem):
+    """The phase start and the closed form's coefficients of the phase the
+    ``step_clock`` names, per plane.
+
+    .. pydrake_system::
+
+        name: GaitPhase
+        input_ports:
+        - step_clock
+        output_ports:
+        - phase_coefficients
+
+    ``step_clock`` = [phase index i, phase start time t_i [s]] (the walking
+    footstep adjuster's). ``phase_coefficients`` = [t_i, then per plane the
+    CoP, initial DCM and initial COM of phase i about its stance ankle in the
+    plant frame [m]]
+    (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.phase_coefficients`), the
+    coefficients of :func:`~drake_lippfm.walking.dcm_plan.phase_reference`.
+
+    The output depends on ``step_clock`` only, so Drake caches it: it is
+    computed when the adjuster's state changes (at its ticks), never per
+    derivative evaluation — between touchdowns the reference is a closed form
+    of time alone, which the C++ part of
+    :class:`~drake_lippfm.walking.symbolic_gait_reference.SymbolicGaitReference`
+    evaluates. ``step_clock`` must be connected (the Python
+    :class:`~drake_lippfm.walking.gait_reference.GaitReference` follows the
+    plan's own schedule when it is not).
+    """
+
+    def __init__(self, plan: FootstepPlan, *, planes=("sagittal", "lateral")):
+        LeafSystem.__init__(self)
+        planes = tuple(planes)
+        if planes not in (("sagittal",), ("sagittal", "lateral")):
+            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        self._plans = [plan.dcm_plans[p] for p in planes]
+        self._clock = self.DeclareVectorInputPort("step_clock", 2)
+        self.DeclareVectorOutputPort(
+            "phase_coefficients",
+            1 + 3 * len(planes),
+            self._calc,
+            prerequisites_of_calc={self._clock.ticket()},
+        )
+
+    def _calc(self, context, output):
+        if not self._clock.HasValue(context):
+            raise DrakeLippfmError(
+                "GaitPhase: step_clock is not connected (connect the walking footstep "
+                "adjuster's step_clock, or use the Python GaitReference, which follows "
+                "the plan's schedule)"
+            )
+        i, t0 = self._clock.Eval(context)
+        i = int(round(i))
+        out = [t0]
+        for plan in self._plans:
+            out += [float(v) for v in plan.phase_coefficients(i)]
+        output.SetFromVector(np.array(out))

@@ -1,0 +1,172 @@
+"""The walking gait reference evaluated in C++: the DCM closed form of each phase
+as a ``SymbolicVectorSystem`` of time and of coefficients held between touchdowns."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.symbolic import Expression, MakeVectorVariable, Variable
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
+
+from drake_lippfm.exceptions import ParameterError
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.symbolic_form import (
+    AddOptionalInput,
+    RobotConstants,
+    SymbolicConstants,
+    symbolic_function,
+)
+from drake_lippfm.walking.dcm_plan import PlaneReference, phase_reference
+from drake_lippfm.walking.footsteps import FootstepPlan
+from drake_lippfm.walking.gait_phase import GaitPhase
+from drake_lippfm.walking.lippfm_reference import (
+    TORSO_POSTURES,
+    lippfm_reference,
+    torso_reference,
+)
+
+__all__ = ["SymbolicGaitReference"]
+
+
+def _expression(v) -> Expression:
+    """A float, Variable, Expression or (nested) 0-d object array as an Expression."""
+    while isinstance(v, np.ndarray):
+        v = v.item()
+    return v if isinstance(v, Expression) else Expression(v)
+
+
+def _expressions(values) -> list[Expression]:
+    return [_expression(v) for v in np.asarray(values, dtype=object).ravel()]
+
+
+class SymbolicGaitReference(Diagram):
+    """:class:`~drake_lippfm.walking.gait_reference.GaitReference`'s outputs
+    evaluated by Drake's C++ ``SymbolicVectorSystem`` (no Python in a time
+    derivative).
+
+    .. pydrake_system::
+
+        name: SymbolicGaitReference
+        input_ports:
+        - step_clock
+        - state (optional)
+        output_ports:
+        - sagittal_desired_state
+        - sagittal_feedforward_actuation
+        - lateral_desired_state (two planes)
+        - lateral_feedforward_actuation (two planes)
+        - dcm_reference
+        - robot_constants
+
+    Ports and outputs are ``GaitReference``'s (the readable reference; the two
+    agree to round-off, tests/test_walking_cpp.py). Between touchdowns the
+    reference of phase i is a closed form of s = t - t_i with three
+    coefficients per plane (:func:`~drake_lippfm.walking.dcm_plan.phase_reference`):
+    a :class:`~drake_lippfm.walking.gait_phase.GaitPhase` (``gait_phase``)
+    turns ``step_clock`` into [t_i, coefficients], cached until the adjuster's
+    state changes, and one ``SymbolicVectorSystem`` (``reference``) evaluates
+    ``phase_reference``, :func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference`
+    (the inverse dynamics) and, on planes whose
+    :meth:`~drake_lippfm.walking.params.WalkingParams.torso_stiffness` is
+    below 1, :func:`~drake_lippfm.walking.lippfm_reference.torso_reference`,
+    each called on symbolic variables: the same functions as the Python form.
+
+    ``step_clock`` must be connected (the adjuster's). ``state`` is read per
+    ``state`` mode (:data:`~drake_lippfm.systems.symbolic_form.INPUT_MODES`):
+    ``"connected"`` (the walking diagram's: straight into the C++ system),
+    ``"optional"`` (unconnected it reads zero: a measured hip angle of zero,
+    which is the reference's own for ``torso="leg"``), ``"zero"`` (no port).
+    The robot's constants (for the inverse dynamics) are numeric parameters of
+    the context (:meth:`SetRobotParams`). ``discrete``: for a diagram without
+    continuous state (the multibody walker): the C++ system is stateless,
+    evaluated when read; otherwise it carries the placeholder state of
+    :func:`~drake_lippfm.systems.symbolic_form.symbolic_function`.
+    """
+
+    def __init__(
+        self,
+        params: RobotParams,
+        plan: FootstepPlan,
+        *,
+        planes=("sagittal", "lateral"),
+        torso: str = "leg",
+        state: str = "optional",
+        discrete: bool = False,
+    ):
+        Diagram.__init__(self)
+        planes = tuple(planes)
+        if planes not in (("sagittal",), ("sagittal", "lateral")):
+            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        if torso not in TORSO_POSTURES:
+            raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+        params.validate()
+        self._plan, self._planes, self._torso = plan, planes, torso
+        k = len(planes)
+        t = Variable("t")
+        t0 = Variable("t0")
+        coeff = MakeVectorVariable(3 * k, "coefficient")
+        x = MakeVectorVariable(4 * k, "state")
+        c = SymbolicConstants()
+        outputs, dcm = [], []
+        for i, plane in enumerate(planes):
+            omega = plan.dcm_plans[plane].omega
+            ref: PlaneReference = phase_reference(omega, *coeff[3 * i : 3 * i + 3], t - t0)
+            desired, feedforward = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, torso)
+            stiffness = plan.walking.torso_stiffness(plane)
+            if stiffness != 1.0 and state != "zero":
+                desired = torso_reference(desired, x[4 * i + 1], stiffness)
+            outputs += [_expressions(desired), _expressions(feedforward)]
+            dcm += _expressions([ref.xi, ref.xi_dot])
+        outputs.append(dcm)
+        flat = [e for group in outputs for e in group]
+        reads_state = state != "zero"
+        inputs = np.concatenate([[t0], coeff, x if reads_state else [], c.variables()])
+        b = DiagramBuilder()
+        self._constants = RobotConstants(b, params, c)
+        if discrete:
+            system = SymbolicVectorSystem(time=t, input=inputs, output=np.array(flat))
+        else:
+            system = symbolic_function(inputs, flat, time=t)
+        reference = b.AddNamedSystem("reference", system)
+        sizes = [1 + 3 * k] + [4 * k] * reads_state + [len(c.names)]
+        mux = b.AddNamedSystem("reference_inputs", Multiplexer(sizes))
+        b.Connect(mux.get_output_port(), reference.get_input_port())
+        phase = b.AddNamedSystem("gait_phase", GaitPhase(plan, planes=planes))
+        b.Connect(phase.get_output_port(), mux.get_input_port(0))
+        b.ExportInput(phase.get_input_port(), "step_clock")
+        if reads_state:
+            AddOptionalInput(b, "state", 4 * k, state, [mux.get_input_port(1)])
+        b.Connect(self._constants.derived_port, mux.get_input_port(len(sizes) - 1))
+        split = b.AddNamedSystem(
+            "reference_outputs", Demultiplexer([len(group) for group in outputs])
+        )
+        b.Connect(reference.get_output_port(), split.get_input_port())
+        names = [f"{p}_{n}" for p in planes for n in ("desired_state", "feedforward_actuation")]
+        for j, name in enumerate(names + ["dcm_reference"]):
+            b.ExportOutput(split.get_output_port(j), name)
+        b.ExportOutput(self._constants.raw.get_output_port(), "robot_constants")
+        self._phase = phase
+        b.BuildInto(self)
+
+    @property
+    def plan(self) -> FootstepPlan:
+        return self._plan
+
+    @property
+    def planes(self) -> tuple[str, ...]:
+        return self._planes
+
+    def SetRobotParams(self, context, params: RobotParams) -> None:
+        """Use ``params``' constants in this system's ``context`` (the inverse dynamics)."""
+        self._constants.set(self, context, params)
+
+    def phase(self, context) -> tuple[int, float]:
+        """(phase index, time into it [s]) at ``context`` (of this system)."""
+        i, t0 = self.GetInputPort("step_clock").Eval(context)
+        return int(round(i)), context.get_time() - t0
+
+    def plane_reference(self, context, plane: str) -> PlaneReference:
+        """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``
+        (evaluated in Python, for inspection)."""
+        i, s = self.phase(context)
+        return self._plan.dcm_plans[plane].evaluate(i, s)
