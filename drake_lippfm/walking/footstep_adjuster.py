@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
@@ -109,6 +110,15 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._dcm_ref = self.DeclareVectorInputPort("dcm_reference", 2 * k)
         self._com = self.DeclareVectorInputPort("com", 4 * k)
         state_only = {self.discrete_state_ticket(self._index)}
+        # [touchdown_time, offsets (k)] of the current tick: read by the update
+        # and by every plane's touchdown output at the same context, computed once.
+        self._decision = self.DeclareCacheEntry(
+            "decision",
+            ValueProducer(
+                allocate=AbstractValue.Make(np.zeros(1 + k)).Clone,
+                calc=lambda c, v: v.set_value(self._calc_decision(c)),
+            ),
+        )
         for i, plane in enumerate(planes):
             self.DeclareVectorOutputPort(
                 f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
@@ -171,11 +181,18 @@ class WalkingFootstepAdjuster(LeafSystem):
             self._stepping, self._planes, self.nominal(int(s.phase)), dcm, ref, com, self._reach
         )
 
-    def _decide(self, context, s):
-        """(touchdown_time, offsets) for the current tick."""
+    def _decide(self, context):
+        """(touchdown_time, offsets) for the current tick (cached per context)."""
+        v = self._decision.Eval(context)
+        return float(v[0]), v[1:].copy()
+
+    def _calc_decision(self, context):
+        s = self.get_state(context)
         if self._timing is None or s.phase >= self._plan.num_steps:
-            return s.touchdown_time, self.pd_offsets(context, s)
-        return self._timing.decide(self, context, s)
+            td, offsets = s.touchdown_time, self.pd_offsets(context, s)
+        else:
+            td, offsets = self._timing.decide(self, context, s)
+        return np.concatenate([[float(td)], np.asarray(offsets, dtype=float)])
 
     # ----- events and outputs -----
     @property
@@ -187,7 +204,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         s = self.get_state(context)
         t = context.get_time()
         n = self._plan.num_steps
-        td, offsets = self._decide(context, s)
+        td, offsets = self._decide(context)
         s.touchdown_time = float(td)
         if not walking_touchdown(s, t, n, self._max_extra):
             zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0]
@@ -210,12 +227,12 @@ class WalkingFootstepAdjuster(LeafSystem):
 
     def _calc_touchdown(self, context, output, i):
         s = self.get_state(context)
-        td, offsets = self._decide(context, s)
+        td, offsets = self._decide(context)
         s.touchdown_time = td
         now = walking_touchdown(s, context.get_time(), self._plan.num_steps, self._max_extra)
         output.SetFromVector([1.0 if now else 0.0, offsets[i] if now else 0.0, self._mirror[i]])
 
     def _calc_landing(self, context, output):
         s = self.get_state(context)
-        _, offsets = self._decide(context, s)
+        _, offsets = self._decide(context)
         output.SetFromVector(s.stance + s.sign * offsets)

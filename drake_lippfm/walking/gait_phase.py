@@ -46,6 +46,7 @@ class GaitPhase(LeafSystem):
         if planes not in (("sagittal",), ("sagittal", "lateral")):
             raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
         self._plans = [plan.dcm_plans[p] for p in planes]
+        self._memo: dict[int, np.ndarray] = {}  # phase index -> coefficients
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         self.DeclareVectorOutputPort(
             "phase_coefficients",
@@ -63,7 +64,8 @@ class GaitPhase(LeafSystem):
             )
         i, t0 = self._clock.Eval(context)
         i = int(round(i))
-        out = [t0]
-        for plan in self._plans:
-            out += [float(v) for v in plan.phase_coefficients(i)]
-        output.SetFromVector(np.array(out))
+        if i not in self._memo:
+            self._memo[i] = np.array(
+                [float(v) for plan in self._plans for v in plan.phase_coefficients(i)]
+            )
+        output.SetFromVector(np.concatenate([[t0], self._memo[i]]))
