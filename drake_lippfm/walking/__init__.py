@@ -2,18 +2,20 @@
 the walking diagram and its runner (both planes of the LIPPFM).
 
 Pure numpy parts (:mod:`.params`, :mod:`.footsteps`, :mod:`.dcm_plan`,
-:mod:`.step_law`) are separate from the Drake systems (:mod:`.gait_reference`,
-:mod:`.footstep_adjuster`) and the builder (:mod:`.diagram`).
+:mod:`.step_law`) are separate from the Drake systems (:mod:`.gait_reference` and its C++ form
+:mod:`.symbolic_gait_reference`, :mod:`.footstep_adjuster`) and the builder (:mod:`.diagram`).
 """
 
 from drake_lippfm.walking.dcm_plan import (
     DcmPlan,
     PlaneReference,
     dcm_backward_recursion,
+    phase_reference,
 )
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
+from drake_lippfm.walking.gait_phase import GaitPhase
 from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.params import (
     StepTimingParams,
@@ -26,12 +28,14 @@ from drake_lippfm.walking.simulate import (
     WalkingResult,
     simulate_walking,
 )
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 from drake_lippfm.walking.timing import StepTimingAdaptation
 from drake_lippfm.walking.timing_qp import StepTimingQp, StepTimingSolution
 
 __all__ = [
     "DcmPlan",
     "FootstepPlan",
+    "GaitPhase",
     "GaitReference",
     "MakeWalkingDiagram",
     "PlaneReference",
@@ -39,6 +43,7 @@ __all__ = [
     "StepTimingParams",
     "StepTimingQp",
     "StepTimingSolution",
+    "SymbolicGaitReference",
     "WalkingDiagram",
     "WalkingFootstepAdjuster",
     "WalkingParams",
@@ -46,6 +51,7 @@ __all__ = [
     "WalkingResult",
     "dcm_backward_recursion",
     "load_walking_params",
+    "phase_reference",
     "plan_footsteps",
     "simulate_walking",
     "walking_omega",

@@ -110,11 +110,12 @@ class SymbolicGaitReference(Diagram):
         outputs, dcm = [], []
         for i, plane in enumerate(planes):
             omega = plan.dcm_plans[plane].omega
-            ref: PlaneReference = phase_reference(omega, *coeff[3 * i : 3 * i + 3], t - t0)
-            desired, feedforward = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, torso)
-            stiffness = plan.walking.torso_stiffness(plane)
-            if stiffness != 1.0 and state != "zero":
-                desired = torso_reference(desired, x[4 * i + 1], stiffness)
+            with np.errstate(invalid="ignore"):  # numpy's spurious warnings on object arrays
+                ref = phase_reference(omega, *coeff[3 * i : 3 * i + 3], t - t0)
+                desired, feedforward = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, torso)
+                stiffness = plan.walking.torso_stiffness(plane)
+                if stiffness != 1.0 and state != "zero":
+                    desired = torso_reference(desired, x[4 * i + 1], stiffness)
             outputs += [_expressions(desired), _expressions(feedforward)]
             dcm += _expressions([ref.xi, ref.xi_dot])
         outputs.append(dcm)
