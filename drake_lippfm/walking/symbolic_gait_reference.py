@@ -39,6 +39,14 @@ def _expressions(values) -> list[Expression]:
     return [_expression(v) for v in np.asarray(values, dtype=object).ravel()]
 
 
+def _function(inputs, outputs, time, discrete: bool):
+    """y = outputs(time, inputs) in C++: stateless when ``discrete``, else with
+    the placeholder state of :func:`~drake_lippfm.systems.symbolic_form.symbolic_function`."""
+    if discrete:
+        return SymbolicVectorSystem(time=time, input=inputs, output=np.array(outputs))
+    return symbolic_function(inputs, outputs, time=time)
+
+
 class SymbolicGaitReference(Diagram):
     """:class:`~drake_lippfm.walking.gait_reference.GaitReference`'s outputs
     evaluated by Drake's C++ ``SymbolicVectorSystem`` (no Python in a time
@@ -102,38 +110,43 @@ class SymbolicGaitReference(Diagram):
         params.validate()
         self._plan, self._planes, self._torso = plan, planes, torso
         k = len(planes)
-        t = Variable("t")
-        t0 = Variable("t0")
+        reads_state = state != "zero"
+        t, t0 = Variable("t"), Variable("t0")
         coeff = MakeVectorVariable(3 * k, "coefficient")
+        com = MakeVectorVariable(5 * k, "com_reference")  # x, x', x'', xi, xi' per plane
         x = MakeVectorVariable(4 * k, "state")
         c = SymbolicConstants()
-        outputs, dcm = [], []
+        closed, outputs, dcm = [], [], []
         for i, plane in enumerate(planes):
             omega = plan.dcm_plans[plane].omega
+            xr, xr_dot, xr_ddot, xi, xi_dot = com[5 * i : 5 * i + 5]
             with np.errstate(invalid="ignore"):  # numpy's spurious warnings on object arrays
                 ref = phase_reference(omega, *coeff[3 * i : 3 * i + 3], t - t0)
-                desired, feedforward = lippfm_reference(c, ref.x, ref.x_dot, ref.x_ddot, torso)
+                desired, feedforward = lippfm_reference(c, xr, xr_dot, xr_ddot, torso)
                 stiffness = plan.walking.torso_stiffness(plane)
-                if stiffness != 1.0 and state != "zero":
+                if stiffness != 1.0 and reads_state:
                     desired = torso_reference(desired, x[4 * i + 1], stiffness)
+            closed += _expressions([ref.x, ref.x_dot, ref.x_ddot, ref.xi, ref.xi_dot])
             outputs += [_expressions(desired), _expressions(feedforward)]
-            dcm += _expressions([ref.xi, ref.xi_dot])
+            dcm += _expressions([xi, xi_dot])
         outputs.append(dcm)
         flat = [e for group in outputs for e in group]
-        reads_state = state != "zero"
-        inputs = np.concatenate([[t0], coeff, x if reads_state else [], c.variables()])
+        inputs = np.concatenate([com, x if reads_state else [], c.variables()])
         b = DiagramBuilder()
         self._constants = RobotConstants(b, params, c)
-        if discrete:
-            system = SymbolicVectorSystem(time=t, input=inputs, output=np.array(flat))
-        else:
-            system = symbolic_function(inputs, flat, time=t)
-        reference = b.AddNamedSystem("reference", system)
-        sizes = [1 + 3 * k] + [4 * k] * reads_state + [len(c.names)]
+        # Two C++ stages, so that each expression tree holds its inputs once
+        # (Drake evaluates every output's tree in full, with no shared terms):
+        # the closed form of time, then the inverse dynamics of its COM.
+        form = b.AddNamedSystem(
+            "dcm_closed_form", _function(np.concatenate([[t0], coeff]), closed, t, discrete)
+        )
+        reference = b.AddNamedSystem("reference", _function(inputs, flat, None, discrete))
+        sizes = [5 * k] + [4 * k] * reads_state + [len(c.names)]
         mux = b.AddNamedSystem("reference_inputs", Multiplexer(sizes))
         b.Connect(mux.get_output_port(), reference.get_input_port())
+        b.Connect(form.get_output_port(), mux.get_input_port(0))
         phase = b.AddNamedSystem("gait_phase", GaitPhase(plan, planes=planes))
-        b.Connect(phase.get_output_port(), mux.get_input_port(0))
+        b.Connect(phase.get_output_port(), form.get_input_port())
         b.ExportInput(phase.get_input_port(), "step_clock")
         if reads_state:
             AddOptionalInput(b, "state", 4 * k, state, [mux.get_input_port(1)])
