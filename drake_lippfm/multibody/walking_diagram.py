@@ -51,6 +51,7 @@ from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import (
     WalkingPush,
@@ -127,7 +128,7 @@ class MultibodyWalkingDiagram:
     diagram: Diagram
     loop: MultibodyBalanceDiagram
     plan: FootstepPlan
-    reference: GaitReference
+    reference: GaitReference | SymbolicGaitReference
     adjuster: WalkingFootstepAdjuster
     sequencer: WalkingStepSequencer
     loggers: dict[str, VectorLogSink]
@@ -186,9 +187,11 @@ def MakeMultibodyWalkingDiagram(
     config = dataclasses.replace(config, initial_stance=plan.stance_sides[0])
     period = wparams.stepping.update_period
     b = DiagramBuilder()
-    ref = b.AddNamedSystem(
-        "gait_reference", GaitReference(wparams, plan, planes=_PLANES, torso=torso)
-    )
+    if implementation == "python":
+        gait = GaitReference(wparams, plan, planes=_PLANES, torso=torso)
+    else:  # the C++ form, stateless (a discrete diagram); validated by the loop below
+        gait = SymbolicGaitReference(wparams, plan, planes=_PLANES, torso=torso, discrete=True)
+    ref = b.AddNamedSystem("gait_reference", gait)
     loop = AddMultibodyBalanceLoop(
         b,
         wparams,
