@@ -51,7 +51,6 @@ from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
-from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import (
     WalkingPush,
@@ -59,6 +58,7 @@ from drake_lippfm.walking.simulate import (
     dcm_tracking_rms,
     final_dcm_message,
 )
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 
 __all__ = [
     "WALKING_DCM",

@@ -124,16 +124,20 @@ class WalkingFootstepAdjuster(LeafSystem):
                 f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
             )
         self.DeclareVectorOutputPort("landing_position", k, self._calc_landing)
-        for name, size, calc in (
-            ("stance_position", k, lambda s: s.stance),
-            ("stance_sign", k, lambda s: s.sign),
-            ("step_clock", 2, lambda s: [s.phase, s.phase_start]),
-            ("steps_taken", 3, lambda s: [s.phase, s.last_touchdown, s.adjusted]),
+        where = WalkingAdjusterState.indices(k)
+        for name, fields in (
+            ("stance_position", ("stance",)),
+            ("stance_sign", ("sign",)),
+            ("step_clock", ("phase", "phase_start")),
+            ("steps_taken", ("phase", "last_touchdown", "adjusted")),
         ):
+            rows = np.concatenate([where[f] for f in fields])
             self.DeclareVectorOutputPort(
                 name,
-                size,
-                lambda c, o, f=calc: o.SetFromVector(np.asarray(f(self.get_state(c)), float)),
+                len(rows),
+                lambda c, o, rows=rows: o.SetFromVector(
+                    c.get_discrete_state(self._index).get_value()[rows]
+                ),
                 prerequisites_of_calc=state_only,
             )
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._stepping.update_period, 0.0, self._update)

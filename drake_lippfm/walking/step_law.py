@@ -108,6 +108,15 @@ class WalkingAdjusterState:
         return np.concatenate([head, self.stance, self.sign]).astype(float)
 
     @classmethod
+    def indices(cls, k: int) -> dict[str, np.ndarray]:
+        """Where each field sits in :meth:`to_vector`'s vector (k planes)."""
+        n = len(cls._SCALARS)
+        out = {name: np.array([j]) for j, name in enumerate(cls._SCALARS)}
+        out["stance"] = np.arange(n, n + k)
+        out["sign"] = np.arange(n + k, n + 2 * k)
+        return out
+
+    @classmethod
     def from_vector(cls, v, k: int) -> WalkingAdjusterState:
         v = np.asarray(v, dtype=float)
         n = len(cls._SCALARS)
