@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.framework import BasicVector_, EventStatus, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_lippfm.exceptions import ParameterError
@@ -75,10 +75,10 @@ def SupportSwitch_(T):
 
         def _on_touchdown(self, context, state):
             if T is not float or not self._touchdown.HasValue(context):
-                return
+                return EventStatus.DidNothing()
             cmd = self._touchdown.Eval(context)
             if not cmd[0] > 0.5:
-                return
+                return EventStatus.DidNothing()  # the offset and its readers stay valid
             y = self._y.Eval(context)
             d = context.get_discrete_state(self._index).CopyToVector()
             c = (
@@ -88,6 +88,7 @@ def SupportSwitch_(T):
             )
             x_new = dynamics.switch_support(c, y + d, cmd[1], mirror=bool(cmd[2] > 0.5))
             state.get_mutable_discrete_state(self._index).SetFromVector(np.array(x_new) - y)
+            return EventStatus.Succeeded()
 
     return Impl
 

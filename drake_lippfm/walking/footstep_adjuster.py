@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
@@ -190,6 +190,15 @@ class WalkingFootstepAdjuster(LeafSystem):
         v = self._decision.Eval(context)
         return float(v[0]), v[1:].copy()
 
+    def _touchdown_time(self, context, s) -> float:
+        """When step phase+1 lands, as decided at this tick: the state's own
+        time unless a timing policy decides it (then the decision's), so the
+        landing offsets (which read the DCM, its reference and the COM) are
+        computed only at a touchdown or when a policy needs them."""
+        if self._timing is None or s.phase >= self._plan.num_steps:
+            return s.touchdown_time
+        return self._decide(context)[0]
+
     def _calc_decision(self, context):
         s = self.get_state(context)
         if self._timing is None or s.phase >= self._plan.num_steps:
@@ -205,16 +214,18 @@ class WalkingFootstepAdjuster(LeafSystem):
         return self._max_extra
 
     def _update(self, context, state):
-        s = self.get_state(context)
+        old = context.get_discrete_state(self._index).get_value()
+        s = WalkingAdjusterState.from_vector(old, self._k)
         t = context.get_time()
         n = self._plan.num_steps
-        td, offsets = self._decide(context)
-        s.touchdown_time = float(td)
+        s.touchdown_time = self._touchdown_time(context, s)
         if not walking_touchdown(s, t, n, self._max_extra):
-            zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0]
-            if extra_step_due(s, n, self._max_extra, zeta, self._regions):
+            # (the DCM is read only once the plan is done, when an extra step may be due)
+            zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0] if s.phase >= n else None
+            if zeta is not None and extra_step_due(s, n, self._max_extra, zeta, self._regions):
                 s.touchdown_time = t + self._stepping.swing_time
         else:
+            _, offsets = self._decide(context)
             i = int(s.phase)
             if i < n and np.any(np.abs(offsets - self.nominal(i)) > ADJUST_TOLERANCE):
                 s.adjusted += 1
@@ -227,14 +238,18 @@ class WalkingFootstepAdjuster(LeafSystem):
             s.touchdown_time = (
                 t + float(self._plan.durations[nxt]) if nxt < self._plan.num_steps else math.inf
             )
-        state.get_mutable_discrete_state(self._index).SetFromVector(s.to_vector())
+        new = s.to_vector()
+        if np.array_equal(new, old, equal_nan=True):
+            return EventStatus.DidNothing()  # nothing downstream is invalidated
+        state.get_mutable_discrete_state(self._index).SetFromVector(new)
+        return EventStatus.Succeeded()
 
     def _calc_touchdown(self, context, output, i):
         s = self.get_state(context)
-        td, offsets = self._decide(context)
-        s.touchdown_time = td
+        s.touchdown_time = self._touchdown_time(context, s)
         now = walking_touchdown(s, context.get_time(), self._plan.num_steps, self._max_extra)
-        output.SetFromVector([1.0 if now else 0.0, offsets[i] if now else 0.0, self._mirror[i]])
+        offset = self._decide(context)[1][i] if now else 0.0
+        output.SetFromVector([1.0 if now else 0.0, offset, self._mirror[i]])
 
     def _calc_landing(self, context, output):
         s = self.get_state(context)
