@@ -27,12 +27,14 @@ from drake_lippfm.multibody.walking_diagram import (
 )
 from drake_lippfm.multibody.walking_sequencer import WalkingSequencerState, WalkingStepSequencer
 from drake_lippfm.systems.controller import BalanceController
+from drake_lippfm.walking.diagram import MakeWalkingDiagram
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.lippfm_reference import lippfm_reference
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 
 #: Step lengths of the multibody walker within this of the LIPPFM walker's [m].
 STEP_TOLERANCE = 0.012
@@ -79,8 +81,10 @@ def test_multibody_walk_agrees_with_lippfm_walker(walk, lippfm_walk, default_par
     """On the same plan the LIPPFM walker lands on the plan to the micrometre and
     tracks exactly; the multibody walker's step lengths are within STEP_TOLERANCE
     of the LIPPFM's and its DCM tracks the same reference within
-    TRACKING_TOLERANCE RMS; both use one BalanceController, GaitReference and
-    WalkingFootstepAdjuster class, the controller with the same LQR gain."""
+    TRACKING_TOLERANCE RMS; both use one BalanceController, gait reference
+    (by default the C++ SymbolicGaitReference; GaitReference with
+    implementation="python") and WalkingFootstepAdjuster class, the controller
+    with the same LQR gain."""
     assert lippfm_walk.verdict == "walked" and lippfm_walk.foothold_error < 1e-4
     assert lippfm_walk.dcm_tracking_rms < 1e-5
     d = np.diff(walk.footholds[:, 0]) - np.diff(lippfm_walk.footholds[:, 0])
@@ -89,7 +93,11 @@ def test_multibody_walk_agrees_with_lippfm_walker(walk, lippfm_walk, default_par
     np.testing.assert_array_equal(walk.touchdown_times, lippfm_walk.touchdown_times)
     h = MakeMultibodyWalkingDiagram(default_params, walk.plan)
     assert isinstance(h.loop.controller, BalanceController)
-    assert isinstance(h.reference, GaitReference)
+    wparams = multibody_walking_params(default_params)
+    for impl, gait in (("symbolic", SymbolicGaitReference), ("python", GaitReference)):
+        mb = MakeMultibodyWalkingDiagram(default_params, walk.plan, implementation=impl)
+        lippfm = MakeWalkingDiagram(wparams, walk.plan, planes=("sagittal",), implementation=impl)
+        assert type(mb.reference) is type(lippfm.reference) is gait
     assert isinstance(h.adjuster, WalkingFootstepAdjuster)
     k_mb = h.loop.controller.control_law.K
     k_lippfm = BalanceController(multibody_walking_params(default_params)).control_law.K

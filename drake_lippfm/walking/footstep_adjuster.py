@@ -195,16 +195,18 @@ class WalkingFootstepAdjuster(LeafSystem):
         time unless a timing policy decides it (then the decision's), so the
         landing offsets (which read the DCM, its reference and the COM) are
         computed only at a touchdown or when a policy needs them."""
-        if self._timing is None or s.phase >= self._plan.num_steps:
-            return s.touchdown_time
-        return self._decide(context)[0]
+        return self._decide(context)[0] if self._policy_decides(s) else s.touchdown_time
+
+    def _policy_decides(self, s) -> bool:
+        """Whether the timing policy decides this tick (a planned step with a policy)."""
+        return self._timing is not None and s.phase < self._plan.num_steps
 
     def _calc_decision(self, context):
         s = self.get_state(context)
-        if self._timing is None or s.phase >= self._plan.num_steps:
-            td, offsets = s.touchdown_time, self.pd_offsets(context, s)
-        else:
+        if self._policy_decides(s):
             td, offsets = self._timing.decide(self, context, s)
+        else:
+            td, offsets = s.touchdown_time, self.pd_offsets(context, s)
         return np.concatenate([[float(td)], np.asarray(offsets, dtype=float)])
 
     # ----- events and outputs -----
