@@ -6,7 +6,7 @@ touchdown times, verdicts and classes)."""
 import numpy as np
 import pytest
 
-from drake_lippfm import DrakeLippfmError
+from drake_lippfm import DrakeLippfmError, load_params
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.params import WalkingParams
@@ -92,3 +92,24 @@ def test_walking_diagram_forms_agree(default_params, plan4, push):
         )
     expected = {None: "tracked", 250.0: "adjusted", 3000.0: "fell"}
     assert py.walk_class == expected[None if push is None else push.force]
+
+
+def test_cpp_gait_reference_swept_over_robots(default_params, plan4):
+    """One built C++ gait reference with another robot's constants written into
+    its context (SetRobotParams) gives that robot's Python reference (the
+    inverse dynamics read the context's constants), and differs from the
+    default robot's."""
+    other = load_params("point_mass_flywheel")
+    cpp = SymbolicGaitReference(default_params, plan4)
+    ctx = cpp.CreateDefaultContext()
+    cpp.SetRobotParams(ctx, other)
+    outputs = []
+    systems = (cpp, GaitReference(other, plan4), GaitReference(default_params, plan4))
+    for system in systems:
+        c = ctx if system is cpp else system.CreateDefaultContext()
+        c.SetTime(1.0)
+        system.GetInputPort("step_clock").FixValue(c, [1, float(plan4.start_times[1])])
+        system.GetInputPort("state").FixValue(c, np.zeros(8))
+        outputs.append(system.GetOutputPort("sagittal_feedforward_actuation").Eval(c))
+    np.testing.assert_allclose(outputs[0], outputs[1], rtol=0, atol=1e-12)
+    assert np.max(np.abs(outputs[0] - outputs[2])) > 1e-3
