@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
+from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
@@ -209,7 +210,7 @@ def simulate_walking(
     push: WalkingPush | None = None,
     planes=("sagittal", "lateral"),
     timing=None,
-    accuracy: float = 1e-6,
+    accuracy: float = DEFAULT_ACCURACY,
     log_period: float = 0.01,
     handles: WalkingDiagram | None = None,
     implementation: str = "symbolic",
@@ -220,14 +221,16 @@ def simulate_walking(
         push: an optional :class:`WalkingPush` (its direction is projected on
             the simulated planes).
         timing: None or a step-timing policy (see :func:`MakeWalkingDiagram`).
-        accuracy: integrator accuracy (the fall witness needs one).
+        accuracy: the integrator's target accuracy, also the fall witness's
+            localisation (:func:`~drake_lippfm.builders.accuracy.configure_accuracy`;
+            default 1e-4, the integrator's own default). The step is also capped
+            at twice the push's duration, so no step passes over a push.
         handles: reuse a built diagram (its plan, push, timing and
             implementation then apply).
         implementation: ``"symbolic"`` (the C++ derivative loop) or
             ``"python"`` (the reference systems), see :func:`MakeWalkingDiagram`.
     """
-    if not (0.0 < accuracy < 1.0):
-        raise ParameterError("accuracy", accuracy, "0 < value < 1")
+    accuracy = check_accuracy(accuracy)
     plan = walking if isinstance(walking, FootstepPlan) else plan_footsteps(params, walking)
     planes = tuple(planes)
     if handles is None:
@@ -243,8 +246,10 @@ def simulate_walking(
         )
     plan, planes = handles.plan, handles.planes
     sim = Simulator(handles.diagram)
+    configure_accuracy(
+        sim, accuracy, maximum_step_size=None if push is None else 2.0 * push.duration
+    )
     ctx = sim.get_mutable_context()
-    ctx.SetAccuracy(accuracy)
     sim.Initialize()
     status = sim.AdvanceTo(plan.end_time)
     fell = status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
