@@ -5,10 +5,12 @@ planes, the walking footstep adjuster and the whole-body QP.
 :func:`~drake_lippfm.multibody.diagram3d.AddBiped3dBalanceControl` (plant, per
 plane state estimate, ``BalanceController`` s, whole-body QP, fall detectors):
 
-* :class:`~drake_lippfm.walking.gait_reference.GaitReference` (the Englsberger
-  DCM reference of a :class:`~drake_lippfm.walking.footsteps.FootstepPlan`):
-  each plane's ``desired_state`` and ``feedforward_actuation`` for its
-  controller, ``dcm_reference`` for the adjuster;
+* :class:`~drake_lippfm.walking.symbolic_gait_reference.SymbolicGaitReference`
+  (the Englsberger DCM reference of a
+  :class:`~drake_lippfm.walking.footsteps.FootstepPlan`, evaluated in C++; the
+  same closed form as the Python ``GaitReference``): each plane's
+  ``desired_state`` and ``feedforward_actuation`` for its controller,
+  ``dcm_reference`` for the adjuster;
 * one :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` per plane (the
   walking diagram's choice: COM lever, rigid-hip omega, momentum angle — the
   reference's own DCM);
@@ -48,9 +50,9 @@ from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
-from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush
+from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 
 __all__ = [
     "BIPED3D_WALK_VERDICTS",
@@ -80,7 +82,7 @@ class Biped3dWalkingDiagram:
     biped: Biped3dPlant
     params: Biped3dParams
     plan: FootstepPlan
-    reference: GaitReference
+    reference: SymbolicGaitReference
     adjuster: WalkingFootstepAdjuster
     executor: GaitExecutor3d
     whole_body_controller: WholeBodyController
@@ -129,7 +131,7 @@ def MakeBiped3dWalkingDiagram(
         )
     b = DiagramBuilder()
     sag = params.sagittal
-    ref = b.AddNamedSystem("gait_reference", GaitReference(sag, plan))
+    ref = b.AddNamedSystem("gait_reference", SymbolicGaitReference(sag, plan, discrete=True))
     refs = {
         p: tuple(ref.GetOutputPort(f"{p}_{n}") for n in ("desired_state", "feedforward_actuation"))
         for p in PLANES
