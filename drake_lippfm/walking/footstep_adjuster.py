@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
@@ -109,21 +110,34 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._dcm_ref = self.DeclareVectorInputPort("dcm_reference", 2 * k)
         self._com = self.DeclareVectorInputPort("com", 4 * k)
         state_only = {self.discrete_state_ticket(self._index)}
+        # [touchdown_time, offsets (k)] of the current tick: read by the update
+        # and by every plane's touchdown output at the same context, computed once.
+        self._decision = self.DeclareCacheEntry(
+            "decision",
+            ValueProducer(
+                allocate=AbstractValue.Make(np.zeros(1 + k)).Clone,
+                calc=lambda c, v: v.set_value(self._calc_decision(c)),
+            ),
+        )
         for i, plane in enumerate(planes):
             self.DeclareVectorOutputPort(
                 f"{plane}_touchdown", 3, lambda c, o, i=i: self._calc_touchdown(c, o, i)
             )
         self.DeclareVectorOutputPort("landing_position", k, self._calc_landing)
-        for name, size, calc in (
-            ("stance_position", k, lambda s: s.stance),
-            ("stance_sign", k, lambda s: s.sign),
-            ("step_clock", 2, lambda s: [s.phase, s.phase_start]),
-            ("steps_taken", 3, lambda s: [s.phase, s.last_touchdown, s.adjusted]),
+        where = WalkingAdjusterState.indices(k)
+        for name, fields in (
+            ("stance_position", ("stance",)),
+            ("stance_sign", ("sign",)),
+            ("step_clock", ("phase", "phase_start")),
+            ("steps_taken", ("phase", "last_touchdown", "adjusted")),
         ):
+            rows = np.concatenate([where[f] for f in fields])
             self.DeclareVectorOutputPort(
                 name,
-                size,
-                lambda c, o, f=calc: o.SetFromVector(np.asarray(f(self.get_state(c)), float)),
+                len(rows),
+                lambda c, o, rows=rows: o.SetFromVector(
+                    c.get_discrete_state(self._index).get_value()[rows]
+                ),
                 prerequisites_of_calc=state_only,
             )
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._stepping.update_period, 0.0, self._update)
@@ -171,11 +185,29 @@ class WalkingFootstepAdjuster(LeafSystem):
             self._stepping, self._planes, self.nominal(int(s.phase)), dcm, ref, com, self._reach
         )
 
-    def _decide(self, context, s):
-        """(touchdown_time, offsets) for the current tick."""
-        if self._timing is None or s.phase >= self._plan.num_steps:
-            return s.touchdown_time, self.pd_offsets(context, s)
-        return self._timing.decide(self, context, s)
+    def _decide(self, context):
+        """(touchdown_time, offsets) for the current tick (cached per context)."""
+        v = self._decision.Eval(context)
+        return float(v[0]), v[1:].copy()
+
+    def _touchdown_time(self, context, s) -> float:
+        """When step phase+1 lands, as decided at this tick: the state's own
+        time unless a timing policy decides it (then the decision's), so the
+        landing offsets (which read the DCM, its reference and the COM) are
+        computed only at a touchdown or when a policy needs them."""
+        return self._decide(context)[0] if self._policy_decides(s) else s.touchdown_time
+
+    def _policy_decides(self, s) -> bool:
+        """Whether the timing policy decides this tick (a planned step with a policy)."""
+        return self._timing is not None and s.phase < self._plan.num_steps
+
+    def _calc_decision(self, context):
+        s = self.get_state(context)
+        if self._policy_decides(s):
+            td, offsets = self._timing.decide(self, context, s)
+        else:
+            td, offsets = s.touchdown_time, self.pd_offsets(context, s)
+        return np.concatenate([[float(td)], np.asarray(offsets, dtype=float)])
 
     # ----- events and outputs -----
     @property
@@ -184,16 +216,18 @@ class WalkingFootstepAdjuster(LeafSystem):
         return self._max_extra
 
     def _update(self, context, state):
-        s = self.get_state(context)
+        old = context.get_discrete_state(self._index).get_value()
+        s = WalkingAdjusterState.from_vector(old, self._k)
         t = context.get_time()
         n = self._plan.num_steps
-        td, offsets = self._decide(context, s)
-        s.touchdown_time = float(td)
+        s.touchdown_time = self._touchdown_time(context, s)
         if not walking_touchdown(s, t, n, self._max_extra):
-            zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0]
-            if extra_step_due(s, n, self._max_extra, zeta, self._regions):
+            # (the DCM is read only once the plan is done, when an extra step may be due)
+            zeta = self._dcm.Eval(context).reshape(self._k, 2)[:, 0] if s.phase >= n else None
+            if zeta is not None and extra_step_due(s, n, self._max_extra, zeta, self._regions):
                 s.touchdown_time = t + self._stepping.swing_time
         else:
+            _, offsets = self._decide(context)
             i = int(s.phase)
             if i < n and np.any(np.abs(offsets - self.nominal(i)) > ADJUST_TOLERANCE):
                 s.adjusted += 1
@@ -206,16 +240,20 @@ class WalkingFootstepAdjuster(LeafSystem):
             s.touchdown_time = (
                 t + float(self._plan.durations[nxt]) if nxt < self._plan.num_steps else math.inf
             )
-        state.get_mutable_discrete_state(self._index).SetFromVector(s.to_vector())
+        new = s.to_vector()
+        if np.array_equal(new, old, equal_nan=True):
+            return EventStatus.DidNothing()  # nothing downstream is invalidated
+        state.get_mutable_discrete_state(self._index).SetFromVector(new)
+        return EventStatus.Succeeded()
 
     def _calc_touchdown(self, context, output, i):
         s = self.get_state(context)
-        td, offsets = self._decide(context, s)
-        s.touchdown_time = td
+        s.touchdown_time = self._touchdown_time(context, s)
         now = walking_touchdown(s, context.get_time(), self._plan.num_steps, self._max_extra)
-        output.SetFromVector([1.0 if now else 0.0, offsets[i] if now else 0.0, self._mirror[i]])
+        offset = self._decide(context)[1][i] if now else 0.0
+        output.SetFromVector([1.0 if now else 0.0, offset, self._mirror[i]])
 
     def _calc_landing(self, context, output):
         s = self.get_state(context)
-        _, offsets = self._decide(context, s)
+        _, offsets = self._decide(context)
         output.SetFromVector(s.stance + s.sign * offsets)
