@@ -292,15 +292,17 @@ def test_reset_rate_envelope_contains_the_plant_reset(default_params, plan6):
 def test_push_sub_ranges_only_tighten(default_params, plan6):
     """The push sub-ranges below the tightened bound (each with its own touchdown
     boxes, searched from the top down) never raise the bound nor go below their
-    floor, and the bound is the smaller of the two; a bad split is refused
-    (lateral, one step, the coarse grid)."""
+    floor, and the bound is the smaller of the two; here the top sub-range is
+    infeasible, so the bound falls by > 1 %; a bad split is refused
+    (lateral, one step, 10 ms samples, 0.5 s final horizon)."""
     kw = dict(
-        plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.005,
-        horizon=1.0, touchdown_tightening=0.9,
+        plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.01,
+        horizon=0.5, touchdown_tightening=0.9,
     )
     out = walking_push_limit(default_params, plan6, push_ranges=(0.95, 2), **kw)
     st = out.stages
     assert 0.95 * st["tightened"] * (1 - 1e-12) <= st["ranges"] <= st["tightened"] * (1 + 1e-12)
     assert out.force == pytest.approx(min(st["tightened"], st["ranges"]), rel=1e-12)
+    assert st["range1"] is None and st["ranges"] < 0.99 * st["tightened"]
     with pytest.raises(ParameterError, match="push_ranges"):
         walking_push_limit(default_params, plan6, push_ranges=(1.0, 2), **kw)
