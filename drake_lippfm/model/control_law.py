@@ -262,10 +262,10 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
     """
     K = np.asarray(K)
     if (
-        K.ndim == 2
-        and isinstance(error, np.ndarray)
+        isinstance(error, np.ndarray)
         and error.ndim == 2
         and error.dtype.kind == "f"
+        and (K.ndim == 2 or K.shape[2:] == error.shape[1:])
         and np.asarray(feedforward).dtype != object
     ):
         return _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign)
@@ -294,19 +294,34 @@ def lqr_feedback(K, error, feedforward, short_side_gain=None, short_side_row=Non
 
 
 def _stacked_feedback(K, error, feedforward, short_side_gain, short_side_row, sign):
-    """:func:`lqr_feedback` for one 2×4 gain and a float stack of states ``error``
-    (4, N): the same sums in the same order (``einsum`` adds the four products
-    of each lane one after the other: the same bits as the entry-by-entry
-    form, whatever the other lanes; a BLAS product may round a lane
-    differently by its position)."""
-    s = np.einsum("ij,jn->in", K, error)
+    """:func:`lqr_feedback` for a float stack of states ``error`` (4, N) and one
+    2×4 gain, or one gain per lane (2, 4, N) with the short-side gain and row per
+    lane (2, N), (4, N): the same sums in the same order (``einsum`` adds the four
+    products of each lane one after the other, and the gain per lane as four
+    multiply-adds in place: the same bits as the entry-by-entry form, whatever
+    the other lanes; a BLAS product may round a lane differently by its
+    position)."""
+    s = np.einsum("ij,jn->in", K, error) if K.ndim == 2 else _lane_sum(K, error)
     ff = np.asarray(feedforward, dtype=float)
     v = (ff.reshape(2, 1) if ff.ndim <= 1 else ff) - s  # one feed-forward, or (2, N)
     if short_side_gain is not None:
-        d = np.einsum("j,jn->n", np.asarray(short_side_row, dtype=float), error)
+        c = np.asarray(short_side_row, dtype=float)
+        d = np.einsum("j,jn->n", c, error) if c.ndim == 1 else _lane_sum(c, error)
         d = sign * np.maximum(sign * d, 0.0)
-        v = v - np.asarray(short_side_gain, dtype=float).reshape(2, 1) * d
+        g = np.asarray(short_side_gain, dtype=float)
+        v = v - (g.reshape(2, 1) if g.ndim == 1 else g) * d
     return v
+
+
+def _lane_sum(a, error):
+    """Σ_j a[..., j, n] error[j, n] over the four state entries j, in their order, for
+    coefficients per lane (..., 4, N): four passes in place, faster than einsum's
+    loop on these shapes."""
+    a = np.moveaxis(a, -2, 0)
+    s = a[0] * error[0]
+    for j in range(1, 4):
+        s += a[j] * error[j]
+    return s
 
 
 def unsaturated_command(lqr, error, feedforward=(0.0, 0.0)):

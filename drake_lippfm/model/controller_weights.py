@@ -71,6 +71,7 @@ import numpy as np
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.capture import capture_dcm_row
 from drake_lippfm.model.control_law import unsaturated_command
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import RobotParams
 
 __all__ = ["CalibratedWeights", "WeightRule", "bryson_weights", "calibrate_weights", "robot_scales"]
@@ -237,10 +238,11 @@ class _TooStiff(Exception):
 def _lanes(law, cand):
     """The stacked ``law`` (:func:`_stack`) with one entry per lane: the gains of
     candidate ``cand[i]`` for lane i (trailing axis N), for errors of shape (N,)."""
-    out = SimpleNamespace(K=law.K[:, :, cand, 0], short_side_gain=None)
+    lanes = np.ascontiguousarray  # an index's result holds the lane axis first
+    out = SimpleNamespace(K=lanes(law.K[:, :, cand, 0]), short_side_gain=None)
     if law.short_side_gain is not None:
-        out.short_side_gain = law.short_side_gain[:, cand, 0]
-        out.short_side_row = law.short_side_row[:, cand, 0]
+        out.short_side_gain = lanes(law.short_side_gain[:, cand, 0])
+        out.short_side_row = lanes(law.short_side_row[:, cand, 0])
         out.short_side_sign = law.short_side_sign
     return out
 
@@ -268,18 +270,23 @@ def _largest_recovered(params, lqrs, speeds, rule):
     peak = np.zeros(d * v)
     law = _lanes(stacked, cand)
 
+    lo_col, hi_col = lo.reshape(2, 1), hi.reshape(2, 1)
+
     def f(x):
-        u = unsaturated_command(law, x)
-        u = [np.clip(u[0], lo[0], hi[0]), np.clip(u[1], lo[1], hi[1])]
-        return np.array(dynamics.time_derivatives(c, x, u, hip_stop=True))
+        """ẋ (a new array) of Eq. 1 under np.clip(unsaturated_command(law, x)): the same
+        operations in fewer passes (clip as max then min, the accelerations written in
+        place, and no cos(theta_a), which Eq. 1 reads for a push only)."""
+        u = np.array(unsaturated_command(law, x))
+        np.maximum(u, lo_col, out=u)
+        np.minimum(u, hi_col, out=u)
+        out = np.empty_like(x)
+        out[:2] = x[2:]
+        dynamics.accelerations_from_trig(c, np.sin(x[0]), None, x[1], x[3], u[0], u[1], out=out[2:])
+        return out
 
     n = int(math.ceil(rule.duration / dt))
     for _ in range(n):
-        k1 = f(x)
-        k2 = f(x + 0.5 * dt * k1)
-        k3 = f(x + 0.5 * dt * k2)
-        k4 = f(x + dt * k3)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, x, dt, own_stages=True)
         peak = np.maximum(peak, np.abs(x[1]))
         alive = (np.abs(x[0]) < fa) & (peak - lim <= rule.stop_tolerance)
         if not alive.all():
