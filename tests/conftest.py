@@ -138,7 +138,11 @@ def _saturated_certificate():
 
     params = load_params("default")
     lqr = design_balance_controller(params).without_short_side()
-    return certify_saturated_loop(params, lqr, RoaOptions(iterations=3, bisection_steps=6))
+    # A refused level probe stops at 30 Clarabel iterations instead of 20-190 (a
+    # certified one takes 12-15 here): the same certificate, P, level and history
+    # bit for bit, in ~2/3 of the CPU.
+    opts = RoaOptions(iterations=3, bisection_steps=6, probe_iterations=30)
+    return certify_saturated_loop(params, lqr, opts)
 
 
 @pytest.fixture(scope="session")

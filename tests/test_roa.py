@@ -195,6 +195,9 @@ def test_bad_options_raise_parameter_error():
         RoaOptions(taylor_order=4).validate()
     with pytest.raises(ParameterError, match="backoff"):
         RoaOptions(backoff=1.5).validate()
+    for bad in (0, 2.5, True):
+        with pytest.raises(ParameterError, match="probe_iterations"):
+            RoaOptions(probe_iterations=bad).validate()
 
 
 def test_cli_roa_rejects_even_taylor_order(capsys):

@@ -40,6 +40,13 @@ class RoaOptions:
         level_margin: the reported level is (1 - level_margin) × the bisected one
             (room for the solver's tolerance).
         min_eigenvalue: P ⪰ min_eigenvalue·I in the shape search.
+        probe_iterations: most Clarabel iterations of a level probe (the feasibility
+            program with P fixed: the level bisections and the alternation's step (a));
+            None keeps Clarabel's own limit (200). A probe stopped there counts as not
+            certified, as an infeasible one does: a certificate stays sound, and is the
+            same whenever every certified probe converges within the limit (an
+            infeasible probe may take 20–190 iterations to be refused, a feasible one
+            12–15 on the default robot).
     """
 
     taylor_order: int = 3
@@ -50,6 +57,7 @@ class RoaOptions:
     bisection_steps: int = 10
     level_margin: float = 0.01
     min_eigenvalue: float = 1e-3
+    probe_iterations: int | None = None
 
     def validate(self) -> RoaOptions:
         n = self.taylor_order
@@ -78,6 +86,9 @@ class RoaOptions:
             raise ParameterError("bisection_steps", self.bisection_steps, "an integer >= 1")
         if not (0.0 <= self.level_margin < 1.0):
             raise ParameterError("level_margin", self.level_margin, "0 <= value < 1")
+        k = self.probe_iterations
+        if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
+            raise ParameterError("probe_iterations", k, "None or an integer >= 1")
         return self
 
 

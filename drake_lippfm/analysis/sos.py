@@ -88,6 +88,8 @@ def _feasible(x, cases, P, level, opts):
     with np.errstate(invalid="ignore"):  # spurious on object arrays
         V = x @ P @ x
         lams = [_add_case(prog, X, x, c, 2.0 * (x @ P @ c.f), V, level, None, opts) for c in cases]
+    if opts.probe_iterations is not None:
+        prog.SetSolverOption(ClarabelSolver.id(), "max_iter", opts.probe_iterations)
     r = _solver().Solve(prog)
     if not r.is_success():
         return False, None

@@ -317,10 +317,9 @@ def _lane_sum(a, error):
     """Σ_j a[..., j, n] error[j, n] over the four state entries j, in their order, for
     coefficients per lane (..., 4, N): four passes in place, faster than einsum's
     loop on these shapes."""
-    a = np.moveaxis(a, -2, 0)
-    s = a[0] * error[0]
+    s = a[..., 0, :] * error[0]
     for j in range(1, 4):
-        s += a[j] * error[j]
+        s += a[..., j, :] * error[j]
     return s
 
 
