@@ -11,25 +11,29 @@ from drake_lippfm import load_params
 SHIPPED = ("default", "point_mass_flywheel")
 
 #: The heaviest test files and their CPU time on a 2-core machine [s] (the CPU of each
-#: test process and its waited-for children around each test, summed per file).
+#: test process and its waited-for children around each test, summed per file; one
+#: whole run at a load of 4-9, so only their ratios mean anything; the browser file
+#: at its wall time, which its Chromium run's waiting makes longer than its CPU).
 #: Only the order of the run depends on these numbers, never a check: a stale entry
-#: costs balance, nothing else. test_walking.py is light but near the end of the usual order,
-#: where its 5 s walk would end the run.
+#: costs balance, nothing else. test_walking.py and test_readme.py sit near the end of
+#: the usual order, where their 4 s walks and 12 s main job would end the run.
 HEAVY_FILES = {
-    "test_walking_lp.py": 61.0,
-    "test_fuzz.py": 46.0,
-    "test_walking_sweep.py": 40.0,
-    "test_controller_weights.py": 27.0,
-    "test_replay_browser.py": 22.0,
-    "test_biped3d_walking.py": 19.0,
-    "test_robustness.py": 16.0,
-    "test_multibody_walking.py": 16.0,
-    "test_walking.py": 8.0,
+    "test_walking_sweep.py": 45.0,
+    "test_walking_lp.py": 40.0,
+    "test_fuzz.py": 31.0,
+    "test_biped3d_walking.py": 19.5,
+    "test_controller_weights.py": 19.0,
+    "test_push_map.py": 18.0,
+    "test_multibody_walking.py": 17.5,
+    "test_robustness.py": 17.5,
+    "test_replay_browser.py": 14.0,
+    "test_walking.py": 12.5,
+    "test_readme.py": 12.5,
 }
 #: Fixtures computed once per run (:func:`computed_once_per_run`) and the CPU time of
 #: the fixture and the files whose tests use it [s]: those files run in one process,
 #: which computes it while the other works on something else.
-SHARED_FIXTURES = {"saturated_certificate": 37.0}
+SHARED_FIXTURES = {"saturated_certificate": 30.0}
 
 
 @pytest.hookimpl(optionalhook=True)
