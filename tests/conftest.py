@@ -12,28 +12,28 @@ SHIPPED = ("default", "point_mass_flywheel")
 
 #: The heaviest test files and their CPU time on a 2-core machine [s] (the CPU of each
 #: test process and its waited-for children around each test, summed per file; one
-#: whole run at a load of 4-9, so only their ratios mean anything; the browser file
+#: whole run at a load of 7, so only their ratios mean anything; the browser file
 #: at its wall time, which its Chromium run's waiting makes longer than its CPU).
 #: Only the order of the run depends on these numbers, never a check: a stale entry
 #: costs balance, nothing else. test_walking.py and test_readme.py sit near the end of
-#: the usual order, where their 4 s walks and 12 s main job would end the run.
+#: the usual order, where their 3-6 s walks and 12 s main job would end the run.
 HEAVY_FILES = {
-    "test_walking_sweep.py": 45.0,
-    "test_walking_lp.py": 40.0,
-    "test_fuzz.py": 31.0,
-    "test_biped3d_walking.py": 19.5,
-    "test_controller_weights.py": 19.0,
-    "test_push_map.py": 18.0,
-    "test_multibody_walking.py": 17.5,
+    "test_walking_lp.py": 31.0,
+    "test_fuzz.py": 28.5,
     "test_robustness.py": 17.5,
-    "test_replay_browser.py": 14.0,
-    "test_walking.py": 12.5,
+    "test_controller_weights.py": 16.5,
+    "test_walking_sweep.py": 16.5,
+    "test_push_map.py": 16.0,
+    "test_biped3d_walking.py": 14.0,
     "test_readme.py": 12.5,
+    "test_replay_browser.py": 12.0,
+    "test_multibody_walking.py": 11.5,
+    "test_walking.py": 9.0,
 }
 #: Fixtures computed once per run (:func:`computed_once_per_run`) and the CPU time of
 #: the fixture and the files whose tests use it [s]: those files run in one process,
 #: which computes it while the other works on something else.
-SHARED_FIXTURES = {"saturated_certificate": 30.0}
+SHARED_FIXTURES = {"saturated_certificate": 29.0}
 
 
 @pytest.hookimpl(optionalhook=True)
