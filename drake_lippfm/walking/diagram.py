@@ -59,6 +59,7 @@ from drake_lippfm.systems.implementation import (
 from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.systems.push import AddPushSource
+from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.systems.symbolic_dcm_estimator import SymbolicDcmEstimator
 from drake_lippfm.systems.symbolic_plant import LippfmSymbolicPlant
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
@@ -117,9 +118,7 @@ def MakeWalkingDiagram(
         implementation: ``"symbolic"`` (C++ derivative loop, the default) or
             ``"python"`` (the reference systems); see the module docstring.
     """
-    planes = tuple(planes)
-    if planes not in (("sagittal",), ("sagittal", "lateral")):
-        raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+    planes = check_adjuster_planes(planes)
     if not (0.0 < log_period < math.inf):
         raise ParameterError("log_period", log_period, "a finite value > 0 [s]")
     python = check_implementation(implementation) == "python"

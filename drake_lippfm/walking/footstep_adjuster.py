@@ -8,9 +8,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_geometry import capture_region, lateral_params
+from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.step_law import (
     ADJUST_TOLERANCE,
@@ -79,9 +79,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         timing=None,
     ):
         LeafSystem.__init__(self)
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         params.validate()
         self._params = params
         self._plan = plan

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_lippfm.exceptions import DrakeLippfmError, ParameterError
+from drake_lippfm.exceptions import DrakeLippfmError
+from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 
 __all__ = ["GaitPhase"]
@@ -42,9 +43,7 @@ class GaitPhase(LeafSystem):
 
     def __init__(self, plan: FootstepPlan, *, planes=("sagittal", "lateral")):
         LeafSystem.__init__(self)
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         self._plans = [plan.dcm_plans[p] for p in planes]
         self._memo: dict[int, np.ndarray] = {}  # phase index -> coefficients
         self._clock = self.DeclareVectorInputPort("step_clock", 2)

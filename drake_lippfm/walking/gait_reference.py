@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import (
     TORSO_POSTURES,
@@ -70,9 +71,7 @@ class GaitReference(LeafSystem):
         torso: str = "leg",
     ):
         LeafSystem.__init__(self)
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         if torso not in TORSO_POSTURES:
             raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
         self._torso = torso

@@ -10,6 +10,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVecto
 
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
     RobotConstants,
@@ -102,9 +103,7 @@ class SymbolicGaitReference(Diagram):
         discrete: bool = False,
     ):
         Diagram.__init__(self)
-        planes = tuple(planes)
-        if planes not in (("sagittal",), ("sagittal", "lateral")):
-            raise ParameterError("planes", planes, "('sagittal',) or ('sagittal', 'lateral')")
+        planes = check_adjuster_planes(planes)
         if torso not in TORSO_POSTURES:
             raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
         params.validate()
