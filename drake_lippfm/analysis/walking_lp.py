@@ -369,9 +369,9 @@ def walking_push_limit(
                 "contact_windows", contact_windows, "(until, width) with 0 < width <= until [s]"
             )
     lp = _WalkingLp(
-        params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations
+        params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon, step_durations,
+        solver=solver,
     )
-    lp.solver = solver
     if model == "linear":
         return lp.solve({t: False for t in RELAXED_TERMS}, None)
     use = {t: t not in linearize for t in RELAXED_TERMS}
@@ -471,9 +471,10 @@ class _WalkingLp:
 
     def __init__(
         self, params, plan, plane, sign, step, phase, duration, n_steps, dt, horizon,
-        step_durations,
+        step_durations, solver="clarabel",
     ):
         self.params, self.plan, self.plane, self.sign = params, plan, plane, float(sign)
+        self.solver = solver  # (LP_SOLVERS)
         self.n_steps, self.duration = n_steps, duration
         self.dt = dt = 0.5 * params.stepping.update_period if dt is None else float(dt)
         self.pp = pp = params if plane == "sagittal" else lateral_params(params)
@@ -505,7 +506,6 @@ class _WalkingLp:
         ref = plan.dcm_plans[plane].evaluate(step, phase * plan.durations[step])
         self.x_com = (float(ref.x), float(ref.x_dot))
         self.stop_impulse = True
-        self.solver = "clarabel"  # (LP_SOLVERS)
         self._carried = False  # (carried_rate_estimate)
         # a bound on the pushes the plant survives until the first touchdown (for the
         # first pass's hip bound, which needs one on |F|)
