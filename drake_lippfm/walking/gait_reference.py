@@ -6,9 +6,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.ranges import check_choice
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import (
@@ -72,8 +72,7 @@ class GaitReference(LeafSystem):
     ):
         LeafSystem.__init__(self)
         planes = check_adjuster_planes(planes)
-        if torso not in TORSO_POSTURES:
-            raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+        check_choice("torso", torso, TORSO_POSTURES)
         self._torso = torso
         params.validate()
         self._plan = plan

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics, elementwise
 from drake_lippfm.model.dynamics import LippfmConstants
+from drake_lippfm.model.ranges import check_choice
 
 __all__ = ["TORSO_POSTURES", "lippfm_reference", "torso_reference"]
 
@@ -42,8 +42,7 @@ def lippfm_reference(c: LippfmConstants, x, x_dot, x_ddot, torso: str = "leg"):
     tau_w = 0 and tau_a = gamma theta_a'' - mu g sin theta_a). Floats, arrays,
     or symbolic Expressions (``c`` then symbolic constants: the C++ gait
     reference builds its expression with this function)."""
-    if torso not in TORSO_POSTURES:
-        raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+    check_choice("torso", torso, TORSO_POSTURES)
     ew = elementwise.namespace(x, x_dot, x_ddot, c.com_height)
     lever = c.com_height
     ratio = ew.clip(ew.as_float(x) / lever, -1.0, 1.0)

@@ -8,8 +8,8 @@ from pydrake.symbolic import Expression, MakeVectorVariable, Variable
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
 
-from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.model.ranges import check_choice
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
@@ -104,8 +104,7 @@ class SymbolicGaitReference(Diagram):
     ):
         Diagram.__init__(self)
         planes = check_adjuster_planes(planes)
-        if torso not in TORSO_POSTURES:
-            raise ParameterError("torso", torso, f"one of {list(TORSO_POSTURES)}")
+        check_choice("torso", torso, TORSO_POSTURES)
         params.validate()
         self._plan, self._planes, self._torso = plan, planes, torso
         k = len(planes)
