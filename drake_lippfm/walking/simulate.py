@@ -17,7 +17,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
-from drake_lippfm.builders.accuracy import DEFAULT_ACCURACY, check_accuracy, configure_accuracy
+from drake_lippfm.builders.accuracy import (
+    DEFAULT_ACCURACY,
+    check_accuracy,
+    configure_accuracy,
+    push_step_limit,
+)
 from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
@@ -246,9 +251,8 @@ def simulate_walking(
         )
     plan, planes = handles.plan, handles.planes
     sim = Simulator(handles.diagram)
-    configure_accuracy(
-        sim, accuracy, maximum_step_size=None if push is None else 2.0 * push.duration
-    )
+    pushes = () if push is None else (push,)
+    configure_accuracy(sim, accuracy, maximum_step_size=push_step_limit(pushes))
     ctx = sim.get_mutable_context()
     sim.Initialize()
     status = sim.AdvanceTo(plan.end_time)
