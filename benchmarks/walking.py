@@ -34,6 +34,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from drake_lippfm.analysis.executors import default_workers
+from drake_lippfm.analysis.walking_contact_bb import ContactBBOptions
 from drake_lippfm.analysis.walking_lp import (
     RELAXED_TERMS,
     direction_limits,
@@ -98,6 +99,16 @@ def _enumerated(task):
 def _contact_windows(text):
     """``--contact-windows``: (until, width) [s], or None for "none"."""
     return None if text == "none" else tuple(float(v) for v in text.split(","))
+
+
+def _contact_bb(text):
+    """``--contact-bb``: WIDTH,SPAN,MAX_LPS[,MAX_SECONDS] of the contact
+    branch-and-bound, or None for "none"."""
+    if text == "none":
+        return None
+    v = text.split(",")
+    extra = {} if len(v) < 4 else {"max_seconds": float(v[3])}
+    return ContactBBOptions(width=float(v[0]), span=int(v[1]), max_lps=int(v[2]), **extra)
 
 
 def _walk(params, plan, timing, push=None):
@@ -187,9 +198,11 @@ def _bound_table(params, plan, args, kw, ex):
     """The relaxed bound only, per plane, sign and N, with what each stage gave
     (passes, touchdown tightening, first-contact enumeration), then per direction
     the N <= 3 bound and the % of it that ``--walker`` forces would be."""
-    planes = [(pl, sg) for name in args.planes for pl, sg in PLANE_SIGNS if pl == name]
+    planes = [(pl, sg) for name in args.planes for pl, sg in PLANE_SIGNS
+              if pl == name and sg in args.signs]
     cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
-               tightening_rounds=args.tightening_rounds, push_ranges=args.push_ranges)
+               tightening_rounds=args.tightening_rounds, push_ranges=args.push_ranges,
+               contact_bb=args.contact_bb)
     tasks = [
         (params, plan, pl, sg, n, cfg) for n in sorted(args.n_steps, reverse=True)
         for pl, sg in planes
@@ -199,7 +212,7 @@ def _bound_table(params, plan, args, kw, ex):
     print(
         f"\nrelaxed bound (touchdown tightening {args.tighten}, {args.tightening_rounds} "
         f"round(s); first-contact enumeration {args.contact_windows}; push sub-ranges "
-        f"{args.push_ranges}); |F| [N] per stage:"
+        f"{args.push_ranges}; contact branch-and-bound {args.contact_bb}); |F| [N] per stage:"
     )
     for key, stages, wall in ex.map(_bound_stages, tasks):
         found[key] = stages["bound"]
@@ -212,6 +225,8 @@ def _bound_table(params, plan, args, kw, ex):
     print(f"{'dir':>4} " + " ".join(f"{'N=' + str(n):>7}" for n in args.n_steps)
           + f" {'N<=max':>7}" + (f" {'walker':>7} {'%':>6}" if walker else ""))
     rows = []
+    if len(planes) < 4:  # (by direction needs both signs of both planes)
+        return
     for n in args.n_steps:
         lim = {(pl, sg): sg * found[(pl, sg, n)] for pl, sg in planes}
         rows.append(direction_limits(plan, args.push_step, lim, ANGLES))
@@ -300,6 +315,16 @@ def main() -> None:
                     choices=["sagittal", "lateral"], help="planes of --bound-only")
     ap.add_argument("--n-steps", nargs="+", type=int, default=[1, 2, 3],
                     help="N of --bound-only")
+    ap.add_argument("--signs", nargs="+", type=float, default=[1.0, -1.0], choices=[1.0, -1.0],
+                    help="signs of --bound-only (the by-direction table needs both)")
+    ap.add_argument(
+        "--contact-bb",
+        type=_contact_bb,
+        default="none",
+        help="WIDTH,SPAN,MAX_LPS[,MAX_SECONDS]: the best-first branch-and-bound over the "
+        "hip stop's contact windows (tiles of WIDTH s, splits on SPAN tiles, a budget of "
+        "MAX_LPS LPs per bound stage; --bound-only; \"none\", the default: off)",
+    )
     ap.add_argument("--tightening-rounds", type=int, default=1,
                     help="rounds of the touchdown tightening's extremes")
     ap.add_argument(

@@ -178,6 +178,13 @@ from pydrake.solvers import (
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
+from drake_lippfm.analysis.walking_contact_bb import (
+    ContactBBOptions,
+    HipStopData,
+    add_tile_constraints,
+    contact_branch_and_bound,
+    contact_tiles,
+)
 from drake_lippfm.analysis.walking_intervals import (
     hip_motion_bound,
     hip_rate_before_contact,
@@ -302,6 +309,7 @@ def walking_push_limit(
     tightening_rounds: int = 1,
     solver: str = "clarabel",
     push_ranges: tuple[float, int] | None = None,
+    contact_bb: ContactBBOptions | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -335,7 +343,14 @@ def walking_push_limit(
     a <= sign·F <= b, the push-window intervals for |F| <= b) and its own final LP
     (and enumeration, with ``contact_windows``); the bound is then the largest of
     fraction·B and the sub-ranges' limits (a sub-range whose LP is infeasible
-    contributes nothing: no surviving push lies in it)."""
+    contributes nothing: no surviving push lies in it).
+
+    ``contact_bb`` (:class:`~drake_lippfm.analysis.walking_contact_bb.ContactBBOptions`)
+    adds the best-first branch-and-bound over the hip stop's contact windows
+    (:mod:`~drake_lippfm.analysis.walking_contact_bb`) after the other stages, on the
+    last tightening round's boxes (and, where it proves that no push above that round's
+    F_c survives, on the earlier rounds' boxes, whose F_c are lower), and in each push
+    sub-range; stage "contact_bb" is its bound, "contact_bb_lps" its LPs."""
     check_choice("model", model, LP_MODELS)
     check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
@@ -362,6 +377,8 @@ def walking_push_limit(
         0.0 < float(push_ranges[0]) < 1.0 and int(push_ranges[1]) >= 1
     ):
         raise ParameterError("push_ranges", push_ranges, "(fraction in (0, 1), count >= 1)")
+    if contact_bb is not None and not isinstance(contact_bb, ContactBBOptions):
+        raise ParameterError("contact_bb", contact_bb, "a ContactBBOptions or None")
     if contact_windows is not None:
         until, width = (float(v) for v in contact_windows)
         if not (0.0 < width <= until < math.inf):
@@ -386,6 +403,7 @@ def walking_push_limit(
     passes_bound = bound
     stages = {"passes": passes_bound, **each}
     boxes = f_c = box_floor = None
+    rounds = []  # (boxes, F_c) of each round whose boxes are feasible
     if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
         raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
     if touchdown_tightening is not None and use["reset"]:
@@ -401,9 +419,9 @@ def walking_push_limit(
             if new is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
                 stages[f"tightened{rnd}"] = abs(f_c)
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
-                return _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor,
-                                    contact_windows)
+                break
             boxes, box_floor = new, abs(f_c)
+            rounds.append((boxes, f_c))
             final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
             if final is _INFEASIBLE:
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
@@ -416,17 +434,44 @@ def walking_push_limit(
             if abs(out.force) * touchdown_tightening <= abs(f_c) * (1 + 1e-9):
                 break
             f_c = sign * touchdown_tightening * abs(out.force)  # (the next round's)
-    if contact_windows is not None and use["hip_stop"]:
+    if contact_windows is not None and use["hip_stop"] and out.solver != "tightening":
         enum = lp.solve_contact_cases(
             use, passes_bound, *contact_windows, boxes=boxes, f_min=f_c
         )
         stages["enumerated"] = abs(enum.force)
         if abs(enum.force) < abs(out.force):  # both are bounds: the smaller one
             out = enum
-    return _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows)
+    if contact_bb is not None and use["hip_stop"]:
+        out = _contact_bb_stage(lp, use, passes_bound, contact_bb, out, rounds, stages)
+    return _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows,
+                        contact_bb)
 
 
-def _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows):
+def _contact_bb_stage(lp, use, force_bound, options, out, rounds, stages):
+    """``walking_push_limit``'s contact branch-and-bound: on the last round's boxes
+    (``rounds``: (boxes, F_c) per round, F_c increasing; none: without boxes), then,
+    while it proves that no push above that round's F_c survives, on the round
+    before's (whose boxes hold for the pushes above its lower F_c). Every value is a
+    bound, so the bound is the last one; the LP budget is shared."""
+    ceiling, lps = abs(out.force), 0
+    for boxes, f_c in reversed(rounds or [(None, None)]):
+        left = options.max_lps - lps
+        if left < 1:
+            break
+        res = lp.contact_bb(use, force_bound, dataclasses.replace(options, max_lps=left),
+                            ceiling=ceiling, boxes=boxes, f_min=f_c)
+        lps += res.lps
+        ceiling = min(ceiling, res.bound)
+        if f_c is None or res.bound > abs(f_c) * (1.0 + 1e-9):
+            break
+    stages["contact_bb"], stages["contact_bb_lps"] = ceiling, lps
+    if ceiling < abs(out.force):
+        out = lp._result(lp.sign * ceiling, np.full(lp.n_steps, np.nan), "contact-bb")
+    return out
+
+
+def _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_windows,
+                 contact_bb=None):
     """``out`` with ``stages``, lowered by ``walking_push_limit``'s ``push_ranges``
     if given: the sub-ranges from the top down, each with its own touchdown boxes
     (``boxes``, which hold for the pushes >= ``box_floor``, are shared by the
@@ -440,7 +485,7 @@ def _push_ranges(lp, use, out, stages, push_ranges, boxes, box_floor, contact_wi
         for i in range(count - 1, -1, -1):
             a_, b_ = float(edges[i]), float(edges[i + 1])
             shared = boxes if box_floor is not None and a_ >= box_floor else None
-            sub = lp.range_limit(use, a_, b_, shared, contact_windows)
+            sub = lp.range_limit(use, a_, b_, shared, contact_windows, contact_bb)
             stages[f"range{i}"] = sub
             if sub is not None:
                 best = sub
@@ -593,6 +638,39 @@ class _WalkingLp:
             best = dataclasses.replace(best, force=floor)
         return best
 
+    def contact_bb(self, use, force_bound, options, *, ceiling, boxes=None, f_min=None):
+        """The contact branch-and-bound (:mod:`~drake_lippfm.analysis.walking_contact_bb`)
+        on this LP with the push-window intervals for |F| <= ``force_bound`` [N], the
+        touchdown ``boxes`` (which hold for the pushes sign·F >= sign·``f_min``) and
+        ``ceiling`` [N] a bound on its root (the relaxed LP's limit): a
+        ContactBBResult whose bound is >= |``f_min``|."""
+        rate, pen, _ = self.hip_bounds(force_bound)
+        hip = self.pp.hip
+        data = HipStopData(
+            rate=rate, penetration=pen, exit_rate=self._hip_motion(force_bound).exit_rate,
+            limit=hip.angle_limit, torque_limit=hip.torque_limit, stiffness=hip.stop_stiffness,
+            damping=hip.stop_damping, dt=self.dt, marks=tuple(self.marks),
+            mirror=-1.0 if self.plane == "lateral" else 1.0,
+        )
+        box = self._intervals(self._x0(True), force_bound)
+        first = max(box.contact - 1, 0)
+        width = max(1, int(round(options.width / self.dt)))
+        tiles = contact_tiles(first, self.n, self.marks, width, data)
+
+        def solve_node(assignment):
+            got = self.solve(use, force_bound, fail_ok=True, boxes=boxes, f_min=f_min,
+                             tiles=(tiles, assignment, data), detail=True)
+            if got is _INFEASIBLE:
+                return "infeasible", None, None
+            if got is None:
+                return None, None, None
+            out, hip_solution = got
+            return abs(out.force), hip_solution, out
+
+        floor = 0.0 if f_min is None else abs(float(f_min))
+        return contact_branch_and_bound(solve_node, tiles, data, options,
+                                        ceiling=float(ceiling), floor=floor)
+
     def _x0(self, relaxed):
         """The plant's state at the push: x = L sin(theta_a) (the linear model: L theta_a)."""
         xr, xr_dot = self.x_com
@@ -645,7 +723,7 @@ class _WalkingLp:
 
     def solve(
         self, use, force_bound, tighten=None, contact=None, fail_ok=False, boxes=None,
-        f_min=None,
+        f_min=None, tiles=None, detail=False,
     ):
         """The LP with the relaxed terms ``use`` and the push-window intervals for
         |F| <= ``force_bound`` (None: without them), optionally one first-contact
@@ -653,10 +731,14 @@ class _WalkingLp:
         sign·F >= sign·``f_min``; with ``fail_ok``, :data:`_INFEASIBLE` or None (a
         numerical failure) instead of raising. With ``tighten`` = (rho, j): touchdown
         j's box over the pushes sign·F >= rho·``force_bound`` instead (a list, or
-        :data:`_INFEASIBLE` if no such push is feasible)."""
+        :data:`_INFEASIBLE` if no such push is feasible). ``tiles`` = (tiles,
+        assignment, data): the contact branch-and-bound's tile statuses
+        (:func:`~drake_lippfm.analysis.walking_contact_bb.add_tile_constraints`); with
+        ``detail`` a solved LP returns (limit, {"theta_w", "tau_h", "pen"}) (its optimal
+        hip angle, hip torque and stop penetrations per sample)."""
         with _scipy_probe_cached():
             return self._build_and_solve(
-                use, force_bound, tighten, contact, fail_ok, boxes, f_min
+                use, force_bound, tighten, contact, fail_ok, boxes, f_min, tiles, detail
             )
 
     def touchdown_boxes(self, use, force_bound, f_c, start=None):
@@ -673,7 +755,7 @@ class _WalkingLp:
             boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
         return boxes
 
-    def range_limit(self, use, f_lo, f_hi, start=None, contact_windows=None):
+    def range_limit(self, use, f_lo, f_hi, start=None, contact_windows=None, contact_bb=None):
         """The largest |F| [N] of the pushes f_lo <= sign·F <= f_hi that the relaxed
         LP allows with the push-window intervals for |F| <= f_hi and the touchdown
         boxes over these pushes (``start``: boxes that hold for them too), and with
@@ -694,6 +776,12 @@ class _WalkingLp:
             if enum.solver == "contact":  # no case feasible: no push in the range survives
                 return None
             limit = min(limit, abs(enum.force))
+        if contact_bb is not None and use["hip_stop"]:
+            res = self.contact_bb(use, f_hi, contact_bb, ceiling=limit, boxes=boxes,
+                                  f_min=self.sign * f_lo)
+            if res.open == 0:  # every node infeasible: no push in the range survives
+                return None
+            limit = min(limit, res.bound)
         return max(limit, f_lo)
 
     def carried_rate_estimate(self, use, force_bound):
@@ -707,7 +795,10 @@ class _WalkingLp:
             self._carried = False
         return None if out is None or out is _INFEASIBLE else abs(out.force)
 
-    def _build_and_solve(self, use, force_bound, tighten, contact, fail_ok, boxes, f_min):
+    def _build_and_solve(
+        self, use, force_bound, tighten, contact, fail_ok, boxes, f_min, tiles=None,
+        detail=False,
+    ):
         pp, c, lever, n = self.pp, self.c, self.lever, self.n
         sign, n_push, marks = self.sign, self.n_push, self.marks
         a_d, b_d, e_d = self.a_d, self.b_d, self.e_d
@@ -878,10 +969,14 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
+        pen_vars = None
         if use["hip_stop"]:
             prog.AddBoundingBoxConstraint(-hip_rate, hip_rate, x[:, 3])
             if self.stop_impulse:
-                self._add_stop_impulse(prog, x, u, free, pen)
+                pen_vars = self._add_stop_impulse(prog, x, u, free, pen)
+            if tiles is not None:
+                add_tile_constraints(prog, x, u, pen_vars, *tiles)
+                pen_vars = None if pen_vars is None else pen_vars[0]
         if contact is not None and contact.side != 0:
             # side·theta_w(t_start) >= limit - margin (the hip reaches its stop in the window)
             bound = pp.hip.angle_limit - contact.margin
@@ -898,7 +993,7 @@ class _WalkingLp:
         result = _solve(prog, fail_ok=fail_ok, solver=self.solver)
         if result is None or result is _INFEASIBLE:
             return result
-        return WalkingPushLimit(
+        out = WalkingPushLimit(
             plane=self.plane,
             sign=sign,
             n_steps=self.n_steps,
@@ -906,6 +1001,14 @@ class _WalkingLp:
             landings=np.asarray(result.GetSolution(land)),
             solver=result.get_solver_id().name(),
         )
+        if not detail:
+            return out
+        hip = {
+            "theta_w": result.GetSolution(x[:, 1]),
+            "tau_h": result.GetSolution(u[:, 1]),
+            "pen": None if pen_vars is None else result.GetSolution(pen_vars),
+        }
+        return out, hip
 
     def _add_stop_impulse(self, prog, x, u, free, pen):
         """The hip stop's impulse identity on windows of samples (module docstring):
@@ -961,6 +1064,7 @@ class _WalkingLp:
                         [rhs, np.inf],
                         vs,
                     )
+        return pen, cum
 
     def _touchdown_extremes(self, prog, f, angles, f_c, only):
         """Optimisation-based bound tightening at the touchdowns (the module
