@@ -236,11 +236,14 @@ def add_tile_constraints(prog, x, u, stop_vars, tiles, assignment, data: HipStop
                 np.concatenate([[side], -sticky[j] * half]).reshape(1, -1),
                 [-np.inf], [t_w + sticky[j] * off], vs,
             )
-        # the impulse identity on the tile (within one stance: from a + 1 after a reset)
+        # the impulse identity on the tile (within one stance: from a + 1 after a
+        # reset), with the trapezoid rule's error on k ∫ P: P is V-Lipschitz, so
+        # |∫_k P - dt (P_k + P_k+1)/2| <= V dt²/4 on each interval
         a_i = a + 1 if a in marks else a
         if b - a_i >= 1:
             c_s = 0.5 * k_s * d_s * data.penetration
-            rhs = t_w * (b - a_i) * dt
+            rhs = t_w * (b - a_i) * dt + 0.25 * k_s * dt**2 * float(
+                np.sum(data.rate[a_i + 1 : b + 1]))
             c_a, c_b = c_s[a_i], c_s[b]
             prog.AddLinearConstraint(
                 np.array([[1.0, -1.0, -c_b, -c_a, 0.0, 0.0],
