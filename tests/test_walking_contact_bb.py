@@ -154,6 +154,13 @@ def test_rollouts_satisfy_their_leaf_constraints(default_params):
         run = np.concatenate([[0.0], np.cumsum(inc)])
         pairs = [(x, xs[:, :, lane]), (u, np.column_stack([np.zeros(n + 1), tau])),
                  (pen, np.column_stack([p, m])), (cum, run)]
+        for var in prog.decision_variables():  # a contact tile's squared penetrations
+            name = var.get_name()
+            if name.startswith("pen_sq"):
+                i, end = (int(v) for v in name[6:-1].split("("))
+                a, b = tiles[i]
+                k = (a + 1 if a in marks else a) if end == 0 else b
+                pairs.append((np.array([var]), np.array([(p[k] + m[k]) ** 2])))
         assert _violation(prog, pairs) <= 1e-3, lane
         # and the stop's torque itself has the contact side's sign within its bound
         stop = dynamics.hip_stop_torque(dynamics.constants_from_params(pp), th, rate)
@@ -200,7 +207,7 @@ def coarse_limits(default_params):
     one = dict(kw, force_bound=passes, passes=1)
     enum = walking_push_limit(default_params, plan, contact_windows=(0.35, 0.05), **one).force
     bb = walking_push_limit(
-        default_params, plan, contact_bb=ContactBBOptions(width=0.02, span=8, max_lps=40), **one
+        default_params, plan, contact_bb=ContactBBOptions(width=0.02, span=8, max_lps=20), **one
     )
     rigid = walking_push_limit(default_params, plan, linearize=("hip_stop",), **one).force
     return plan, passes, enum, bb, rigid
@@ -214,7 +221,7 @@ def test_branch_and_bound_tightens_between_enumeration_and_rigid_stop(coarse_lim
     _, passes, enum, bb, rigid = coarse_limits
     st = bb.stages
     assert st["contact_bb"] == pytest.approx(bb.force, rel=1e-12)
-    assert 1 <= st["contact_bb_lps"] <= 40
+    assert 1 <= st["contact_bb_lps"] <= 20
     assert rigid < bb.force < enum < passes
 
 

@@ -237,19 +237,31 @@ def add_tile_constraints(prog, x, u, stop_vars, tiles, assignment, data: HipStop
                 [-np.inf], [t_w + sticky[j] * off], vs,
             )
         # the impulse identity on the tile (within one stance: from a + 1 after a
-        # reset), with the trapezoid rule's error on k ∫ P: P is V-Lipschitz, so
-        # |∫_k P - dt (P_k + P_k+1)/2| <= V dt²/4 on each interval
+        # reset), exact in continuous time: σ ∫ tau_stop = -k ∫ P - (k d/2) [P²], P the
+        # near side's penetration (the far one is zero), so with the hip motor's
+        # impulse within ±T_w (b - a) dt: σ (cum_b - cum_a) + (k d/2)(Q_b - Q_a) within
+        # ±(T_w (b - a) dt + the trapezoid rule's error on k ∫ P: P is V-Lipschitz, so
+        # |∫_k P - dt (P_k + P_k+1)/2| <= V dt²/4 per interval), Q = P² between its
+        # tangents (P² is convex) and its chord s_k P
         a_i = a + 1 if a in marks else a
         if b - a_i >= 1:
-            c_s = 0.5 * k_s * d_s * data.penetration
             rhs = t_w * (b - a_i) * dt + 0.25 * k_s * dt**2 * float(
                 np.sum(data.rate[a_i + 1 : b + 1]))
-            c_a, c_b = c_s[a_i], c_s[b]
+            q = prog.NewContinuousVariables(2, f"pen_sq{i}")
+            for qv, k in zip(q, (a_i, b), strict=True):
+                s_k = float(data.penetration[k])
+                pv = pen[k, near[k]]
+                prog.AddLinearConstraint(
+                    np.array([[1.0, -s_k]]), [-np.inf], [0.0], np.array([qv, pv])
+                )
+                for p0 in np.linspace(0.0, s_k, 5)[1:]:  # Q >= 2 p0 P - p0²
+                    prog.AddLinearConstraint(
+                        np.array([[1.0, -2.0 * p0]]), [-p0**2], [np.inf], np.array([qv, pv])
+                    )
+            half_kd = 0.5 * k_s * d_s
             prog.AddLinearConstraint(
-                np.array([[1.0, -1.0, -c_b, -c_a, 0.0, 0.0],
-                          [1.0, -1.0, 0.0, 0.0, c_b, c_a]]),
-                [-np.inf, -rhs], [rhs, np.inf],
-                np.array([cum[b], cum[a_i], pen[b, 1], pen[a_i, 0], pen[b, 0], pen[a_i, 1]]),
+                np.array([[side, -side, half_kd, -half_kd]]), [-rhs], [rhs],
+                np.array([cum[b], cum[a_i], q[1], q[0]]),
             )
 
 
