@@ -36,6 +36,16 @@ status:
   [-T_w - k s (1 + d V), T_w + k s max(0, d min(v_x, V) - 1)] on the tile's intervals
   (the LP's per-interval torque bound, as for the unknown tiles, with the bounds at
   the interval's end: s and V grow in t);
+  Two more ties of a contact tile's stop to its penetration P (the near side's, the
+  LP's penetration variable, which lies above relu): on each interval, as P is
+  V-Lipschitz, s(t) <= (P_k + P_k+1 + V dt)/2, which bounds the torque's two sides
+  above in place of s(t)'s a-priori bound; and on the tile (inside one stance) the
+  stop's impulse identity, exact in continuous time since P' = σ theta_w_dot where
+  P > 0: σ ∫ tau_stop = -k ∫ P - (k d/2)[P²]_a^b, so σ(cum_b - cum_a) + (k d/2)(Q_b -
+  Q_a) lies within ±(T_w (t_b - t_a) + Σ k V dt²/4) with cum the LP's running
+  impulse (trapezoid rule on k ∫ P, whose error on a V-Lipschitz P is at most
+  V dt²/4 per interval) and Q = P² between its tangents (P² is convex) and its chord
+  s_k P;
 * *unknown*: the relaxed LP's constraints alone (today's relaxation).
 
 Every constraint of a status is one the plant's trajectory satisfies whenever the
@@ -286,7 +296,8 @@ class ContactBBResult:
     the floor; the floor if no node stays open), ``lps`` the LPs solved, ``open`` the
     nodes left open, ``closed`` whether it ended because the top node uses no stop
     (else a budget or an empty tree ended it), ``seconds`` its wall time, ``history``
-    the bound after each LP."""
+    the bound after each LP, ``top`` the assignment {tile: status} of the node that
+    sets the bound (None if none is open) and ``tiles`` the tiles (a, b) [samples]."""
 
     bound: float
     lps: int
@@ -295,6 +306,8 @@ class ContactBBResult:
     seconds: float
     history: list = field(default_factory=list)
     best: object = None
+    top: dict | None = None
+    tiles: list = field(default_factory=list)
 
 
 def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: ContactBBOptions,
@@ -357,4 +370,5 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
     return ContactBBResult(
         bound=bound(), lps=lps, open=len(heap), closed=closed,
         seconds=time.perf_counter() - t0, history=history, best=best,
+        top=heap[0][2] if heap else None, tiles=list(tiles),
     )

@@ -149,6 +149,18 @@ stop torque), and at t* it is at σ·limit with |theta_w_dot| <= V <= V(t_b) on
 the LPs' limits bounds the plant's (a case whose LP fails numerically is
 replaced by the same case without its touch constraint, which contains it).
 
+Contact branch-and-bound (``contact_bb``,
+:mod:`~drake_lippfm.analysis.walking_contact_bb`): the enumeration's split carried on
+after the first contact. The horizon after t_c is tiled into windows, each free (no
+contact: no stop torque, hip within its limit), in contact on one side (the hip
+near that limit, the stop's torque of that side's sign and tied to its
+penetration) or unknown (the relaxation above); splitting a node's run of unknown
+windows into "first contact in window j on side σ" and "no contact in the run"
+covers every trajectory exactly once, so the largest value of the open nodes of a
+best-first search bounds the plant's limit at any stop (proof in that module).
+It runs on the last tightening round's boxes, and on the earlier rounds' (lower
+F_c) while it proves that no push above a round's F_c survives.
+
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
