@@ -17,12 +17,16 @@ Prints, for the default robot walking at 0.5 m/s:
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
-         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]]
+         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]
+         | --walks-only [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
 --bound-only prints the relaxed bound alone, stage by stage, for chosen planes
 and N (no walks: --walker gives the walker's forces to compare with).
+--walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
+gives the brackets' tops, the session-8 sound bound by default) and prints N, % of
+body weight, dv and % of the --walker forces.
 """
 
 from __future__ import annotations
@@ -225,6 +229,30 @@ def _bound_table(params, plan, args, kw, ex):
         print(line)
 
 
+#: The sound N <= 3 bound per direction (0, 45, ..., 315 deg) [N] at the end of
+#: session 8 (docs/walking.md): the default brackets' tops of --walks-only.
+SESSION8_BOUND = (1323.2, 782.9, 553.6, 782.9, 1902.0, 765.5, 541.3, 765.5)
+
+
+def _walks_only(params, plan, args, ex):
+    """The fixed-timing walker's largest push per direction (bisection from the
+    bracket top ``--walker`` or the session-8 bound), as N, % BW, dv and % of it."""
+    top = args.walker or SESSION8_BOUND
+    t0 = time.perf_counter()
+    tasks = [(params, plan, a, "fixed", float(f), args) for a, f in zip(ANGLES, top, strict=True)]
+    found = list(ex.map(_largest, tasks))
+    mg, dv = params.vertical_force, args.duration / params.total_mass
+    print(
+        f"\nfixed-timing walker, push {args.duration} s at {100 * args.phase:.0f} % of step "
+        f"{args.push_step} of {args.steps}: {sum(f[3] for f in found)} walks in "
+        f"{time.perf_counter() - t0:.1f} s (bisection to {args.tolerance} N)"
+    )
+    print(f"{'dir':>4} {'fixed [N]':>9} {'%BW':>5} {'dv':>5} {'bound':>7} {'%':>6}")
+    for (a, _, f, _), b in zip(found, top, strict=True):
+        print(f"{a:>4} {f:>9.1f} {100 * f / mg:>5.1f} {f * dv:>5.2f} {b:>7.1f} "
+              f"{100 * f / b:>6.1f}")
+
+
 def _ablation(params, plan, args, kw, ex):
     """What each relaxation costs: the N = 3 relaxed limit per direction with one
     term at a time replaced by the linear model's (no longer a bound), the
@@ -317,6 +345,12 @@ def main() -> None:
         "of the --bound-only bound",
     )
     ap.add_argument(
+        "--walks-only",
+        action="store_true",
+        help="only: the fixed-timing walker's largest push per direction (bisection from "
+        "--walker's forces, no LPs)",
+    )
+    ap.add_argument(
         "--ablation",
         action="store_true",
         help="only: what each relaxation of the LP costs (one term linear at a time)",
@@ -370,6 +404,9 @@ def main() -> None:
         return
     if args.bound_only:
         _bound_table(params, plan, args, kw, ex)
+        return
+    if args.walks_only:
+        _walks_only(params, plan, args, ex)
         return
     t0 = time.perf_counter()
     T = plan.durations[args.push_step]
