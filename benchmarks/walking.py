@@ -26,12 +26,14 @@ linear model's alone, and the one-pass limit without the push-window intervals).
 and N (no walks: --walker gives the walker's forces to compare with).
 --walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
 gives the brackets' tops, the session-8 sound bound by default) and prints N, % of
-body weight, dv and % of the --walker forces.
+body weight, dv and % of the --walker forces, for the walking LQR and the robot's
+standing weights side by side.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -44,10 +46,12 @@ from drake_lippfm.analysis.walking_lp import (
     walking_push_limit,
 )
 from drake_lippfm.model.params import load_params
+from drake_lippfm.systems.controller import derived_controller
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 from drake_lippfm.walking.timing import StepTimingAdaptation
+from drake_lippfm.walking.walking_controller import walking_controller_params
 
 ANGLES = (0, 45, 90, 135, 180, 225, 270, 315)
 PLANE_SIGNS = (("sagittal", 1.0), ("sagittal", -1.0), ("lateral", 1.0), ("lateral", -1.0))
@@ -236,21 +240,54 @@ SESSION8_BOUND = (1323.2, 782.9, 553.6, 782.9, 1902.0, 765.5, 541.3, 765.5)
 
 def _walks_only(params, plan, args, ex):
     """The fixed-timing walker's largest push per direction (bisection from the
-    bracket top ``--walker`` or the session-8 bound), as N, % BW, dv and % of it."""
+    bracket top ``--walker`` or the session-8 bound), as N, % BW, dv and % of it,
+    with the walking LQR's hip-angle weight (``walking.hip_angle_error``, default
+    the hip's range) and with the robot's standing weight, side by side."""
     top = args.walker or SESSION8_BOUND
+    q_ww = walking_controller_params(params, plan.walking).controller.Q_matrix[1, 1]
+    standing = float(np.asarray(_standing_q(params))[1, 1])
+    plans = {
+        "walking LQR": plan,
+        "standing LQR": plan_footsteps(
+            params,
+            dataclasses.replace(plan.walking, hip_angle_error=1.0 / np.sqrt(standing)),
+        ),
+    }
     t0 = time.perf_counter()
-    tasks = [(params, plan, a, "fixed", float(f), args) for a, f in zip(ANGLES, top, strict=True)]
+    tasks = [
+        (params, pl, a, "fixed", float(f), args)
+        for pl in plans.values()
+        for a, f in zip(ANGLES, top, strict=True)
+    ]
     found = list(ex.map(_largest, tasks))
+    n = len(ANGLES)
     mg, dv = params.vertical_force, args.duration / params.total_mass
     print(
         f"\nfixed-timing walker, push {args.duration} s at {100 * args.phase:.0f} % of step "
         f"{args.push_step} of {args.steps}: {sum(f[3] for f in found)} walks in "
-        f"{time.perf_counter() - t0:.1f} s (bisection to {args.tolerance} N)"
+        f"{time.perf_counter() - t0:.1f} s (bisection to {args.tolerance} N); walking LQR: "
+        f"hip-angle weight {q_ww:.3g} (hip_angle_error {plan.walking.hip_angle_error:.3g} "
+        f"rad), standing LQR: {standing:.3g} (controller.Q)"
     )
-    print(f"{'dir':>4} {'fixed [N]':>9} {'%BW':>5} {'dv':>5} {'bound':>7} {'%':>6}")
-    for (a, _, f, _), b in zip(found, top, strict=True):
-        print(f"{a:>4} {f:>9.1f} {100 * f / mg:>5.1f} {f * dv:>5.2f} {b:>7.1f} "
-              f"{100 * f / b:>6.1f}")
+    names = list(plans)
+    print(
+        f"{'dir':>4} {'bound':>7} | "
+        + " | ".join(f"{name + ' [N]':>17} {'%BW':>5} {'dv':>5} {'%':>5}" for name in names)
+        + f" | {'gain':>6}"
+    )
+    for j, (a, b) in enumerate(zip(ANGLES, top, strict=True)):
+        cells = []
+        for i in range(len(names)):
+            f = found[i * n + j][2]
+            cells.append(f"{f:>17.1f} {100 * f / mg:>5.1f} {f * dv:>5.2f} {100 * f / b:>5.1f}")
+        gain = found[j][2] - found[n + j][2]
+        print(f"{a:>4} {b:>7.1f} | " + " | ".join(cells) + f" | {gain:>+6.1f}")
+
+
+def _standing_q(params):
+    """The robot's standing Q (its own, or derived from the robot)."""
+    ctl = params.controller
+    return ctl.Q if len(ctl.Q) else derived_controller(params).Q
 
 
 def _ablation(params, plan, args, kw, ex):

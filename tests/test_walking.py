@@ -40,7 +40,8 @@ def plan20(default_params):
 def test_walking_defaults_derived_from_robot(default_params):
     """Unset fields take the documented robot defaults: step_time =
     max(swing_time, 1.5/omega_a), step_width = middle of [min, max] width,
-    speed = max_step_length/(2 step_time), final_hold = 4/omega_a."""
+    speed = max_step_length/(2 step_time), final_hold = 4/omega_a,
+    hip_angle_error = the hip's angle limit."""
     p = default_params
     st = p.stepping
     w = WalkingParams().resolved(p)
@@ -50,6 +51,7 @@ def test_walking_defaults_derived_from_robot(default_params):
     assert w.step_width == pytest.approx(0.5 * (st.min_step_width + st.max_step_width))
     assert w.speed_forward == pytest.approx(st.max_step_length / (2 * w.step_time))
     assert w.final_hold == pytest.approx(4.0 / omega)
+    assert w.hip_angle_error == p.hip.angle_limit
 
 
 @pytest.mark.parametrize(
@@ -64,6 +66,9 @@ def test_walking_defaults_derived_from_robot(default_params):
         ({"lateral_torso_stiffness": 1.5}, "walking.lateral_torso_stiffness"),
         ({"lateral_torso_stiffness": -0.1}, "walking.lateral_torso_stiffness"),
         ({"lateral_torso_stiffness": math.nan}, "walking.lateral_torso_stiffness"),
+        ({"hip_angle_error": 0.0}, "walking.hip_angle_error"),
+        ({"hip_angle_error": 4.0}, "walking.hip_angle_error"),
+        ({"hip_angle_error": -0.5}, "walking.hip_angle_error"),
         ({"speed_forward": math.nan, "step_time": math.inf}, "walking.step_time"),
     ],
 )
@@ -262,18 +267,23 @@ def test_gait_reference_state_input_reanchors_the_lateral_hip(default_params, pl
 
 
 def test_torso_compliance_survives_larger_sideways_pushes(default_params):
-    """The lateral torso compliance is what lets the walker survive larger
-    sideways pushes (fast path, 0.1 s pushes at 50 % of step 5 of 10): to either
-    side the largest walked push with the default stiffness exceeds the plain
-    tracking's (s = 1) by more than 1 %, and forward pushes are not affected
-    (the same largest walked push)."""
+    """With the robot's standing LQR weights (``hip_angle_error`` = 1/sqrt(Q_ww),
+    so the walking LQR is the standing one) the lateral torso compliance is what
+    lets the walker survive larger sideways pushes (fast path, 0.1 s pushes at
+    50 % of step 5 of 10): to either side the largest walked push with the
+    default stiffness exceeds the plain tracking's (s = 1) by more than 1 %, and
+    forward pushes are not affected (the same largest walked push)."""
     side = np.arange(450.0, 550.0, 2.0)
     fwd = np.arange(1150.0, 1300.0, 10.0)
     forces = np.concatenate([side, side, fwd])
     angles = np.repeat([90.0, 270.0, 0.0], [len(side), len(side), len(fwd)])
 
+    standing = 1.0 / math.sqrt(default_params.controller.Q_matrix[1, 1])
+
     def largest(s):
-        w = WalkingParams(speed_forward=0.5, steps=10, lateral_torso_stiffness=s)
+        w = WalkingParams(
+            speed_forward=0.5, steps=10, lateral_torso_stiffness=s, hip_angle_error=standing
+        )
         plan = plan_footsteps(default_params, w)
         r = fast_walking_push(
             default_params, plan, force=forces, angle_deg=angles, step=5, max_workers=1

@@ -13,7 +13,8 @@ times. What each Drake system does, and the function called here:
 * ``GaitReference``: :meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`,
   :func:`~drake_lippfm.walking.lippfm_reference.lippfm_reference` and, on the
   lateral plane, :func:`~drake_lippfm.walking.lippfm_reference.torso_reference`;
-* ``BalanceController`` (per plane, its own LQR design):
+* ``BalanceController`` (per plane, its own LQR design, the walking LQR of
+  :func:`~drake_lippfm.walking.walking_controller.design_walking_controller`):
   :class:`~drake_lippfm.model.control_law.ControlLaw`;
 * ``LippfmPlant``: :class:`~drake_lippfm.model.closed_loop.ClosedLoop`'s
   right-hand side (Eq. 1 with the hip stop) driven by those torques, and
@@ -57,7 +58,6 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import mean_push_force
 from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, stable_substeps
 from drake_lippfm.model.step_geometry import STEPPING_PLANES, capture_region, lateral_params
-from drake_lippfm.systems.controller import design_balance_controller
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import lippfm_reference, torso_reference
 from drake_lippfm.walking.step_law import (
@@ -70,6 +70,7 @@ from drake_lippfm.walking.step_law import (
     walking_reach,
     walking_touchdown,
 )
+from drake_lippfm.walking.walking_controller import design_walking_controller
 
 __all__ = [
     "WALK_MAP_KINDS",
@@ -112,7 +113,7 @@ class _WalkModel:
         params.validate()
         planes = STEPPING_PLANES
         pps = [params, lateral_params(params)]
-        lqrs = tuple(design_balance_controller(pp, design=design) for pp in pps)
+        lqrs = tuple(design_walking_controller(pp, plan.walking, design) for pp in pps)
         loops = tuple(ClosedLoop.build(pp, lqr) for pp, lqr in zip(pps, lqrs, strict=True))
         c = dynamics.constants_from_params(params)
         o = DcmOptions()  # the walking diagram's estimators

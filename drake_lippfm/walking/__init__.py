@@ -31,6 +31,10 @@ from drake_lippfm.walking.simulate import (
 from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
 from drake_lippfm.walking.timing import StepTimingAdaptation
 from drake_lippfm.walking.timing_qp import StepTimingQp, StepTimingSolution
+from drake_lippfm.walking.walking_controller import (
+    design_walking_controller,
+    walking_controller_params,
+)
 
 __all__ = [
     "DcmPlan",
@@ -50,9 +54,11 @@ __all__ = [
     "WalkingPush",
     "WalkingResult",
     "dcm_backward_recursion",
+    "design_walking_controller",
     "load_walking_params",
     "phase_reference",
     "plan_footsteps",
     "simulate_walking",
+    "walking_controller_params",
     "walking_omega",
 ]

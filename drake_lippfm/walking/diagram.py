@@ -2,7 +2,8 @@
 
 :func:`MakeWalkingDiagram` composes, per plane (sagittal, and by default
 lateral), the :class:`~drake_lippfm.systems.plant.LippfmPlant` with its support switch,
-an :class:`~drake_lippfm.systems.controller.BalanceController` tracking the
+an :class:`~drake_lippfm.systems.controller.BalanceController` (the walking LQR,
+:mod:`~drake_lippfm.walking.walking_controller`) tracking the
 :class:`~drake_lippfm.walking.gait_reference.GaitReference`, a
 :class:`~drake_lippfm.systems.dcm_estimator.DcmEstimator` and a
 :class:`~drake_lippfm.systems.fall_detector.FallDetector`, and one
@@ -66,6 +67,7 @@ from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.gait_reference import GaitReference
 from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
+from drake_lippfm.walking.walking_controller import design_walking_controller
 
 __all__ = ["WalkingDiagram", "MakeWalkingDiagram"]
 
@@ -113,7 +115,8 @@ def MakeWalkingDiagram(
             horizontal vector [dx(, dy)] (default +x).
         timing: None (the plan's step times) or a step-timing policy for the
             adjuster (:class:`~drake_lippfm.walking.footstep_adjuster.WalkingFootstepAdjuster`).
-        design: LQR design (default from params).
+        design: LQR design (default from params); its weights are the walking
+            LQR's (:func:`~drake_lippfm.walking.walking_controller.design_walking_controller`).
         log_period: logger period [s] (> 0).
         implementation: ``"symbolic"`` (C++ derivative loop, the default) or
             ``"python"`` (the reference systems); see the module docstring.
@@ -166,7 +169,7 @@ def MakeWalkingDiagram(
             b,
             plant,
             pp,
-            design=design,
+            lqr_design=design_walking_controller(pp, plan.walking, design),
             desired_state=ref.GetOutputPort(f"{plane}_desired_state"),
             feedforward_actuation=ref.GetOutputPort(f"{plane}_feedforward_actuation"),
             prefix=f"{plane}_",

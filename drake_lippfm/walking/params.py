@@ -20,7 +20,9 @@ from the robot (:meth:`WalkingParams.resolved`):
   max_step_width] of ``stepping`` (0.25 m for the default robot), so the
   adjuster has equal room inwards and outwards;
 * ``speed_forward`` = half the reachable step length per step,
-  max_step_length / (2 step_time), leaving the other half for adjustment.
+  max_step_length / (2 step_time), leaving the other half for adjustment;
+* ``hip_angle_error`` = the hip's angle limit (the walking LQR's hip-angle
+  weight, :mod:`drake_lippfm.walking.walking_controller`).
 
 The walking step times are rounded to a whole number of
 ``stepping.update_period`` ticks (the plants switch support on those ticks).
@@ -102,6 +104,14 @@ class WalkingParams:
             so a sideways push may leave the torso leaning towards its stop
             instead of being pulled back upright while the feet are still
             catching the robot (1: the plain LQR tracking).
+        hip_angle_error: the hip-angle error [rad] the walking LQR weighs as
+            acceptable (Bryson's rule: the theta_w diagonal of Q becomes
+            1/value², :func:`~drake_lippfm.walking.walking_controller.walking_controller_params`;
+            a robot whose weight is already looser keeps it). NaN: the hip's
+            ``angle_limit``, the whole range up to the stop: a pushed walker
+            swings its torso to the stop like the time-optimal recovery, where
+            the standing weights (0.2 of the range for the shipped robot) pull
+            it back upright while the feet are still catching the robot.
         timing: the step timing QP's settings.
     """
 
@@ -113,6 +123,7 @@ class WalkingParams:
     start_cop_fraction: float = 0.5
     final_hold: float = _NAN
     lateral_torso_stiffness: float = 0.2
+    hip_angle_error: float = _NAN
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def torso_stiffness(self, plane: str) -> float:
@@ -135,6 +146,8 @@ class WalkingParams:
             out.speed_forward = st.max_step_length / (2.0 * out.step_time)
         if math.isnan(out.final_hold):
             out.final_hold = 4.0 / omega
+        if math.isnan(out.hip_angle_error):
+            out.hip_angle_error = params.hip.angle_limit
         if math.isnan(out.timing.min_step_time):
             out.timing.min_step_time = st.swing_time
         if math.isnan(out.timing.max_step_time):
@@ -199,6 +212,13 @@ class WalkingParams:
             lambda v: 0.0 <= v <= 1.0,
             "0 <= value <= 1",
         )
+        if not math.isnan(self.hip_angle_error):
+            check(
+                "hip_angle_error",
+                self.hip_angle_error,
+                lambda v: 0.0 < v <= math.pi,
+                "0 < value <= pi [rad]",
+            )
         tm = self.timing
         if not math.isnan(tm.min_step_time):
             check(

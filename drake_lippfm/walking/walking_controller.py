@@ -1,0 +1,81 @@
+"""The walking LQR: the robot's balance weights with the hip-angle error the whole hip range.
+
+The walking diagram's ``BalanceController`` and the fast walking sweep both design
+their LQR here (:func:`design_walking_controller`), from the robot's own weights
+(``controller.Q``, ``R``, ``Q_short_side``, or the ones derived from the robot)
+with one change: by Bryson's rule a weight is 1/(acceptable value)², and while
+walking the acceptable hip-angle error is ``walking.hip_angle_error`` (default the
+hip's ``angle_limit``) instead of the standing share of it (0.1 rad = 0.2 of the
+0.5 rad range on the shipped robot).
+
+Why: at the limit of a pushed walk every other input is saturated — the landings
+on the step box, the ankle's CoP on the foot edge, the hip motor at its torque
+limit — and what the torso does decides the rest. The time-optimal recovery
+(the walking LP) throws the torso to its stop and keeps it there while the feet
+catch the robot (the leg then leans c_w·theta_w less for the same momentum); the
+standing weight pulls it back upright within the step.
+
+The change is a congruence, Q' = S Q S with S = diag(1, sigma, 1, 1) in the state
+order [theta_a, theta_w, theta_a_dot, theta_w_dot] and sigma = 1/(e sqrt(Q_ww))
+(e the acceptable error): Q'_ww = 1/e², the theta_w row and column scale by sigma,
+and Q' stays positive semi-definite (for a Q with cross terms, such as the derived
+weights' capture-DCM term, it is the same weighting written in the coordinate
+theta_w/sigma). It only loosens: sigma = 1 where Q_ww <= 1/e² already.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from drake_lippfm.model.control_law import LqrDesign
+from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.controller import derived_controller, design_balance_controller
+
+__all__ = ["design_walking_controller", "hip_angle_weighting", "walking_controller_params"]
+
+_HIP_ANGLE = 1  # theta_w in the state [theta_a, theta_w, theta_a_dot, theta_w_dot]
+
+
+def hip_angle_weighting(Q, error: float) -> np.ndarray:
+    """S Q S (module docstring): ``Q`` (4×4) with its theta_w diagonal set to
+    1/``error``² [1/rad²] by scaling the theta_w row and column, only loosened
+    (``Q`` unchanged where that diagonal is <= 1/error² already, or empty)."""
+    q = np.array(Q, dtype=float)
+    if q.size == 0:
+        return q
+    target = 1.0 / error**2
+    if q[_HIP_ANGLE, _HIP_ANGLE] <= target:
+        return q
+    s = np.ones(len(q))
+    s[_HIP_ANGLE] = math.sqrt(target / q[_HIP_ANGLE, _HIP_ANGLE])
+    return s[:, None] * q * s[None, :]
+
+
+def walking_controller_params(params: RobotParams, walking) -> RobotParams:
+    """``params`` with the walking LQR's weights (:func:`hip_angle_weighting` of Q and
+    Q_short_side with ``walking.hip_angle_error`` [rad]; a resolved
+    :class:`~drake_lippfm.walking.params.WalkingParams`); weights derived from the
+    robot are derived first (:func:`~drake_lippfm.systems.controller.derived_controller`)."""
+    ctl = params.controller
+    if len(ctl.Q) == 0:
+        ctl = derived_controller(params)
+    e = float(walking.hip_angle_error)
+    return params.replace(
+        controller=dataclasses.replace(
+            ctl,
+            Q=hip_angle_weighting(ctl.Q, e).tolist(),
+            Q_short_side=hip_angle_weighting(ctl.Q_short_side, e).tolist(),
+        )
+    )
+
+
+def design_walking_controller(
+    params: RobotParams, walking, design: str | None = None
+) -> LqrDesign:
+    """The walking LQR of ``params`` (one plane's robot, e.g. the lateral one):
+    :func:`~drake_lippfm.systems.controller.design_balance_controller` of
+    :func:`walking_controller_params`."""
+    return design_balance_controller(walking_controller_params(params, walking), design=design)
