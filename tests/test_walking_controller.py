@@ -49,7 +49,7 @@ def test_walking_weights_change_only_the_hip_angle(default_params):
     """The default robot's walking weights: Q and Q_short_side with theta_w's
     weight 1/angle_limit² (4 rad⁻² for the 0.5 rad stop instead of 100), R and
     every other weight as the robot's; a hip_angle_error at or below the standing
-    0.1 rad keeps the standing LQR's gain exactly."""
+    0.1 rad keeps the standing LQR's gain (to rounding: 1/e² of e = 1/sqrt(Q_ww))."""
     p = default_params
     plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6))
     w = walking_controller_params(p, plan.walking).controller
@@ -65,8 +65,10 @@ def test_walking_weights_change_only_the_hip_angle(default_params):
         plan_s = plan_footsteps(
             p, WalkingParams(speed_forward=0.5, steps=6, hip_angle_error=e)
         )
-        np.testing.assert_array_equal(
-            design_walking_controller(p, plan_s.walking).K, design_balance_controller(p).K
+        np.testing.assert_allclose(
+            design_walking_controller(p, plan_s.walking).K,
+            design_balance_controller(p).K,
+            rtol=1e-12,
         )
 
 
