@@ -259,6 +259,11 @@ def _walks_only(params, plan, args, ex):
         for pl in plans.values()
         for a, f in zip(ANGLES, top, strict=True)
     ]
+    if args.with_adaptive:  # the timing QP on the walking LQR, from the fixed brackets
+        tasks += [
+            (params, plan, a, "adaptive", float(f), args)
+            for a, f in zip(ANGLES, top, strict=True)
+        ]
     found = list(ex.map(_largest, tasks))
     n = len(ANGLES)
     mg, dv = params.vertical_force, args.duration / params.total_mass
@@ -274,6 +279,7 @@ def _walks_only(params, plan, args, ex):
         f"{'dir':>4} {'bound':>7} | "
         + " | ".join(f"{name + ' [N]':>17} {'%BW':>5} {'dv':>5} {'%':>5}" for name in names)
         + f" | {'gain':>6}"
+        + (f" | {'adaptive [N]':>12} {'%BW':>5} {'vs fixed':>8}" if args.with_adaptive else "")
     )
     for j, (a, b) in enumerate(zip(ANGLES, top, strict=True)):
         cells = []
@@ -281,7 +287,11 @@ def _walks_only(params, plan, args, ex):
             f = found[i * n + j][2]
             cells.append(f"{f:>17.1f} {100 * f / mg:>5.1f} {f * dv:>5.2f} {100 * f / b:>5.1f}")
         gain = found[j][2] - found[n + j][2]
-        print(f"{a:>4} {b:>7.1f} | " + " | ".join(cells) + f" | {gain:>+6.1f}")
+        line = f"{a:>4} {b:>7.1f} | " + " | ".join(cells) + f" | {gain:>+6.1f}"
+        if args.with_adaptive:
+            fa = found[2 * n + j][2]
+            line += f" | {fa:>12.1f} {100 * fa / mg:>5.1f} {100 * (fa / found[j][2] - 1):>+7.1f}%"
+        print(line)
 
 
 def _standing_q(params):
@@ -386,6 +396,11 @@ def main() -> None:
         action="store_true",
         help="only: the fixed-timing walker's largest push per direction (bisection from "
         "--walker's forces, no LPs)",
+    )
+    ap.add_argument(
+        "--with-adaptive",
+        action="store_true",
+        help="--walks-only: also the timing QP's largest push (walking LQR)",
     )
     ap.add_argument(
         "--ablation",
