@@ -48,7 +48,8 @@ def test_hip_angle_weighting_is_a_congruence():
 def test_walking_weights_change_only_the_hip_angle(default_params):
     """The default robot's walking weights: Q and Q_short_side with theta_w's
     weight 1/angle_limit² (4 rad⁻² for the 0.5 rad stop instead of 100), R and
-    every other weight as the robot's; a hip_angle_error at or below the standing
+    every other weight as the robot's (an unresolved NaN hip_angle_error gives the
+    same, its default); a hip_angle_error at or below the standing
     0.1 rad keeps the standing LQR's gain (to rounding: 1/e² of e = 1/sqrt(Q_ww))."""
     p = default_params
     plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6))
@@ -60,6 +61,8 @@ def test_walking_weights_change_only_the_hip_angle(default_params):
         keep[1, 1] = False
         np.testing.assert_array_equal(mine[keep], theirs[keep])  # diagonal: no cross terms
     np.testing.assert_array_equal(w.R_matrix, p.controller.R_matrix)
+    unresolved = walking_controller_params(p, WalkingParams()).controller  # NaN: the default
+    np.testing.assert_array_equal(unresolved.Q_matrix, w.Q_matrix)
     standing = 1.0 / math.sqrt(p.controller.Q_matrix[1, 1])
     for e in (standing, 0.05):
         plan_s = plan_footsteps(

@@ -57,12 +57,15 @@ def hip_angle_weighting(Q, error: float) -> np.ndarray:
 def walking_controller_params(params: RobotParams, walking) -> RobotParams:
     """``params`` with the walking LQR's weights (:func:`hip_angle_weighting` of Q and
     Q_short_side with ``walking.hip_angle_error`` [rad]; a resolved
-    :class:`~drake_lippfm.walking.params.WalkingParams`); weights derived from the
-    robot are derived first (:func:`~drake_lippfm.systems.controller.derived_controller`)."""
+    :class:`~drake_lippfm.walking.params.WalkingParams`; NaN, unresolved, is the
+    hip's ``angle_limit``, the resolved default); weights derived from the robot are
+    derived first (:func:`~drake_lippfm.systems.controller.derived_controller`)."""
     ctl = params.controller
     if len(ctl.Q) == 0:
         ctl = derived_controller(params)
     e = float(walking.hip_angle_error)
+    if math.isnan(e):
+        e = float(params.hip.angle_limit)
     return params.replace(
         controller=dataclasses.replace(
             ctl,
