@@ -17,17 +17,23 @@ Prints, for the default robot walking at 0.5 m/s:
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
-         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]]
+         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]
+         | --walks-only [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
 --bound-only prints the relaxed bound alone, stage by stage, for chosen planes
 and N (no walks: --walker gives the walker's forces to compare with).
+--walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
+gives the brackets' tops, the session-8 sound bound by default) and prints N, % of
+body weight, dv and % of the --walker forces, for the walking LQR and the robot's
+standing weights side by side.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -41,10 +47,12 @@ from drake_lippfm.analysis.walking_lp import (
     walking_push_limit,
 )
 from drake_lippfm.model.params import load_params
+from drake_lippfm.systems.controller import derived_controller
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
 from drake_lippfm.walking.timing import StepTimingAdaptation
+from drake_lippfm.walking.walking_controller import walking_controller_params
 
 ANGLES = (0, 45, 90, 135, 180, 225, 270, 315)
 PLANE_SIGNS = (("sagittal", 1.0), ("sagittal", -1.0), ("lateral", 1.0), ("lateral", -1.0))
@@ -240,6 +248,73 @@ def _bound_table(params, plan, args, kw, ex):
         print(line)
 
 
+#: The sound N <= 3 bound per direction (0, 45, ..., 315 deg) [N] at the end of
+#: session 8 (docs/walking.md): the default brackets' tops of --walks-only.
+SESSION8_BOUND = (1323.2, 782.9, 553.6, 782.9, 1902.0, 765.5, 541.3, 765.5)
+
+
+def _walks_only(params, plan, args, ex):
+    """The fixed-timing walker's largest push per direction (bisection from the
+    bracket top ``--walker`` or the session-8 bound), as N, % BW, dv and % of it,
+    with the walking LQR's hip-angle weight (``walking.hip_angle_error``, default
+    the hip's range) and with the robot's standing weight, side by side."""
+    top = args.walker or SESSION8_BOUND
+    q_ww = walking_controller_params(params, plan.walking).controller.Q_matrix[1, 1]
+    standing = float(np.asarray(_standing_q(params))[1, 1])
+    plans = {
+        "walking LQR": plan,
+        "standing LQR": plan_footsteps(
+            params,
+            dataclasses.replace(plan.walking, hip_angle_error=1.0 / np.sqrt(standing)),
+        ),
+    }
+    t0 = time.perf_counter()
+    tasks = [
+        (params, pl, a, "fixed", float(f), args)
+        for pl in plans.values()
+        for a, f in zip(ANGLES, top, strict=True)
+    ]
+    if args.with_adaptive:  # the timing QP on the walking LQR, from the fixed brackets
+        tasks += [
+            (params, plan, a, "adaptive", float(f), args)
+            for a, f in zip(ANGLES, top, strict=True)
+        ]
+    found = list(ex.map(_largest, tasks))
+    n = len(ANGLES)
+    mg, dv = params.vertical_force, args.duration / params.total_mass
+    print(
+        f"\nfixed-timing walker, push {args.duration} s at {100 * args.phase:.0f} % of step "
+        f"{args.push_step} of {args.steps}: {sum(f[3] for f in found)} walks in "
+        f"{time.perf_counter() - t0:.1f} s (bisection to {args.tolerance} N); walking LQR: "
+        f"hip-angle weight {q_ww:.3g} (hip_angle_error {plan.walking.hip_angle_error:.3g} "
+        f"rad), standing LQR: {standing:.3g} (controller.Q)"
+    )
+    names = list(plans)
+    print(
+        f"{'dir':>4} {'bound':>7} | "
+        + " | ".join(f"{name + ' [N]':>17} {'%BW':>5} {'dv':>5} {'%':>5}" for name in names)
+        + f" | {'gain':>6}"
+        + (f" | {'adaptive [N]':>12} {'%BW':>5} {'vs fixed':>8}" if args.with_adaptive else "")
+    )
+    for j, (a, b) in enumerate(zip(ANGLES, top, strict=True)):
+        cells = []
+        for i in range(len(names)):
+            f = found[i * n + j][2]
+            cells.append(f"{f:>17.1f} {100 * f / mg:>5.1f} {f * dv:>5.2f} {100 * f / b:>5.1f}")
+        gain = found[j][2] - found[n + j][2]
+        line = f"{a:>4} {b:>7.1f} | " + " | ".join(cells) + f" | {gain:>+6.1f}"
+        if args.with_adaptive:
+            fa = found[2 * n + j][2]
+            line += f" | {fa:>12.1f} {100 * fa / mg:>5.1f} {100 * (fa / found[j][2] - 1):>+7.1f}%"
+        print(line)
+
+
+def _standing_q(params):
+    """The robot's standing Q (its own, or derived from the robot)."""
+    ctl = params.controller
+    return ctl.Q if len(ctl.Q) else derived_controller(params).Q
+
+
 def _ablation(params, plan, args, kw, ex):
     """What each relaxation costs: the N = 3 relaxed limit per direction with one
     term at a time replaced by the linear model's (no longer a bound), the
@@ -342,6 +417,17 @@ def main() -> None:
         "of the --bound-only bound",
     )
     ap.add_argument(
+        "--walks-only",
+        action="store_true",
+        help="only: the fixed-timing walker's largest push per direction (bisection from "
+        "--walker's forces, no LPs)",
+    )
+    ap.add_argument(
+        "--with-adaptive",
+        action="store_true",
+        help="--walks-only: also the timing QP's largest push (walking LQR)",
+    )
+    ap.add_argument(
         "--ablation",
         action="store_true",
         help="only: what each relaxation of the LP costs (one term linear at a time)",
@@ -395,6 +481,9 @@ def main() -> None:
         return
     if args.bound_only:
         _bound_table(params, plan, args, kw, ex)
+        return
+    if args.walks_only:
+        _walks_only(params, plan, args, ex)
         return
     t0 = time.perf_counter()
     T = plan.durations[args.push_step]
