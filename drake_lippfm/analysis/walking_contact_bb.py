@@ -95,6 +95,7 @@ import numpy as np
 from drake_lippfm.exceptions import ParameterError
 
 __all__ = [
+    "FREE",
     "ContactBBOptions",
     "ContactBBResult",
     "HipStopData",
