@@ -22,6 +22,7 @@ HEAVY_FILES = {
     "test_fuzz.py": 28.5,
     "test_robustness.py": 17.5,
     "test_controller_weights.py": 16.5,
+    "test_walking_contact_bb.py": 17.0,
     "test_walking_sweep.py": 16.5,
     "test_push_map.py": 16.0,
     "test_biped3d_walking.py": 14.0,
