@@ -115,7 +115,10 @@ class ContactBBOptions:
     margin V(t_b)·width must be < 2·limit), splits on runs of ``span`` unknown
     tiles, budgets of ``max_lps`` LPs and ``max_seconds`` [s] (the bound stays sound
     at any stop); a solution uses the stop where the hip angle exceeds the limit by
-    ``angle_tol`` [rad] or the torque exceeds the motor's by ``torque_tol`` [N·m]."""
+    ``angle_tol`` [rad] or the torque exceeds the motor's by ``torque_tol`` [N·m].
+    With a floor (the touchdown boxes' F_c), the search stops once its bound is within
+    ``floor_gap`` (relative) of it: the caller can go on with the wider boxes of a
+    lower floor (``walking_push_limit``)."""
 
     width: float = 0.02
     span: int = 1
@@ -123,6 +126,7 @@ class ContactBBOptions:
     max_seconds: float = math.inf
     angle_tol: float = 1e-4
     torque_tol: float = 1e-2
+    floor_gap: float = 5e-3
 
     def __post_init__(self):
         if not (0.0 < self.width < math.inf):
@@ -131,6 +135,8 @@ class ContactBBOptions:
             raise ParameterError("contact_bb.span", self.span, "an integer >= 1")
         if not (isinstance(self.max_lps, int) and self.max_lps >= 1):
             raise ParameterError("contact_bb.max_lps", self.max_lps, "an integer >= 1")
+        if not (0.0 <= self.floor_gap < 1.0):
+            raise ParameterError("contact_bb.floor_gap", self.floor_gap, "0 <= value < 1")
         if not (self.max_seconds > 0.0):
             raise ParameterError("contact_bb.max_seconds", self.max_seconds, "a value > 0 [s]")
 
@@ -329,6 +335,8 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
 
     while heap:
         if lps >= options.max_lps or time.perf_counter() - t0 >= options.max_seconds:
+            break
+        if floor > 0.0 and bound() <= floor * (1.0 + options.floor_gap):
             break
         neg, _, assignment, solution, result = heapq.heappop(heap)
         value = -neg

@@ -462,9 +462,10 @@ def walking_push_limit(
 def _contact_bb_stage(lp, use, force_bound, options, out, rounds, stages):
     """``walking_push_limit``'s contact branch-and-bound: on the last round's boxes
     (``rounds``: (boxes, F_c) per round, F_c increasing; none: without boxes), then,
-    while it proves that no push above that round's F_c survives, on the round
-    before's (whose boxes hold for the pushes above its lower F_c). Every value is a
-    bound, so the bound is the last one; the LP budget is shared."""
+    while its bound gets within ``options.floor_gap`` of that round's F_c (below which
+    those boxes prove nothing), on the round before's (whose boxes hold for the
+    pushes above its lower F_c). Every value is a bound, so the bound is the smallest;
+    the LP budget is shared."""
     ceiling, lps = abs(out.force), 0
     for boxes, f_c in reversed(rounds or [(None, None)]):
         left = options.max_lps - lps
@@ -474,7 +475,7 @@ def _contact_bb_stage(lp, use, force_bound, options, out, rounds, stages):
                             ceiling=ceiling, boxes=boxes, f_min=f_c)
         lps += res.lps
         ceiling = min(ceiling, res.bound)
-        if f_c is None or res.bound > abs(f_c) * (1.0 + 1e-9):
+        if f_c is None or res.bound > abs(f_c) * (1.0 + options.floor_gap):
             break
     stages["contact_bb"], stages["contact_bb_lps"] = ceiling, lps
     if ceiling < abs(out.force):
