@@ -362,7 +362,9 @@ def walking_push_limit(
     (:mod:`~drake_lippfm.analysis.walking_contact_bb`) after the other stages, on the
     last tightening round's boxes (and, where it proves that no push above that round's
     F_c survives, on the earlier rounds' boxes, whose F_c are lower), and in each push
-    sub-range; stage "contact_bb" is its bound, "contact_bb_lps" its LPs."""
+    sub-range; stage "contact_bb" is its bound, "contact_bb_lps" its LPs,
+    "contact_bb_closed" 1 if it ended at a node whose optimum uses the stop nowhere
+    (more LPs cannot lower it on those boxes)."""
     check_choice("model", model, LP_MODELS)
     check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
@@ -466,7 +468,7 @@ def _contact_bb_stage(lp, use, force_bound, options, out, rounds, stages):
     those boxes prove nothing), on the round before's (whose boxes hold for the
     pushes above its lower F_c). Every value is a bound, so the bound is the smallest;
     the LP budget is shared."""
-    ceiling, lps = abs(out.force), 0
+    ceiling, lps, closed = abs(out.force), 0, 0.0
     for boxes, f_c in reversed(rounds or [(None, None)]):
         left = options.max_lps - lps
         if left < 1:
@@ -475,9 +477,11 @@ def _contact_bb_stage(lp, use, force_bound, options, out, rounds, stages):
                             ceiling=ceiling, boxes=boxes, f_min=f_c)
         lps += res.lps
         ceiling = min(ceiling, res.bound)
+        closed = 1.0 if res.closed else 0.0
         if f_c is None or res.bound > abs(f_c) * (1.0 + options.floor_gap):
             break
     stages["contact_bb"], stages["contact_bb_lps"] = ceiling, lps
+    stages["contact_bb_closed"] = closed  # 1: ended at a node that uses no stop
     if ceiling < abs(out.force):
         out = lp._result(lp.sign * ceiling, np.full(lp.n_steps, np.nan), "contact-bb")
     return out
