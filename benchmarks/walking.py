@@ -17,13 +17,15 @@ Prints, for the default robot walking at 0.5 m/s:
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
-         [--n-steps 1 2 3] [--push-ranges 0.94,4] [--tighten 0.97] [--walker F0,F45,...]
+         [--n-steps 1 2 3] [--signs 1 -1] [--push-ranges 0.94,4] [--tighten 0.97]
+         [--contact-bb 0.02,8,100] [--walker F0,F45,...]
          | --walks-only [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
 --bound-only prints the relaxed bound alone, stage by stage, for chosen planes
-and N (no walks: --walker gives the walker's forces to compare with).
+and N (no walks: --walker gives the walker's forces to compare with; --contact-bb
+adds the branch-and-bound over the hip stop's contact windows).
 --walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
 gives the brackets' tops, the session-8 sound bound by default) and prints N, % of
 body weight, dv and % of the --walker forces, for the walking LQR and the robot's
