@@ -100,19 +100,15 @@ def test_multibody_walk_agrees_with_lippfm_walker(walk, lippfm_walk, default_par
         assert type(mb.reference) is type(lippfm.reference) is gait
     assert isinstance(h.adjuster, WalkingFootstepAdjuster)
     k_mb = h.loop.controller.control_law.K
-    k_lippfm = lippfm.controllers["sagittal"].control_law.K  # the walking LQR
+    k_lippfm = BalanceController(multibody_walking_params(default_params)).control_law.K
     np.testing.assert_allclose(k_mb, k_lippfm, rtol=1e-12)
-    k_standing = BalanceController(multibody_walking_params(default_params)).control_law.K
-    assert not np.allclose(k_mb, k_standing, rtol=1e-3)
 
 
 @pytest.mark.parametrize("angle", [0.0, 180.0])
 def test_multibody_survives_forty_percent_mid_swing_push(walk, default_params, plan, angle):
     """A push of 40 % of body weight for 0.1 s at mid-swing, forward or backward:
     verdict walked; the adjuster moves the landing of the pushed step in the
-    push's direction against the unpushed walk (longer forward, shorter backward;
-    by > 2 mm: the walking LQR's torso takes a share of a 40 % push, the forward
-    step measured 6 mm longer and the backward one 58 mm shorter)."""
+    push's direction against the unpushed walk (longer forward, shorter backward)."""
     r = simulate_multibody_walking(default_params, plan, push=_push(default_params, angle))
     assert r.verdict == "walked", r.message
     assert r.adjusted_steps >= 1
@@ -120,7 +116,7 @@ def test_multibody_survives_forty_percent_mid_swing_push(walk, default_params, p
     step = r.footholds[i, 0] - r.footholds[i - 1, 0]
     unpushed = walk.footholds[i, 0] - walk.footholds[i - 1, 0]
     sign = math.cos(math.radians(angle))
-    assert sign * (step - unpushed) > 0.002
+    assert sign * (step - unpushed) > 0.02
 
 
 def test_hopeless_push_falls_without_nan(default_params, plan):

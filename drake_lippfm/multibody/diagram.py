@@ -22,7 +22,6 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from drake_lippfm.exceptions import ParameterError
-from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.dcm import DcmOptions
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import Push
@@ -243,7 +242,6 @@ def AddMultibodyBalanceLoop(
     log_period: float = 0.01,
     meshcat=None,
     meshcat_fps: float = 30.0,
-    lqr_design: LqrDesign | None = None,
 ) -> MultibodyBalanceDiagram:
     """Add the multibody biped and the LIPPFM controller loop around it to ``builder``.
 
@@ -259,9 +257,7 @@ def AddMultibodyBalanceLoop(
     says which foot supports the robot and where the swing foot goes: it must
     have the inputs ``feet`` and ``contact_results`` (wired here) and the
     outputs ``stance_foot``, ``swing_foot_target`` and ``step_count``; its
-    other inputs are the caller's to connect. ``lqr_design`` replaces the
-    controller's LQR design (default: the robot's balance LQR for ``design``;
-    the walking diagram passes the walking LQR). Returns the handles with
+    other inputs are the caller's to connect. Returns the handles with
     ``diagram`` None. ``params`` and ``config`` are validated here.
     """
     params.validate()
@@ -295,7 +291,6 @@ def AddMultibodyBalanceLoop(
         None,
         params,
         design=design,
-        lqr_design=lqr_design,
         actuation_limits=(np.array([margin * lo[0], lo[1]]), np.array([margin * hi[0], hi[1]])),
         desired_state=desired_state,
         feedforward_actuation=feedforward_actuation,

@@ -37,7 +37,6 @@ from drake_lippfm.systems.controller import AddBalanceController, BalanceControl
 from drake_lippfm.systems.dcm_estimator import DcmEstimator
 from drake_lippfm.systems.named_logger import AddNamedLogger
 from drake_lippfm.systems.swing_foot_adjuster import SwingFootAdjuster
-from drake_lippfm.walking.walking_controller import design_walking_controller
 
 __all__ = [
     "BIPED3D_VERDICTS",
@@ -186,7 +185,6 @@ def AddBiped3dBalanceControl(
     config: Biped3dConfig,
     *,
     references: dict | None = None,
-    walking=None,
 ) -> Biped3dBalanceControl:
     """Add the plant, the per-plane state estimate, the two planes'
     ``BalanceController`` s, the whole-body QP and the per-plane fall detectors,
@@ -196,10 +194,6 @@ def AddBiped3dBalanceControl(
         references: {plane: (desired_state port, feedforward_actuation port)}
             for the controllers to track (a gait); None: the upright state, zero
             feed-forward.
-        walking: a resolved :class:`~drake_lippfm.walking.params.WalkingParams`:
-            the controllers use the walking LQR
-            (:func:`~drake_lippfm.walking.walking_controller.design_walking_controller`)
-            of each plane's robot; None: the robot's balance LQR.
     """
     biped = AddBiped3dPlant(b, config)
     plant = biped.plant
@@ -217,9 +211,6 @@ def AddBiped3dBalanceControl(
             b,
             None,
             plane_params[plane],
-            lqr_design=None
-            if walking is None
-            else design_walking_controller(plane_params[plane], walking),
             state=state,
             actuation=wbc.GetInputPort(f"{plane}_actuation"),
             desired_state=desired,

@@ -136,7 +136,7 @@ def MakeBiped3dWalkingDiagram(
         p: tuple(ref.GetOutputPort(f"{p}_{n}") for n in ("desired_state", "feedforward_actuation"))
         for p in PLANES
     }
-    core = AddBiped3dBalanceControl(b, params, config, references=refs, walking=plan.walking)
+    core = AddBiped3dBalanceControl(b, params, config, references=refs)
     biped, est, wbc = core.biped, core.estimator, core.wbc
     plant = biped.plant
     adjuster = b.AddNamedSystem("walking_footstep_adjuster", WalkingFootstepAdjuster(sag, plan))

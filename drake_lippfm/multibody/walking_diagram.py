@@ -59,7 +59,6 @@ from drake_lippfm.walking.simulate import (
     final_dcm_message,
 )
 from drake_lippfm.walking.symbolic_gait_reference import SymbolicGaitReference
-from drake_lippfm.walking.walking_controller import design_walking_controller
 
 __all__ = [
     "WALKING_DCM",
@@ -199,7 +198,6 @@ def MakeMultibodyWalkingDiagram(
         config,
         lambda biped: WalkingStepSequencer(biped, plan, period),
         design=design,
-        lqr_design=design_walking_controller(wparams, plan.walking, design),
         push=None if push is None else sagittal_push(push, plan),
         dcm_options=WALKING_DCM if dcm_options is None else dcm_options,
         implementation=implementation,
