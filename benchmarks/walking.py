@@ -474,7 +474,13 @@ def main() -> None:
     plan = plan_footsteps(params, WalkingParams(speed_forward=args.speed, steps=args.steps))
     tm = plan.walking.timing
     kw = dict(step=args.push_step, phase=args.phase, duration=args.duration)
-    ex = ProcessPoolExecutor(args.workers)
+    with ProcessPoolExecutor(args.workers) as ex:  # shut down before the interpreter exits
+        _run(params, plan, tm, kw, args, ex)
+
+
+def _run(params, plan, tm, kw, args, ex) -> None:
+    """The chosen mode of main(), its processes on ``ex``."""
+    mg = params.vertical_force
     if args.bound_check:
         _bound_check(params, plan, args, kw, ex)
         return
