@@ -42,7 +42,7 @@ the push [N], the replay's verdict, its largest deviation from the optimised nod
 the final state, the solver and times.
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking_trajopt.py --plane lateral --sign -1 \\
-        --n-steps 2 [--dt 0.01] [--solver ipopt|snopt] [--json]
+        --n-steps 2 [--dt 0.01] [--solver snopt|ipopt] [--json]
 """
 
 from __future__ import annotations
@@ -257,7 +257,8 @@ def replay(setting, args, force, landings, inputs, nodes):
                     fallen_at = a + (i + 1) * h
             dev = max(dev, float(np.max(np.abs(x - nodes[s][i + 1]))))
         if td is not None:
-            x = np.array(dynamics.switch_support(c, x, float(landings[td]), mirror=setting.mirror < 0))
+            lateral = setting.mirror < 0
+            x = np.array(dynamics.switch_support(c, x, float(landings[td]), mirror=lateral))
             max_ta = max(max_ta, abs(x[0]))
             if abs(x[0]) > pp.fall_angle and fallen_at is None:
                 fallen_at = b
@@ -327,7 +328,7 @@ def main():
     ap.add_argument("--n-steps", type=int, default=2, help="steps N before the rest")
     ap.add_argument("--dt", type=float, default=0.01, help="transcription interval [s]")
     ap.add_argument("--horizon", type=float, default=2.0, help="rest horizon after step N [s]")
-    ap.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt")
+    ap.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
     ap.add_argument("--max-iter", type=int, default=3000)
     ap.add_argument("--fall-margin", type=float, default=1e-3, help="[rad] below the fall angle")
     ap.add_argument("--hip-margin", type=float, default=1e-3, help="[rad] inside the hip limit")
