@@ -200,13 +200,22 @@ def build_program(setting, args, warm):
                        ta_hi * (1 - args.rest_margin))
     prog.AddLinearCost(-setting.sign * f)
     handles = dict(f=f, land=land, states=seg_states, inputs=seg_inputs)
-    _set_warm_start(prog, setting, handles, warm)
+    _set_warm_start(prog, setting, handles, warm, args.warm_start)
     return prog, handles
 
 
-def _set_warm_start(prog, setting, handles, warm):
-    """The linear LP's optimum sampled on the transcription's grid (module docstring)."""
+def _set_warm_start(prog, setting, handles, warm, kind="linear-lp"):
+    """The linear LP's optimum sampled on the transcription's grid (module docstring);
+    ``kind="rest"``: the LP's push and landings only, every state the initial one and
+    every input zero (a check that the optimum does not depend on the warm start)."""
     force, landings, sol, dt, marks = warm
+    if kind == "rest":
+        prog.SetInitialGuess(handles["f"], force)
+        prog.SetInitialGuess(handles["land"], landings)
+        for xs, us in zip(handles["states"], handles["inputs"], strict=True):
+            prog.SetInitialGuess(xs, np.tile(setting.x0, (xs.shape[0], 1)))
+            prog.SetInitialGuess(us, np.zeros(us.shape))
+        return
     prog.SetInitialGuess(handles["f"], force)
     prog.SetInitialGuess(handles["land"], landings)
     bounds = [0] + [m + 1 for m in marks] + [len(sol["x"]) - 1]  # LP samples per stance
@@ -300,6 +309,12 @@ def run(args):
     inputs = [result.GetSolution(u) for u in handles["inputs"]]
     nodes = [result.GetSolution(x) for x in handles["states"]]
     check = replay(setting, args, force, landings, inputs, nodes)
+    violation = 0.0  # the transcription's own residual at the solution
+    solution = result.GetSolution(prog.decision_variables())
+    for binding in prog.GetAllConstraints():
+        val = np.atleast_1d(prog.EvalBinding(binding, solution))
+        lb, ub = binding.evaluator().lower_bound(), binding.evaluator().upper_bound()
+        violation = max(violation, float(np.max(np.maximum(lb - val, val - ub), initial=0.0)))
     return {
         "plane": setting.plane,
         "sign": setting.sign,
@@ -314,6 +329,7 @@ def run(args):
         "linear_lp_push_N": abs(float(warm[0])),
         "landings_m": [float(v) for v in landings],
         "linear_lp_landings_m": [float(v) for v in warm[1]],
+        "constraint_violation": violation,
         "replay": check,
         "time_s": {"warm_start_lp": t_warm, "build": t_build, "solve": t_solve,
                    "total": time.perf_counter() - t_start},
@@ -329,6 +345,8 @@ def main():
     ap.add_argument("--dt", type=float, default=0.01, help="transcription interval [s]")
     ap.add_argument("--horizon", type=float, default=2.0, help="rest horizon after step N [s]")
     ap.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
+    ap.add_argument("--warm-start", choices=("linear-lp", "rest"), default="linear-lp",
+                    help="initial guess: the linear LP's optimum, or rest (the LP's F only)")
     ap.add_argument("--max-iter", type=int, default=3000)
     ap.add_argument("--fall-margin", type=float, default=1e-3, help="[rad] below the fall angle")
     ap.add_argument("--hip-margin", type=float, default=1e-3, help="[rad] inside the hip limit")
@@ -351,7 +369,8 @@ def main():
     r = out["replay"]
     print(
         f"{out['plane']} sign {out['sign']:+.0f}, N = {out['n_steps']}, dt {out['dt']} s "
-        f"({out['intervals']} intervals), {out['solver']}: {out['solver_status']}"
+        f"({out['intervals']} intervals), {out['solver']}: {out['solver_status']}, "
+        f"largest constraint violation {out['constraint_violation']:.1e}"
     )
     print(f"  optimised push {out['optimised_push_N']:.1f} N (linear LP warm start "
           f"{out['linear_lp_push_N']:.1f} N), landings {np.round(out['landings_m'], 4)} m")
