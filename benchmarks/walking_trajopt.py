@@ -55,11 +55,16 @@ import time
 import numpy as np
 import pydrake.symbolic as sym
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.analysis import walking_lp
 from drake_lippfm.model import capture, dynamics
 from drake_lippfm.model.params import load_params
 from drake_lippfm.model.step_geometry import plane_step_limits
+from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 
@@ -294,6 +299,68 @@ def replay(setting, args, force, landings, inputs, nodes):
     }
 
 
+def simulator_replay(setting, args, force, landings, inputs):
+    """The same replay on the project's :class:`LippfmPlant` in Drake's ``Simulator``
+    (an independent path: the plant's own derivatives, hip stop and touchdown event):
+    the inputs and the push from ``TrajectorySource`` s (zero-order hold), the support
+    switch through the plant's ``touchdown`` port, whose periodic event must fall on
+    the touchdown times (period: the LP's dt). None if the times are off that grid."""
+    period = setting.lp.dt
+    if any(abs(t / period - round(t / period)) > 1e-9 for t in setting.touchdowns):
+        return None
+    pp = setting.pp
+    lo, hi = pp.actuation_limits
+    times, values, push = [], [], []
+    for t0, _, on, frame, _seg in setting.interval_times():
+        times.append(t0)
+        push.append(frame * force if on else 0.0)
+    for s, (_, _, n, _, _, _) in enumerate(setting.segments):
+        values += [np.clip(inputs[s][i], lo, hi) for i in range(n)]
+    t_end = setting.segments[-1][1]
+    breaks = np.array(times + [t_end])
+    act = np.array(values + [values[-1]]).T
+    frc = np.array([push + [0.0]])
+    td_breaks, td_values = [0.0], [[0.0, 0.0, 0.0]]
+    for j, t in enumerate(setting.touchdowns):  # one event tick inside each window
+        td_breaks += [t - 0.25 * period, t + 0.25 * period]
+        mirror = 1.0 if setting.mirror < 0 else 0.0
+        td_values += [[1.0, float(landings[j]), mirror], [0.0, 0.0, 0.0]]
+    td_breaks.append(t_end)
+    td_values.append([0.0, 0.0, 0.0])
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(LippfmPlant(pp, hip_stop=True, touchdown_period=period))
+    for port, traj in (
+        ("actuation", PiecewisePolynomial.ZeroOrderHold(breaks, act)),
+        ("external_force", PiecewisePolynomial.ZeroOrderHold(breaks, frc)),
+        ("touchdown", PiecewisePolynomial.ZeroOrderHold(np.array(td_breaks),
+                                                         np.array(td_values).T)),
+    ):
+        src = builder.AddSystem(TrajectorySource(traj))
+        builder.Connect(src.get_output_port(), plant.GetInputPort(port))
+    log = LogVectorOutput(plant.GetOutputPort("state"), builder, publish_period=period)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(
+        SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-10,
+                        max_step_size=1e-3),
+        simulator,
+    )
+    context = simulator.get_mutable_context()
+    plant.GetMyMutableContextFromRoot(context).SetContinuousState(setting.x0)
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(t_end)
+    xs = log.FindLog(context).data()
+    x = plant.GetMyContextFromRoot(context).get_continuous_state_vector().CopyToVector()
+    return {
+        "max_abs_theta_a": float(np.max(np.abs(xs[0]))),
+        "max_abs_theta_w": float(np.max(np.abs(xs[1]))),
+        "fell": bool(np.max(np.abs(xs[0])) > pp.fall_angle),
+        "final_state": [float(v) for v in x],
+        "final_rates_max": float(max(abs(x[2]), abs(x[3]))),
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
 def run(args):
     t_start = time.perf_counter()
     setting = Setting(args)
@@ -309,6 +376,11 @@ def run(args):
     inputs = [result.GetSolution(u) for u in handles["inputs"]]
     nodes = [result.GetSolution(x) for x in handles["states"]]
     check = replay(setting, args, force, landings, inputs, nodes)
+    drake_check = simulator_replay(setting, args, force, landings, inputs)
+    if drake_check is not None:
+        check["simulator"] = drake_check
+        if drake_check["fell"] or drake_check["final_rates_max"] > args.rest_tol:
+            check["verdict"] = "simulator: " + ("fell" if drake_check["fell"] else "not at rest")
     violation = 0.0  # the transcription's own residual at the solution
     solution = result.GetSolution(prog.decision_variables())
     for binding in prog.GetAllConstraints():
@@ -381,6 +453,11 @@ def main():
         f"final rates {r['final_rates_max']:.2e} rad/s, final DCM {r['final_dcm_m']:.4f} m "
         f"in {np.round(r['capture_region_m'], 4)}"
     )
+    sim = r.get("simulator")
+    if sim is not None:
+        print(f"  Drake Simulator (LippfmPlant, RK5 1e-10): max |theta_a| "
+              f"{sim['max_abs_theta_a']:.4f} rad, max |theta_w| {sim['max_abs_theta_w']:.4f} rad, "
+              f"final rates {sim['final_rates_max']:.2e} rad/s ({sim['wall_s']:.1f} s)")
     ach = out["achievable_push_N"]
     print(f"  achievable push: {'none verified' if ach is None else f'{ach:.1f} N'}; time "
           + ", ".join(f"{k} {v:.1f} s" for k, v in out["time_s"].items()))
