@@ -379,7 +379,8 @@ def run(args):
     drake_check = simulator_replay(setting, args, force, landings, inputs)
     if drake_check is not None:
         check["simulator"] = drake_check
-        if drake_check["fell"] or drake_check["final_rates_max"] > args.rest_tol:
+        failed = drake_check["fell"] or drake_check["final_rates_max"] > args.rest_tol
+        if failed and check["verdict"] == "achievable":
             check["verdict"] = "simulator: " + ("fell" if drake_check["fell"] else "not at rest")
     violation = 0.0  # the transcription's own residual at the solution
     solution = result.GetSolution(prog.decision_variables())
