@@ -35,7 +35,9 @@ landings and push (``model="linear"``), sampled on the grid.
 Verification (the point): the optimised inputs (clipped to their limits) and landings
 replayed open loop by a fine fixed-step RK4 (``--replay-dt``, 0.1 ms) of
 ``time_derivatives`` with the compliant hip stop on, and ``switch_support`` at the
-touchdown times. The push is *achievable* only if the replay keeps |theta_a| below the
+touchdown times; and the same inputs on the project's ``LippfmPlant`` in Drake's
+``Simulator`` (``TrajectorySource`` inputs, the plant's own touchdown event; no feedback
+in either). The push is *achievable* only if both replays keep |theta_a| below the
 fall angle, ends within ``--rest-tol`` of rest (rates), and ends with the rigid-hip DCM
 inside the ankle's capture region (so the remaining ankle torque holds it). Printed:
 the push [N], the replay's verdict, its largest deviation from the optimised nodes,
