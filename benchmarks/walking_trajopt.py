@@ -16,21 +16,21 @@ step ``--push-step``, in one plane, ``--sign`` along the plane's plant +x at the
 Transcription (Drake ``MathematicalProgram``, IPOPT or SNOPT): the time from the push
 start is cut at the push's end and at the touchdowns, each piece into intervals of about
 ``--dt``; inputs (ankle and hip torques) are held over each interval and the state
-advances by one classical RK4 step of Eq. 1 (symbolic, the hip stop left out: the hip
-is kept within its angle limit minus ``--hip-margin`` at every node, so the stop's
-torque is zero). Decision variables: the push F (maximised along ``--sign``), the
-states at the nodes (the state before and after each touchdown separately), the inputs
-and the N landing offsets. Constraints: the initial state is the gait's reference
-state at the push (the LP's ``_x0(relaxed=True)``); tau_a within the foot's CoP limits,
-|tau_w| within the motor's; |theta_a| <= fall_angle - ``--fall-margin`` at the nodes
-and after each touchdown (this is the LP's leg reach); the landings in the step box;
-the touchdown is the plant's reset written as equalities (L sin theta+ = s (L sin
-theta- - l), cos theta+ theta_dot+ = s cos theta- theta_dot-, the hip's state times s,
-s = -1 in the lateral plane whose frame mirrors); the push's sign follows the frame;
-after the N-th touchdown a horizon of ``--horizon`` s ends at rest (rates zero, the
-hip torque zero and the ankle torque -mu g sin(theta_a) that holds the lean, within
-the foot's limits). Warm start: the linear walking LP's optimal states, inputs,
-landings and push (``model="linear"``), sampled on the grid.
+advances by one classical RK4 step of Eq. 1 (symbolic, the hip stop left out: the hip is
+kept within its angle limit minus ``--hip-margin`` at every node, so the stop's torque
+is zero). Decision variables: the push F (maximised along ``--sign``), the states at the
+nodes (the state before and after each touchdown separately), the inputs and the N
+landing offsets. Constraints: the initial state is the gait's reference state at the
+push (the LP result's ``trajectory["initial_state"]``); tau_a within the foot's CoP
+limits, |tau_w| within the motor's; |theta_a| <= fall_angle - ``--fall-margin`` at the
+nodes and after each touchdown (this is the LP's leg reach); the landings in the step
+box; the touchdown is the plant's reset written as equalities (L sin theta+ = s (L sin
+theta- - l), cos theta+ theta_dot+ = s cos theta- theta_dot-, the hip's state times s, s
+= -1 in the lateral plane whose frame mirrors); the push's sign follows the frame; after
+the N-th touchdown a horizon of ``--horizon`` s ends at rest (rates zero, the hip torque
+zero and the ankle torque -mu g sin(theta_a) that holds the lean, within the foot's
+limits). Warm start: the linear walking LP's optimal states, inputs, landings and push
+(``model="linear"``), sampled on the grid.
 
 Verification (the point): the optimised inputs (clipped to their limits) and landings
 replayed open loop by a fine fixed-step RK4 (``--replay-dt``, 0.1 ms) of
@@ -65,7 +65,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_lippfm.analysis import walking_lp
 from drake_lippfm.model import capture, dynamics
 from drake_lippfm.model.params import load_params
-from drake_lippfm.model.step_geometry import plane_step_limits
+from drake_lippfm.model.step_geometry import lateral_params, plane_step_limits
 from drake_lippfm.systems.plant import LippfmPlant
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
@@ -93,12 +93,18 @@ class Setting:
             params, WalkingParams(speed_forward=args.speed, steps=args.steps)
         )
         self.plane, self.sign, self.n_steps = args.plane, float(args.sign), args.n_steps
-        self.lp = lp = walking_lp._WalkingLp(
-            params, plan, args.plane, self.sign, args.push_step, args.phase, args.duration,
-            args.n_steps, None, args.horizon, None,
+        # the linear walking LP of this push: the warm start, the plant's state at the
+        # push, the LP's sample time and touchdown samples
+        self.linear = walking_lp.walking_push_limit(
+            params, plan, plane=args.plane, sign=self.sign, step=args.push_step,
+            phase=args.phase, duration=args.duration, n_steps=args.n_steps,
+            horizon=args.horizon, model="linear",
         )
-        self.pp, self.c, self.lever = lp.pp, lp.c, lp.lever
-        self.x0 = lp._x0(True)
+        self.pp = params if args.plane == "sagittal" else lateral_params(params)
+        self.c = dynamics.constants_from_params(self.pp)
+        self.lever = self.c.com_height
+        self.x0 = np.asarray(self.linear.trajectory["initial_state"])
+        self.lp_dt = float(self.linear.trajectory["dt"])
         self.mirror = -1.0 if args.plane == "lateral" else 1.0
         step = args.push_step
         t_p = plan.start_times[step] + args.phase * plan.durations[step]
@@ -127,32 +133,11 @@ class Setting:
 
 def linear_lp_warm_start(setting):
     """The linear walking LP's optimum (``model="linear"``): (F [N], landings [m],
-    {"x": (n+1, 4), "u": (n+1, 2)}, dt [s], marks), read from its program."""
-    captured = {}
-    original = walking_lp._solve
-
-    def spy(prog, fail_ok=False, solver="clarabel"):
-        result = original(prog, fail_ok=fail_ok, solver=solver)
-        captured["prog"], captured["result"] = prog, result
-        return result
-
-    walking_lp._solve = spy
-    try:
-        lim = setting.lp.solve({t: False for t in walking_lp.RELAXED_TERMS}, None)
-    finally:
-        walking_lp._solve = original
-    prog, result = captured["prog"], captured["result"]
-    values = dict(
-        zip(
-            (v.get_name() for v in prog.decision_variables()),
-            result.GetSolution(prog.decision_variables()),
-            strict=True,
-        )
-    )
-    n = setting.lp.n
-    x = np.array([[values[f"x({k},{i})"] for i in range(4)] for k in range(n + 1)])
-    u = np.array([[values[f"u({k},{i})"] for i in range(2)] for k in range(n + 1)])
-    return lim.force, np.asarray(lim.landings), {"x": x, "u": u}, setting.lp.dt, setting.lp.marks
+    {"x": (n+1, 4), "u": (n+1, 2)}, dt [s], marks), from its result's trajectory."""
+    lim = setting.linear
+    tr = lim.trajectory
+    x, u = np.asarray(tr["x"]), np.asarray(tr["u"])
+    return lim.force, np.asarray(lim.landings), {"x": x, "u": u}, tr["dt"], tr["marks"]
 
 
 def build_program(setting, args, warm):
@@ -307,7 +292,7 @@ def simulator_replay(setting, args, force, landings, inputs):
     the inputs and the push from ``TrajectorySource`` s (zero-order hold), the support
     switch through the plant's ``touchdown`` port, whose periodic event must fall on
     the touchdown times (period: the LP's dt). None if the times are off that grid."""
-    period = setting.lp.dt
+    period = setting.lp_dt
     if any(abs(t / period - round(t / period)) > 1e-9 for t in setting.touchdowns):
         return None
     pp = setting.pp
@@ -365,10 +350,9 @@ def simulator_replay(setting, args, force, landings, inputs):
 
 def run(args):
     t_start = time.perf_counter()
-    setting = Setting(args)
-    t0 = time.perf_counter()
+    setting = Setting(args)  # solves the linear walking LP (the warm start)
+    t_warm = time.perf_counter() - t_start
     warm = linear_lp_warm_start(setting)
-    t_warm = time.perf_counter() - t0
     t0 = time.perf_counter()
     prog, handles = build_program(setting, args, warm)
     t_build = time.perf_counter() - t0

@@ -243,7 +243,10 @@ class WalkingPushLimit:
     optimal landing offsets [m]; the solver's name; ``stages`` {name: |F| [N]}
     what each stage of :func:`walking_push_limit` gave ("passes", "estimate",
     "f_c", "tightened", "enumerated"; the bound is the smallest bound among them;
-    "pass1", "pass2", ... each pass's limit)."""
+    "pass1", "pass2", ... each pass's limit); ``trajectory`` the optimum of the LP
+    that gave ``force`` when one did ({"x": (n+1, 4) states, "u": (n+1, 2) inputs
+    [N·m], "dt": the sample time [s], "marks": the touchdown samples,
+    "initial_state": the plant's state at the push}), else None (a stage's floor)."""
 
     plane: str
     sign: float
@@ -252,6 +255,7 @@ class WalkingPushLimit:
     landings: np.ndarray
     solver: str
     stages: dict = dataclasses.field(default_factory=dict, compare=False)
+    trajectory: dict | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
 def sine_hull_cuts(limit: float, count: int = 8) -> list[tuple[float, float, bool]]:
@@ -441,7 +445,7 @@ def walking_push_limit(
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
             elif final is not None and abs(final.force) < abs(out.force):
                 out = final if abs(final.force) > abs(f_c) else dataclasses.replace(
-                    final, force=f_c
+                    final, force=f_c, trajectory=None
                 )
             stages[f"tightened{rnd}"] = abs(out.force)
             stages["f_c"], stages["tightened"] = abs(f_c), abs(out.force)
@@ -1017,6 +1021,13 @@ class _WalkingLp:
             force=float(result.GetSolution(f)),
             landings=np.asarray(result.GetSolution(land)),
             solver=result.get_solver_id().name(),
+            trajectory={
+                "x": result.GetSolution(x),
+                "u": result.GetSolution(u),
+                "dt": self.dt,
+                "marks": tuple(self.marks),
+                "initial_state": self._x0(True),
+            },
         )
         if not detail:
             return out
