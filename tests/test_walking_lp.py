@@ -13,6 +13,8 @@ import math
 import numpy as np
 import pytest
 from conftest import worker_index
+from pydrake.systems.analysis import DiscreteTimeApproximation
+from pydrake.systems.primitives import LinearSystem
 
 from drake_lippfm import ParameterError
 from drake_lippfm.analysis import walking_lp
@@ -306,3 +308,34 @@ def test_push_sub_ranges_only_tighten(default_params, plan6):
     assert st["range1"] is None and st["ranges"] < 0.99 * st["tightened"]
     with pytest.raises(ParameterError, match="push_ranges"):
         walking_push_limit(default_params, plan6, push_ranges=(1.0, 2), **kw)
+
+
+def test_linear_limit_trajectory_obeys_its_dynamics(default_params, plan6):
+    """The linear LP's ``trajectory`` is its optimum: it starts at the linearised plant's
+    state at the push (the gait's reference COM over the lever, hip at rest) and, up to
+    the first touchdown, each sample follows the zero-order-hold discretisation of the
+    linearised LIPPFM (Drake's ``DiscreteTimeApproximation``) with the limit's push on
+    its first 0.1 s; the ankle and hip torques stay within their limits and the horizon
+    ends at rest."""
+    r = walking_push_limit(default_params, plan6, plane="lateral", sign=-1.0, step=STEP,
+                           phase=0.5, duration=0.1, n_steps=1, model="linear")
+    tr = r.trajectory
+    x, u, dt, marks = np.asarray(tr["x"]), np.asarray(tr["u"]), tr["dt"], tr["marks"]
+    pp = lateral_params(default_params)
+    c = dynamics.constants_from_params(pp)
+    a, b = dynamics.linearized_matrices(c)
+    b_ext = np.hstack([b, c.push_height * b[:, :1]])
+    sys_d = DiscreteTimeApproximation(
+        LinearSystem(a, b_ext, np.zeros((0, 4)), np.zeros((0, 3))), dt)
+    ref = plan6.dcm_plans["lateral"].evaluate(STEP, 0.5 * plan6.durations[STEP])
+    np.testing.assert_allclose(
+        x[0], [ref.x / c.com_height, 0.0, ref.x_dot / c.com_height, 0.0], atol=1e-9)
+    n_push = int(round(0.1 / dt))
+    for k in range(marks[0]):
+        w = np.append(u[k], r.force if k < n_push else 0.0)
+        np.testing.assert_allclose(x[k + 1], sys_d.A() @ x[k] + sys_d.B() @ w, atol=1e-6)
+    (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
+    assert np.all(u[:, 0] >= ta_lo - 1e-6) and np.all(u[:, 0] <= ta_hi + 1e-6)
+    assert np.all(np.abs(u[:, 1]) <= max(abs(tw_lo), abs(tw_hi)) + 1e-6)
+    assert np.max(np.abs(x[-1, 2:])) < 1e-6
+    assert r.force < -100.0  # a real push to the left, not the trivial zero
