@@ -64,6 +64,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_lippfm.analysis import walking_lp
 from drake_lippfm.model import capture, dynamics
+from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import load_params
 from drake_lippfm.model.step_geometry import lateral_params, plane_step_limits
 from drake_lippfm.systems.plant import LippfmPlant
@@ -72,16 +73,12 @@ from drake_lippfm.walking.params import WalkingParams
 
 
 def _rk4(c, x, u, force, h, hip_stop):
-    """One classical RK4 step of Eq. 1 (any scalar type) with u and force held."""
-
-    def f(z):
-        return np.array(dynamics.time_derivatives(c, z, u, force=force, hip_stop=hip_stop))
-
-    k1 = f(x)
-    k2 = f(x + 0.5 * h * k1)
-    k3 = f(x + 0.5 * h * k2)
-    k4 = f(x + h * k3)
-    return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """One classical RK4 step of Eq. 1 (any scalar type) with u and force held
+    (:func:`~drake_lippfm.model.integrators.rk4_step`)."""
+    return rk4_step(
+        lambda z: np.array(dynamics.time_derivatives(c, z, u, force=force, hip_stop=hip_stop)),
+        x, h,
+    )
 
 
 class Setting:
