@@ -1032,8 +1032,8 @@ class _WalkingLp:
         if not detail:
             return out
         hip = {
-            "theta_w": result.GetSolution(x[:, 1]),
-            "tau_h": result.GetSolution(u[:, 1]),
+            "theta_w": out.trajectory["x"][:, 1],
+            "tau_h": out.trajectory["u"][:, 1],
             "pen": None if pen_vars is None else result.GetSolution(pen_vars),
         }
         return out, hip
