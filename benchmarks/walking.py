@@ -49,7 +49,7 @@ from drake_lippfm.analysis.walking_lp import (
     walking_push_limit,
 )
 from drake_lippfm.model.params import load_params
-from drake_lippfm.systems.controller import derived_controller
+from drake_lippfm.systems.controller import resolved_controller
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.simulate import WalkingPush, simulate_walking
@@ -262,7 +262,7 @@ def _walks_only(params, plan, args, ex):
     the hip's range) and with the robot's standing weight, side by side."""
     top = args.walker or SESSION8_BOUND
     q_ww = walking_controller_params(params, plan.walking).controller.Q_matrix[1, 1]
-    standing = float(np.asarray(_standing_q(params))[1, 1])
+    standing = float(np.asarray(resolved_controller(params).Q)[1, 1])
     plans = {
         "walking LQR": plan,
         "standing LQR": plan_footsteps(
@@ -309,12 +309,6 @@ def _walks_only(params, plan, args, ex):
             fa = found[2 * n + j][2]
             line += f" | {fa:>12.1f} {100 * fa / mg:>5.1f} {100 * (fa / found[j][2] - 1):>+7.1f}%"
         print(line)
-
-
-def _standing_q(params):
-    """The robot's standing Q (its own, or derived from the robot)."""
-    ctl = params.controller
-    return ctl.Q if len(ctl.Q) else derived_controller(params).Q
 
 
 def _ablation(params, plan, args, kw, ex):

@@ -44,6 +44,7 @@ __all__ = [
     "AddBalanceController",
     "BalanceController",
     "derived_controller",
+    "resolved_controller",
     "derived_weights",
     "design_balance_controller",
     "solve_lqr",
@@ -225,6 +226,12 @@ def derived_controller(params: RobotParams) -> ControllerParams:
     return dataclasses.replace(
         params.controller, Q=w.Q.tolist(), R=w.R.tolist(), Q_short_side=w.Q_short_side.tolist()
     )
+
+
+def resolved_controller(params: RobotParams) -> ControllerParams:
+    """``params.controller`` as the LQR is designed from it: its own weights, or
+    (when the file gives none) the ones derived from the robot (:func:`derived_controller`)."""
+    return params.controller if len(params.controller.Q) else derived_controller(params)
 
 
 def _with_short_side(params, lqr, design, plant, linearization):

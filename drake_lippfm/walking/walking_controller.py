@@ -32,7 +32,7 @@ import numpy as np
 
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.params import RobotParams
-from drake_lippfm.systems.controller import derived_controller, design_balance_controller
+from drake_lippfm.systems.controller import design_balance_controller, resolved_controller
 
 __all__ = ["design_walking_controller", "hip_angle_weighting", "walking_controller_params"]
 
@@ -59,10 +59,8 @@ def walking_controller_params(params: RobotParams, walking) -> RobotParams:
     Q_short_side with ``walking.hip_angle_error`` [rad]; a resolved
     :class:`~drake_lippfm.walking.params.WalkingParams`; NaN, unresolved, is the
     hip's ``angle_limit``, the resolved default); weights derived from the robot are
-    derived first (:func:`~drake_lippfm.systems.controller.derived_controller`)."""
-    ctl = params.controller
-    if len(ctl.Q) == 0:
-        ctl = derived_controller(params)
+    derived first (:func:`~drake_lippfm.systems.controller.resolved_controller`)."""
+    ctl = resolved_controller(params)
     e = float(walking.hip_angle_error)
     if math.isnan(e):
         e = float(params.hip.angle_limit)
