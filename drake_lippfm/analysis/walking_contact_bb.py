@@ -312,7 +312,6 @@ class ContactBBResult:
     closed: bool
     seconds: float
     history: list = field(default_factory=list)
-    best: object = None
     top: dict | None = None
     tiles: list = field(default_factory=list)
 
@@ -320,15 +319,15 @@ class ContactBBResult:
 def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: ContactBBOptions,
                              *, ceiling: float, floor: float = 0.0) -> ContactBBResult:
     """The best-first search of the module docstring. ``solve_node(assignment)`` solves
-    a node's LP: (value [N], solution, result) with value = |F| of its limit, or
-    ("infeasible", None, None), or (None, None, None) on a numerical failure;
+    a node's LP: (value [N], solution) with value = |F| of its limit, or
+    ("infeasible", None), or (None, None) on a numerical failure;
     ``ceiling`` [N] is a bound the root obeys (the relaxed LP's limit), ``floor`` [N]
     the bound below which no push needs a proof (the touchdown boxes' F_c)."""
     t0 = time.perf_counter()
     tie = itertools.count()
-    heap = []  # (-value, tie, assignment, solution or None (unsolved), result)
-    heapq.heappush(heap, (-ceiling, next(tie), {}, None, None))
-    lps, history, closed, best = 0, [], False, None
+    heap = []  # (-value, tie, assignment, solution or None (unsolved))
+    heapq.heappush(heap, (-ceiling, next(tie), {}, None))
+    lps, history, closed = 0, [], False
 
     def bound():
         return max(floor, -heap[0][0]) if heap else floor
@@ -338,30 +337,30 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
             break
         if floor > 0.0 and bound() <= floor * (1.0 + options.floor_gap):
             break
-        neg, _, assignment, solution, result = heapq.heappop(heap)
+        neg, _, assignment, solution = heapq.heappop(heap)
         value = -neg
         if solution is None:  # unsolved: solve it and put it back with its own value
-            got, sol, res = solve_node(assignment)
+            got, sol = solve_node(assignment)
             lps += 1
             if got == "infeasible":
                 history.append(bound())
                 continue
             if got is None:  # a numerical failure: the parent's value stands, unsplittable
                 sol, got = {"failed": True}, value
-            heapq.heappush(heap, (-min(got, value), next(tie), assignment, sol, res))
+            heapq.heappush(heap, (-min(got, value), next(tie), assignment, sol))
             history.append(bound())
             continue
         if value <= floor:
-            heapq.heappush(heap, (neg, next(tie), assignment, solution, result))
+            heapq.heappush(heap, (neg, next(tie), assignment, solution))
             break
         if solution.get("failed"):  # cannot split what has no solution: it stays the top
-            heapq.heappush(heap, (neg, next(tie), assignment, solution, result))
+            heapq.heappush(heap, (neg, next(tie), assignment, solution))
             break
         used = stop_usage(solution, tiles, data, options)
         run = [i for i in range(len(tiles)) if used[i] and i not in assignment]
         if not run:  # its optimum uses the stop only where it may: it is the bound
-            heapq.heappush(heap, (neg, next(tie), assignment, solution, result))
-            closed, best = True, result
+            heapq.heappush(heap, (neg, next(tie), assignment, solution))
+            closed = True
             break
         start = run[0]
         free_after = [i for i in range(start, len(tiles)) if i not in assignment]
@@ -370,14 +369,12 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
             prefix = {i: FREE for i in chosen[:j]}
             for side in (1, -1):
                 heapq.heappush(
-                    heap, (neg, next(tie), {**assignment, **prefix, tile: side}, None, None)
+                    heap, (neg, next(tie), {**assignment, **prefix, tile: side}, None)
                 )
         heapq.heappush(heap, (neg, next(tie), {**assignment, **{i: FREE for i in chosen}},
-                              None, None))
-    if heap and best is None:
-        best = heap[0][4]
+                              None))
     return ContactBBResult(
         bound=bound(), lps=lps, open=len(heap), closed=closed,
-        seconds=time.perf_counter() - t0, history=history, best=best,
+        seconds=time.perf_counter() - t0, history=history,
         top=heap[0][2] if heap else None, tiles=list(tiles),
     )

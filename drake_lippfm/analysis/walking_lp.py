@@ -682,11 +682,11 @@ class _WalkingLp:
             got = self.solve(use, force_bound, fail_ok=True, boxes=boxes, f_min=f_min,
                              tiles=(tiles, assignment, data), detail=True)
             if got is _INFEASIBLE:
-                return "infeasible", None, None
+                return "infeasible", None
             if got is None:
-                return None, None, None
+                return None, None
             out, hip_solution = got
-            return abs(out.force), hip_solution, out
+            return abs(out.force), hip_solution
 
         floor = 0.0 if f_min is None else abs(float(f_min))
         return contact_branch_and_bound(solve_node, tiles, data, options,
