@@ -198,15 +198,13 @@ def _set_warm_start(prog, setting, handles, warm, kind="linear-lp"):
     ``kind="rest"``: the LP's push and landings only, every state the initial one and
     every input zero (a check that the optimum does not depend on the warm start)."""
     force, landings, sol, dt, marks = warm
+    prog.SetInitialGuess(handles["f"], force)
+    prog.SetInitialGuess(handles["land"], landings)
     if kind == "rest":
-        prog.SetInitialGuess(handles["f"], force)
-        prog.SetInitialGuess(handles["land"], landings)
         for xs, us in zip(handles["states"], handles["inputs"], strict=True):
             prog.SetInitialGuess(xs, np.tile(setting.x0, (xs.shape[0], 1)))
             prog.SetInitialGuess(us, np.zeros(us.shape))
         return
-    prog.SetInitialGuess(handles["f"], force)
-    prog.SetInitialGuess(handles["land"], landings)
     bounds = [0] + [m + 1 for m in marks] + [len(sol["x"]) - 1]  # LP samples per stance
     for s, (a, b, n, _, _, _) in enumerate(setting.segments):
         stance = sum(1 for t in setting.touchdowns if t <= a + 1e-12)
