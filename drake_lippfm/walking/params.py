@@ -22,7 +22,9 @@ from the robot (:meth:`WalkingParams.resolved`):
 * ``speed_forward`` = half the reachable step length per step,
   max_step_length / (2 step_time), leaving the other half for adjustment;
 * ``hip_angle_error`` = the hip's angle limit (the walking LQR's hip-angle
-  weight, :mod:`drake_lippfm.walking.walking_controller`).
+  weight, :mod:`drake_lippfm.walking.walking_controller`);
+* ``dcm_error`` = 2.5 mm, the walking LQR's weight on the COM's DCM error (same
+  module; ``.inf`` leaves the robot's weights without that term).
 
 The walking step times are rounded to a whole number of
 ``stepping.update_period`` ticks (the plants switch support on those ticks).
@@ -112,6 +114,15 @@ class WalkingParams:
             swings its torso to the stop like the time-optimal recovery, where
             the standing weights (0.2 of the range for the shipped robot) pull
             it back upright while the feet are still catching the robot.
+        dcm_error: the error [m] of the COM's DCM, xi = x_c + x_c_dot/omega_a,
+            that the walking LQR weighs as acceptable (Bryson's rule: Q gains the
+            rank-one term (L/value)² c cᵀ, c = [1, 0, 1/omega_a, 0] the
+            linearised DCM over the COM height L,
+            :func:`~drake_lippfm.walking.walking_controller.dcm_error_weighting`).
+            Small: a pushed walker saturates every input, and a law dominated by
+            the DCM error then puts each at the limit that moves the DCM back,
+            the time-optimal recovery of the LIPM's unstable mode. ``inf``: no
+            such term (the robot's weights with ``hip_angle_error`` only).
         timing: the step timing QP's settings.
     """
 
@@ -124,6 +135,7 @@ class WalkingParams:
     final_hold: float = _NAN
     lateral_torso_stiffness: float = 0.2
     hip_angle_error: float = _NAN
+    dcm_error: float = 0.0025
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def torso_stiffness(self, plane: str) -> float:
@@ -219,6 +231,12 @@ class WalkingParams:
                 lambda v: 0.0 < v <= math.pi,
                 "0 < value <= pi [rad]",
             )
+        check(
+            "dcm_error",
+            self.dcm_error,
+            lambda v: 1e-4 <= v <= math.inf,
+            "1e-4 <= value <= inf [m] (inf: no DCM term)",
+        )
         tm = self.timing
         if not math.isnan(tm.min_step_time):
             check(
