@@ -27,9 +27,9 @@ linear model's alone, and the one-pass limit without the push-window intervals).
 and N (no walks: --walker gives the walker's forces to compare with; --contact-bb
 adds the branch-and-bound over the hip stop's contact windows).
 --walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
-gives the brackets' tops, the session-8 sound bound by default) and prints N, % of
-body weight, dv and % of the --walker forces, for the walking LQR and the robot's
-standing weights side by side.
+gives the brackets' tops, the session-9 sound bound by default) and prints N, % of
+body weight, dv and % of the --walker forces, for the walking LQR and the same LQR
+without its DCM term (walking.dcm_error inf) side by side.
 """
 
 from __future__ import annotations
@@ -251,23 +251,24 @@ def _bound_table(params, plan, args, kw, ex):
 
 
 #: The sound N <= 3 bound per direction (0, 45, ..., 315 deg) [N] at the end of
-#: session 8 (docs/walking.md): the default brackets' tops of --walks-only.
-SESSION8_BOUND = (1323.2, 782.9, 553.6, 782.9, 1902.0, 765.5, 541.3, 765.5)
+#: session 9 (docs/walking.md; the diagonals the lateral one x sqrt 2): the default
+#: brackets' tops of --walks-only.
+SESSION9_BOUND = (1272.5, 781.2, 552.4, 781.2, 1892.7, 765.5, 541.3, 765.5)
 
 
 def _walks_only(params, plan, args, ex):
     """The fixed-timing walker's largest push per direction (bisection from the
-    bracket top ``--walker`` or the session-8 bound), as N, % BW, dv and % of it,
-    with the walking LQR's hip-angle weight (``walking.hip_angle_error``, default
-    the hip's range) and with the robot's standing weight, side by side."""
-    top = args.walker or SESSION8_BOUND
+    bracket top ``--walker`` or the session-9 bound), as N, % BW, dv and % of it,
+    with the walking LQR (``walking.hip_angle_error`` and ``walking.dcm_error``,
+    their defaults) and with the same LQR without its DCM term (``dcm_error``
+    inf, the session-9 walker), side by side."""
+    top = args.walker or SESSION9_BOUND
     q_ww = walking_controller_params(params, plan.walking).controller.Q_matrix[1, 1]
     standing = float(np.asarray(resolved_controller(params).Q)[1, 1])
     plans = {
         "walking LQR": plan,
-        "standing LQR": plan_footsteps(
-            params,
-            dataclasses.replace(plan.walking, hip_angle_error=1.0 / np.sqrt(standing)),
+        "no DCM term": plan_footsteps(
+            params, dataclasses.replace(plan.walking, dcm_error=float("inf"))
         ),
     }
     t0 = time.perf_counter()
@@ -289,7 +290,8 @@ def _walks_only(params, plan, args, ex):
         f"{args.push_step} of {args.steps}: {sum(f[3] for f in found)} walks in "
         f"{time.perf_counter() - t0:.1f} s (bisection to {args.tolerance} N); walking LQR: "
         f"hip-angle weight {q_ww:.3g} (hip_angle_error {plan.walking.hip_angle_error:.3g} "
-        f"rad), standing LQR: {standing:.3g} (controller.Q)"
+        f"rad; standing {standing:.3g}, controller.Q), dcm_error "
+        f"{1e3 * plan.walking.dcm_error:.3g} mm; no DCM term: dcm_error inf"
     )
     names = list(plans)
     print(
