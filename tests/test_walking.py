@@ -41,7 +41,7 @@ def test_walking_defaults_derived_from_robot(default_params):
     """Unset fields take the documented robot defaults: step_time =
     max(swing_time, 1.5/omega_a), step_width = middle of [min, max] width,
     speed = max_step_length/(2 step_time), final_hold = 4/omega_a,
-    hip_angle_error = the hip's angle limit."""
+    hip_angle_error = the hip's angle limit, dcm_error = 2.5 mm."""
     p = default_params
     st = p.stepping
     w = WalkingParams().resolved(p)
@@ -52,6 +52,7 @@ def test_walking_defaults_derived_from_robot(default_params):
     assert w.speed_forward == pytest.approx(st.max_step_length / (2 * w.step_time))
     assert w.final_hold == pytest.approx(4.0 / omega)
     assert w.hip_angle_error == p.hip.angle_limit
+    assert w.dcm_error == 0.0025
 
 
 @pytest.mark.parametrize(
@@ -69,6 +70,10 @@ def test_walking_defaults_derived_from_robot(default_params):
         ({"hip_angle_error": 0.0}, "walking.hip_angle_error"),
         ({"hip_angle_error": 4.0}, "walking.hip_angle_error"),
         ({"hip_angle_error": -0.5}, "walking.hip_angle_error"),
+        ({"dcm_error": 0.0}, "walking.dcm_error"),
+        ({"dcm_error": 5e-5}, "walking.dcm_error"),
+        ({"dcm_error": -0.01}, "walking.dcm_error"),
+        ({"dcm_error": math.nan}, "walking.dcm_error"),
         ({"speed_forward": math.nan, "step_time": math.inf}, "walking.step_time"),
     ],
 )
@@ -80,12 +85,15 @@ def test_walking_validation_names_field(default_params, changes, field):
 
 
 def test_walking_yaml_group(default_params, tmp_path):
-    """The ``walking:`` group loads with yaml_load_typed, overrides win, unknown
-    keys are a ModelFileError."""
+    """The ``walking:`` group loads with yaml_load_typed, overrides win, ``.inf``
+    reads as an infinite dcm_error (the DCM term off), unknown keys are a
+    ModelFileError."""
     f = tmp_path / "walk.yaml"
     f.write_text("walking:\n  speed_forward: 0.3\n  steps: 6\n  step_width: 0.2\n")
     w = load_walking_params(f, default_params, steps=8)
     assert (w.speed_forward, w.steps, w.step_width) == (0.3, 8, 0.2)
+    f.write_text("walking:\n  dcm_error: .inf\n")
+    assert math.isinf(load_walking_params(f, default_params).dcm_error)
     f.write_text("walking:\n  speed: 0.3\n")
     with pytest.raises(ModelFileError):
         load_walking_params(f, default_params)

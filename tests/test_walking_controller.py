@@ -1,18 +1,22 @@
 """The walking LQR: the robot's weights with the hip-angle error the hip's whole
-range (Bryson's rule, a congruence of Q), used by the walking diagram and the
-fast walking sweep alike, and what it changes on pushed walks."""
+range (Bryson's rule, a congruence of Q) and a weight on the COM's DCM error (a
+rank-one term), used by the walking diagram and the fast walking sweep alike, and
+what each changes on pushed walks."""
 
 import math
 
 import numpy as np
 
 from drake_lippfm.analysis.walking_sweep import fast_walking_push
+from drake_lippfm.model import dynamics
+from drake_lippfm.model.capture import capture_omega
 from drake_lippfm.model.step_geometry import lateral_params
 from drake_lippfm.systems.controller import design_balance_controller
 from drake_lippfm.walking.diagram import MakeWalkingDiagram
 from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 from drake_lippfm.walking.walking_controller import (
+    dcm_error_weighting,
     design_walking_controller,
     hip_angle_weighting,
     walking_controller_params,
@@ -52,7 +56,7 @@ def test_walking_weights_change_only_the_hip_angle(default_params):
     same, its default); a hip_angle_error at or below the standing
     0.1 rad keeps the standing LQR's gain (to rounding: 1/e² of e = 1/sqrt(Q_ww))."""
     p = default_params
-    plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6))
+    plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6, dcm_error=math.inf))
     w = walking_controller_params(p, plan.walking).controller
     for mine, theirs in ((w.Q_matrix, p.controller.Q_matrix),
                          (np.asarray(w.Q_short_side), np.asarray(p.controller.Q_short_side))):
@@ -61,12 +65,12 @@ def test_walking_weights_change_only_the_hip_angle(default_params):
         keep[1, 1] = False
         np.testing.assert_array_equal(mine[keep], theirs[keep])  # diagonal: no cross terms
     np.testing.assert_array_equal(w.R_matrix, p.controller.R_matrix)
-    unresolved = walking_controller_params(p, WalkingParams()).controller  # NaN: the default
+    unresolved = walking_controller_params(p, WalkingParams(dcm_error=math.inf)).controller
     np.testing.assert_array_equal(unresolved.Q_matrix, w.Q_matrix)
     standing = 1.0 / math.sqrt(p.controller.Q_matrix[1, 1])
     for e in (standing, 0.05):
         plan_s = plan_footsteps(
-            p, WalkingParams(speed_forward=0.5, steps=6, hip_angle_error=e)
+            p, WalkingParams(speed_forward=0.5, steps=6, hip_angle_error=e, dcm_error=math.inf)
         )
         np.testing.assert_allclose(
             design_walking_controller(p, plan_s.walking).K,
@@ -90,10 +94,11 @@ def test_walking_diagram_uses_the_walking_lqr(default_params):
 
 
 def test_walking_lqr_survives_larger_pushes(default_params):
-    """Fast path, 0.1 s pushes at 50 % of step 5 of 10: the walking LQR's
-    largest walked push exceeds the standing weights' (hip_angle_error =
-    1/sqrt(Q_ww), the default lateral compliance kept) forward by more than 0.5 %
-    and to either side, and backward it is within 0.5 % of it."""
+    """Fast path, 0.1 s pushes at 50 % of step 5 of 10, both without the DCM
+    term (dcm_error inf): the walking hip-angle weight's largest walked push
+    exceeds the standing weights' (hip_angle_error = 1/sqrt(Q_ww), the default
+    lateral compliance kept) forward by more than 0.5 % and to either side, and
+    backward it is within 0.5 % of it."""
     p = default_params
     standing = 1.0 / math.sqrt(p.controller.Q_matrix[1, 1])
     grids = {
@@ -107,7 +112,7 @@ def test_walking_lqr_survives_larger_pushes(default_params):
 
     def largest(e):
         plan = plan_footsteps(
-            p, WalkingParams(speed_forward=0.5, steps=10, hip_angle_error=e)
+            p, WalkingParams(speed_forward=0.5, steps=10, hip_angle_error=e, dcm_error=math.inf)
         )
         r = fast_walking_push(p, plan, force=forces, angle_deg=angles, step=5, max_workers=1)
         out = {}
@@ -121,3 +126,108 @@ def test_walking_lqr_survives_larger_pushes(default_params):
     assert walk[0.0] > 1.005 * stand[0.0]
     assert walk[90.0] > stand[90.0] and walk[270.0] > stand[270.0]
     assert abs(walk[180.0] - stand[180.0]) <= 0.005 * stand[180.0]
+
+
+def test_dcm_error_weighting_adds_the_dcm_rank_one_term():
+    """On random positive semi-definite Q: Q' - Q is (L/e)² c cᵀ with c = [1, 0,
+    1/omega, 0] (so rank one, PSD kept, the theta_w row and column untouched), and
+    it commutes with the hip-angle congruence; e = inf and an empty Q come back
+    unchanged."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        a = rng.normal(size=(4, 4))
+        q = a @ a.T + np.diag([2500.0, 100.0, 4.0, 0.04])
+        lever, omega, e = rng.uniform(0.5, 1.2), rng.uniform(2.0, 5.0), rng.uniform(1e-3, 1e-2)
+        got = dcm_error_weighting(q, lever, omega, e)
+        c = np.array([1.0, 0.0, 1.0 / omega, 0.0])
+        d = got - q
+        np.testing.assert_allclose(d, (lever / e) ** 2 * np.outer(c, c), rtol=1e-12)
+        assert np.linalg.matrix_rank(d, tol=1e-9 * np.abs(d).max()) == 1
+        np.testing.assert_array_equal(got[1], q[1])
+        np.testing.assert_array_equal(got[:, 1], q[:, 1])
+        assert np.linalg.eigvalsh(got).min() >= -1e-9 * np.abs(got).max()
+        hip = rng.uniform(0.3, 1.0)
+        np.testing.assert_allclose(
+            hip_angle_weighting(got, hip),
+            dcm_error_weighting(hip_angle_weighting(q, hip), lever, omega, e),
+            rtol=1e-12,
+        )
+        np.testing.assert_array_equal(dcm_error_weighting(q, lever, omega, math.inf), q)
+    assert dcm_error_weighting([], 0.8, 3.0, 1e-3).size == 0
+
+
+def test_walking_weights_carry_the_dcm_term(default_params):
+    """The default walking command's Q and Q_short_side are the hip-angle-weighted
+    robot weights plus (L/2.5 mm)² c cᵀ with L the COM height and omega = omega_a,
+    the walking DCM's omega (the default dcm_error is 2.5 mm); R is the robot's."""
+    p = default_params
+    plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6))
+    assert plan.walking.dcm_error == 0.0025
+    w = walking_controller_params(p, plan.walking).controller
+    off = walking_controller_params(
+        p, plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=6, dcm_error=math.inf)).walking
+    ).controller
+    c = np.array([1.0, 0.0, 1.0 / plan.omega, 0.0])
+    term = (p.com_height / 0.0025) ** 2 * np.outer(c, c)
+    np.testing.assert_allclose(w.Q_matrix - off.Q_matrix, term, rtol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(w.Q_short_side) - np.asarray(off.Q_short_side), term, rtol=1e-12
+    )
+    np.testing.assert_array_equal(w.R_matrix, p.controller.R_matrix)
+    assert math.isclose(plan.omega, capture_omega(p), rel_tol=1e-14)
+
+
+def test_small_dcm_error_is_a_high_gain_on_the_dcm(default_params):
+    """The linearised walking loop A - B K of each plane (K the LQR's main gain,
+    the short-side term left out): the fastest pole grows like 1/e as dcm_error e
+    shrinks (|lambda| e the same within 2 % at 1 mm and 0.1 mm: the cheap-control
+    asymptote), a second pole tends to -omega_a (the COM held on the manifold
+    xi = 0, x_c_dot = -omega x_c) within 1 % at 0.1 mm, every pole is stable, and
+    without the term (e = inf) no pole is faster than 20 rad/s."""
+    p = default_params
+    omega = capture_omega(p)
+    for pp in (p, lateral_params(p)):
+        a, b = dynamics.linearized_matrices(dynamics.constants_from_params(pp))
+
+        def poles(e):
+            w = WalkingParams(speed_forward=0.5, steps=6, dcm_error=e).resolved(pp)
+            k = np.asarray(design_walking_controller(pp, w).K)
+            return np.linalg.eigvals(a - b @ k)
+
+        assert np.abs(poles(math.inf)).max() < 20.0
+        fast = [np.abs(poles(e)).max() for e in (1e-3, 1e-4)]
+        assert math.isclose(fast[1] * 1e-4, fast[0] * 1e-3, rel_tol=0.02)
+        slow = poles(1e-4)
+        assert np.min(np.abs(slow + omega)) < 0.01 * omega
+        assert np.all(slow.real < 0)
+
+
+def test_dcm_term_survives_larger_pushes(default_params):
+    """Fast path, 0.1 s pushes at 50 % of step 5 of 10: the walking LQR with its
+    DCM term (the default dcm_error) walks a larger largest push than without it
+    (dcm_error inf, the hip-angle weight alone) to the left and right by more than
+    0.5 %, forward by more than 0.5 %, and backward not less."""
+    p = default_params
+    grids = {
+        0.0: np.arange(1220.0, 1270.0, 2.0),
+        90.0: np.arange(505.0, 530.0, 1.0),
+        180.0: np.arange(1730.0, 1770.0, 2.0),
+        270.0: np.arange(490.0, 512.0, 1.0),
+    }
+    forces = np.concatenate(list(grids.values()))
+    angles = np.repeat(list(grids), [len(g) for g in grids.values()])
+
+    def largest(e):
+        plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=10, dcm_error=e))
+        r = fast_walking_push(p, plan, force=forces, angle_deg=angles, step=5, max_workers=1)
+        out = {}
+        for a, g in grids.items():
+            walked = forces[(angles == a) & ~r.fell]
+            out[a] = float(walked.max()) if len(walked) else 0.0
+            assert g[0] < out[a] < g[-1]
+        return out
+
+    new, old = largest(0.0025), largest(math.inf)
+    for a in (0.0, 90.0, 270.0):
+        assert new[a] > 1.005 * old[a]
+    assert new[180.0] >= old[180.0]
