@@ -275,8 +275,8 @@ def test_gait_reference_state_input_reanchors_the_lateral_hip(default_params, pl
 
 
 def test_torso_compliance_survives_larger_sideways_pushes(default_params):
-    """With the robot's standing LQR weights (``hip_angle_error`` = 1/sqrt(Q_ww),
-    so the walking LQR is the standing one) the lateral torso compliance is what
+    """With the robot's standing LQR weights (``hip_angle_error`` = 1/sqrt(Q_ww)
+    and ``dcm_error`` inf, so the walking LQR is the standing one) the lateral torso compliance is what
     lets the walker survive larger sideways pushes (fast path, 0.1 s pushes at
     50 % of step 5 of 10): to either side the largest walked push with the
     default stiffness exceeds the plain tracking's (s = 1) by more than 1 %, and
@@ -290,7 +290,11 @@ def test_torso_compliance_survives_larger_sideways_pushes(default_params):
 
     def largest(s):
         w = WalkingParams(
-            speed_forward=0.5, steps=10, lateral_torso_stiffness=s, hip_angle_error=standing
+            speed_forward=0.5,
+            steps=10,
+            lateral_torso_stiffness=s,
+            hip_angle_error=standing,
+            dcm_error=math.inf,
         )
         plan = plan_footsteps(default_params, w)
         r = fast_walking_push(
