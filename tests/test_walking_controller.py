@@ -186,18 +186,18 @@ def test_small_dcm_error_is_a_high_gain_on_the_dcm(default_params):
     without the term (e = inf) no pole is faster than 20 rad/s."""
     p = default_params
     omega = capture_omega(p)
-    for pp in (p, lateral_params(p)):
+
+    def poles(pp, e):
         a, b = dynamics.linearized_matrices(dynamics.constants_from_params(pp))
+        w = WalkingParams(speed_forward=0.5, steps=6, dcm_error=e).resolved(pp)
+        k = np.asarray(design_walking_controller(pp, w).K)
+        return np.linalg.eigvals(a - b @ k)
 
-        def poles(e):
-            w = WalkingParams(speed_forward=0.5, steps=6, dcm_error=e).resolved(pp)
-            k = np.asarray(design_walking_controller(pp, w).K)
-            return np.linalg.eigvals(a - b @ k)
-
-        assert np.abs(poles(math.inf)).max() < 20.0
-        fast = [np.abs(poles(e)).max() for e in (1e-3, 1e-4)]
+    for pp in (p, lateral_params(p)):
+        assert np.abs(poles(pp, math.inf)).max() < 20.0
+        fast = [np.abs(poles(pp, e)).max() for e in (1e-3, 1e-4)]
         assert math.isclose(fast[1] * 1e-4, fast[0] * 1e-3, rel_tol=0.02)
-        slow = poles(1e-4)
+        slow = poles(pp, 1e-4)
         assert np.min(np.abs(slow + omega)) < 0.01 * omega
         assert np.all(slow.real < 0)
 
