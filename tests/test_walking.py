@@ -278,9 +278,10 @@ def test_torso_compliance_survives_larger_sideways_pushes(default_params):
     """With the robot's standing LQR weights (``hip_angle_error`` = 1/sqrt(Q_ww)
     and ``dcm_error`` inf, so the walking LQR is the standing one) the lateral
     torso compliance is what lets the walker survive larger sideways pushes
-    (fast path, 0.1 s pushes at 50 % of step 5 of 10): to either side the largest walked push with the
-    default stiffness exceeds the plain tracking's (s = 1) by more than 1 %, and
-    forward pushes are not affected (the same largest walked push)."""
+    (fast path, 0.1 s pushes at 50 % of step 5 of 10): to either side the
+    largest walked push with the default stiffness exceeds the plain tracking's
+    (s = 1) by more than 1 %, and forward pushes are not affected (the same
+    largest walked push)."""
     side = np.arange(450.0, 550.0, 2.0)
     fwd = np.arange(1150.0, 1300.0, 10.0)
     forces = np.concatenate([side, side, fwd])
