@@ -15,6 +15,7 @@ from drake_lippfm.analysis.walking_contact_bb import (
     ContactBBOptions,
     HipStopData,
     add_tile_constraints,
+    contact_branch_and_bound,
     contact_tiles,
 )
 from drake_lippfm.analysis.walking_intervals import hip_motion_bound
@@ -173,6 +174,43 @@ def test_rollouts_satisfy_their_leaf_constraints(default_params):
                     0.0, d_s * hb.exit_rate - 1.0)
                 assert np.all(s <= cap + 1e-9)
     assert {FREE, 1, -1} <= seen and touched > 0.5 * standing.sum()
+
+
+def test_a_numerically_failed_node_is_split_not_left_on_top():
+    """A node whose LP fails keeps its parent's value but has no optimum to read: the
+    search splits it on its first unknown tiles (a split partitions any node), so its
+    children's values set the bound, instead of the failed node ending the search at
+    the root's value (session 10: backward N = 2 stopped so after 120 of 500 LPs)."""
+    n, width = 12, 3
+    data = HipStopData(
+        rate=np.full(n + 1, 1.0), penetration=np.full(n + 1, 0.01), exit_rate=1.0,
+        limit=0.5, torque_limit=100.0, stiffness=1e4, damping=1.0, dt=0.01, marks=(),
+        mirror=-1.0,
+    )
+    tiles = contact_tiles(0, n, (), width, data)
+    calls = []
+
+    def solve_node(assignment):
+        calls.append(dict(assignment))
+        if not assignment:
+            return None, None  # the root's LP fails numerically
+        # children: a value that falls with the tiles decided, an optimum that uses
+        # no stop (so the first child popped closes the search)
+        value = 90.0 - len(assignment) - 0.5 * sum(1 for v in assignment.values() if v == 1)
+        return value, {"theta_w": np.zeros(n + 1), "tau_h": np.zeros(n + 1),
+                       "pen": np.zeros((n + 1, 2))}
+
+    options = ContactBBOptions(width=width * data.dt, span=2, max_lps=20)
+    res = contact_branch_and_bound(solve_node, tiles, data, options, ceiling=100.0)
+    children = [c for c in calls if c]
+    assert children, "the failed root was never split"
+    # its children are the split of the first two tiles: 2·2 contact children + all free
+    assert {tuple(sorted(c)) for c in children} <= {(0,), (0, 1)}
+    assert len(children) == 5
+    assert res.closed
+    assert res.bound == pytest.approx(max(90.0 - len(c) - 0.5 * sum(v == 1 for v in c.values())
+                                          for c in children))
+    assert res.bound < 100.0
 
 
 def test_contact_tiles_refuse_too_wide_windows(default_params):

@@ -69,7 +69,8 @@ infeasible (dropped) one — impossible, it would be feasible there. Hence **the
 largest value of the open nodes bounds the plant's limit** at every moment of the
 search (an unsolved child counts with its parent's value, a bound on its own; a
 child whose LP fails numerically keeps its parent's value, its LP's constraints
-being a superset's), and the bound only decreases. With the touchdown boxes (which
+being a superset's, and is split on its first unknown tiles, having no optimum to
+read), and the bound only decreases. With the touchdown boxes (which
 hold for the pushes sign·F >= F_c), the bound is max(F_c, largest open value), and
 no open node means no surviving push above F_c.
 
@@ -353,15 +354,21 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
         if value <= floor:
             heapq.heappush(heap, (neg, next(tie), assignment, solution))
             break
-        if solution.get("failed"):  # cannot split what has no solution: it stays the top
-            heapq.heappush(heap, (neg, next(tie), assignment, solution))
-            break
-        used = stop_usage(solution, tiles, data, options)
-        run = [i for i in range(len(tiles)) if used[i] and i not in assignment]
-        if not run:  # its optimum uses the stop only where it may: it is the bound
-            heapq.heappush(heap, (neg, next(tie), assignment, solution))
-            closed = True
-            break
+        if solution.get("failed"):
+            # no optimum to read: split on its first unknown tiles (any run's split
+            # puts every trajectory of the node in one child, so the bound stays sound);
+            # a node with every tile assigned cannot be split and stays the top
+            run = [i for i in range(len(tiles)) if i not in assignment]
+            if not run:
+                heapq.heappush(heap, (neg, next(tie), assignment, solution))
+                break
+        else:
+            used = stop_usage(solution, tiles, data, options)
+            run = [i for i in range(len(tiles)) if used[i] and i not in assignment]
+            if not run:  # its optimum uses the stop only where it may: it is the bound
+                heapq.heappush(heap, (neg, next(tie), assignment, solution))
+                closed = True
+                break
         start = run[0]
         free_after = [i for i in range(start, len(tiles)) if i not in assignment]
         chosen = free_after[: options.span]
