@@ -93,6 +93,22 @@ def test_walking_diagram_uses_the_walking_lqr(default_params):
         assert np.all(np.abs(got[:, 1]) < 0.5 * np.abs(standing[:, 1]))
 
 
+def _largest_walked(p, grids, **walking):
+    """The largest push of each direction's force grid {angle [deg]: forces [N]} that
+    the fast path walks (0.1 s at 50 % of step 5 of 10, 0.5 m/s, the WalkingParams
+    fields ``walking``), each strictly inside its grid (so the grid brackets it)."""
+    forces = np.concatenate(list(grids.values()))
+    angles = np.repeat(list(grids), [len(g) for g in grids.values()])
+    plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=10, **walking))
+    r = fast_walking_push(p, plan, force=forces, angle_deg=angles, step=5, max_workers=1)
+    out = {}
+    for a, g in grids.items():
+        walked = forces[(angles == a) & ~r.fell]
+        out[a] = float(walked.max()) if len(walked) else 0.0
+        assert g[0] < out[a] < g[-1]
+    return out
+
+
 def test_walking_lqr_survives_larger_pushes(default_params):
     """Fast path, 0.1 s pushes at 50 % of step 5 of 10, both without the DCM
     term (dcm_error inf): the walking hip-angle weight's largest walked push
@@ -107,22 +123,10 @@ def test_walking_lqr_survives_larger_pushes(default_params):
         180.0: np.arange(1700.0, 1800.0, 2.5),
         270.0: np.arange(480.0, 515.0, 1.0),
     }
-    forces = np.concatenate(list(grids.values()))
-    angles = np.repeat(list(grids), [len(g) for g in grids.values()])
-
-    def largest(e):
-        plan = plan_footsteps(
-            p, WalkingParams(speed_forward=0.5, steps=10, hip_angle_error=e, dcm_error=math.inf)
-        )
-        r = fast_walking_push(p, plan, force=forces, angle_deg=angles, step=5, max_workers=1)
-        out = {}
-        for a, g in grids.items():
-            walked = forces[(angles == a) & ~r.fell]
-            out[a] = float(walked.max()) if len(walked) else 0.0
-            assert g[0] < out[a] < g[-1]
-        return out
-
-    walk, stand = largest(math.nan), largest(standing)
+    walk, stand = (
+        _largest_walked(p, grids, hip_angle_error=e, dcm_error=math.inf)
+        for e in (math.nan, standing)
+    )
     assert walk[0.0] > 1.005 * stand[0.0]
     assert walk[90.0] > stand[90.0] and walk[270.0] > stand[270.0]
     assert abs(walk[180.0] - stand[180.0]) <= 0.005 * stand[180.0]
@@ -214,20 +218,7 @@ def test_dcm_term_survives_larger_pushes(default_params):
         180.0: np.arange(1730.0, 1770.0, 2.0),
         270.0: np.arange(490.0, 512.0, 1.0),
     }
-    forces = np.concatenate(list(grids.values()))
-    angles = np.repeat(list(grids), [len(g) for g in grids.values()])
-
-    def largest(e):
-        plan = plan_footsteps(p, WalkingParams(speed_forward=0.5, steps=10, dcm_error=e))
-        r = fast_walking_push(p, plan, force=forces, angle_deg=angles, step=5, max_workers=1)
-        out = {}
-        for a, g in grids.items():
-            walked = forces[(angles == a) & ~r.fell]
-            out[a] = float(walked.max()) if len(walked) else 0.0
-            assert g[0] < out[a] < g[-1]
-        return out
-
-    new, old = largest(0.0025), largest(math.inf)
+    new, old = (_largest_walked(p, grids, dcm_error=e) for e in (0.0025, math.inf))
     for a in (0.0, 90.0, 270.0):
         assert new[a] > 1.005 * old[a]
     assert new[180.0] >= old[180.0]
