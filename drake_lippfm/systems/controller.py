@@ -44,9 +44,9 @@ __all__ = [
     "AddBalanceController",
     "BalanceController",
     "derived_controller",
-    "resolved_controller",
     "derived_weights",
     "design_balance_controller",
+    "resolved_controller",
     "solve_lqr",
     "linearize_plant",
 ]
@@ -147,8 +147,7 @@ def design_balance_controller(
     cross-check against the system form of Drake's LQR.
     """
     validate_controller(params.controller, None)
-    if len(params.controller.Q) == 0:  # no weights in the file: derive them from the robot
-        params = params.replace(controller=derived_controller(params))
+    params = params.replace(controller=resolved_controller(params))
     design = params.controller.design if design is None else design
     if design not in CONTROLLER_DESIGNS:
         raise ControllerDesignError(
