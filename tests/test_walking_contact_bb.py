@@ -211,6 +211,9 @@ def test_a_numerically_failed_node_is_split_not_left_on_top():
     assert res.bound == pytest.approx(max(90.0 - len(c) - 0.5 * sum(v == 1 for v in c.values())
                                           for c in children))
     assert res.bound < 100.0
+    # anytime: the bound after each LP never rises
+    assert res.history and np.all(np.diff(res.history) <= 0.0)
+    assert res.history[-1] == res.bound
 
 
 def test_contact_tiles_refuse_too_wide_windows(default_params):
