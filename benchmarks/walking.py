@@ -231,12 +231,12 @@ def _bound_table(params, plan, args, kw, ex):
         )
         print(f"  {key[0]:>8} {key[1]:+.0f} N={key[2]}: {cells} ({wall:.0f} s)", flush=True)
     print(f"{len(tasks)} limits in {time.perf_counter() - t0:.1f} s")
+    if len(set(args.signs)) < 2:  # (a plane's directions need both of its signs)
+        return
     walker = args.walker
     print(f"{'dir':>4} " + " ".join(f"{'N=' + str(n):>7}" for n in args.n_steps)
           + f" {'N<=max':>7}" + (f" {'walker':>7} {'%':>6}" if walker else ""))
     rows = []
-    if len(planes) < 4:  # (by direction needs both signs of both planes)
-        return
     for n in args.n_steps:
         lim = {(pl, sg): sg * found[(pl, sg, n)] for pl, sg in planes}
         rows.append(direction_limits(plan, args.push_step, lim, ANGLES))
