@@ -45,10 +45,10 @@ import math
 
 import numpy as np
 
-from drake_lippfm.model.capture import capture_omega
 from drake_lippfm.model.control_law import LqrDesign
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.systems.controller import design_balance_controller, resolved_controller
+from drake_lippfm.walking.params import walking_omega
 
 __all__ = [
     "dcm_error_weighting",
@@ -99,7 +99,7 @@ def walking_controller_params(params: RobotParams, walking) -> RobotParams:
     if math.isnan(e):
         e = float(params.hip.angle_limit)
     e_xi = float(walking.dcm_error)
-    lever, omega = float(params.com_height), float(capture_omega(params))
+    lever, omega = float(params.com_height), float(walking_omega(params))
 
     def weights(q):
         return dcm_error_weighting(hip_angle_weighting(q, e), lever, omega, e_xi).tolist()
