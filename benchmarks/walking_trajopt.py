@@ -56,13 +56,19 @@ import time
 
 import numpy as np
 import pydrake.symbolic as sym
-from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+from pydrake.solvers import (
+    ExpressionConstraint,
+    IpoptSolver,
+    MathematicalProgram,
+    SnoptSolver,
+    SolverOptions,
+)
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_lippfm.analysis import walking_lp
+from drake_lippfm.analysis import walking_intervals, walking_lp
 from drake_lippfm.model import capture, dynamics
 from drake_lippfm.model.integrators import rk4_step
 from drake_lippfm.model.params import load_params
@@ -72,13 +78,45 @@ from drake_lippfm.walking.footsteps import plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
 
 
-def _rk4(c, x, u, force, h, hip_stop):
-    """One classical RK4 step of Eq. 1 (any scalar type) with u and force held
-    (:func:`~drake_lippfm.model.integrators.rk4_step`)."""
-    return rk4_step(
-        lambda z: np.array(dynamics.time_derivatives(c, z, u, force=force, hip_stop=hip_stop)),
-        x, h,
-    )
+def _rhs(c, u, force, hip_stop, smoothing=0.0):
+    """z -> ẋ of Eq. 1 (any scalar type) with u and force held. ``hip_stop`` with
+    ``smoothing`` > 0: the stop of :func:`smoothed_stop_torque` instead of the
+    plant's (the optimiser's only; every replay uses the plant's)."""
+    if hip_stop and smoothing > 0.0:
+        def rhs(z):
+            tau_w = u[1] + smoothed_stop_torque(c, z[1], z[3], smoothing)
+            return np.array(dynamics.time_derivatives(c, z, [u[0], tau_w], force=force,
+                                                      hip_stop=False))
+    else:
+        def rhs(z):
+            return np.array(dynamics.time_derivatives(c, z, u, force=force, hip_stop=hip_stop))
+    return rhs
+
+
+def _rk4(c, x, u, force, h, hip_stop, smoothing=0.0):
+    """One classical RK4 step of Eq. 1 (:func:`_rhs`;
+    :func:`~drake_lippfm.model.integrators.rk4_step`)."""
+    return rk4_step(_rhs(c, u, force, hip_stop, smoothing), x, h)
+
+
+def _rk4_stage_states(rhs, x, h):
+    """RK4's stage states (z2, z3, z4) = (x + h/2 k1, x + h/2 k2, x + h k3) of one step."""
+    z2 = x + 0.5 * h * rhs(x)
+    z3 = x + 0.5 * h * rhs(z2)
+    return z2, z3, x + h * rhs(z3)
+
+
+def smoothed_stop_torque(c, theta_w, theta_w_dot, eps):
+    """The hip stop's torque -k s - k d |s| theta_w_dot [N·m] with each side's
+    penetration r = relu(±theta_w - limit) replaced by r² / (r + eps) (``eps``
+    [rad]): exactly zero inside the range, continuously differentiable at the
+    limit, and below the plant's by less than k·eps (r - r²/(r + eps) = r eps /
+    (r + eps) < eps)."""
+    lim = c.hip_angle_limit
+    over, under = dynamics.relu(theta_w - lim), dynamics.relu(-theta_w - lim)
+    over, under = over * over / (over + eps), under * under / (under + eps)
+    k = c.hip_stop_stiffness
+    return -k * (over - under) - k * c.hip_stop_damping * (over + under) * theta_w_dot
 
 
 class Setting:
@@ -103,6 +141,13 @@ class Setting:
         self.x0 = np.asarray(self.linear.trajectory["initial_state"])
         self.lp_dt = float(self.linear.trajectory["dt"])
         self.mirror = -1.0 if args.plane == "lateral" else 1.0
+        # how far past its limit the hip may go when the stop is in the transcription:
+        # the sound penetration bound for pushes up to twice the linear LP's (a box only)
+        self.stop_box = args.stop_box if args.stop_box is not None else (
+            walking_intervals.hip_motion_bound(
+                self.pp, force_max=2.0 * abs(self.linear.force), duration=args.duration
+            ).penetration
+        )
         step = args.push_step
         t_p = plan.start_times[step] + args.phase * plan.durations[step]
         durations = plan.durations[step : step + args.n_steps]
@@ -137,11 +182,19 @@ def linear_lp_warm_start(setting):
     return lim.force, np.asarray(lim.landings), {"x": x, "u": u}, tr["dt"], tr["marks"]
 
 
-def build_program(setting, args, warm):
-    """The transcription (module docstring): (prog, handles)."""
+def build_program(setting, args, warm, stop=None):
+    """The transcription (module docstring): (prog, handles). ``stop``: None keeps
+    the hip within its limit minus ``--hip-margin`` at every node (no stop torque);
+    a smoothing eps >= 0 [rad] puts the stop in the RK4 step (0: the plant's own,
+    :func:`~drake_lippfm.model.dynamics.hip_stop_torque`; > 0:
+    :func:`smoothed_stop_torque`) and lets |theta_w| reach the limit plus
+    ``setting.stop_box`` (the last node stays inside the no-stop range).
+    ``warm``: the linear LP's optimum (:func:`linear_lp_warm_start`), or a
+    solution of this grid (:func:`solution_of`)."""
     c, pp, lever, mirror = setting.c, setting.pp, setting.lever, setting.mirror
     fall = pp.fall_angle - args.fall_margin
     hip_lim = pp.hip.angle_limit - args.hip_margin
+    node_lim = hip_lim if stop is None else pp.hip.angle_limit + setting.stop_box
     (ta_lo, ta_hi), (tw_lo, tw_hi) = pp.tau_a_limits, pp.tau_w_limits
     step_lo, step_hi = plane_step_limits(setting.params.stepping, setting.plane)
     prog = MathematicalProgram()
@@ -149,7 +202,7 @@ def build_program(setting, args, warm):
     land = prog.NewContinuousVariables(setting.n_steps, "l")
     prog.AddBoundingBoxConstraint(step_lo, step_hi, land)
     prog.AddLinearConstraint(setting.sign * f >= 0.0)
-    seg_states, seg_inputs = [], []
+    seg_states, seg_inputs, stage_vars = [], [], []
     for s, (_, _, n, _, _, _) in enumerate(setting.segments):
         seg_states.append(prog.NewContinuousVariables(n + 1, 4, f"x{s}_"))
         seg_inputs.append(prog.NewContinuousVariables(n, 2, f"u{s}_"))
@@ -158,14 +211,27 @@ def build_program(setting, args, warm):
         xs, us = seg_states[s], seg_inputs[s]
         h = (b - a) / n
         force = frame * f if push else 0.0
+        if stop is not None:  # RK4's stage states as variables: each expression flat
+            stage_vars.append(prog.NewContinuousVariables(n, 12, f"z{s}_"))
         for i in range(n):
-            nxt = _rk4(c, xs[i].astype(object), us[i], force, h, hip_stop=False)
-            for r in range(4):
-                prog.AddConstraint(nxt[r] - xs[i + 1, r], 0.0, 0.0)
+            if stop is None:
+                nxt = _rk4(c, xs[i].astype(object), us[i], force, h, hip_stop=False)
+                for r in range(4):
+                    prog.AddConstraint(nxt[r] - xs[i + 1, r], 0.0, 0.0)
+                continue
+            rhs = _rhs(c, us[i], force, True, stop)
+            x, (z2, z3, z4) = xs[i].astype(object), stage_vars[s][i].reshape(3, 4)
+            k1, k2, k3, k4 = rhs(x), rhs(z2), rhs(z3), rhs(z4)
+            residuals = np.concatenate([
+                z2 - (x + 0.5 * h * k1), z3 - (x + 0.5 * h * k2), z4 - (x + h * k3),
+                xs[i + 1] - (x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)),
+            ])
+            step = ExpressionConstraint(residuals, np.zeros(16), np.zeros(16))
+            prog.AddConstraint(step, step.vars())
         prog.AddBoundingBoxConstraint(
             np.tile([ta_lo, tw_lo], (n, 1)), np.tile([ta_hi, tw_hi], (n, 1)), us
         )
-        lo = np.tile([-fall, -hip_lim, -np.inf, -np.inf], (n + 1, 1))
+        lo = np.tile([-fall, -node_lim, -np.inf, -np.inf], (n + 1, 1))
         prog.AddBoundingBoxConstraint(lo, -lo, xs)
         if s + 1 < len(setting.segments):
             pre, post = xs[n], seg_states[s + 1][0]
@@ -184,13 +250,41 @@ def build_program(setting, args, warm):
     # rest at the end: rates zero, and the ankle holds the lean (hip torque zero)
     end = seg_states[-1][-1]
     prog.AddBoundingBoxConstraint(0.0, 0.0, end[2:])
+    prog.AddBoundingBoxConstraint(-hip_lim, hip_lim, end[1])  # at rest off the stop
     k_g = c.mu * c.g
     prog.AddConstraint(-k_g * sym.sin(end[0]), ta_lo * (1 - args.rest_margin),
                        ta_hi * (1 - args.rest_margin))
     prog.AddLinearCost(-setting.sign * f)
     handles = dict(f=f, land=land, states=seg_states, inputs=seg_inputs)
-    _set_warm_start(prog, setting, handles, warm, args.warm_start)
+    if isinstance(warm, dict):
+        for key in ("f", "land"):
+            prog.SetInitialGuess(handles[key], warm[key])
+        for key in ("states", "inputs"):
+            for var, val in zip(handles[key], warm[key], strict=True):
+                prog.SetInitialGuess(var, val)
+    else:
+        _set_warm_start(prog, setting, handles, warm, args.warm_start)
+    if stop is not None:  # the stage states of the guess's own nodes and inputs
+        guess_f = prog.GetInitialGuess(f)
+        for s, (a, b, n, push, frame, _) in enumerate(setting.segments):
+            xg, ug = prog.GetInitialGuess(seg_states[s]), prog.GetInitialGuess(seg_inputs[s])
+            h = (b - a) / n
+            for i in range(n):
+                rhs = _rhs(c, ug[i], frame * guess_f if push else 0.0, True, stop)
+                zs = _rk4_stage_states(rhs, xg[i], h)
+                prog.SetInitialGuess(stage_vars[s][i], np.concatenate(zs))
     return prog, handles
+
+
+def solution_of(result, handles):
+    """The solution's values under the keys of ``handles`` (a warm start for
+    :func:`build_program` on the same grid)."""
+    return {
+        "f": float(result.GetSolution(handles["f"])),
+        "land": np.asarray(result.GetSolution(handles["land"])),
+        "states": [result.GetSolution(x) for x in handles["states"]],
+        "inputs": [result.GetSolution(u) for u in handles["inputs"]],
+    }
 
 
 def _set_warm_start(prog, setting, handles, warm, kind="linear-lp"):
@@ -229,6 +323,8 @@ def solve(prog, args):
         options.SetOption(solver.id(), "Major iterations limit", args.max_iter)
         options.SetOption(solver.id(), "Major feasibility tolerance", 1e-10)
         options.SetOption(solver.id(), "Major optimality tolerance", 1e-7)
+        if args.snopt_print:
+            options.SetOption(solver.id(), "Print file", args.snopt_print)
     t0 = time.perf_counter()
     result = solver.Solve(prog, None, options)
     return result, solver.SolverName(), time.perf_counter() - t0
@@ -239,18 +335,24 @@ def replay(setting, args, force, landings, inputs, nodes):
     c, pp = setting.c, setting.pp
     lo, hi = np.array(pp.actuation_limits[0]), np.array(pp.actuation_limits[1])
     x = setting.x0.copy()
-    max_ta = max_tw = dev = 0.0
+    max_ta = max_tw = dev = peak_stop = 0.0
     fallen_at = None
+    contacts = []  # the stop's contact episodes (stop_contacts)
     for s, (a, b, n, push, frame, td) in enumerate(setting.segments):
         h = (b - a) / n
         sub = max(1, int(math.ceil(h / args.replay_dt)))
         for i in range(n):
             u = np.clip(inputs[s][i], lo, hi)
-            for _ in range(sub):
+            for j in range(sub):
                 x = _rk4(c, x, u, frame * force if push else 0.0, h / sub, hip_stop=True)
                 max_ta, max_tw = max(max_ta, abs(x[0])), max(max_tw, abs(x[1]))
                 if abs(x[0]) > pp.fall_angle and fallen_at is None:
                     fallen_at = a + (i + 1) * h
+                if abs(x[1]) > pp.hip.angle_limit:
+                    tau = float(dynamics.hip_stop_torque(c, x[1], x[3]))
+                    peak_stop = max(peak_stop, abs(tau))
+                    _record_contact(contacts, a + i * h + (j + 1) * h / sub, frame, x, tau,
+                                    pp.hip.angle_limit, args.replay_dt)
             dev = max(dev, float(np.max(np.abs(x - nodes[s][i + 1]))))
         if td is not None:
             lateral = setting.mirror < 0
@@ -273,12 +375,33 @@ def replay(setting, args, force, landings, inputs, nodes):
         "max_abs_theta_a": max_ta,
         "max_abs_theta_w": max_tw,
         "hip_stop_touched": bool(max_tw > pp.hip.angle_limit),
+        "max_stop_penetration_rad": max(0.0, max_tw - pp.hip.angle_limit),
+        "max_stop_torque_Nm": peak_stop,
+        "stop_contacts": contacts,
         "max_node_deviation": dev,
         "final_state": [float(v) for v in x],
         "final_rates_max": rates,
         "final_dcm_m": zeta,
         "capture_region_m": list(region),
     }
+
+
+def _record_contact(contacts, t, frame, x, tau, limit, gap):
+    """Adds the sample (time t [s], state x in the stance frame ``frame``, stop
+    torque tau [N·m]) to the contact episodes: one dict per contact (start and end
+    [s], side: the sign of theta_w in the frame at the push, the peak penetration
+    [rad] and |torque| [N·m], the stop's impulse ∫|tau| [N·m·s]); a sample more
+    than 1.5 ``gap`` after the last one starts a new episode."""
+    side = float(np.sign(x[1]) * frame)
+    last = contacts[-1] if contacts else None
+    if last is None or t - last["end_s"] > 1.5 * gap or last["side"] != side:
+        last = {"start_s": t, "end_s": t, "side": side, "peak_penetration_rad": 0.0,
+                "peak_torque_Nm": 0.0, "impulse_Nms": 0.0}
+        contacts.append(last)
+    last["impulse_Nms"] += abs(tau) * (t - last["end_s"] if t > last["end_s"] else gap)
+    last["end_s"] = t
+    last["peak_penetration_rad"] = max(last["peak_penetration_rad"], abs(x[1]) - limit)
+    last["peak_torque_Nm"] = max(last["peak_torque_Nm"], abs(tau))
 
 
 def simulator_replay(setting, args, force, landings, inputs):
@@ -333,9 +456,12 @@ def simulator_replay(setting, args, force, landings, inputs):
     simulator.AdvanceTo(t_end)
     xs = log.FindLog(context).data()
     x = plant.GetMyContextFromRoot(context).get_continuous_state_vector().CopyToVector()
+    c = setting.c
+    stop = np.abs(dynamics.hip_stop_torque(c, xs[1], xs[3]))
     return {
         "max_abs_theta_a": float(np.max(np.abs(xs[0]))),
         "max_abs_theta_w": float(np.max(np.abs(xs[1]))),
+        "max_stop_torque_Nm_at_log": float(np.max(stop, initial=0.0)),
         "fell": bool(np.max(np.abs(xs[0])) > pp.fall_angle),
         "final_state": [float(v) for v in x],
         "final_rates_max": float(max(abs(x[2]), abs(x[3]))),
@@ -343,21 +469,12 @@ def simulator_replay(setting, args, force, landings, inputs):
     }
 
 
-def run(args):
-    t_start = time.perf_counter()
-    setting = Setting(args)  # solves the linear walking LP (the warm start)
-    t_warm = time.perf_counter() - t_start
-    warm = linear_lp_warm_start(setting)
-    t0 = time.perf_counter()
-    prog, handles = build_program(setting, args, warm)
-    t_build = time.perf_counter() - t0
-    result, solver_name, t_solve = solve(prog, args)
-    force = float(result.GetSolution(handles["f"]))
-    landings = np.asarray(result.GetSolution(handles["land"]))
-    inputs = [result.GetSolution(u) for u in handles["inputs"]]
-    nodes = [result.GetSolution(x) for x in handles["states"]]
-    check = replay(setting, args, force, landings, inputs, nodes)
-    drake_check = simulator_replay(setting, args, force, landings, inputs)
+def _checked(setting, args, prog, handles, result):
+    """The solution's replays and the transcription's residual at it (a dict)."""
+    sol = solution_of(result, handles)
+    force, landings = sol["f"], sol["land"]
+    check = replay(setting, args, force, landings, sol["inputs"], sol["states"])
+    drake_check = simulator_replay(setting, args, force, landings, sol["inputs"])
     if drake_check is not None:
         check["simulator"] = drake_check
         failed = drake_check["fell"] or drake_check["final_rates_max"] > args.rest_tol
@@ -369,23 +486,63 @@ def run(args):
         val = np.atleast_1d(prog.EvalBinding(binding, solution))
         lb, ub = binding.evaluator().lower_bound(), binding.evaluator().upper_bound()
         violation = max(violation, float(np.max(np.maximum(lb - val, val - ub), initial=0.0)))
+    return sol, check, violation
+
+
+def optimise(setting, args, warm, stop=None):
+    """One transcription (:func:`build_program`) solved and replayed: (summary dict,
+    solution)."""
+    t0 = time.perf_counter()
+    prog, handles = build_program(setting, args, warm, stop)
+    t_build = time.perf_counter() - t0
+    result, solver_name, t_solve = solve(prog, args)
+    sol, check, violation = _checked(setting, args, prog, handles, result)
+    force = abs(sol["f"])
     return {
+        "hip_stop": stop is not None,
+        "stop_smoothing_rad": stop,
+        "solver": solver_name,
+        "solver_status": str(result.get_solution_result()),
+        "success": bool(result.is_success()),
+        "achievable_push_N": force if check["verdict"] == "achievable" else None,
+        "optimised_push_N": force,
+        "landings_m": [float(v) for v in sol["land"]],
+        "constraint_violation": violation,
+        "replay": check,
+        "time_s": {"build": t_build, "solve": t_solve},
+    }, sol
+
+
+def run(args):
+    t_start = time.perf_counter()
+    setting = Setting(args)  # solves the linear walking LP (the warm start)
+    t_warm = time.perf_counter() - t_start
+    warm = linear_lp_warm_start(setting)
+    out, sol = optimise(setting, args, warm)
+    stages = [out]
+    if args.hip_stop:  # from the no-stop optimum: the smoothed stop, then the plant's
+        for eps in dict.fromkeys([args.stop_smoothing, 0.0]):
+            stage, stage_sol = optimise(setting, args, sol, stop=eps)
+            stages.append(stage)
+            if stage["success"] or stage["achievable_push_N"] is not None:
+                sol = stage_sol
+    best = max(stages, key=lambda r: r["achievable_push_N"] or -1.0)
+    head = {
         "plane": setting.plane,
         "sign": setting.sign,
         "n_steps": setting.n_steps,
         "dt": args.dt,
         "intervals": sum(seg[2] for seg in setting.segments),
-        "solver": solver_name,
-        "solver_status": str(result.get_solution_result()),
-        "success": bool(result.is_success()),
-        "achievable_push_N": abs(force) if check["verdict"] == "achievable" else None,
-        "optimised_push_N": abs(force),
         "linear_lp_push_N": abs(float(warm[0])),
-        "landings_m": [float(v) for v in landings],
         "linear_lp_landings_m": [float(v) for v in warm[1]],
-        "constraint_violation": violation,
-        "replay": check,
-        "time_s": {"warm_start_lp": t_warm, "build": t_build, "solve": t_solve,
+        "stop_box_rad": setting.stop_box if args.hip_stop else None,
+    }
+    return {
+        **head,
+        **best,
+        "without_stop_push_N": stages[0]["achievable_push_N"],
+        "stages": stages,
+        "time_s": {**best["time_s"], "warm_start_lp": t_warm,
                    "total": time.perf_counter() - t_start},
     }
 
@@ -402,8 +559,17 @@ def main():
     ap.add_argument("--warm-start", choices=("linear-lp", "rest"), default="linear-lp",
                     help="initial guess: the linear LP's optimum, or rest (the LP's F only)")
     ap.add_argument("--max-iter", type=int, default=3000)
+    ap.add_argument("--snopt-print", default="", help="SNOPT's print file (its iterations)")
     ap.add_argument("--fall-margin", type=float, default=1e-3, help="[rad] below the fall angle")
     ap.add_argument("--hip-margin", type=float, default=1e-3, help="[rad] inside the hip limit")
+    ap.add_argument("--hip-stop", action="store_true",
+                    help="then re-optimise with the compliant hip stop in the transcription, "
+                    "from the no-stop optimum (smoothed, then the plant's own stop)")
+    ap.add_argument("--stop-smoothing", type=float, default=1e-4,
+                    help="[rad] eps of the optimiser's smoothed stop (0: the plant's only)")
+    ap.add_argument("--stop-box", type=float, default=None,
+                    help="[rad] how far past its limit the hip may go with --hip-stop "
+                    "(default: the penetration bound for pushes up to 2x the linear LP's)")
     ap.add_argument("--rest-margin", type=float, default=0.02,
                     help="fraction of the ankle torque kept free at the final rest")
     ap.add_argument("--rest-tol", type=float, default=1e-3, help="replay's rate tolerance [rad/s]")
@@ -420,28 +586,47 @@ def main():
     if args.json:
         print(json.dumps(out, indent=2))
         return
-    r = out["replay"]
     print(
         f"{out['plane']} sign {out['sign']:+.0f}, N = {out['n_steps']}, dt {out['dt']} s "
-        f"({out['intervals']} intervals), {out['solver']}: {out['solver_status']}, "
-        f"largest constraint violation {out['constraint_violation']:.1e}"
+        f"({out['intervals']} intervals); linear LP warm start {out['linear_lp_push_N']:.1f} N"
+        + ("" if out["stop_box_rad"] is None else
+           f"; hip box with the stop: limit + {out['stop_box_rad']:.4f} rad")
     )
-    print(f"  optimised push {out['optimised_push_N']:.1f} N (linear LP warm start "
-          f"{out['linear_lp_push_N']:.1f} N), landings {np.round(out['landings_m'], 4)} m")
-    print(
-        f"  replay (RK4 {args.replay_dt * 1e3:g} ms, hip stop on): {r['verdict']}; "
-        f"max |theta_a| {r['max_abs_theta_a']:.4f} rad, max |theta_w| "
-        f"{r['max_abs_theta_w']:.4f} rad, node deviation {r['max_node_deviation']:.2e}, "
-        f"final rates {r['final_rates_max']:.2e} rad/s, final DCM {r['final_dcm_m']:.4f} m "
-        f"in {np.round(r['capture_region_m'], 4)}"
-    )
-    sim = r.get("simulator")
-    if sim is not None:
-        print(f"  Drake Simulator (LippfmPlant, RK5 1e-10): max |theta_a| "
-              f"{sim['max_abs_theta_a']:.4f} rad, max |theta_w| {sim['max_abs_theta_w']:.4f} rad, "
-              f"final rates {sim['final_rates_max']:.2e} rad/s ({sim['wall_s']:.1f} s)")
-    ach = out["achievable_push_N"]
-    print(f"  achievable push: {'none verified' if ach is None else f'{ach:.1f} N'}; time "
+    for stage in out["stages"]:
+        r = stage["replay"]
+        what = ("no stop (hip within limit - margin)" if not stage["hip_stop"] else
+                f"hip stop in the transcription (smoothing {stage['stop_smoothing_rad']:g} rad)")
+        print(f"  {what}: {stage['solver']}: {stage['solver_status']}, largest constraint "
+              f"violation {stage['constraint_violation']:.1e}, "
+              f"solve {stage['time_s']['solve']:.1f} s")
+        print(f"    optimised push {stage['optimised_push_N']:.1f} N, landings "
+              f"{np.round(stage['landings_m'], 4)} m")
+        print(
+            f"    replay (RK4 {args.replay_dt * 1e3:g} ms, hip stop on): {r['verdict']}; "
+            f"max |theta_a| {r['max_abs_theta_a']:.4f} rad, max |theta_w| "
+            f"{r['max_abs_theta_w']:.4f} rad, node deviation {r['max_node_deviation']:.2e}, "
+            f"final rates {r['final_rates_max']:.2e} rad/s, final DCM {r['final_dcm_m']:.4f} m "
+            f"in {np.round(r['capture_region_m'], 4)}"
+        )
+        print(f"    hip stop: past its limit by {r['max_stop_penetration_rad']:.4f} rad, peak "
+              f"torque {r['max_stop_torque_Nm']:.1f} N·m, {len(r['stop_contacts'])} contact(s)")
+        for e in r["stop_contacts"]:
+            print(f"      t {e['start_s']:.4f}-{e['end_s']:.4f} s, side {e['side']:+.0f}, "
+                  f"{e['peak_penetration_rad']:.4f} rad, {e['peak_torque_Nm']:.1f} N·m, "
+                  f"impulse {e['impulse_Nms']:.2f} N·m·s")
+        sim = r.get("simulator")
+        if sim is not None:
+            print(f"    Drake Simulator (LippfmPlant, RK5 1e-10): max |theta_a| "
+                  f"{sim['max_abs_theta_a']:.4f} rad, max |theta_w| "
+                  f"{sim['max_abs_theta_w']:.4f} rad, final rates "
+                  f"{sim['final_rates_max']:.2e} rad/s ({sim['wall_s']:.1f} s)")
+        ach = stage["achievable_push_N"]
+        print(f"    achievable push: {'none verified' if ach is None else f'{ach:.1f} N'}")
+    ach, base = out["achievable_push_N"], out["without_stop_push_N"]
+    gain = "" if ach is None or base is None or not out["stop_box_rad"] else (
+        f" ({'with' if out['hip_stop'] else 'without'} the stop; without: {base:.1f} N, "
+        f"{100.0 * (ach / base - 1.0):+.2f} %)")
+    print(f"  achievable push: {'none verified' if ach is None else f'{ach:.1f} N'}{gain}; time "
           + ", ".join(f"{k} {v:.1f} s" for k, v in out["time_s"].items()))
 
 
