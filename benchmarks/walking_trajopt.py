@@ -32,6 +32,21 @@ zero and the ankle torque -mu g sin(theta_a) that holds the lean, within the foo
 limits). Warm start: the linear walking LP's optimal states, inputs, landings and push
 (``model="linear"``), sampled on the grid.
 
+With ``--hip-stop`` the no-stop optimum is then the warm start of a second transcription
+that keeps the compliant hip stop (:func:`drake_lippfm.model.dynamics.hip_stop_torque`,
+stiffness k and Hunt–Crossley damping d) in the RK4 step: the hip may go past its limit
+by up to ``--stop-box`` (default: the sound penetration bound
+:func:`drake_lippfm.analysis.walking_intervals.hip_motion_bound` for pushes up to twice
+the linear LP's; a box only), the last node stays inside the
+no-stop range (at rest off the stop), and RK4's three inner stage states are decision
+variables with their own equalities, so each expression stays flat (nesting the stop's
+kinked torque through four stages makes the expressions blow up). ``--stop-smoothing``
+eps > 0 first solves with each side's penetration r replaced by r²/(r + eps) (C¹ at the
+limit), then with the plant's stop from that optimum; the default 0 uses the plant's
+stop only. The stop is stiff (frequency sqrt(k (gamma + Iw)/(gamma Iw)), ~54 rad/s on the
+default robot), so use a fine ``--dt`` (2.5 ms). Every stage is replayed; the best
+verified push is reported, so the stop's result is never below the no-stop one.
+
 Verification (the point): the optimised inputs (clipped to their limits) and landings
 replayed open loop by a fine fixed-step RK4 (``--replay-dt``, 0.1 ms) of
 ``time_derivatives`` with the compliant hip stop on, and ``switch_support`` at the
@@ -44,7 +59,7 @@ the push [N], the replay's verdict, its largest deviation from the optimised nod
 the final state, the solver and times.
 
     PYTHONPATH=. nice -n 10 python benchmarks/walking_trajopt.py --plane lateral --sign -1 \\
-        --n-steps 2 [--dt 0.01] [--solver snopt|ipopt] [--json]
+        --n-steps 2 [--dt 0.01] [--solver snopt|ipopt] [--hip-stop] [--json]
 """
 
 from __future__ import annotations
@@ -80,11 +95,11 @@ from drake_lippfm.walking.params import WalkingParams
 
 def _rhs(c, u, force, hip_stop, smoothing=0.0):
     """z -> ẋ of Eq. 1 (any scalar type) with u and force held. ``hip_stop`` with
-    ``smoothing`` > 0: the stop of :func:`smoothed_stop_torque` instead of the
+    ``smoothing`` > 0: the stop of :func:`_smoothed_stop_torque` instead of the
     plant's (the optimiser's only; every replay uses the plant's)."""
     if hip_stop and smoothing > 0.0:
         def rhs(z):
-            tau_w = u[1] + smoothed_stop_torque(c, z[1], z[3], smoothing)
+            tau_w = u[1] + _smoothed_stop_torque(c, z[1], z[3], smoothing)
             return np.array(dynamics.time_derivatives(c, z, [u[0], tau_w], force=force,
                                                       hip_stop=False))
     else:
@@ -106,7 +121,7 @@ def _rk4_stage_states(rhs, x, h):
     return z2, z3, x + h * rhs(z3)
 
 
-def smoothed_stop_torque(c, theta_w, theta_w_dot, eps):
+def _smoothed_stop_torque(c, theta_w, theta_w_dot, eps):
     """The hip stop's torque -k s - k d |s| theta_w_dot [N·m] with each side's
     penetration r = relu(±theta_w - limit) replaced by r² / (r + eps) (``eps``
     [rad]): exactly zero inside the range, continuously differentiable at the
@@ -187,7 +202,7 @@ def build_program(setting, args, warm, stop=None):
     the hip within its limit minus ``--hip-margin`` at every node (no stop torque);
     a smoothing eps >= 0 [rad] puts the stop in the RK4 step (0: the plant's own,
     :func:`~drake_lippfm.model.dynamics.hip_stop_torque`; > 0:
-    :func:`smoothed_stop_torque`) and lets |theta_w| reach the limit plus
+    :func:`_smoothed_stop_torque`) and lets |theta_w| reach the limit plus
     ``setting.stop_box`` (the last node stays inside the no-stop range).
     ``warm``: the linear LP's optimum (:func:`linear_lp_warm_start`), or a
     solution of this grid (:func:`solution_of`)."""
@@ -565,7 +580,7 @@ def main():
     ap.add_argument("--hip-stop", action="store_true",
                     help="then re-optimise with the compliant hip stop in the transcription, "
                     "from the no-stop optimum (smoothed, then the plant's own stop)")
-    ap.add_argument("--stop-smoothing", type=float, default=1e-4,
+    ap.add_argument("--stop-smoothing", type=float, default=0.0,
                     help="[rad] eps of the optimiser's smoothed stop (0: the plant's only)")
     ap.add_argument("--stop-box", type=float, default=None,
                     help="[rad] how far past its limit the hip may go with --hip-stop "
