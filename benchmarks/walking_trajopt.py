@@ -108,6 +108,40 @@ def _rhs(c, u, force, hip_stop, smoothing=0.0):
     return rhs
 
 
+def _mode_rhs(c, u, force, mode):
+    """z -> ẋ of Eq. 1 in one contact mode of the hip stop: 0 free (no stop
+    torque), +1 / -1 on the stop past +limit / -limit, where its torque is the
+    smooth -k s - k d (mode s) theta_w_dot with s = theta_w - mode limit (the
+    plant's :func:`~drake_lippfm.model.dynamics.hip_stop_torque` on that side)."""
+    if mode == 0:
+        return _rhs(c, u, force, False)
+    lim, k, d = c.hip_angle_limit, c.hip_stop_stiffness, c.hip_stop_damping
+
+    def rhs(z):
+        pen = z[1] - mode * lim
+        tau_w = u[1] - k * pen - k * d * (mode * pen) * z[3]
+        return np.array(dynamics.time_derivatives(c, z, [u[0], tau_w], force=force,
+                                                  hip_stop=False))
+    return rhs
+
+
+def _interval_rhs(c, u, force, stop, mode):
+    """The right-hand side of one interval of the transcription with the stop
+    (``mode`` None: :func:`_rhs` with smoothing ``stop``; else :func:`_mode_rhs`)."""
+    return _rhs(c, u, force, True, stop) if mode is None else _mode_rhs(c, u, force, mode)
+
+
+def contact_modes(setting, states):
+    """Each interval's contact mode (:func:`_mode_rhs`) of a solution's node states
+    (per segment): the side whose limit the mean of its two nodes' theta_w passes."""
+    lim = setting.pp.hip.angle_limit
+    out = []
+    for xs in states:
+        mid = 0.5 * (xs[:-1, 1] + xs[1:, 1])
+        out.append(np.where(mid > lim, 1, np.where(mid < -lim, -1, 0)))
+    return out
+
+
 def _rk4(c, x, u, force, h, hip_stop, smoothing=0.0):
     """One classical RK4 step of Eq. 1 (:func:`_rhs`;
     :func:`~drake_lippfm.model.integrators.rk4_step`)."""
@@ -197,13 +231,17 @@ def linear_lp_warm_start(setting):
     return lim.force, np.asarray(lim.landings), {"x": x, "u": u}, tr["dt"], tr["marks"]
 
 
-def build_program(setting, args, warm, stop=None):
+def build_program(setting, args, warm, stop=None, modes=None):
     """The transcription (module docstring): (prog, handles). ``stop``: None keeps
     the hip within its limit minus ``--hip-margin`` at every node (no stop torque);
     a smoothing eps >= 0 [rad] puts the stop in the RK4 step (0: the plant's own,
     :func:`~drake_lippfm.model.dynamics.hip_stop_torque`; > 0:
     :func:`_smoothed_stop_torque`) and lets |theta_w| reach the limit plus
     ``setting.stop_box`` (the last node stays inside the no-stop range).
+    ``modes`` (with ``stop``): each interval's contact mode fixed
+    (:func:`contact_modes`), so every interval's dynamics is smooth and each
+    contact starts and ends on a node (theta_w = ±limit there): the nodes of a
+    free interval within the limit, of a contact interval past it.
     ``warm``: the linear LP's optimum (:func:`linear_lp_warm_start`), or a
     solution of this grid (:func:`solution_of`)."""
     c, pp, lever, mirror = setting.c, setting.pp, setting.lever, setting.mirror
@@ -234,7 +272,7 @@ def build_program(setting, args, warm, stop=None):
                 for r in range(4):
                     prog.AddConstraint(nxt[r] - xs[i + 1, r], 0.0, 0.0)
                 continue
-            rhs = _rhs(c, us[i], force, True, stop)
+            rhs = _interval_rhs(c, us[i], force, stop, None if modes is None else modes[s][i])
             x, (z2, z3, z4) = xs[i].astype(object), stage_vars[s][i].reshape(3, 4)
             k1, k2, k3, k4 = rhs(x), rhs(z2), rhs(z3), rhs(z4)
             residuals = np.concatenate([
@@ -247,7 +285,18 @@ def build_program(setting, args, warm, stop=None):
             np.tile([ta_lo, tw_lo], (n, 1)), np.tile([ta_hi, tw_hi], (n, 1)), us
         )
         lo = np.tile([-fall, -node_lim, -np.inf, -np.inf], (n + 1, 1))
-        prog.AddBoundingBoxConstraint(lo, -lo, xs)
+        hi = -lo
+        if modes is not None:  # each node within what its two intervals' modes allow
+            lim = pp.hip.angle_limit
+            for i, mode in enumerate(modes[s]):
+                for j in (i, i + 1):
+                    if mode == 0:
+                        lo[j, 1], hi[j, 1] = max(lo[j, 1], -lim), min(hi[j, 1], lim)
+                    elif mode > 0:
+                        lo[j, 1] = max(lo[j, 1], lim)
+                    else:
+                        hi[j, 1] = min(hi[j, 1], -lim)
+        prog.AddBoundingBoxConstraint(lo, hi, xs)
         if s + 1 < len(setting.segments):
             pre, post = xs[n], seg_states[s + 1][0]
             if td is None:  # the push's end: continuous state
@@ -285,7 +334,8 @@ def build_program(setting, args, warm, stop=None):
             xg, ug = prog.GetInitialGuess(seg_states[s]), prog.GetInitialGuess(seg_inputs[s])
             h = (b - a) / n
             for i in range(n):
-                rhs = _rhs(c, ug[i], frame * guess_f if push else 0.0, True, stop)
+                rhs = _interval_rhs(c, ug[i], frame * guess_f if push else 0.0, stop,
+                                    None if modes is None else modes[s][i])
                 zs = _rk4_stage_states(rhs, xg[i], h)
                 prog.SetInitialGuess(stage_vars[s][i], np.concatenate(zs))
     return prog, handles
@@ -504,11 +554,11 @@ def _checked(setting, args, prog, handles, result):
     return sol, check, violation
 
 
-def optimise(setting, args, warm, stop=None):
+def optimise(setting, args, warm, stop=None, modes=None):
     """One transcription (:func:`build_program`) solved and replayed: (summary dict,
     solution)."""
     t0 = time.perf_counter()
-    prog, handles = build_program(setting, args, warm, stop)
+    prog, handles = build_program(setting, args, warm, stop, modes)
     t_build = time.perf_counter() - t0
     result, solver_name, t_solve = solve(prog, args)
     sol, check, violation = _checked(setting, args, prog, handles, result)
@@ -516,6 +566,9 @@ def optimise(setting, args, warm, stop=None):
     return {
         "hip_stop": stop is not None,
         "stop_smoothing_rad": stop,
+        "contact_modes_fixed": modes is not None,
+        "contact_intervals": None if modes is None else int(sum(np.count_nonzero(m)
+                                                                for m in modes)),
         "solver": solver_name,
         "solver_status": str(result.get_solution_result()),
         "success": bool(result.is_success()),
@@ -538,6 +591,14 @@ def run(args):
     if args.hip_stop:  # from the no-stop optimum: the smoothed stop, then the plant's
         for eps in dict.fromkeys([args.stop_smoothing, 0.0]):
             stage, stage_sol = optimise(setting, args, sol, stop=eps)
+            stages.append(stage)
+            if stage["success"] or stage["achievable_push_N"] is not None:
+                sol = stage_sol
+        for _ in range(args.mode_passes):  # each contact's mode fixed: smooth intervals
+            if stages[-1]["achievable_push_N"] is not None:
+                break
+            stage, stage_sol = optimise(setting, args, sol, stop=0.0,
+                                        modes=contact_modes(setting, sol["states"]))
             stages.append(stage)
             if stage["success"] or stage["achievable_push_N"] is not None:
                 sol = stage_sol
@@ -582,6 +643,9 @@ def main():
                     "from the no-stop optimum (smoothed, then the plant's own stop)")
     ap.add_argument("--stop-smoothing", type=float, default=0.0,
                     help="[rad] eps of the optimiser's smoothed stop (0: the plant's only)")
+    ap.add_argument("--mode-passes", type=int, default=2,
+                    help="with --hip-stop, re-solves with each interval's contact mode fixed "
+                    "(from the last solution) while the replay fails")
     ap.add_argument("--stop-box", type=float, default=None,
                     help="[rad] how far past its limit the hip may go with --hip-stop "
                     "(default: the penetration bound for pushes up to 2x the linear LP's)")
@@ -610,7 +674,9 @@ def main():
     for stage in out["stages"]:
         r = stage["replay"]
         what = ("no stop (hip within limit - margin)" if not stage["hip_stop"] else
-                f"hip stop in the transcription (smoothing {stage['stop_smoothing_rad']:g} rad)")
+                f"hip stop in the transcription (smoothing {stage['stop_smoothing_rad']:g} rad)"
+                if not stage["contact_modes_fixed"] else
+                f"hip stop, contact modes fixed ({stage['contact_intervals']} intervals on it)")
         print(f"  {what}: {stage['solver']}: {stage['solver_status']}, largest constraint "
               f"violation {stage['constraint_violation']:.1e}, "
               f"solve {stage['time_s']['solve']:.1f} s")
