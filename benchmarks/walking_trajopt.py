@@ -285,6 +285,8 @@ def build_program(setting, args, warm, stop=None, modes=None):
             np.tile([ta_lo, tw_lo], (n, 1)), np.tile([ta_hi, tw_hi], (n, 1)), us
         )
         lo = np.tile([-fall, -node_lim, -np.inf, -np.inf], (n + 1, 1))
+        if stop is not None:  # off the stop after --stop-until
+            lo[a + h * np.arange(n + 1) > args.stop_until + 1e-12, 1] = -hip_lim
         hi = -lo
         if modes is not None:  # each node within what its two intervals' modes allow
             lim = pp.hip.angle_limit
@@ -401,6 +403,7 @@ def replay(setting, args, force, landings, inputs, nodes):
     lo, hi = np.array(pp.actuation_limits[0]), np.array(pp.actuation_limits[1])
     x = setting.x0.copy()
     max_ta = max_tw = dev = peak_stop = 0.0
+    dev_at = None  # when the deviation from the nodes first passes 1e-4
     fallen_at = None
     contacts = []  # the stop's contact episodes (stop_contacts)
     for s, (a, b, n, push, frame, td) in enumerate(setting.segments):
@@ -419,6 +422,8 @@ def replay(setting, args, force, landings, inputs, nodes):
                     _record_contact(contacts, a + i * h + (j + 1) * h / sub, frame, x, tau,
                                     pp.hip.angle_limit, args.replay_dt)
             dev = max(dev, float(np.max(np.abs(x - nodes[s][i + 1]))))
+            if dev > 1e-4 and dev_at is None:
+                dev_at = a + (i + 1) * h
         if td is not None:
             lateral = setting.mirror < 0
             x = np.array(dynamics.switch_support(c, x, float(landings[td]), mirror=lateral))
@@ -444,6 +449,7 @@ def replay(setting, args, force, landings, inputs, nodes):
         "max_stop_torque_Nm": peak_stop,
         "stop_contacts": contacts,
         "max_node_deviation": dev,
+        "deviation_above_1e-4_from_s": dev_at,
         "final_state": [float(v) for v in x],
         "final_rates_max": rates,
         "final_dcm_m": zeta,
@@ -646,6 +652,8 @@ def main():
     ap.add_argument("--mode-passes", type=int, default=2,
                     help="with --hip-stop, re-solves with each interval's contact mode fixed "
                     "(from the last solution) while the replay fails")
+    ap.add_argument("--stop-until", type=float, default=math.inf,
+                    help="[s] with --hip-stop, the hip stays off the stop after this time")
     ap.add_argument("--stop-box", type=float, default=None,
                     help="[rad] how far past its limit the hip may go with --hip-stop "
                     "(default: the penetration bound for pushes up to 2x the linear LP's)")
