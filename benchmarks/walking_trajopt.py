@@ -201,6 +201,9 @@ class Setting:
         t_p = plan.start_times[step] + args.phase * plan.durations[step]
         durations = plan.durations[step : step + args.n_steps]
         self.touchdowns = [float(t) for t in plan.start_times[step] + np.cumsum(durations) - t_p]
+        # with the stop: until the N-th touchdown by default
+        self.stop_until = self.touchdowns[-1] if args.stop_until is None else (
+            args.stop_until)
         self.duration = args.duration
         edges = sorted({0.0, args.duration, *self.touchdowns, self.touchdowns[-1] + args.horizon})
         # segments between consecutive edges; which touchdown (if any) ends each one
@@ -286,7 +289,7 @@ def build_program(setting, args, warm, stop=None, modes=None):
         )
         lo = np.tile([-fall, -node_lim, -np.inf, -np.inf], (n + 1, 1))
         if stop is not None:  # off the stop after --stop-until
-            lo[a + h * np.arange(n + 1) > args.stop_until + 1e-12, 1] = -hip_lim
+            lo[a + h * np.arange(n + 1) > setting.stop_until + 1e-12, 1] = -hip_lim
         hi = -lo
         if modes is not None:  # each node within what its two intervals' modes allow
             lim = pp.hip.angle_limit
@@ -618,6 +621,7 @@ def run(args):
         "linear_lp_push_N": abs(float(warm[0])),
         "linear_lp_landings_m": [float(v) for v in warm[1]],
         "stop_box_rad": setting.stop_box if args.hip_stop else None,
+        "stop_until_s": setting.stop_until if args.hip_stop else None,
     }
     return {
         **head,
@@ -652,8 +656,9 @@ def main():
     ap.add_argument("--mode-passes", type=int, default=2,
                     help="with --hip-stop, re-solves with each interval's contact mode fixed "
                     "(from the last solution) while the replay fails")
-    ap.add_argument("--stop-until", type=float, default=math.inf,
-                    help="[s] with --hip-stop, the hip stays off the stop after this time")
+    ap.add_argument("--stop-until", type=float, default=None,
+                    help="[s] from the push start: with --hip-stop, the hip stays off the stop "
+                    "after this time (default: the N-th touchdown; inf: never)")
     ap.add_argument("--stop-box", type=float, default=None,
                     help="[rad] how far past its limit the hip may go with --hip-stop "
                     "(default: the penetration bound for pushes up to 2x the linear LP's)")
