@@ -580,6 +580,7 @@ def optimise(setting, args, warm, stop=None, modes=None):
                                                                 for m in modes)),
         "solver": solver_name,
         "solver_status": str(result.get_solution_result()),
+        "solver_info": int(getattr(result.get_solver_details(), "info", 0)),
         "success": bool(result.is_success()),
         "achievable_push_N": force if check["verdict"] == "achievable" else None,
         "optimised_push_N": force,
