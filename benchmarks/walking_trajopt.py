@@ -244,7 +244,8 @@ def build_program(setting, args, warm, stop=None, modes=None):
     ``modes`` (with ``stop``): each interval's contact mode fixed
     (:func:`contact_modes`), so every interval's dynamics is smooth and each
     contact starts and ends on a node (theta_w = ±limit there): the nodes of a
-    free interval within the limit, of a contact interval past it.
+    free interval within the limit, of a contact interval past it (so
+    ``--stop-until`` is left to the modes).
     ``warm``: the linear LP's optimum (:func:`linear_lp_warm_start`), or a
     solution of this grid (:func:`solution_of`)."""
     c, pp, lever, mirror = setting.c, setting.pp, setting.lever, setting.mirror
@@ -288,7 +289,7 @@ def build_program(setting, args, warm, stop=None, modes=None):
             np.tile([ta_lo, tw_lo], (n, 1)), np.tile([ta_hi, tw_hi], (n, 1)), us
         )
         lo = np.tile([-fall, -node_lim, -np.inf, -np.inf], (n + 1, 1))
-        if stop is not None:  # off the stop after --stop-until
+        if stop is not None and modes is None:  # off the stop after --stop-until
             lo[a + h * np.arange(n + 1) > setting.stop_until + 1e-12, 1] = -hip_lim
         hi = -lo
         if modes is not None:  # each node within what its two intervals' modes allow
