@@ -22,9 +22,12 @@ times. What each Drake system does, and the function called here:
 * ``DcmEstimator``: :func:`~drake_lippfm.model.dcm.estimate_dcm` (the push
   unknown to it), with the walking diagram's ``DcmOptions()``;
 * ``WalkingFootstepAdjuster``: :func:`~drake_lippfm.walking.step_law.walking_offsets`,
-  :func:`~drake_lippfm.walking.step_law.walking_touchdown` and
-  :func:`~drake_lippfm.walking.step_law.extra_step_due` on arrays of
-  :class:`~drake_lippfm.walking.step_law.WalkingAdjusterState`;
+  :func:`~drake_lippfm.walking.step_law.walking_touchdown`,
+  :func:`~drake_lippfm.walking.step_law.extra_step_due` and, with
+  ``walking.stop_after_push``, :func:`~drake_lippfm.walking.step_law.stop_phase_due`
+  on arrays of :class:`~drake_lippfm.walking.step_law.WalkingAdjusterState`
+  (the gait reference of a stopped lane is its plan's
+  :meth:`~drake_lippfm.walking.footsteps.FootstepPlan.stop_dcm_plan`'s);
 * ``StanceFrameForce`` and the push source: the world push's components, the
   lateral one times the stance sign, held over each RK4 step at its exact mean
   (:func:`~drake_lippfm.model.push.mean_push_force`);
@@ -58,6 +61,7 @@ from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.push import mean_push_force
 from drake_lippfm.model.stable_step import ASSUMED_HIP_RATE, check_substeps, stable_substeps
 from drake_lippfm.model.step_geometry import STEPPING_PLANES, capture_region, lateral_params
+from drake_lippfm.walking.dcm_plan import phase_reference
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import lippfm_reference, torso_reference
 from drake_lippfm.walking.step_law import (
@@ -66,6 +70,8 @@ from drake_lippfm.walking.step_law import (
     WalkingAdjusterState,
     classify_walk,
     extra_step_due,
+    planned_steps,
+    stop_phase_due,
     walking_offsets,
     walking_reach,
     walking_touchdown,
@@ -86,7 +92,7 @@ __all__ = [
 _CASE_COLUMNS = ("force", "duration", "phase", "angle_deg", "step")
 
 #: Columns of a result row.
-_OUT = ("code", "fell", "steps", "adjusted", "t_fall", "hip_rate")
+_OUT = ("code", "fell", "steps", "adjusted", "t_fall", "hip_rate", "stop", "stance_x", "stance_y")
 
 
 @dataclass(frozen=True)
@@ -107,6 +113,9 @@ class _WalkModel:
     nominal: np.ndarray
     max_extra: int
     stiffness: tuple[float, float]
+    coefficients: tuple[np.ndarray, np.ndarray]
+    stop_steps: int
+    stop_error: float
 
     @classmethod
     def build(cls, params: RobotParams, plan: FootstepPlan, design: str | None = None):
@@ -122,6 +131,16 @@ class _WalkModel:
         nominal = np.zeros((n + max_extra + 1, 2))
         for i in range(n):
             nominal[i] = plan.nominal_offsets(i, planes)
+        # (stop s: 0 none, 1..n; phase) -> (CoP, initial DCM, initial COM) of the gait
+        # reference in the stance frame, each plane (the GaitPhase's coefficients)
+        phases = np.arange(n + max_extra + 1)
+        stops = range(n + 1) if plan.walking.stop_after_push > 0 else range(1)
+        coefficients = tuple(
+            np.array(
+                [np.stack(plan.stop_dcm_plan(p, st).phase_coefficients(phases), -1) for st in stops]
+            )
+            for p in planes
+        )
         return cls(
             params,
             plan,
@@ -137,12 +156,23 @@ class _WalkModel:
             nominal,
             max_extra,
             tuple(float(plan.walking.torso_stiffness(p)) for p in STEPPING_PLANES),
+            coefficients,
+            int(plan.walking.stop_after_push),
+            float(plan.walking.stop_dcm_error),
         )
 
-    def reference(self, j: int, phase, s):
+    def reference(self, j: int, phase, stop, s):
         """(desired state (4, N), feed-forward (2, N), [xi, xi_dot] (2, N)) of
-        plane j at ``s`` [s] into ``phase`` (arrays or scalars)."""
-        ref = self.plan.dcm_plans[STEPPING_PLANES[j]].evaluate(phase, s)
+        plane j at ``s`` [s] into ``phase`` of the walk stopped on ``stop`` (0:
+        none) (arrays or scalars): :func:`~drake_lippfm.walking.dcm_plan.phase_reference`
+        of that phase's coefficients, as :meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`."""
+        table = self.coefficients[j]
+        stop = np.minimum(np.asarray(stop, dtype=int), len(table) - 1)
+        coeff = table[stop, np.minimum(np.asarray(phase, dtype=int), table.shape[1] - 1)]
+        omega = self.plan.dcm_plans[STEPPING_PLANES[j]].omega
+        ref = phase_reference(
+            omega, coeff[..., 0], coeff[..., 1], coeff[..., 2], np.asarray(s, dtype=float)
+        )
         xd, uff = lippfm_reference(self.c, ref.x, ref.x_dot, ref.x_ddot)
         return xd.reshape(4, -1), uff.reshape(2, -1), (ref.xi, ref.xi_dot)
 
@@ -192,7 +222,9 @@ class WalkingSweepResult:
     """Per-walk outcome: ``codes`` (indices into
     :data:`~drake_lippfm.walking.step_law.WALK_CLASSES`), ``fell``, ``steps``
     (touchdowns, extra ones included), ``adjusted_steps``, ``extra_steps``,
-    ``fall_time`` [s] (NaN if it walked)."""
+    ``fall_time`` [s] (NaN if it walked), ``stop_phase`` (the foothold a walk
+    stopped on after a push, ``walking.stop_after_push``; 0: none) and
+    ``final_stance`` (N, 2) the last stance ankle (x, y) [m]."""
 
     codes: np.ndarray
     fell: np.ndarray
@@ -200,6 +232,15 @@ class WalkingSweepResult:
     adjusted_steps: np.ndarray
     extra_steps: np.ndarray
     fall_time: np.ndarray
+    stop_phase: np.ndarray
+    final_stance: np.ndarray
+    num_steps: int
+
+    @property
+    def stopped_after_push(self) -> np.ndarray:
+        """Walks a push made stop before the plan's end (as
+        :attr:`~drake_lippfm.walking.simulate.WalkingResult.stopped_after_push`)."""
+        return (self.stop_phase > 0) & (self.stop_phase < self.num_steps)
 
     @property
     def classes(self) -> list[str]:
@@ -230,6 +271,7 @@ def _initial(model: _WalkModel, n: int):
         np.full(n, np.nan),
         np.zeros((2, n)),
         np.ones((2, n)),
+        np.zeros(n),
     )
     y = np.zeros((9, n))
     return s, y
@@ -254,10 +296,10 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
         s, y = _initial(model, n_cases)
     else:
         k0, s0, y0 = branch
-        s = WalkingAdjusterState(
-            *(np.full(n_cases, float(getattr(s0, f))) for f in WalkingAdjusterState._SCALARS),
-            np.repeat(np.asarray(s0.stance, float).reshape(2, 1), n_cases, axis=1),
-            np.repeat(np.asarray(s0.sign, float).reshape(2, 1), n_cases, axis=1),
+        s = s0.lanes(
+            lambda v: np.full(n_cases, float(v))
+            if np.ndim(v) == 0
+            else np.repeat(np.asarray(v, float).reshape(-1, 1), n_cases, axis=1)
         )
         y = np.repeat(np.asarray(y0, float).reshape(9, 1), n_cases, axis=1)
     out = np.zeros((n_cases, len(_OUT)))
@@ -272,24 +314,37 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
 
     cache: dict = {}
 
-    def reference(j, phase, sv):
-        """model.reference, remembered for a phase and time shared by every lane
-        (the RK4 stages come back to the same times)."""
-        if np.ndim(sv) or np.ndim(phase):
-            return model.reference(j, phase, sv)
-        key = (j, int(phase), round(float(sv), 12))
+    def reference(j, phase, stop, sv):
+        """model.reference, remembered for a phase, stop and time shared by every
+        lane (the RK4 stages come back to the same times)."""
+        if np.ndim(sv) or np.ndim(phase) or np.ndim(stop):
+            return model.reference(j, phase, stop, sv)
+        key = (j, int(phase), int(stop), round(float(sv), 12))
         if key not in cache:
             if len(cache) > 4096:
                 cache.clear()
-            cache[key] = model.reference(j, phase, sv)
+            cache[key] = model.reference(j, phase, stop, sv)
         return cache[key]
 
-    def controls(yy, phase, phase_start):
+    def shared(s):
+        """(phase, phase start, stop): scalars when every lane shares them, else arrays."""
+        phase_i = s.phase.astype(int)
+        stop_i = s.stop.astype(int)
+        uniform = bool(
+            np.all(phase_i == phase_i[0])
+            and np.all(s.phase_start == s.phase_start[0])
+            and np.all(stop_i == stop_i[0])
+        )
+        if uniform:
+            return phase_i[0], s.phase_start[0], stop_i[0]
+        return phase_i, s.phase_start, stop_i
+
+    def controls(yy, phase, phase_start, stop):
         """[(u, u*) per plane] at the stacked state yy (9, N); the time is yy[8]."""
         sv = (yy[8, 0] if np.ndim(phase_start) == 0 else yy[8]) - phase_start
         res = []
         for j in range(2):
-            xd, uff, _ = reference(j, phase, sv)
+            xd, uff, _ = reference(j, phase, stop, sv)
             xj = yy[4 * j : 4 * j + 4]
             if model.stiffness[j] != 1.0:
                 xd = torso_reference(xd, xj[1], model.stiffness[j])
@@ -299,19 +354,16 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
     for k in range(k0, n_ticks + 1):
         t = k * period
         if stop_at is not None and k >= stop_at:
-            scalars = [float(getattr(s, f)[0]) for f in WalkingAdjusterState._SCALARS]
-            state = WalkingAdjusterState(*scalars, s.stance[:, 0].copy(), s.sign[:, 0].copy())
+            state = s.lanes(lambda v: np.array(v[..., 0], dtype=float))
             return k, state, y[:, 0].copy()
         last = k == n_ticks
         phase_i = s.phase.astype(int)
-        uniform = bool(np.all(phase_i == phase_i[0]) and np.all(s.phase_start == s.phase_start[0]))
-        ph = phase_i[0] if uniform else phase_i
-        ps = s.phase_start[0] if uniform else s.phase_start
+        ph, ps, st = shared(s)
         if last:  # the end time itself (not a tick when t_end is not on one)
             t = t_end
         yy = y.copy()
         yy[8] = t
-        uu = controls(yy, ph, ps)
+        uu = controls(yy, ph, ps, st)
         zeta = np.empty((2, y.shape[1]))
         dcm, dcm_ref = np.empty((4, y.shape[1])), np.empty((4, y.shape[1]))
         for j in range(2):
@@ -319,7 +371,7 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             zj, zdj = estimate_dcm(
                 c, xj, uu[j][0], lever=lever, omega=model.omega, angle=model.angle
             )
-            _, _, (xi, xid) = reference(j, ph, t - ps)
+            _, _, (xi, xid) = reference(j, ph, st, t - ps)
             dcm[2 * j], dcm[2 * j + 1] = zj, zdj
             dcm_ref[2 * j], dcm_ref[2 * j + 1] = xi, xid
             zeta[j] = zj
@@ -327,8 +379,11 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             # the verdict: every planned step, and the final DCM capturable in each plane
             reg = model.regions
             inside = np.all((zeta >= reg[:, :1]) & (zeta <= reg[:, 1:]), axis=0)
-            fell = fell | ~(s.phase >= num) | ~inside | ~np.all(np.isfinite(y), axis=0)
+            every = s.phase >= planned_steps(s, num)
+            fell = fell | ~every | ~inside | ~np.all(np.isfinite(y), axis=0)
             break
+        if model.stop_steps > 0:  # a push beyond tracking ends the walk (pre-event values)
+            s.stop = stop_phase_due(s, num, model.stop_steps, model.stop_error, dcm, dcm_ref)
         # ----- the adjuster's tick (pre-event values) -----
         com = np.zeros((8, y.shape[1]))
         com[0], com[4] = lever * np.sin(y[0]), lever * np.sin(y[4])
@@ -351,7 +406,9 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             s.sign = np.where(land, s.sign * np.array([[1.0], [-1.0]]), s.sign)
             nxt = np.minimum(phase_i + 1, num)
             following = np.where(
-                phase_i + 1 < num, t + plan.durations[np.minimum(nxt, num - 1)], np.inf
+                phase_i + 1 < planned_steps(s, num),
+                t + plan.durations[np.minimum(nxt, num - 1)],
+                np.inf,
             )
             s.touchdown_time = np.where(land, following, s.touchdown_time)
             s.phase = np.where(land, s.phase + 1, s.phase)
@@ -361,11 +418,7 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             t_fall = np.where(down & ~fell, t, t_fall)
             fell = fell | down
             phase_i = s.phase.astype(int)
-            uniform = bool(
-                np.all(phase_i == phase_i[0]) and np.all(s.phase_start == s.phase_start[0])
-            )
-            ph = phase_i[0] if uniform else phase_i
-            ps = s.phase_start[0] if uniform else s.phase_start
+            ph, ps, st = shared(s)
         # ----- fallen lanes leave the arrays -----
         if np.count_nonzero(fell) >= max(32, 0.125 * len(fell)):
             j = idx[fell]
@@ -374,6 +427,8 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             out[j, 3] = s.adjusted[fell]
             out[j, 4] = t_fall[fell]
             out[j, 5] = hip_rate[fell]
+            out[j, 6] = s.stop[fell]
+            out[j, 7:9] = s.stance[:, fell].T
             gone[j] = True
             keep = ~fell
             idx, y, fx, fy, start, end = (
@@ -385,16 +440,11 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
                 end[keep],
             )
             fell, t_fall, hip_rate = fell[keep], t_fall[keep], hip_rate[keep]
-            s = WalkingAdjusterState(
-                *(getattr(s, f)[keep] for f in WalkingAdjusterState._SCALARS),
-                s.stance[:, keep],
-                s.sign[:, keep],
-            )
-            phase_i = s.phase.astype(int)
-            if not uniform:
-                ph, ps = phase_i, s.phase_start
+            s = s.lanes(lambda v, keep=keep: v[..., keep])
             if len(idx) == 0:
                 break
+            phase_i = s.phase.astype(int)
+            ph, ps, st = shared(s)
         # ----- integrate to the next tick (or to the end time) -----
         t_next = min((k + 1) * period, t_end)
         h = (t_next - t) / substeps
@@ -407,8 +457,8 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             else:
                 fs = fl = 0.0
 
-            def rhs(yy, fs=fs, fl=fl, ph=ph, ps=ps):
-                uu = controls(yy, ph, ps)
+            def rhs(yy, fs=fs, fl=fl, ph=ph, ps=ps, st=st):
+                uu = controls(yy, ph, ps, st)
                 d = np.empty_like(yy)
                 for j, f in ((0, fs), (1, fl)):
                     xj = yy[4 * j : 4 * j + 4]
@@ -431,6 +481,8 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
     out[j, 3] = s.adjusted
     out[j, 4] = t_fall
     out[j, 5] = hip_rate
+    out[j, 6] = s.stop
+    out[j, 7:9] = s.stance.T
     extra = np.maximum(out[:, 2] - num, 0.0)
     out[:, 0] = classify_walk(out[:, 1], out[:, 3], extra)
     return out
@@ -538,6 +590,9 @@ def fast_walking_push(
         adjusted_steps=rows[:, 3].astype(int),
         extra_steps=np.maximum(steps - plan.num_steps, 0),
         fall_time=np.where(fell, rows[:, 4], np.nan),
+        stop_phase=rows[:, 6].astype(int),
+        final_stance=rows[:, 7:9].copy(),
+        num_steps=plan.num_steps,
     )
 
 

@@ -184,6 +184,10 @@ def MakeMultibodyWalkingDiagram(
     config = (BipedConfig() if config is None else config).validate()
     wparams = multibody_walking_params(params, config)
     plan = multibody_walking_plan(params, walking, config)
+    if plan.walking.stop_after_push != 0:  # the LIPPFM walker's option only
+        raise ParameterError(
+            "walking.stop_after_push", plan.walking.stop_after_push, "0 on the multibody walker"
+        )
     config = dataclasses.replace(config, initial_stance=plan.stance_sides[0])
     period = wparams.stepping.update_period
     b = DiagramBuilder()

@@ -163,6 +163,22 @@ class DcmPlan:
     def num_steps(self) -> int:
         return len(self.footholds) - 1
 
+    def stopped_at(self, stop: int) -> DcmPlan:
+        """The plan that ends at rest on foothold ``stop`` (1 <= stop <= N): the
+        same footholds, signs and phase start times up to it, the backward
+        recursion run from xi = f_stop (so the DCM reaches that foothold at its
+        touchdown) and the same initial COM; ``stop`` >= N gives this plan."""
+        if stop >= self.num_steps:
+            return self
+        j = int(stop) + 1
+        return DcmPlan.build(
+            self.footholds[:j],
+            self.signs[:j],
+            self.start_times[:j],
+            self.omega,
+            initial_com=float(self.x_ini[0]),
+        )
+
     def phase_at(self, t):
         """Index of the phase containing time ``t`` (arrays ok)."""
         return np.clip(np.searchsorted(self.start_times, t, side="right") - 1, 0, self.num_steps)

@@ -139,6 +139,7 @@ def MakeWalkingDiagram(
         WalkingFootstepAdjuster(params, plan, planes=planes, timing=timing),
     )
     b.Connect(adjuster.GetOutputPort("step_clock"), ref.GetInputPort("step_clock"))
+    b.Connect(adjuster.GetOutputPort("stop_phase"), ref.GetInputPort("stop_phase"))
     b.Connect(ref.GetOutputPort("dcm_reference"), adjuster.GetInputPort("dcm_reference"))
     mux = {
         name: b.AddNamedSystem(f"{name}_mux", Multiplexer([size] * k))
@@ -207,6 +208,7 @@ def MakeWalkingDiagram(
         "stance_sign": adjuster.GetOutputPort("stance_sign"),
         "landing_position": adjuster.GetOutputPort("landing_position"),
         "steps_taken": adjuster.GetOutputPort("steps_taken"),
+        "stop_phase": adjuster.GetOutputPort("stop_phase"),
         "stance_force": force_frame.GetOutputPort("stance_force"),
     }
     loggers = {}

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
+from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.step_geometry import capture_region, lateral_params
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
@@ -16,6 +17,8 @@ from drake_lippfm.walking.step_law import (
     ADJUST_TOLERANCE,
     WalkingAdjusterState,
     extra_step_due,
+    planned_steps,
+    stop_phase_due,
     walking_offsets,
     walking_reach,
     walking_touchdown,
@@ -43,6 +46,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         - stance_sign
         - step_clock
         - steps_taken
+        - stop_phase
 
     Inputs stack the planes: ``dcm`` and ``dcm_reference`` [zeta, zeta_dot]
     per plane [m, m/s] about the stance ankle (``dcm_reference`` zero when
@@ -55,6 +59,10 @@ class WalkingFootstepAdjuster(LeafSystem):
     last step, a DCM outside a plane's 0-step capture region lifts an extra
     step that lands ``stepping.swing_time`` later (zero nominal step), up to
     ``stepping.max_steps`` of them (:func:`~drake_lippfm.walking.step_law.extra_step_due`).
+    With ``walking.stop_after_push`` = n > 0 (fixed timing only), a tick whose
+    DCM error exceeds ``walking.stop_dcm_error`` in phase i ends the walk on
+    foothold min(i + n, N) (:func:`~drake_lippfm.walking.step_law.stop_phase_due`):
+    the steps up to it land on the plan's schedule, none after.
     Outputs:
     ``<plane>_touchdown`` [switch, landing_offset, mirror] for each
     :class:`~drake_lippfm.systems.plant.LippfmPlant`'s ``touchdown``;
@@ -62,7 +70,9 @@ class WalkingFootstepAdjuster(LeafSystem):
     [m]; ``stance_position`` (k) [m]; ``stance_sign`` (k); ``step_clock``
     [phase, phase start [s]] for the :class:`~drake_lippfm.walking.gait_reference.GaitReference`;
     ``steps_taken`` [touchdowns, time of the last [s], adjusted steps] (touchdowns
-    past the plan's number are extra steps; adjusted counts planned steps only).
+    past the plan's number are extra steps; adjusted counts planned steps only);
+    ``stop_phase`` [s] the foothold the walk stops on after a push (0: none),
+    for the gait reference's ``stop_phase``.
 
     Args:
         timing: None (the plan's step times) or a step-timing policy with
@@ -85,6 +95,14 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._plan = plan
         self._planes = planes
         self._timing = timing
+        self._stop_steps = int(plan.walking.stop_after_push)
+        self._stop_error = float(plan.walking.stop_dcm_error)
+        if timing is not None and self._stop_steps > 0:
+            raise ParameterError(
+                "walking.stop_after_push",
+                self._stop_steps,
+                "0 with a step-timing policy (the stop lands its steps at the plan's times)",
+            )
         k = self._k = len(planes)
         self._stepping = params.stepping
         self._reach = walking_reach(params)
@@ -128,6 +146,7 @@ class WalkingFootstepAdjuster(LeafSystem):
             ("stance_sign", ("sign",)),
             ("step_clock", ("phase", "phase_start")),
             ("steps_taken", ("phase", "last_touchdown", "adjusted")),
+            ("stop_phase", ("stop",)),
         ):
             rows = np.concatenate([where[f] for f in fields])
             self.DeclareVectorOutputPort(
@@ -218,6 +237,9 @@ class WalkingFootstepAdjuster(LeafSystem):
         s = WalkingAdjusterState.from_vector(old, self._k)
         t = context.get_time()
         n = self._plan.num_steps
+        if self._stop_steps > 0 and s.stop <= 0 and s.phase < n:
+            dcm, ref, _ = self.inputs(context)
+            s.stop = float(stop_phase_due(s, n, self._stop_steps, self._stop_error, dcm, ref))
         s.touchdown_time = self._touchdown_time(context, s)
         if not walking_touchdown(s, t, n, self._max_extra):
             # (the DCM is read only once the plan is done, when an extra step may be due)
@@ -236,7 +258,7 @@ class WalkingFootstepAdjuster(LeafSystem):
             s.last_touchdown = t
             nxt = i + 1
             s.touchdown_time = (
-                t + float(self._plan.durations[nxt]) if nxt < self._plan.num_steps else math.inf
+                t + float(self._plan.durations[nxt]) if nxt < planned_steps(s, n) else math.inf
             )
         new = s.to_vector()
         if np.array_equal(new, old, equal_nan=True):

@@ -12,7 +12,7 @@ the other side by ``step_width`` plus the sideways drift speed_sideways·T.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -50,6 +50,19 @@ class FootstepPlan:
     omega: float
     dcm_plans: dict[str, DcmPlan]
     walking: WalkingParams
+    _stopped: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def stop_dcm_plan(self, plane: str, stop: int = 0) -> DcmPlan:
+        """``plane``'s DCM reference of this walk stopped on foothold ``stop``
+        after a push (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.stopped_at`,
+        remembered): the plan's own for ``stop`` 0 (no stop) or >= ``num_steps``."""
+        stop = int(stop)
+        if stop <= 0 or stop >= self.num_steps:
+            return self.dcm_plans[plane]
+        key = (plane, stop)
+        if key not in self._stopped:
+            self._stopped[key] = self.dcm_plans[plane].stopped_at(stop)
+        return self._stopped[key]
 
     @property
     def num_steps(self) -> int:

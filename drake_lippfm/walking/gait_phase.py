@@ -21,6 +21,7 @@ class GaitPhase(LeafSystem):
         name: GaitPhase
         input_ports:
         - step_clock
+        - stop_phase (optional)
         output_ports:
         - phase_coefficients
 
@@ -30,6 +31,9 @@ class GaitPhase(LeafSystem):
     plant frame [m]]
     (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.phase_coefficients`), the
     coefficients of :func:`~drake_lippfm.walking.dcm_plan.phase_reference`.
+    ``stop_phase`` (the adjuster's; zero when unconnected: no stop) = s > 0
+    reads them from the plan stopped on foothold s
+    (:meth:`~drake_lippfm.walking.footsteps.FootstepPlan.stop_dcm_plan`).
 
     The output depends on ``step_clock`` only, so Drake caches it: it is
     computed when the adjuster's state changes (at its ticks), never per
@@ -44,14 +48,15 @@ class GaitPhase(LeafSystem):
     def __init__(self, plan: FootstepPlan, *, planes=("sagittal", "lateral")):
         LeafSystem.__init__(self)
         planes = check_adjuster_planes(planes)
-        self._plans = [plan.dcm_plans[p] for p in planes]
-        self._memo: dict[int, np.ndarray] = {}  # phase index -> coefficients
+        self._plan, self._planes = plan, planes
+        self._memo: dict[tuple[int, int], np.ndarray] = {}  # (stop, phase) -> coefficients
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
+        self._stop = self.DeclareVectorInputPort("stop_phase", 1)
         self.DeclareVectorOutputPort(
             "phase_coefficients",
             1 + 3 * len(planes),
             self._calc,
-            prerequisites_of_calc={self._clock.ticket()},
+            prerequisites_of_calc={self._clock.ticket(), self._stop.ticket()},
         )
 
     def _calc(self, context, output):
@@ -63,8 +68,10 @@ class GaitPhase(LeafSystem):
             )
         i, t0 = self._clock.Eval(context)
         i = int(round(i))
-        if i not in self._memo:
-            self._memo[i] = np.array(
-                [float(v) for plan in self._plans for v in plan.phase_coefficients(i)]
+        stop = int(round(self._stop.Eval(context)[0])) if self._stop.HasValue(context) else 0
+        if (stop, i) not in self._memo:
+            plans = [self._plan.stop_dcm_plan(p, stop) for p in self._planes]
+            self._memo[stop, i] = np.array(
+                [float(v) for plan in plans for v in plan.phase_coefficients(i)]
             )
-        output.SetFromVector(np.concatenate([[t0], self._memo[i]]))
+        output.SetFromVector(np.concatenate([[t0], self._memo[stop, i]]))

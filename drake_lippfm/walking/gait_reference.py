@@ -30,6 +30,7 @@ class GaitReference(LeafSystem):
         input_ports:
         - step_clock (optional)
         - state (optional)
+        - stop_phase (optional)
         output_ports:
         - sagittal_desired_state
         - sagittal_feedforward_actuation
@@ -49,7 +50,9 @@ class GaitReference(LeafSystem):
     reference's own hip angle. At time t the reference is that of the plan's phase i,
     t - t_i into it (:meth:`~drake_lippfm.walking.dcm_plan.DcmPlan.evaluate`),
     about the *actual* stance ankle: the plan ahead is re-anchored on where the
-    foot landed.
+    foot landed. ``stop_phase`` (the adjuster's; zero when unconnected) = s > 0
+    takes the reference from the plan stopped on foothold s after a push
+    (:meth:`~drake_lippfm.walking.footsteps.FootstepPlan.stop_dcm_plan`).
 
     Outputs per plane: ``<plane>_desired_state`` [theta_a, 0, theta_a_dot, 0]
     [rad, rad/s] (with ``torso="upright"`` [theta_a, -theta_a, theta_a_dot,
@@ -82,6 +85,7 @@ class GaitReference(LeafSystem):
         )
         self._clock = self.DeclareVectorInputPort("step_clock", 2)
         self._state = self.DeclareVectorInputPort("state", 4 * len(planes))
+        self._stop = self.DeclareVectorInputPort("stop_phase", 1)
         for i, plane in enumerate(planes):
             stiffness = plan.walking.torso_stiffness(plane)
             # [desired state (4), feed-forward (2)], computed once per time/clock.
@@ -112,7 +116,12 @@ class GaitReference(LeafSystem):
         )
 
     def _deps(self):
-        return {self.time_ticket(), self._clock.ticket(), self.all_parameters_ticket()}
+        return {
+            self.time_ticket(),
+            self._clock.ticket(),
+            self._stop.ticket(),
+            self.all_parameters_ticket(),
+        }
 
     @property
     def plan(self) -> FootstepPlan:
@@ -133,10 +142,14 @@ class GaitReference(LeafSystem):
             t0 = self._plan.start_times[i]
         return i, t - t0
 
+    def stop_phase(self, context) -> int:
+        """The ``stop_phase`` input (0 when unconnected: no stop)."""
+        return int(round(self._stop.Eval(context)[0])) if self._stop.HasValue(context) else 0
+
     def plane_reference(self, context, plane: str):
         """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``."""
         i, s = self.phase(context)
-        return self._plan.dcm_plans[plane].evaluate(i, s)
+        return self._plan.stop_dcm_plan(plane, self.stop_phase(context)).evaluate(i, s)
 
     def _lippfm(self, context, plane):
         ref = self.plane_reference(context, plane)

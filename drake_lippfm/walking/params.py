@@ -24,7 +24,10 @@ from the robot (:meth:`WalkingParams.resolved`):
 * ``hip_angle_error`` = the hip's angle limit (the walking LQR's hip-angle
   weight, :mod:`drake_lippfm.walking.walking_controller`);
 * ``dcm_error`` = 2.5 mm, the walking LQR's weight on the COM's DCM error (same
-  module; ``.inf`` leaves the robot's weights without that term).
+  module; ``.inf`` leaves the robot's weights without that term);
+* ``stop_after_push`` = 0: a pushed walker keeps walking the plan (1..3: it
+  comes to rest after that many recovery steps once its DCM error exceeds
+  ``stop_dcm_error`` = 5 cm, :mod:`drake_lippfm.walking.step_law`).
 
 The walking step times are rounded to a whole number of
 ``stepping.update_period`` ticks (the plants switch support on those ticks).
@@ -43,6 +46,7 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.capture import capture_omega
 from drake_lippfm.model.params import RobotParams, check_field
+from drake_lippfm.model.ranges import check_int
 from drake_lippfm.model.yaml_strict import read_robot_yaml
 
 __all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
@@ -123,6 +127,21 @@ class WalkingParams:
             the DCM error then puts each at the limit that moves the DCM back,
             the time-optimal recovery of the LIPM's unstable mode. ``inf``: no
             such term (the robot's weights with ``hip_angle_error`` only).
+        stop_after_push: the push response with fixed step timing: 0 keeps
+            walking the whole plan; n in 1..3 makes a pushed walker come to
+            rest: once its DCM error max over planes |zeta - zeta_ref| exceeds
+            ``stop_dcm_error`` during phase i, the steps i+1..i+n still land
+            at the plan's touchdown times (where the DCM PD puts them) and the
+            plan ends on foothold i+n: its DCM reference is the backward
+            recursion of the footholds up to i+n
+            (:meth:`~drake_lippfm.walking.footsteps.FootstepPlan.stop_dcm_plan`),
+            so the last recovery step lands on the DCM and the robot then
+            stands on that foot (no extra steps:
+            :func:`~drake_lippfm.walking.step_law.stop_phase_due`). The
+            protocol of the N-step walking LP (N = n).
+        stop_dcm_error: the DCM error [m] that triggers the stop (with
+            ``stop_after_push`` > 0): far above what tracking leaves unpushed
+            (~1e-7 m) and below the error of the pushes that need adjusted steps.
         timing: the step timing QP's settings.
     """
 
@@ -136,6 +155,8 @@ class WalkingParams:
     lateral_torso_stiffness: float = 0.2
     hip_angle_error: float = _NAN
     dcm_error: float = 0.0025
+    stop_after_push: int = 0
+    stop_dcm_error: float = 0.05
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def torso_stiffness(self, plane: str) -> float:
@@ -236,6 +257,13 @@ class WalkingParams:
             self.dcm_error,
             lambda v: 1e-4 <= v <= math.inf,
             "1e-4 <= value <= inf [m] (inf: no DCM term)",
+        )
+        check_int("walking.stop_after_push", self.stop_after_push, 0, 3, source)
+        check(
+            "stop_dcm_error",
+            self.stop_dcm_error,
+            lambda v: 1e-4 <= v <= 1.0,
+            "1e-4 <= value <= 1 [m]",
         )
         tm = self.timing
         if not math.isnan(tm.min_step_time):

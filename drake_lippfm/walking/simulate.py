@@ -100,7 +100,8 @@ class WalkingResult:
     """Outcome of :func:`simulate_walking`.
 
     Attributes:
-        verdict: ``"walked"`` (every planned step taken, no fall, and at the
+        verdict: ``"walked"`` (every planned step taken (up to the stop after
+            a push, :attr:`stop_phase`), no fall, and at the
             end the DCM inside the last stance's 0-step capture region,
             :func:`~drake_lippfm.model.step_law.capture_region`, in every
             plane) or ``"fell"``.
@@ -116,6 +117,8 @@ class WalkingResult:
         distance: forward distance between the initial and final stance ankle [m].
         mean_speed: distance / time of the last touchdown [m/s].
         times, logs: logged samples.
+        stop_phase: the foothold the walk came to rest on after a push
+            (``walking.stop_after_push``; 0: it walked the whole plan).
     """
 
     verdict: str
@@ -131,6 +134,18 @@ class WalkingResult:
     push: WalkingPush | None
     times: np.ndarray = field(repr=False)
     logs: dict[str, np.ndarray] = field(repr=False)
+    stop_phase: int = 0
+
+    @property
+    def stopped_after_push(self) -> bool:
+        """Whether a push made the walk stop before the plan's end (it may still
+        have walked: stopped and standing, or fallen)."""
+        return 0 < self.stop_phase < self.plan.num_steps
+
+    @property
+    def planned_steps(self) -> int:
+        """The steps the walk had to take: the plan's, or the stop's."""
+        return self.stop_phase if self.stopped_after_push else self.plan.num_steps
 
     @property
     def steps(self) -> int:
@@ -176,6 +191,8 @@ class WalkingResult:
             "planes": list(self.planes),
             "steps": self.steps,
             "planned_steps": self.plan.num_steps,
+            "stopped_after_push": self.stopped_after_push,
+            "stop_phase": self.stop_phase,
             "adjusted_steps": self.adjusted_steps,
             "extra_steps": self.extra_steps,
             "class": self.walk_class,
@@ -269,7 +286,8 @@ def simulate_walking(
     rms = dcm_tracking_rms(data["dcm"], data["dcm_reference"], k)
     fh_err = plan.foothold_error(footholds)
     message = status.message() if fell else ""
-    if not fell and len(tds) < plan.num_steps:
+    stop = int(adj.stop)
+    if not fell and len(tds) < (stop if 0 < stop < plan.num_steps else plan.num_steps):
         message = "not every step was taken"
     if not fell and not message:
         final = handles.diagram.GetOutputPort("dcm").Eval(ctx)
@@ -289,6 +307,7 @@ def simulate_walking(
         push=push,
         times=times,
         logs=data,
+        stop_phase=stop,
     )
 
 

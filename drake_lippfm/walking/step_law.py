@@ -23,6 +23,17 @@ the other foot and lands it ``stepping.swing_time`` later by the same law with a
 zero nominal step (:func:`extra_step_due`), up to ``stepping.max_steps`` extra
 steps. Every function here takes floats or numpy arrays of cases (the last axis
 the lanes of the fast walking sweep).
+
+Coming to rest after a push (``walking.stop_after_push`` = n > 0, fixed
+timing): at a tick of phase i < N whose DCM error max over planes
+|zeta - zeta_ref| exceeds ``walking.stop_dcm_error``, the walk's last phase
+becomes s = min(i + n, N) (:func:`stop_phase_due`): steps i+1..s land at the
+plan's touchdown times by the same PD law, the DCM reference becomes the one
+that ends at rest on foothold s (the gait reference reads ``stop_phase``), and
+no step follows, extra or planned (:func:`planned_steps`,
+:func:`walking_touchdown`, :func:`extra_step_due`). This is the protocol of
+the N-step walking LP: n adjusted steps at the gait's times, then rest on the
+last of them. The trigger reads the tick's pre-event values, like the landing.
 """
 
 from __future__ import annotations
@@ -41,6 +52,8 @@ __all__ = [
     "WalkingAdjusterState",
     "REACH_MARGIN",
     "extra_step_due",
+    "planned_steps",
+    "stop_phase_due",
     "walking_offsets",
     "walking_reach",
     "walking_touchdown",
@@ -91,6 +104,8 @@ class WalkingAdjusterState:
         last_touchdown: time of the last touchdown [s] (NaN before the first).
         stance: (k,) world stance ankle [m].
         sign: (k,) world axis = sign · plant axis.
+        stop: the phase the walk ends on after a push (0: none decided,
+            :func:`stop_phase_due`).
     """
 
     phase: float
@@ -100,12 +115,13 @@ class WalkingAdjusterState:
     last_touchdown: float
     stance: np.ndarray
     sign: np.ndarray
+    stop: float = 0.0
 
     _SCALARS = ("phase", "phase_start", "touchdown_time", "adjusted", "last_touchdown")
 
     def to_vector(self) -> np.ndarray:
         head = [getattr(self, n) for n in self._SCALARS]
-        return np.concatenate([head, self.stance, self.sign]).astype(float)
+        return np.concatenate([head, self.stance, self.sign, [self.stop]]).astype(float)
 
     @classmethod
     def indices(cls, k: int) -> dict[str, np.ndarray]:
@@ -114,35 +130,68 @@ class WalkingAdjusterState:
         out = {name: np.array([j]) for j, name in enumerate(cls._SCALARS)}
         out["stance"] = np.arange(n, n + k)
         out["sign"] = np.arange(n + k, n + 2 * k)
+        out["stop"] = np.array([n + 2 * k])
         return out
 
     @classmethod
     def from_vector(cls, v, k: int) -> WalkingAdjusterState:
         v = np.asarray(v, dtype=float)
         n = len(cls._SCALARS)
-        return cls(*v[:n], v[n : n + k].copy(), v[n + k : n + 2 * k].copy())
+        return cls(*v[:n], v[n : n + k].copy(), v[n + k : n + 2 * k].copy(), v[n + 2 * k])
+
+    def lanes(self, fn) -> WalkingAdjusterState:
+        """A copy with ``fn`` applied to every field (lanes along the last axis)."""
+        scalars = (fn(getattr(self, f)) for f in self._SCALARS)
+        return WalkingAdjusterState(*scalars, fn(self.stance), fn(self.sign), fn(self.stop))
+
+
+def planned_steps(state: WalkingAdjusterState, num_steps: int):
+    """The number of planned steps of the walk now: the plan's ``num_steps``, or
+    the stop phase once a push decided one (arrays of lanes ok)."""
+    return np.where(state.stop > 0, np.minimum(state.stop, num_steps), num_steps)
+
+
+def stop_phase_due(
+    state: WalkingAdjusterState, num_steps: int, recovery_steps: int, threshold, dcm, dcm_ref
+):
+    """The stop phase after this tick: ``state.stop`` unless no stop is decided
+    yet, the walk is in a planned phase i < ``num_steps``, ``recovery_steps`` > 0
+    and the DCM error max over planes |zeta - zeta_ref| of ``dcm``, ``dcm_ref``
+    ([zeta, zeta_dot] per plane stacked, (2k, ...)) exceeds ``threshold`` [m]:
+    then min(i + recovery_steps, num_steps)."""
+    d = np.asarray(dcm, dtype=float)
+    r = np.asarray(dcm_ref, dtype=float)
+    err = np.max(np.abs(d[0::2] - r[0::2]), axis=0)
+    due = (recovery_steps > 0) & (state.stop <= 0) & (state.phase < num_steps) & (err > threshold)
+    return np.where(due, np.minimum(state.phase + recovery_steps, num_steps), state.stop)
+
+
+def _extra_allowed(state: WalkingAdjusterState, max_extra: int):
+    """``max_extra``, or none once a stop was decided."""
+    return np.where(state.stop > 0, 0, max_extra)
 
 
 def walking_touchdown(state: WalkingAdjusterState, t, num_steps: int, max_extra: int = 0):
     """Whether step phase+1 lands at tick time ``t``: a planned step
-    (phase < ``num_steps``) or one of ``max_extra`` extra steps, at its
-    touchdown time (arrays of lanes ok)."""
-    return np.logical_and(
-        state.phase < num_steps + max_extra, t >= state.touchdown_time - _TIME_EPS
-    )
+    (phase < :func:`planned_steps`) or one of ``max_extra`` extra steps (none
+    after a stop), at its touchdown time (arrays of lanes ok)."""
+    n = planned_steps(state, num_steps) + _extra_allowed(state, max_extra)
+    return np.logical_and(state.phase < n, t >= state.touchdown_time - _TIME_EPS)
 
 
 def extra_step_due(state: WalkingAdjusterState, num_steps: int, max_extra: int, zeta, regions):
     """Whether an extra step is lifted now: the plan is done, no extra swing is
     pending (``touchdown_time`` is inf), fewer than ``max_extra`` extra steps
-    were taken, and some plane's DCM ``zeta`` (k, ...) [m] is outside its
-    0-step capture region ``regions`` (k, 2) [m]."""
+    were taken (none after a stop, whose plan ends at rest), and some plane's
+    DCM ``zeta`` (k, ...) [m] is outside its 0-step capture region ``regions``
+    (k, 2) [m]."""
     z = np.asarray(zeta, dtype=float)
     reg = np.asarray(regions, dtype=float).reshape((-1, 2) + (1,) * (z.ndim - 1))
     outside = np.any((z < reg[:, 0]) | (z > reg[:, 1]), axis=0)
+    n = planned_steps(state, num_steps)
     return (
-        (state.phase >= num_steps)
-        & (state.phase < num_steps + max_extra)
+        (state.phase >= n)
+        & (state.phase < n + _extra_allowed(state, max_extra))
         & np.isinf(state.touchdown_time)
         & outside
     )

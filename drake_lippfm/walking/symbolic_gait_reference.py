@@ -59,6 +59,7 @@ class SymbolicGaitReference(Diagram):
         input_ports:
         - step_clock
         - state (optional)
+        - stop_phase (optional)
         output_ports:
         - sagittal_desired_state
         - sagittal_feedforward_actuation
@@ -145,9 +146,10 @@ class SymbolicGaitReference(Diagram):
         b.Connect(form.get_output_port(), mux.get_input_port(0))
         phase = b.AddNamedSystem("gait_phase", GaitPhase(plan, planes=planes))
         b.Connect(phase.get_output_port(), form.get_input_port())
-        b.ExportInput(phase.get_input_port(), "step_clock")
+        b.ExportInput(phase.GetInputPort("step_clock"), "step_clock")
         if reads_state:
             AddOptionalInput(b, "state", 4 * k, state, [mux.get_input_port(1)])
+        b.ExportInput(phase.GetInputPort("stop_phase"), "stop_phase")
         b.Connect(self._constants.derived_port, mux.get_input_port(len(sizes) - 1))
         split = b.AddNamedSystem(
             "reference_outputs", Demultiplexer([len(group) for group in outputs])
@@ -177,8 +179,13 @@ class SymbolicGaitReference(Diagram):
         i, t0 = self.GetInputPort("step_clock").Eval(context)
         return int(round(i)), context.get_time() - t0
 
+    def stop_phase(self, context) -> int:
+        """The ``stop_phase`` input (0 when unconnected: no stop)."""
+        port = self.GetInputPort("stop_phase")
+        return int(round(port.Eval(context)[0])) if port.HasValue(context) else 0
+
     def plane_reference(self, context, plane: str) -> PlaneReference:
         """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``
         (evaluated in Python, for inspection)."""
         i, s = self.phase(context)
-        return self._plan.dcm_plans[plane].evaluate(i, s)
+        return self._plan.stop_dcm_plan(plane, self.stop_phase(context)).evaluate(i, s)
