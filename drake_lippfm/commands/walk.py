@@ -47,6 +47,15 @@ def register(sub) -> None:
     )
     p.add_argument("--push-step", type=int, default=None, help="step index of the push")
     p.add_argument(
+        "--stop-after-push",
+        type=int,
+        choices=[0, 1, 2, 3],
+        default=None,
+        metavar="N",
+        help="walking.stop_after_push: 0 keeps walking the plan after a push; N = 1..3 "
+        "lands N recovery steps at the plan's times and comes to rest (fixed timing)",
+    )
+    p.add_argument(
         "--timing",
         choices=["fixed", "adaptive"],
         default="fixed",
@@ -101,6 +110,7 @@ def run(args) -> int:
         "steps": args.steps,
         "step_time": args.step_time,
         "step_width": args.step_width,
+        "stop_after_push": args.stop_after_push,
     }
     if args.walking is not None:
         walking = load_walking_params(args.walking, params, **overrides)
@@ -114,6 +124,12 @@ def run(args) -> int:
             push = WalkingPush(f, t, phase, angle, step=args.push_step)
         except ParameterError as e:
             raise ParameterError("--push", args.push, f"F,T,PHASE,ANGLE_DEG with {e}") from None
+    if walking.stop_after_push and (args.timing == "adaptive" or args.multibody):
+        raise ParameterError(
+            "walking.stop_after_push",
+            walking.stop_after_push,
+            "0 with --timing adaptive or --multibody (a fixed-timing LIPPFM walker's option)",
+        )
     if args.multibody and args.timing == "adaptive":
         raise ParameterError("--timing", "adaptive", "fixed with --multibody")
     if args.replay and not args.multibody:
@@ -172,6 +188,12 @@ def run(args) -> int:
             f"{params.name}: {summary['verdict']}, {summary['steps']}/{summary['planned_steps']} "
             f"steps ({summary['adjusted_steps']} adjusted), {summary['distance']:.3f} m at "
             f"{summary['mean_speed']:.3f} m/s, DCM tracking RMS "
-            f"{1e3 * summary['dcm_tracking_rms']:.2f} mm; wrote {top}, {series}"
+            f"{1e3 * summary['dcm_tracking_rms']:.2f} mm"
+            + (
+                f", stopped after the push on foothold {summary['stop_phase']}"
+                if summary["stopped_after_push"]
+                else ""
+            )
+            + f"; wrote {top}, {series}"
         )
     return 0
