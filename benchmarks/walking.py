@@ -19,7 +19,7 @@ Prints, for the default robot walking at 0.5 m/s:
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
          [--n-steps 1 2 3] [--signs 1 -1] [--push-ranges 0.94,4] [--tighten 0.97]
          [--contact-bb 0.02,8,100] [--walker F0,F45,...]
-         | --walks-only [--walker F0,F45,...]]
+         | --walks-only [--walker F0,F45,...] [--stop-after-push 1 2 3]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
@@ -29,7 +29,10 @@ adds the branch-and-bound over the hip stop's contact windows).
 --walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
 gives the brackets' tops, the session-9 sound bound by default) and prints N, % of
 body weight, dv and % of the --walker forces, for the walking LQR and the same LQR
-without its DCM term (walking.dcm_error inf) side by side.
+without its DCM term (walking.dcm_error inf) side by side; --stop-after-push adds
+the walking LQR that comes to rest after n recovery steps (walking.stop_after_push
+= n, the walking LP's protocol) for each n given, and the best of those n per
+direction.
 """
 
 from __future__ import annotations
@@ -271,6 +274,11 @@ def _walks_only(params, plan, args, ex):
             params, dataclasses.replace(plan.walking, dcm_error=float("inf"))
         ),
     }
+    stops = sorted(set(args.stop_after_push or ()))
+    for n_stop in stops:  # the walking LQR coming to rest after n recovery steps
+        plans[f"stop after {n_stop}"] = plan_footsteps(
+            params, dataclasses.replace(plan.walking, stop_after_push=n_stop)
+        )
     t0 = time.perf_counter()
     tasks = [
         (params, pl, a, "fixed", float(f), args)
@@ -308,9 +316,25 @@ def _walks_only(params, plan, args, ex):
         gain = found[j][2] - found[n + j][2]
         line = f"{a:>4} {b:>7.1f} | " + " | ".join(cells) + f" | {gain:>+6.1f}"
         if args.with_adaptive:
-            fa = found[2 * n + j][2]
+            fa = found[len(names) * n + j][2]
             line += f" | {fa:>12.1f} {100 * fa / mg:>5.1f} {100 * (fa / found[j][2] - 1):>+7.1f}%"
         print(line)
+    if stops:
+        first = names.index(f"stop after {stops[0]}")
+        print(
+            f"best of stop_after_push in {stops} per direction (stop_dcm_error "
+            f"{1e3 * plan.walking.stop_dcm_error:.3g} mm), beside the walker that keeps walking:"
+        )
+        print(f"{'dir':>4} {'bound':>7} | {'best stop [N]':>13} {'n':>2} {'%BW':>5} {'dv':>5} "
+              f"{'%':>5} | {'walking [N]':>11} {'%':>5}")
+        for j, (a, b) in enumerate(zip(ANGLES, top, strict=True)):
+            row = [found[(first + i) * n + j][2] for i in range(len(stops))]
+            i = int(np.argmax(row))
+            f, fw = row[i], found[j][2]
+            print(
+                f"{a:>4} {b:>7.1f} | {f:>13.1f} {stops[i]:>2} {100 * f / mg:>5.1f} "
+                f"{f * dv:>5.2f} {100 * f / b:>5.1f} | {fw:>11.1f} {100 * fw / b:>5.1f}"
+            )
 
 
 def _ablation(params, plan, args, kw, ex):
@@ -419,6 +443,15 @@ def main() -> None:
         action="store_true",
         help="only: the fixed-timing walker's largest push per direction (bisection from "
         "--walker's forces, no LPs)",
+    )
+    ap.add_argument(
+        "--stop-after-push",
+        nargs="+",
+        type=int,
+        choices=[1, 2, 3],
+        default=None,
+        help="--walks-only: also the walker that comes to rest after n recovery steps "
+        "(walking.stop_after_push), for each n",
     )
     ap.add_argument(
         "--with-adaptive",
