@@ -31,8 +31,8 @@ gives the brackets' tops, the session-9 sound bound by default) and prints N, % 
 body weight, dv and % of the --walker forces, for the walking LQR and the same LQR
 without its DCM term (walking.dcm_error inf) side by side; --stop-after-push adds
 the walking LQR that comes to rest after n recovery steps (walking.stop_after_push
-= n, the walking LP's protocol) for each n given, and the best of those n per
-direction.
+= n, the walking LP's protocol) for each n given ("side": stop_after_push 3 with
+walking.stop_rule side), and the best of those per direction.
 """
 
 from __future__ import annotations
@@ -276,8 +276,11 @@ def _walks_only(params, plan, args, ex):
     }
     stops = sorted(set(args.stop_after_push or ()))
     for n_stop in stops:  # the walking LQR coming to rest after n recovery steps
-        plans[f"stop after {n_stop}"] = plan_footsteps(
-            params, dataclasses.replace(plan.walking, stop_after_push=n_stop)
+        rule = {"stop_after_push": 3, "stop_rule": "side"} if n_stop == "side" else {
+            "stop_after_push": int(n_stop)
+        }
+        plans[f"stop {n_stop}"] = plan_footsteps(
+            params, dataclasses.replace(plan.walking, **rule)
         )
     t0 = time.perf_counter()
     tasks = [
@@ -320,19 +323,19 @@ def _walks_only(params, plan, args, ex):
             line += f" | {fa:>12.1f} {100 * fa / mg:>5.1f} {100 * (fa / found[j][2] - 1):>+7.1f}%"
         print(line)
     if stops:
-        first = names.index(f"stop after {stops[0]}")
+        first = names.index(f"stop {stops[0]}")
         print(
             f"best of stop_after_push in {stops} per direction (stop_dcm_error "
             f"{1e3 * plan.walking.stop_dcm_error:.3g} mm), beside the walker that keeps walking:"
         )
-        print(f"{'dir':>4} {'bound':>7} | {'best stop [N]':>13} {'n':>2} {'%BW':>5} {'dv':>5} "
+        print(f"{'dir':>4} {'bound':>7} | {'best stop [N]':>13} {'n':>4} {'%BW':>5} {'dv':>5} "
               f"{'%':>5} | {'walking [N]':>11} {'%':>5}")
         for j, (a, b) in enumerate(zip(ANGLES, top, strict=True)):
             row = [found[(first + i) * n + j][2] for i in range(len(stops))]
             i = int(np.argmax(row))
             f, fw = row[i], found[j][2]
             print(
-                f"{a:>4} {b:>7.1f} | {f:>13.1f} {stops[i]:>2} {100 * f / mg:>5.1f} "
+                f"{a:>4} {b:>7.1f} | {f:>13.1f} {stops[i]:>4} {100 * f / mg:>5.1f} "
                 f"{f * dv:>5.2f} {100 * f / b:>5.1f} | {fw:>11.1f} {100 * fw / b:>5.1f}"
             )
 
@@ -447,11 +450,11 @@ def main() -> None:
     ap.add_argument(
         "--stop-after-push",
         nargs="+",
-        type=int,
-        choices=[1, 2, 3],
+        choices=["1", "2", "3", "side"],
         default=None,
         help="--walks-only: also the walker that comes to rest after n recovery steps "
-        "(walking.stop_after_push), for each n",
+        "(walking.stop_after_push = n), for each n; side: stop_after_push 3 with "
+        "walking.stop_rule side (1 or 2 steps for a sideways push, by its side)",
     )
     ap.add_argument(
         "--with-adaptive",

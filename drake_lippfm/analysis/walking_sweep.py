@@ -116,6 +116,7 @@ class _WalkModel:
     coefficients: tuple[np.ndarray, np.ndarray]
     stop_steps: int
     stop_error: float
+    stop_by_side: bool
 
     @classmethod
     def build(cls, params: RobotParams, plan: FootstepPlan, design: str | None = None):
@@ -159,6 +160,7 @@ class _WalkModel:
             coefficients,
             int(plan.walking.stop_after_push),
             float(plan.walking.stop_dcm_error),
+            plan.walking.stop_rule == "side",
         )
 
     def reference(self, j: int, phase, stop, s):
@@ -383,7 +385,9 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             fell = fell | ~every | ~inside | ~np.all(np.isfinite(y), axis=0)
             break
         if model.stop_steps > 0:  # a push beyond tracking ends the walk (pre-event values)
-            s.stop = stop_phase_due(s, num, model.stop_steps, model.stop_error, dcm, dcm_ref)
+            s.stop = stop_phase_due(
+                s, num, model.stop_steps, model.stop_error, dcm, dcm_ref, model.stop_by_side
+            )
         # ----- the adjuster's tick (pre-event values) -----
         com = np.zeros((8, y.shape[1]))
         com[0], com[4] = lever * np.sin(y[0]), lever * np.sin(y[4])

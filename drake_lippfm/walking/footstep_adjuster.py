@@ -97,6 +97,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._timing = timing
         self._stop_steps = int(plan.walking.stop_after_push)
         self._stop_error = float(plan.walking.stop_dcm_error)
+        self._stop_by_side = plan.walking.stop_rule == "side"
         if timing is not None and self._stop_steps > 0:
             raise ParameterError(
                 "walking.stop_after_push",
@@ -239,7 +240,11 @@ class WalkingFootstepAdjuster(LeafSystem):
         n = self._plan.num_steps
         if self._stop_steps > 0 and s.stop <= 0 and s.phase < n:
             dcm, ref, _ = self.inputs(context)
-            s.stop = float(stop_phase_due(s, n, self._stop_steps, self._stop_error, dcm, ref))
+            s.stop = float(
+                stop_phase_due(
+                    s, n, self._stop_steps, self._stop_error, dcm, ref, self._stop_by_side
+                )
+            )
         s.touchdown_time = self._touchdown_time(context, s)
         if not walking_touchdown(s, t, n, self._max_extra):
             # (the DCM is read only once the plan is done, when an extra step may be due)

@@ -46,10 +46,22 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_lippfm.exceptions import ModelFileError, ParameterError
 from drake_lippfm.model.capture import capture_omega
 from drake_lippfm.model.params import RobotParams, check_field
-from drake_lippfm.model.ranges import check_int
+from drake_lippfm.model.ranges import check_choice, check_int
 from drake_lippfm.model.yaml_strict import read_robot_yaml
 
-__all__ = ["StepTimingParams", "WalkingParams", "load_walking_params", "walking_omega"]
+__all__ = [
+    "STOP_RULES",
+    "StepTimingParams",
+    "WalkingParams",
+    "load_walking_params",
+    "walking_omega",
+]
+
+#: How ``walking.stop_after_push`` picks the recovery steps: ``"fixed"`` (that
+#: many) or ``"side"`` (a sideways push: 1 towards the swing foot, 2 towards the
+#: stance foot, at most ``stop_after_push``;
+#: :func:`~drake_lippfm.walking.step_law.stop_phase_due`).
+STOP_RULES = ("fixed", "side")
 
 _NAN = math.nan
 
@@ -142,6 +154,12 @@ class WalkingParams:
         stop_dcm_error: the DCM error [m] that triggers the stop (with
             ``stop_after_push`` > 0): far above what tracking leaves unpushed
             (~1e-7 m) and below the error of the pushes that need adjusted steps.
+        stop_rule: :data:`STOP_RULES`: ``"fixed"`` stops after
+            ``stop_after_push`` steps; ``"side"`` after the first step that can
+            land on a sideways push's side (1 when the DCM error points to the
+            swing foot's side, 2 to the stance foot's, at most
+            ``stop_after_push``), and after ``stop_after_push`` steps for a push
+            along the walk.
         timing: the step timing QP's settings.
     """
 
@@ -157,6 +175,7 @@ class WalkingParams:
     dcm_error: float = 0.0025
     stop_after_push: int = 0
     stop_dcm_error: float = 0.05
+    stop_rule: str = "fixed"
     timing: StepTimingParams = field(default_factory=StepTimingParams)
 
     def torso_stiffness(self, plane: str) -> float:
@@ -265,6 +284,7 @@ class WalkingParams:
             lambda v: 1e-4 <= v <= 1.0,
             "1e-4 <= value <= 1 [m]",
         )
+        check_choice("walking.stop_rule", self.stop_rule, STOP_RULES, source)
         tm = self.timing
         if not math.isnan(tm.min_step_time):
             check(

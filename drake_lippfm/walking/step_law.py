@@ -34,6 +34,11 @@ no step follows, extra or planned (:func:`planned_steps`,
 :func:`walking_touchdown`, :func:`extra_step_due`). This is the protocol of
 the N-step walking LP: n adjusted steps at the gait's times, then rest on the
 last of them. The trigger reads the tick's pre-event values, like the landing.
+With ``walking.stop_rule: side`` a sideways push stops on the first foot that
+can step out on the push's side: the next one (n = 1) when the DCM error points
+to the swing foot's side, the one after (n = 2) when it points to the stance
+foot's (the swing foot cannot cross the stance leg); a push along the walk uses
+n = ``stop_after_push``.
 """
 
 from __future__ import annotations
@@ -152,18 +157,35 @@ def planned_steps(state: WalkingAdjusterState, num_steps: int):
 
 
 def stop_phase_due(
-    state: WalkingAdjusterState, num_steps: int, recovery_steps: int, threshold, dcm, dcm_ref
+    state: WalkingAdjusterState,
+    num_steps: int,
+    recovery_steps: int,
+    threshold,
+    dcm,
+    dcm_ref,
+    by_side: bool = False,
 ):
     """The stop phase after this tick: ``state.stop`` unless no stop is decided
     yet, the walk is in a planned phase i < ``num_steps``, ``recovery_steps`` > 0
     and the DCM error max over planes |zeta - zeta_ref| of ``dcm``, ``dcm_ref``
-    ([zeta, zeta_dot] per plane stacked, (2k, ...)) exceeds ``threshold`` [m]:
-    then min(i + recovery_steps, num_steps)."""
+    ([zeta, zeta_dot] per plane stacked, (2k, ...), the lateral plane second)
+    exceeds ``threshold`` [m]: then min(i + n, num_steps) with n =
+    ``recovery_steps``, or with ``by_side`` (``walking.stop_rule`` "side") and a
+    sideways error (the lateral |e| at least half the largest):
+    n = min(1, recovery_steps) if it points to the swing foot's side (the lateral
+    plant's +x), min(2, recovery_steps) if to the stance foot's (the swing foot
+    cannot cross the stance leg, so the next foot catches the robot)."""
     d = np.asarray(dcm, dtype=float)
     r = np.asarray(dcm_ref, dtype=float)
-    err = np.max(np.abs(d[0::2] - r[0::2]), axis=0)
+    e = d[0::2] - r[0::2]
+    err = np.max(np.abs(e), axis=0)
+    n = np.full(np.shape(err), recovery_steps)
+    if by_side and len(e) == 2:
+        lat = e[1]
+        side = np.where(lat > 0.0, 1, 2)
+        n = np.where(np.abs(lat) >= 0.5 * err, np.minimum(side, recovery_steps), n)
     due = (recovery_steps > 0) & (state.stop <= 0) & (state.phase < num_steps) & (err > threshold)
-    return np.where(due, np.minimum(state.phase + recovery_steps, num_steps), state.stop)
+    return np.where(due, np.minimum(state.phase + n, num_steps), state.stop)
 
 
 def _extra_allowed(state: WalkingAdjusterState, max_extra: int):
