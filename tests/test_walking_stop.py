@@ -86,6 +86,28 @@ def test_stop_phase_due_closed_form():
     assert extra_step_due(_state(10.0), n_plan, 4, zeta, np.array([[-0.1, 0.1]] * 2))
 
 
+def test_stop_rule_side_picks_the_foot_on_the_push_side():
+    """With stop_rule "side" a sideways DCM error (lateral |e| >= half the largest)
+    stops after 1 step when it points to the swing foot's side (lateral plant +x),
+    after 2 when it points to the stance foot's, never more than stop_after_push;
+    an error along the walk (lateral below half) stops after stop_after_push."""
+    n_plan, thr = 10, 0.05
+    ref = np.zeros((4, 5))
+    dcm = np.zeros((4, 5))
+    dcm[0] = [0.0, 0.0, 0.06, 0.06, 0.06]  # sagittal
+    dcm[2] = [0.06, -0.06, 0.029, 0.031, -0.031]  # lateral
+    s = _state(np.full(5, 5.0))
+    np.testing.assert_array_equal(
+        stop_phase_due(s, n_plan, 3, thr, dcm, ref, by_side=True), [6, 7, 8, 6, 7]
+    )
+    np.testing.assert_array_equal(
+        stop_phase_due(s, n_plan, 1, thr, dcm, ref, by_side=True), [6, 6, 6, 6, 6]
+    )
+    np.testing.assert_array_equal(stop_phase_due(s, n_plan, 3, thr, dcm, ref), [8] * 5)
+    # one plane only (sagittal walking): the fixed count
+    assert stop_phase_due(_state(5.0), n_plan, 3, thr, dcm[:2, 3], ref[:2, 3], True) == 8
+
+
 def test_stopped_dcm_plan_ends_at_rest_on_the_stop_foothold(plans):
     """The plan stopped on foothold s keeps the footholds, signs and phase starts up
     to s and the initial COM, and its DCM is the backward recursion from xi = f_s
@@ -159,24 +181,35 @@ def test_stopped_walk_lands_on_schedule_and_rests(default_params, plans, n, forc
 
 
 def test_fast_path_and_simulator_agree_on_stopped_walks(default_params, plans):
-    """On pushes that stop the walk and then stand or fall (each recovery count,
-    lateral pushes either side of the limit), the fast path and the Drake Simulator
-    give the same class, steps and stop foothold index, and the same last
-    foothold to 1 mm."""
-    cases = {1: [(400.0, 270.0), (505.0, 270.0), (515.0, 90.0)], 2: [(515.0, 90.0), (505.0, 270.0)]}
+    """On pushes that stop the walk and then stand or fall (1 and 2 recovery steps,
+    lateral pushes either side of the limit, and the "side" rule's 1, 2 and 3
+    steps), the fast path and the Drake Simulator give the same class, steps and
+    stop foothold, and the same last foothold to 1 mm."""
+    side = plan_footsteps(
+        default_params,
+        WalkingParams(speed_forward=0.5, steps=10, stop_after_push=3, stop_rule="side"),
+    )
+    cases = {
+        1: [(400.0, 270.0), (505.0, 270.0), (515.0, 90.0)],
+        2: [(515.0, 90.0), (505.0, 270.0)],
+        "side": [(515.0, 90.0), (505.0, 270.0), (1200.0, 0.0)],
+    }
+    stops = {"side": [7, 6, 8]}
+    classes = set()
     for n, pushes in cases.items():
+        plan = side if n == "side" else plans[n]
         force, angle = np.array(pushes).T
         fast = fast_walking_push(
-            default_params, plans[n], force=force, angle_deg=angle, step=5, max_workers=1
+            default_params, plan, force=force, angle_deg=angle, step=5, max_workers=1
         )
-        classes = set()
         for j, (f, a) in enumerate(pushes):
-            r = simulate_walking(default_params, plans[n], push=WalkingPush(f, 0.1, 0.5, a, step=5))
+            r = simulate_walking(default_params, plan, push=WalkingPush(f, 0.1, 0.5, a, step=5))
             classes.add(r.walk_class)
+            stop = stops[n][j] if n in stops else 5 + n
             assert fast.classes[j] == r.walk_class, (n, f, a)
-            assert fast.steps[j] == r.steps and fast.stop_phase[j] == r.stop_phase == 5 + n
+            assert fast.steps[j] == r.steps and fast.stop_phase[j] == r.stop_phase == stop
             np.testing.assert_allclose(fast.final_stance[j], r.footholds[-1], rtol=0, atol=1e-3)
-        assert classes == {"adjusted", "fell"}  # both outcomes are compared
+    assert classes == {"adjusted", "fell"}  # both outcomes are compared
 
 
 def test_stopped_walk_python_and_cpp_forms_agree(default_params, plans):
@@ -203,13 +236,14 @@ def test_stopped_walk_python_and_cpp_forms_agree(default_params, plans):
         ({"stop_dcm_error": 0.0}, "walking.stop_dcm_error"),
         ({"stop_dcm_error": float("nan")}, "walking.stop_dcm_error"),
         ({"stop_dcm_error": 2.0}, "walking.stop_dcm_error"),
+        ({"stop_rule": "sideways"}, "walking.stop_rule"),
     ],
 )
 def test_stop_options_validated(default_params, changes, field):
     """Bad stop options raise a ParameterError naming the field and its range."""
     with pytest.raises(ParameterError, match=field) as e:
         dataclasses.replace(WalkingParams(), **changes).resolved(default_params)
-    assert "value" in str(e.value)
+    assert "value" in str(e.value) or "one of ['fixed', 'side']" in str(e.value)
 
 
 def test_stop_refused_with_adaptive_timing(default_params, plans):
@@ -221,9 +255,9 @@ def test_stop_refused_with_adaptive_timing(default_params, plans):
 
 
 def test_stop_options_from_yaml(default_params, tmp_path):
-    """The YAML walking group reads stop_after_push and stop_dcm_error."""
+    """The YAML walking group reads stop_after_push, stop_dcm_error and stop_rule."""
     path = tmp_path / "walk.yaml"
-    path.write_text("walking:\n  stop_after_push: 2\n  stop_dcm_error: 0.02\n")
+    path.write_text("walking:\n  stop_after_push: 2\n  stop_dcm_error: 0.02\n  stop_rule: side\n")
     w = load_walking_params(path, default_params)
-    assert (w.stop_after_push, w.stop_dcm_error) == (2, 0.02)
+    assert (w.stop_after_push, w.stop_dcm_error, w.stop_rule) == (2, 0.02, "side")
     assert WalkingParams().resolved(default_params).stop_after_push == 0
