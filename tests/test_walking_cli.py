@@ -47,3 +47,23 @@ def test_walk_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and name in err[0], (argv, err)
         assert not out.exists()
+
+
+def test_walk_stop_after_push_json(tmp_path, capsys):
+    """--stop-after-push 2 with a large sideways push: "walked", stopped_after_push
+    true, steps = the pushed step + 2 of the plan's 10; with --timing adaptive it is
+    refused (exit 2, one line naming walking.stop_after_push), writing nothing."""
+    out = tmp_path / "s"
+    argv = ["walk", "--speed", "0.5", "--steps", "10", "--push", "515,0.1,0.5,90",
+            "--push-step", "5", "--stop-after-push", "2", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["verdict"] == "walked" and s["stopped_after_push"] is True
+    assert s["steps"] == s["stop_phase"] == 7 and s["planned_steps"] == 10
+    out = tmp_path / "t"
+    argv = ["walk", "--steps", "6", "--stop-after-push", "1", "--timing", "adaptive",
+            "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "walking.stop_after_push" in err[0]
+    assert not out.exists()
