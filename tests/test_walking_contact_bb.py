@@ -10,6 +10,7 @@ import pytest
 from pydrake.solvers import MathematicalProgram
 
 from drake_lippfm import ParameterError
+from drake_lippfm.analysis import walking_lp
 from drake_lippfm.analysis.walking_contact_bb import (
     FREE,
     ContactBBOptions,
@@ -274,3 +275,42 @@ def test_simulator_falls_at_the_branch_and_bound_limit(default_params, coarse_li
     push = WalkingPush(float(bb.force), 0.1, 0.5, angle, step=STEP)
     assert simulate_walking(default_params, plan, push=push).verdict == "fell"
     assert math.isfinite(bb.force)
+
+
+def test_box_edges_branch_and_bound_lies_between_all_free_and_relaxed(default_params):
+    """The branch-and-bound on the touchdown boxes' LPs (coarse lateral case, one step,
+    pushes >= 0.9 x the passes' limit): each edge lies between the relaxed LP's edge
+    (the search only tightens) and the extreme of the LP with every tile free (that
+    LP's optimum is a trajectory of one child, so a sound edge contains it), at least
+    one edge is strictly tighter (not vacuous); in the pipeline the tightened limit
+    with it is at most the one without and at least F_c; bad options are refused."""
+    plan = plan_footsteps(default_params, WalkingParams(speed_forward=0.5, steps=6))
+    kw = dict(plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1,
+              dt=0.005, horizon=1.0)
+    lp = walking_lp._WalkingLp(default_params, plan, kw["plane"], kw["sign"], STEP, 0.5, 0.1,
+                               1, kw["dt"], kw["horizon"], None)
+    use = {t: True for t in walking_lp.RELAXED_TERMS}
+    bound = None
+    for _ in range(2):
+        bound = abs(lp.solve(use, bound).force)
+    f_c = 0.9 * bound
+    options = ContactBBOptions(width=0.02, span=1, max_lps=4)
+    relaxed = lp.touchdown_boxes(use, bound, f_c)[0]
+    searched = lp.touchdown_boxes(use, bound, f_c, contact_bb=options)[0]
+    tiles, data = lp._contact_tiles(bound, options)
+    free = (tiles, {i: FREE for i in range(len(tiles))}, data)
+    for which in range(3):
+        for side, direction in ((0, -1.0), (1, 1.0)):
+            got = lp.solve(use, bound, tighten=(f_c / bound, 0, (which, direction)), tiles=free)
+            extreme = direction * got[0]
+            edge, outer = searched[2 * which + side], relaxed[2 * which + side]
+            assert direction * extreme <= direction * edge + 1e-6
+            assert direction * edge <= direction * outer + 1e-9
+    assert max(abs(a - b) for a, b in zip(searched, relaxed, strict=True)) > 1e-3
+    tight = dict(kw, touchdown_tightening=0.9)
+    plain = walking_push_limit(default_params, plan, **tight).stages
+    boxed = walking_push_limit(default_params, plan, box_contact_bb=options, **tight).stages
+    assert boxed["f_c"] == pytest.approx(plain["f_c"], rel=1e-9)
+    assert boxed["f_c"] <= boxed["tightened"] <= plain["tightened"] * (1 + 1e-6)
+    with pytest.raises(ParameterError, match="box_contact_bb"):
+        walking_push_limit(default_params, plan, box_contact_bb=(0.02, 1, 3), **tight)

@@ -326,6 +326,7 @@ def walking_push_limit(
     solver: str = "clarabel",
     push_ranges: tuple[float, int] | None = None,
     contact_bb: ContactBBOptions | None = None,
+    box_contact_bb: ContactBBOptions | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -368,7 +369,12 @@ def walking_push_limit(
     F_c survives, on the earlier rounds' boxes, whose F_c are lower), and in each push
     sub-range; stage "contact_bb" is its bound, "contact_bb_lps" its LPs,
     "contact_bb_closed" 1 if it ended at a node whose optimum uses the stop nowhere
-    (more LPs cannot lower it on those boxes)."""
+    (more LPs cannot lower it on those boxes). ``box_contact_bb`` (the same options)
+    runs that branch-and-bound on each of the tightening's box LPs too: each box edge
+    is the search's bound on its extreme, so the boxes hold for the same pushes and
+    are narrower where the edge's optimum leaned on the stop's slack."""
+    if box_contact_bb is not None and not isinstance(box_contact_bb, ContactBBOptions):
+        raise ParameterError("box_contact_bb", box_contact_bb, "a ContactBBOptions or None")
     check_choice("model", model, LP_MODELS)
     check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
@@ -433,7 +439,8 @@ def walking_push_limit(
             # previous round's, which hold for them too), the final LP; the next F_c is
             # rho times this round's bound when that is above F_c / rho
             stages[f"f_c{rnd}"] = abs(f_c)
-            new = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
+            new = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes,
+                                     contact_bb=box_contact_bb)
             if new is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
                 stages[f"tightened{rnd}"] = abs(f_c)
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
@@ -665,18 +672,7 @@ class _WalkingLp:
         touchdown ``boxes`` (which hold for the pushes sign·F >= sign·``f_min``) and
         ``ceiling`` [N] a bound on its root (the relaxed LP's limit): a
         ContactBBResult whose bound is >= |``f_min``|."""
-        rate, pen, _ = self.hip_bounds(force_bound)
-        hip = self.pp.hip
-        data = HipStopData(
-            rate=rate, penetration=pen, exit_rate=self._hip_motion(force_bound).exit_rate,
-            limit=hip.angle_limit, torque_limit=hip.torque_limit, stiffness=hip.stop_stiffness,
-            damping=hip.stop_damping, dt=self.dt, marks=tuple(self.marks),
-            mirror=-1.0 if self.plane == "lateral" else 1.0,
-        )
-        box = self._intervals(self._x0(True), force_bound)
-        first = max(box.contact - 1, 0)
-        width = max(1, int(round(options.width / self.dt)))
-        tiles = contact_tiles(first, self.n, self.marks, width, data)
+        tiles, data = self._contact_tiles(force_bound, options)
 
         def solve_node(assignment):
             got = self.solve(use, force_bound, fail_ok=True, boxes=boxes, f_min=f_min,
@@ -762,19 +758,76 @@ class _WalkingLp:
                 use, force_bound, tighten, contact, fail_ok, boxes, f_min, tiles, detail
             )
 
-    def touchdown_boxes(self, use, force_bound, f_c, start=None):
+    def touchdown_boxes(self, use, force_bound, f_c, start=None, contact_bb=None):
         """The touchdown tightening's boxes (module docstring) over the pushes
         sign·F >= |``f_c``| [N], touchdown by touchdown (each LP with the boxes
         found before it and ``start``, boxes that hold for those pushes), or
-        :data:`_INFEASIBLE` if no such push is feasible."""
+        :data:`_INFEASIBLE` if no such push is feasible. With ``contact_bb``
+        (ContactBBOptions) each box edge is then lowered by the contact
+        branch-and-bound on its own LP (:meth:`_box_edges_bb`)."""
         boxes = None if start is None else list(start)
         for j in range(self.n_steps):
-            new = self.solve(use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes)
+            rho = abs(f_c) / force_bound
+            new = self.solve(use, force_bound, tighten=(rho, j), boxes=boxes)
             if new is _INFEASIBLE:
                 return _INFEASIBLE
+            if contact_bb is not None and use["hip_stop"]:
+                edges = self._box_edges_bb(use, force_bound, rho, j, new[j], boxes, contact_bb)
+                if edges is _INFEASIBLE:
+                    return _INFEASIBLE
+                new = list(new)
+                new[j] = edges
             boxes = list(new) if boxes is None else boxes
             boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
         return boxes
+
+    def _box_edges_bb(self, use, force_bound, rho, j, box, boxes, options):
+        """Touchdown ``j``'s ``box`` (its six edges from the relaxed LP) with each
+        edge lowered by the contact branch-and-bound on that edge's LP: a node's value
+        is the edge's extreme (direction · value, maximised) under its tiles'
+        statuses, so the search's bound (the largest open value) bounds the extreme
+        over every trajectory of the pushes above the floor (the split's soundness,
+        :mod:`~drake_lippfm.analysis.walking_contact_bb`). :data:`_INFEASIBLE` if
+        every node of one edge's search is infeasible (no such push survives)."""
+        tiles, data = self._contact_tiles(force_bound, options)
+        edges = list(box)
+        for which in range(3):
+            for side, direction in ((0, -1.0), (1, 1.0)):
+                ceiling = direction * edges[2 * which + side]
+                if not math.isfinite(ceiling):
+                    continue
+
+                def solve_node(assignment, which=which, direction=direction):
+                    got = self.solve(use, force_bound, tighten=(rho, j, (which, direction)),
+                                     boxes=boxes, tiles=(tiles, assignment, data))
+                    if got is _INFEASIBLE:
+                        return "infeasible", None
+                    return (None, None) if got is None else got
+
+                res = contact_branch_and_bound(solve_node, tiles, data, options,
+                                               ceiling=ceiling, floor=-math.inf)
+                if res.open == 0:
+                    return _INFEASIBLE
+                value = min(ceiling, res.bound + 1e-5 * (1.0 + abs(res.bound)))
+                edges[2 * which + side] = direction * value
+        return tuple(edges)
+
+    def _contact_tiles(self, force_bound, options):
+        """The contact branch-and-bound's tiles and HipStopData for |F| <=
+        ``force_bound`` [N] (tiles of ``options.width`` from the last sample before
+        the push-window intervals' first possible contact)."""
+        rate, pen, _ = self.hip_bounds(force_bound)
+        hip = self.pp.hip
+        data = HipStopData(
+            rate=rate, penetration=pen, exit_rate=self._hip_motion(force_bound).exit_rate,
+            limit=hip.angle_limit, torque_limit=hip.torque_limit, stiffness=hip.stop_stiffness,
+            damping=hip.stop_damping, dt=self.dt, marks=tuple(self.marks),
+            mirror=-1.0 if self.plane == "lateral" else 1.0,
+        )
+        box = self._intervals(self._x0(True), force_bound)
+        first = max(box.contact - 1, 0)
+        width = max(1, int(round(options.width / self.dt)))
+        return contact_tiles(first, self.n, self.marks, width, data), data
 
     def range_limit(self, use, f_lo, f_hi, start=None, contact_windows=None, contact_bb=None):
         """The largest |F| [N] of the pushes f_lo <= sign·F <= f_hi that the relaxed
@@ -1008,8 +1061,12 @@ class _WalkingLp:
         if f_min is not None:
             prog.AddLinearConstraint(sign * f >= sign * f_min)
         if tighten is not None:
-            rho, only = tighten
-            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only)
+            rho, only, *target = tighten
+            hip_vars = None
+            if target:
+                hip_vars = (x, u, pen_vars[0] if isinstance(pen_vars, tuple) else pen_vars)
+            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only,
+                                            target[0] if target else None, hip_vars)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok, solver=self.solver)
         if result is None or result is _INFEASIBLE:
@@ -1094,16 +1151,35 @@ class _WalkingLp:
                     )
         return pen, cum
 
-    def _touchdown_extremes(self, prog, f, angles, f_c, only):
+    def _touchdown_extremes(self, prog, f, angles, f_c, only, target=None, hip_vars=None):
         """Optimisation-based bound tightening at the touchdowns (the module
         docstring): the extremes of theta before and after touchdown ``only`` and
         of theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
         (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown (the others ±inf);
-        :data:`_INFEASIBLE` if no such push is feasible."""
+        :data:`_INFEASIBLE` if no such push is feasible. With ``target`` = (which,
+        direction) (which: 0 theta before, 1 theta after, 2 theta_a_dot before;
+        direction ±1) only that one: the largest direction·value as (value,
+        {"theta_w", "tau_h", "pen"}) from ``hip_vars`` = (x, u, pen or None), or
+        :data:`_INFEASIBLE`, or None on a numerical failure (for
+        :meth:`touchdown_boxes`' branch-and-bound)."""
         sign, fall = self.sign, self.pp.fall_angle
         prog.AddLinearConstraint(sign * f >= sign * f_c)
         variables = np.concatenate([[f]] + [[a[0], a[1], a[4]] for a in angles])
         cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
+        if target is not None:
+            which, direction = target
+            cost.evaluator().UpdateCoefficients(
+                -direction * _extreme_coefficients(len(variables), only, which), 0.0
+            )
+            result = _solve(prog, fail_ok=True, solver=self.solver)
+            if result is None or result is _INFEASIBLE:
+                return result
+            x, u, pen = hip_vars
+            return -result.get_optimal_cost(), {
+                "theta_w": result.GetSolution(x)[:, 1],
+                "tau_h": result.GetSolution(u)[:, 1],
+                "pen": None if pen is None else result.GetSolution(pen),
+            }
         boxes = []
         for i in range(len(angles)):
             if i != only:
@@ -1111,11 +1187,7 @@ class _WalkingLp:
                 continue
             ext = []
             for which, edge in ((0, fall), (1, fall), (2, math.inf)):
-                coef = np.zeros(len(variables))
-                # theta before (x), after (x - delta), theta_a_dot before
-                coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
-                if which == 1:
-                    coef[2 + 3 * i] = -1.0
+                coef = _extreme_coefficients(len(variables), i, which)
                 vals = []
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
@@ -1144,6 +1216,17 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _extreme_coefficients(size: int, i: int, which: int) -> np.ndarray:
+    """The cost's coefficients on [F, (theta, delta, theta_a_dot) per touchdown] that
+    pick touchdown ``i``'s theta before (``which`` 0), theta after = theta - delta (1)
+    or theta_a_dot before (2)."""
+    coef = np.zeros(size)
+    coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
+    if which == 1:
+        coef[2 + 3 * i] = -1.0
+    return coef
 
 
 def _intersect(box, other):
