@@ -11,6 +11,7 @@ import pytest
 
 from drake_lippfm import ParameterError
 from drake_lippfm.analysis.walking_sweep import fast_walking_push
+from drake_lippfm.multibody.walking_diagram import MakeMultibodyWalkingDiagram
 from drake_lippfm.walking.dcm_plan import dcm_backward_recursion
 from drake_lippfm.walking.footstep_adjuster import WalkingFootstepAdjuster
 from drake_lippfm.walking.footsteps import plan_footsteps
@@ -252,6 +253,14 @@ def test_stop_refused_with_adaptive_timing(default_params, plans):
     policy = StepTimingAdaptation(default_params, plans[1])
     with pytest.raises(ParameterError, match="walking.stop_after_push"):
         WalkingFootstepAdjuster(default_params, plans[1], timing=policy)
+
+
+def test_stop_refused_on_the_multibody_walker(default_params):
+    """The multibody walker does not implement the stop: a walking command with
+    stop_after_push > 0 is a ParameterError naming walking.stop_after_push."""
+    w = WalkingParams(speed_forward=0.4, steps=4, stop_after_push=1)
+    with pytest.raises(ParameterError, match="walking.stop_after_push"):
+        MakeMultibodyWalkingDiagram(default_params, w)
 
 
 def test_stop_options_from_yaml(default_params, tmp_path):
