@@ -30,6 +30,7 @@ HEAVY_FILES = {
     "test_replay_browser.py": 12.0,
     "test_multibody_walking.py": 11.5,
     "test_walking.py": 9.0,
+    "test_walking_stop.py": 14.0,
 }
 #: Fixtures computed once per run (:func:`computed_once_per_run`) and the CPU time of
 #: the fixture and the files whose tests use it [s]: those files run in one process,
