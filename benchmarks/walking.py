@@ -18,14 +18,16 @@ Prints, for the default robot walking at 0.5 m/s:
     PYTHONPATH=. nice -n 10 python benchmarks/walking.py [--steps 10] [--workers 2]
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
          [--n-steps 1 2 3] [--signs 1 -1] [--push-ranges 0.94,4] [--tighten 0.97]
-         [--contact-bb 0.02,8,100] [--walker F0,F45,...]
+         [--contact-bb 0.02,8,100] [--box-contact-bb 0.02,1,16]
+         [--touchdown-floor F] [--walker F0,F45,...]
          | --walks-only [--walker F0,F45,...]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
 linear model's alone, and the one-pass limit without the push-window intervals).
 --bound-only prints the relaxed bound alone, stage by stage, for chosen planes
 and N (no walks: --walker gives the walker's forces to compare with; --contact-bb
-adds the branch-and-bound over the hip stop's contact windows).
+adds the branch-and-bound over the hip stop's contact windows, --box-contact-bb the same
+search on each touchdown box edge of the tightening).
 --walks-only runs only the fixed-timing bisection per direction (no LPs; --walker
 gives the brackets' tops, the session-9 sound bound by default) and prints N, % of
 body weight, dv and % of the --walker forces, for the walking LQR and the same LQR
@@ -212,7 +214,8 @@ def _bound_table(params, plan, args, kw, ex):
               if pl == name and sg in args.signs]
     cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
                tightening_rounds=args.tightening_rounds, push_ranges=args.push_ranges,
-               contact_bb=args.contact_bb)
+               contact_bb=args.contact_bb, box_contact_bb=args.box_contact_bb,
+               touchdown_floor=args.touchdown_floor)
     tasks = [
         (params, plan, pl, sg, n, cfg) for n in sorted(args.n_steps, reverse=True)
         for pl, sg in planes
@@ -222,7 +225,8 @@ def _bound_table(params, plan, args, kw, ex):
     print(
         f"\nrelaxed bound (touchdown tightening {args.tighten}, {args.tightening_rounds} "
         f"round(s); first-contact enumeration {args.contact_windows}; push sub-ranges "
-        f"{args.push_ranges}; contact branch-and-bound {args.contact_bb}); |F| [N] per stage:"
+        f"{args.push_ranges}; contact branch-and-bound {args.contact_bb}; on the box edges "
+        f"{args.box_contact_bb}); |F| [N] per stage:"
     )
     for key, stages, wall in ex.map(_bound_stages, tasks):
         found[key] = stages["bound"]
@@ -398,6 +402,17 @@ def main() -> None:
         "hip stop's contact windows (tiles of WIDTH s, splits on SPAN tiles, a budget of "
         "MAX_LPS LPs per bound stage; --bound-only; \"none\", the default: off)",
     )
+    ap.add_argument(
+        "--box-contact-bb",
+        type=_contact_bb,
+        default="none",
+        help="WIDTH,SPAN,MAX_LPS[,MAX_SECONDS]: the same branch-and-bound on each edge of the "
+        "touchdown tightening's boxes (MAX_LPS per edge; --bound-only with --tighten; "
+        "\"none\", the default: off)",
+    )
+    ap.add_argument("--touchdown-floor", type=float, default=None,
+                    help="F_c [N] of every tightening round (--bound-only; default: "
+                    "--tighten times the last bound)")
     ap.add_argument("--tightening-rounds", type=int, default=1,
                     help="rounds of the touchdown tightening's extremes")
     ap.add_argument(

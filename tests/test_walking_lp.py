@@ -197,7 +197,8 @@ def test_touchdown_tightening_only_tightens(default_params, plan6):
     it laterally (one step, a coarse grid for speed); combined with the
     first-contact enumeration (the boxes shared by its cases) the enumerated
     limit is between F_c and the passes' and the bound is the smaller of the
-    two; a fraction outside (0, 1) is refused."""
+    two; a fraction outside (0, 1) is refused; with a fixed F_c (``touchdown_floor``)
+    both rounds use it and the second only tightens the first."""
     kw = dict(
         plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1, dt=0.005,
         horizon=1.0,
@@ -217,6 +218,14 @@ def test_touchdown_tightening_only_tightens(default_params, plan6):
     assert out.force == pytest.approx(min(tight, st["enumerated"]), rel=1e-12)
     with pytest.raises(ParameterError, match="touchdown_tightening"):
         walking_push_limit(default_params, plan6, touchdown_tightening=1.0, **kw)
+    # a fixed F_c: every round over the same pushes, each only narrowing the last
+    floor = 0.9 * plain
+    fixed = walking_push_limit(default_params, plan6, touchdown_floor=floor,
+                               tightening_rounds=2, **kw).stages
+    assert fixed["f_c0"] == fixed["f_c1"] == pytest.approx(floor, rel=1e-12)
+    assert floor <= fixed["tightened1"] <= fixed["tightened0"] * (1 + 1e-6) < plain
+    with pytest.raises(ParameterError, match="touchdown_floor"):
+        walking_push_limit(default_params, plan6, touchdown_floor=0.0, **kw)
 
 
 def test_first_contact_enumeration_tightens_and_bounds(default_params, plan6):

@@ -327,6 +327,7 @@ def walking_push_limit(
     push_ranges: tuple[float, int] | None = None,
     contact_bb: ContactBBOptions | None = None,
     box_contact_bb: ContactBBOptions | None = None,
+    touchdown_floor: float | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -372,7 +373,13 @@ def walking_push_limit(
     (more LPs cannot lower it on those boxes). ``box_contact_bb`` (the same options)
     runs that branch-and-bound on each of the tightening's box LPs too: each box edge
     is the search's bound on its extreme, so the boxes hold for the same pushes and
-    are narrower where the edge's optimum leaned on the stop's slack."""
+    are narrower where the edge's optimum leaned on the stop's slack.
+    ``touchdown_floor`` [N] fixes the tightening's F_c instead (every one of the
+    ``tightening_rounds`` rounds over the pushes sign·F >= it, each starting from the
+    previous round's boxes, which hold for the same pushes; the bound is at least it);
+    at or above the passes' limit the tightening is skipped."""
+    if touchdown_floor is not None and not (0.0 < touchdown_floor < math.inf):
+        raise ParameterError("touchdown_floor", touchdown_floor, "a finite force > 0 [N]")
     if box_contact_bb is not None and not isinstance(box_contact_bb, ContactBBOptions):
         raise ParameterError("box_contact_bb", box_contact_bb, "a ContactBBOptions or None")
     check_choice("model", model, LP_MODELS)
@@ -430,10 +437,14 @@ def walking_push_limit(
     rounds = []  # (boxes, F_c) of each round whose boxes are feasible
     if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
         raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
-    if touchdown_tightening is not None and use["reset"]:
+    fixed = touchdown_floor is not None
+    if fixed and touchdown_floor < passes_bound and use["reset"]:
+        f_c = sign * touchdown_floor
+    elif not fixed and touchdown_tightening is not None and use["reset"]:
         est = lp.carried_rate_estimate(use, passes_bound)
         f_c = sign * touchdown_tightening * min(passes_bound, est or passes_bound)
         stages.update(estimate=est)
+    if f_c is not None:
         for rnd in range(tightening_rounds):
             # each round: F_c, the boxes over the pushes above it (starting from the
             # previous round's, which hold for them too), the final LP; the next F_c is
@@ -446,6 +457,8 @@ def walking_push_limit(
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
                 break
             boxes, box_floor = new, abs(f_c)
+            if fixed:  # one F_c: only the narrowest boxes are worth a search
+                rounds.clear()
             rounds.append((boxes, f_c))
             final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
             if final is _INFEASIBLE:
@@ -456,6 +469,8 @@ def walking_push_limit(
                 )
             stages[f"tightened{rnd}"] = abs(out.force)
             stages["f_c"], stages["tightened"] = abs(f_c), abs(out.force)
+            if fixed:  # the same pushes: the next round starts from these boxes
+                continue
             if abs(out.force) * touchdown_tightening <= abs(f_c) * (1 + 1e-9):
                 break
             f_c = sign * touchdown_tightening * abs(out.force)  # (the next round's)
