@@ -314,3 +314,24 @@ def test_box_edges_branch_and_bound_lies_between_all_free_and_relaxed(default_pa
     assert boxed["f_c"] <= boxed["tightened"] <= plain["tightened"] * (1 + 1e-6)
     with pytest.raises(ParameterError, match="box_contact_bb"):
         walking_push_limit(default_params, plan, box_contact_bb=(0.02, 1, 3), **tight)
+
+
+def test_simulator_falls_at_the_box_searched_bound(default_params, coarse_limits):
+    """With the search on the touchdown boxes too (a fixed F_c of 0.9 x the passes'
+    limit, every remaining step of the coarse case), the bound is at most the one
+    without it (same F_c) and at least F_c, and it still bounds the nonlinear
+    walker: the Simulator's walk pushed at 1.0x it falls."""
+    plan, passes, _, _, _ = coarse_limits
+    kw = dict(plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1,
+              n_steps=plan.num_steps - STEP, dt=0.005, horizon=1.0, force_bound=passes,
+              passes=1, touchdown_floor=0.9 * passes)
+    final = ContactBBOptions(width=0.02, span=8, max_lps=10)
+    plain = walking_push_limit(default_params, plan, contact_bb=final, **kw)
+    boxed = walking_push_limit(
+        default_params, plan, contact_bb=final,
+        box_contact_bb=ContactBBOptions(width=0.02, span=1, max_lps=4), **kw,
+    )
+    assert 0.9 * passes <= boxed.force <= plain.force * (1 + 1e-6)
+    angle = 90.0 if plan.stance_signs[STEP] > 0 else 270.0  # lateral +x (direction_limits)
+    push = WalkingPush(float(boxed.force), 0.1, 0.5, angle, step=STEP)
+    assert simulate_walking(default_params, plan, push=push).verdict == "fell"

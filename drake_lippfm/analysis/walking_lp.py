@@ -161,6 +161,19 @@ best-first search bounds the plant's limit at any stop (proof in that module).
 It runs on the last tightening round's boxes, and on the earlier rounds' (lower
 F_c) while it proves that no push above a round's F_c survives.
 
+The same search on the touchdown boxes (``box_contact_bb``). Each box edge is the
+extreme of a linear function (theta before or after a touchdown, theta_a_dot
+before it) over the relaxed pushes above F_c, and the relaxed LP's extreme leans on
+the stop's slack like its limit does. A node's value is then that extreme under its
+tiles' statuses (maximised: direction · value), and the split's argument is the
+same: every trajectory of a surviving push above F_c lies in one open node (or in an
+infeasible one, impossible), so the largest open value bounds its extreme, and the
+edge set to it (padded like the others) holds for every such trajectory. The boxes
+are only narrower, so every later LP that adds them is still a relaxation. If
+every node of an edge's search is infeasible, no push above F_c survives (the
+bound is F_c). ``touchdown_floor`` fixes F_c for every round (the argument holds for
+any F_c, and each round's boxes hold for the next's pushes, the same ones).
+
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
