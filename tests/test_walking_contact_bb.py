@@ -10,6 +10,7 @@ import pytest
 from pydrake.solvers import MathematicalProgram
 
 from drake_lippfm import ParameterError
+from drake_lippfm.analysis import walking_lp
 from drake_lippfm.analysis.walking_contact_bb import (
     FREE,
     ContactBBOptions,
@@ -274,3 +275,63 @@ def test_simulator_falls_at_the_branch_and_bound_limit(default_params, coarse_li
     push = WalkingPush(float(bb.force), 0.1, 0.5, angle, step=STEP)
     assert simulate_walking(default_params, plan, push=push).verdict == "fell"
     assert math.isfinite(bb.force)
+
+
+def test_box_edges_branch_and_bound_lies_between_all_free_and_relaxed(default_params):
+    """The branch-and-bound on the touchdown boxes' LPs (coarse lateral case, one step,
+    pushes >= 0.9 x the passes' limit): each edge lies between the relaxed LP's edge
+    (the search only tightens) and the extreme of the LP with every tile free (that
+    LP's optimum is a trajectory of one child, so a sound edge contains it), at least
+    one edge is strictly tighter (not vacuous); in the pipeline the tightened limit
+    with it is at most the one without and at least F_c; bad options are refused."""
+    plan = plan_footsteps(default_params, WalkingParams(speed_forward=0.5, steps=6))
+    kw = dict(plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1, n_steps=1,
+              dt=0.005, horizon=1.0)
+    lp = walking_lp._WalkingLp(default_params, plan, kw["plane"], kw["sign"], STEP, 0.5, 0.1,
+                               1, kw["dt"], kw["horizon"], None)
+    use = {t: True for t in walking_lp.RELAXED_TERMS}
+    bound = None
+    for _ in range(2):
+        bound = abs(lp.solve(use, bound).force)
+    f_c = 0.9 * bound
+    options = ContactBBOptions(width=0.02, span=1, max_lps=4)
+    relaxed = lp.touchdown_boxes(use, bound, f_c)[0]
+    searched = lp.touchdown_boxes(use, bound, f_c, contact_bb=options)[0]
+    tiles, data = lp._contact_tiles(bound, options)
+    free = (tiles, {i: FREE for i in range(len(tiles))}, data)
+    for which in range(3):
+        for side, direction in ((0, -1.0), (1, 1.0)):
+            got = lp.solve(use, bound, tighten=(f_c / bound, 0, (which, direction)), tiles=free)
+            extreme = direction * got[0]
+            edge, outer = searched[2 * which + side], relaxed[2 * which + side]
+            assert direction * extreme <= direction * edge + 1e-6
+            assert direction * edge <= direction * outer + 1e-9
+    assert max(abs(a - b) for a, b in zip(searched, relaxed, strict=True)) > 1e-3
+    tight = dict(kw, touchdown_tightening=0.9)
+    plain = walking_push_limit(default_params, plan, **tight).stages
+    boxed = walking_push_limit(default_params, plan, box_contact_bb=options, **tight).stages
+    assert boxed["f_c"] == pytest.approx(plain["f_c"], rel=1e-9)
+    assert boxed["f_c"] <= boxed["tightened"] <= plain["tightened"] * (1 + 1e-6)
+    with pytest.raises(ParameterError, match="box_contact_bb"):
+        walking_push_limit(default_params, plan, box_contact_bb=(0.02, 1, 3), **tight)
+
+
+def test_simulator_falls_at_the_box_searched_bound(default_params, coarse_limits):
+    """With the search on the touchdown boxes too (a fixed F_c of 0.9 x the passes'
+    limit, every remaining step of the coarse case), the bound is at most the one
+    without it (same F_c) and at least F_c, and it still bounds the nonlinear
+    walker: the Simulator's walk pushed at 1.0x it falls."""
+    plan, passes, _, _, _ = coarse_limits
+    kw = dict(plane="lateral", sign=1.0, step=STEP, phase=0.5, duration=0.1,
+              n_steps=plan.num_steps - STEP, dt=0.005, horizon=1.0, force_bound=passes,
+              passes=1, touchdown_floor=0.9 * passes)
+    final = ContactBBOptions(width=0.02, span=8, max_lps=10)
+    plain = walking_push_limit(default_params, plan, contact_bb=final, **kw)
+    boxed = walking_push_limit(
+        default_params, plan, contact_bb=final,
+        box_contact_bb=ContactBBOptions(width=0.02, span=1, max_lps=4), **kw,
+    )
+    assert 0.9 * passes <= boxed.force <= plain.force * (1 + 1e-6)
+    angle = 90.0 if plan.stance_signs[STEP] > 0 else 270.0  # lateral +x (direction_limits)
+    push = WalkingPush(float(boxed.force), 0.1, 0.5, angle, step=STEP)
+    assert simulate_walking(default_params, plan, push=push).verdict == "fell"

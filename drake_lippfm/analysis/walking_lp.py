@@ -161,6 +161,19 @@ best-first search bounds the plant's limit at any stop (proof in that module).
 It runs on the last tightening round's boxes, and on the earlier rounds' (lower
 F_c) while it proves that no push above a round's F_c survives.
 
+The same search on the touchdown boxes (``box_contact_bb``). Each box edge is the
+extreme of a linear function (theta before or after a touchdown, theta_a_dot
+before it) over the relaxed pushes above F_c, and the relaxed LP's extreme leans on
+the stop's slack like its limit does. A node's value is then that extreme under its
+tiles' statuses (maximised: direction · value), and the split's argument is the
+same: every trajectory of a surviving push above F_c lies in one open node (or in an
+infeasible one, impossible), so the largest open value bounds its extreme, and the
+edge set to it (padded like the others) holds for every such trajectory. The boxes
+are only narrower, so every later LP that adds them is still a relaxation. If
+every node of an edge's search is infeasible, no push above F_c survives (the
+bound is F_c). ``touchdown_floor`` fixes F_c for every round (the argument holds for
+any F_c, and each round's boxes hold for the next's pushes, the same ones).
+
 It is looser than ``"linear"`` (measured in ``docs/walking.md``: after the push
 window the LP swings the hip across its range with the stop's torque and parks
 it at the stop's penetration, which the plant cannot), and remains subject to
@@ -326,6 +339,8 @@ def walking_push_limit(
     solver: str = "clarabel",
     push_ranges: tuple[float, int] | None = None,
     contact_bb: ContactBBOptions | None = None,
+    box_contact_bb: ContactBBOptions | None = None,
+    touchdown_floor: float | None = None,
 ) -> WalkingPushLimit:
     """The largest push along ``sign`` · (plane's plant +x) at ``phase`` of
     ``step`` lasting ``duration`` [s] that ``n_steps`` steps can recover (see
@@ -368,7 +383,18 @@ def walking_push_limit(
     F_c survives, on the earlier rounds' boxes, whose F_c are lower), and in each push
     sub-range; stage "contact_bb" is its bound, "contact_bb_lps" its LPs,
     "contact_bb_closed" 1 if it ended at a node whose optimum uses the stop nowhere
-    (more LPs cannot lower it on those boxes)."""
+    (more LPs cannot lower it on those boxes). ``box_contact_bb`` (the same options)
+    runs that branch-and-bound on each of the tightening's box LPs too: each box edge
+    is the search's bound on its extreme, so the boxes hold for the same pushes and
+    are narrower where the edge's optimum leaned on the stop's slack.
+    ``touchdown_floor`` [N] fixes the tightening's F_c instead (every one of the
+    ``tightening_rounds`` rounds over the pushes sign·F >= it, each starting from the
+    previous round's boxes, which hold for the same pushes; the bound is at least it);
+    at or above the passes' limit the tightening is skipped."""
+    if touchdown_floor is not None and not (0.0 < touchdown_floor < math.inf):
+        raise ParameterError("touchdown_floor", touchdown_floor, "a finite force > 0 [N]")
+    if box_contact_bb is not None and not isinstance(box_contact_bb, ContactBBOptions):
+        raise ParameterError("box_contact_bb", box_contact_bb, "a ContactBBOptions or None")
     check_choice("model", model, LP_MODELS)
     check_choice("solver", solver, LP_SOLVERS)
     for term in linearize:
@@ -424,21 +450,28 @@ def walking_push_limit(
     rounds = []  # (boxes, F_c) of each round whose boxes are feasible
     if not (isinstance(tightening_rounds, int) and tightening_rounds >= 1):
         raise ParameterError("tightening_rounds", tightening_rounds, "an integer >= 1")
-    if touchdown_tightening is not None and use["reset"]:
+    fixed = touchdown_floor is not None
+    if fixed and touchdown_floor < passes_bound and use["reset"]:
+        f_c = sign * touchdown_floor
+    elif not fixed and touchdown_tightening is not None and use["reset"]:
         est = lp.carried_rate_estimate(use, passes_bound)
         f_c = sign * touchdown_tightening * min(passes_bound, est or passes_bound)
         stages.update(estimate=est)
+    if f_c is not None:
         for rnd in range(tightening_rounds):
             # each round: F_c, the boxes over the pushes above it (starting from the
             # previous round's, which hold for them too), the final LP; the next F_c is
             # rho times this round's bound when that is above F_c / rho
             stages[f"f_c{rnd}"] = abs(f_c)
-            new = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes)
+            new = lp.touchdown_boxes(use, passes_bound, f_c, start=boxes,
+                                     contact_bb=box_contact_bb)
             if new is _INFEASIBLE:  # no push above F_c survives: |F_c| bounds it
                 stages[f"tightened{rnd}"] = abs(f_c)
                 out = lp._result(f_c, np.full(n_steps, np.nan), "tightening")
                 break
             boxes, box_floor = new, abs(f_c)
+            if fixed:  # one F_c: only the narrowest boxes are worth a search
+                rounds.clear()
             rounds.append((boxes, f_c))
             final = lp.solve(use, passes_bound, boxes=boxes, f_min=f_c, fail_ok=True)
             if final is _INFEASIBLE:
@@ -449,6 +482,8 @@ def walking_push_limit(
                 )
             stages[f"tightened{rnd}"] = abs(out.force)
             stages["f_c"], stages["tightened"] = abs(f_c), abs(out.force)
+            if fixed:  # the same pushes: the next round starts from these boxes
+                continue
             if abs(out.force) * touchdown_tightening <= abs(f_c) * (1 + 1e-9):
                 break
             f_c = sign * touchdown_tightening * abs(out.force)  # (the next round's)
@@ -665,18 +700,7 @@ class _WalkingLp:
         touchdown ``boxes`` (which hold for the pushes sign·F >= sign·``f_min``) and
         ``ceiling`` [N] a bound on its root (the relaxed LP's limit): a
         ContactBBResult whose bound is >= |``f_min``|."""
-        rate, pen, _ = self.hip_bounds(force_bound)
-        hip = self.pp.hip
-        data = HipStopData(
-            rate=rate, penetration=pen, exit_rate=self._hip_motion(force_bound).exit_rate,
-            limit=hip.angle_limit, torque_limit=hip.torque_limit, stiffness=hip.stop_stiffness,
-            damping=hip.stop_damping, dt=self.dt, marks=tuple(self.marks),
-            mirror=-1.0 if self.plane == "lateral" else 1.0,
-        )
-        box = self._intervals(self._x0(True), force_bound)
-        first = max(box.contact - 1, 0)
-        width = max(1, int(round(options.width / self.dt)))
-        tiles = contact_tiles(first, self.n, self.marks, width, data)
+        tiles, data = self._contact_tiles(force_bound, options)
 
         def solve_node(assignment):
             got = self.solve(use, force_bound, fail_ok=True, boxes=boxes, f_min=f_min,
@@ -762,19 +786,76 @@ class _WalkingLp:
                 use, force_bound, tighten, contact, fail_ok, boxes, f_min, tiles, detail
             )
 
-    def touchdown_boxes(self, use, force_bound, f_c, start=None):
+    def touchdown_boxes(self, use, force_bound, f_c, start=None, contact_bb=None):
         """The touchdown tightening's boxes (module docstring) over the pushes
         sign·F >= |``f_c``| [N], touchdown by touchdown (each LP with the boxes
         found before it and ``start``, boxes that hold for those pushes), or
-        :data:`_INFEASIBLE` if no such push is feasible."""
+        :data:`_INFEASIBLE` if no such push is feasible. With ``contact_bb``
+        (ContactBBOptions) each box edge is then lowered by the contact
+        branch-and-bound on its own LP (:meth:`_box_edges_bb`)."""
         boxes = None if start is None else list(start)
         for j in range(self.n_steps):
-            new = self.solve(use, force_bound, tighten=(abs(f_c) / force_bound, j), boxes=boxes)
+            rho = abs(f_c) / force_bound
+            new = self.solve(use, force_bound, tighten=(rho, j), boxes=boxes)
             if new is _INFEASIBLE:
                 return _INFEASIBLE
+            if contact_bb is not None and use["hip_stop"]:
+                edges = self._box_edges_bb(use, force_bound, rho, j, new[j], boxes, contact_bb)
+                if edges is _INFEASIBLE:
+                    return _INFEASIBLE
+                new = list(new)
+                new[j] = edges
             boxes = list(new) if boxes is None else boxes
             boxes[j] = new[j] if start is None else _intersect(new[j], start[j])
         return boxes
+
+    def _box_edges_bb(self, use, force_bound, rho, j, box, boxes, options):
+        """Touchdown ``j``'s ``box`` (its six edges from the relaxed LP) with each
+        edge lowered by the contact branch-and-bound on that edge's LP: a node's value
+        is the edge's extreme (direction · value, maximised) under its tiles'
+        statuses, so the search's bound (the largest open value) bounds the extreme
+        over every trajectory of the pushes above the floor (the split's soundness,
+        :mod:`~drake_lippfm.analysis.walking_contact_bb`). :data:`_INFEASIBLE` if
+        every node of one edge's search is infeasible (no such push survives)."""
+        tiles, data = self._contact_tiles(force_bound, options)
+        edges = list(box)
+        for which in range(3):
+            for side, direction in ((0, -1.0), (1, 1.0)):
+                ceiling = direction * edges[2 * which + side]
+                if not math.isfinite(ceiling):
+                    continue
+
+                def solve_node(assignment, which=which, direction=direction):
+                    got = self.solve(use, force_bound, tighten=(rho, j, (which, direction)),
+                                     boxes=boxes, tiles=(tiles, assignment, data))
+                    if got is _INFEASIBLE:
+                        return "infeasible", None
+                    return (None, None) if got is None else got
+
+                res = contact_branch_and_bound(solve_node, tiles, data, options,
+                                               ceiling=ceiling, floor=-math.inf)
+                if res.open == 0:
+                    return _INFEASIBLE
+                value = min(ceiling, res.bound + 1e-5 * (1.0 + abs(res.bound)))
+                edges[2 * which + side] = direction * value
+        return tuple(edges)
+
+    def _contact_tiles(self, force_bound, options):
+        """The contact branch-and-bound's tiles and HipStopData for |F| <=
+        ``force_bound`` [N] (tiles of ``options.width`` from the last sample before
+        the push-window intervals' first possible contact)."""
+        rate, pen, _ = self.hip_bounds(force_bound)
+        hip = self.pp.hip
+        data = HipStopData(
+            rate=rate, penetration=pen, exit_rate=self._hip_motion(force_bound).exit_rate,
+            limit=hip.angle_limit, torque_limit=hip.torque_limit, stiffness=hip.stop_stiffness,
+            damping=hip.stop_damping, dt=self.dt, marks=tuple(self.marks),
+            mirror=-1.0 if self.plane == "lateral" else 1.0,
+        )
+        box = self._intervals(self._x0(True), force_bound)
+        first = max(box.contact - 1, 0)
+        width = max(1, int(round(options.width / self.dt)))
+        return contact_tiles(first, self.n, self.marks, width, data), data
 
     def range_limit(self, use, f_lo, f_hi, start=None, contact_windows=None, contact_bb=None):
         """The largest |F| [N] of the pushes f_lo <= sign·F <= f_hi that the relaxed
@@ -1008,8 +1089,12 @@ class _WalkingLp:
         if f_min is not None:
             prog.AddLinearConstraint(sign * f >= sign * f_min)
         if tighten is not None:
-            rho, only = tighten
-            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only)
+            rho, only, *target = tighten
+            hip_vars = None
+            if target:
+                hip_vars = (x, u, pen_vars[0] if isinstance(pen_vars, tuple) else pen_vars)
+            return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only,
+                                            target[0] if target else None, hip_vars)
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok, solver=self.solver)
         if result is None or result is _INFEASIBLE:
@@ -1094,16 +1179,35 @@ class _WalkingLp:
                     )
         return pen, cum
 
-    def _touchdown_extremes(self, prog, f, angles, f_c, only):
+    def _touchdown_extremes(self, prog, f, angles, f_c, only, target=None, hip_vars=None):
         """Optimisation-based bound tightening at the touchdowns (the module
         docstring): the extremes of theta before and after touchdown ``only`` and
         of theta_a_dot before it over the pushes sign·F >= sign·f_c, as boxes
         (b_lo, b_hi, a_lo, a_hi, w_lo, w_hi) per touchdown (the others ±inf);
-        :data:`_INFEASIBLE` if no such push is feasible."""
+        :data:`_INFEASIBLE` if no such push is feasible. With ``target`` = (which,
+        direction) (which: 0 theta before, 1 theta after, 2 theta_a_dot before;
+        direction ±1) only that one: the largest direction·value as (value,
+        {"theta_w", "tau_h", "pen"}) from ``hip_vars`` = (x, u, pen or None), or
+        :data:`_INFEASIBLE`, or None on a numerical failure (for
+        :meth:`touchdown_boxes`' branch-and-bound)."""
         sign, fall = self.sign, self.pp.fall_angle
         prog.AddLinearConstraint(sign * f >= sign * f_c)
         variables = np.concatenate([[f]] + [[a[0], a[1], a[4]] for a in angles])
         cost = prog.AddLinearCost(np.zeros(len(variables)), 0.0, variables)
+        if target is not None:
+            which, direction = target
+            cost.evaluator().UpdateCoefficients(
+                -direction * _extreme_coefficients(len(variables), only, which), 0.0
+            )
+            result = _solve(prog, fail_ok=True, solver=self.solver)
+            if result is None or result is _INFEASIBLE:
+                return result
+            x, u, pen = hip_vars
+            return -result.get_optimal_cost(), {
+                "theta_w": result.GetSolution(x)[:, 1],
+                "tau_h": result.GetSolution(u)[:, 1],
+                "pen": None if pen is None else result.GetSolution(pen),
+            }
         boxes = []
         for i in range(len(angles)):
             if i != only:
@@ -1111,11 +1215,7 @@ class _WalkingLp:
                 continue
             ext = []
             for which, edge in ((0, fall), (1, fall), (2, math.inf)):
-                coef = np.zeros(len(variables))
-                # theta before (x), after (x - delta), theta_a_dot before
-                coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
-                if which == 1:
-                    coef[2 + 3 * i] = -1.0
+                coef = _extreme_coefficients(len(variables), i, which)
                 vals = []
                 for direction in (1.0, -1.0):
                     cost.evaluator().UpdateCoefficients(direction * coef, 0.0)
@@ -1144,6 +1244,17 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _extreme_coefficients(size: int, i: int, which: int) -> np.ndarray:
+    """The cost's coefficients on [F, (theta, delta, theta_a_dot) per touchdown] that
+    pick touchdown ``i``'s theta before (``which`` 0), theta after = theta - delta (1)
+    or theta_a_dot before (2)."""
+    coef = np.zeros(size)
+    coef[1 + 3 * i + (2 if which == 2 else 0)] = 1.0
+    if which == 1:
+        coef[2 + 3 * i] = -1.0
+    return coef
 
 
 def _intersect(box, other):
