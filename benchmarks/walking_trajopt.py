@@ -244,7 +244,8 @@ def build_program(setting, args, warm, stop=None, modes=None):
     ``modes`` (with ``stop``): each interval's contact mode fixed
     (:func:`contact_modes`), so every interval's dynamics is smooth and each
     contact starts and ends on a node (theta_w = ±limit there): the nodes of a
-    free interval within the limit, of a contact interval past it (so
+    free interval within the limit (minus ``--hip-margin`` but where a contact
+    starts or ends, so no free interval grazes the stop), of a contact interval past it (so
     ``--stop-until`` is left to the modes).
     ``warm``: the linear LP's optimum (:func:`linear_lp_warm_start`), or a
     solution of this grid (:func:`solution_of`)."""
@@ -294,10 +295,13 @@ def build_program(setting, args, warm, stop=None, modes=None):
         hi = -lo
         if modes is not None:  # each node within what its two intervals' modes allow
             lim = pp.hip.angle_limit
-            for i, mode in enumerate(modes[s]):
+            ms = modes[s]
+            for i, mode in enumerate(ms):
                 for j in (i, i + 1):
-                    if mode == 0:
-                        lo[j, 1], hi[j, 1] = max(lo[j, 1], -lim), min(hi[j, 1], lim)
+                    if mode == 0:  # at the limit only where a contact starts or ends
+                        edge = (j > 0 and ms[j - 1] != 0) or (j < len(ms) and ms[j] != 0)
+                        free = lim if edge else hip_lim
+                        lo[j, 1], hi[j, 1] = max(lo[j, 1], -free), min(hi[j, 1], free)
                     elif mode > 0:
                         lo[j, 1] = max(lo[j, 1], lim)
                     else:
