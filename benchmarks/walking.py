@@ -280,7 +280,7 @@ def _walks_only(params, plan, args, ex):
     }
     stops = sorted(set(args.stop_after_push or ()))
     for n_stop in stops:  # the walking LQR coming to rest after n recovery steps
-        rule = {"stop_after_push": 3, "stop_rule": "side"} if n_stop == "side" else {
+        rule = {"stop_after_push": 3, "stop_rule": n_stop} if n_stop.startswith("side") else {
             "stop_after_push": int(n_stop)
         }
         plans[f"stop {n_stop}"] = plan_footsteps(
@@ -465,11 +465,12 @@ def main() -> None:
     ap.add_argument(
         "--stop-after-push",
         nargs="+",
-        choices=["1", "2", "3", "side"],
+        choices=["1", "2", "3", "side", "side_only"],
         default=None,
         help="--walks-only: also the walker that comes to rest after n recovery steps "
         "(walking.stop_after_push = n), for each n; side: stop_after_push 3 with "
-        "walking.stop_rule side (1 or 2 steps for a sideways push, by its side)",
+        "walking.stop_rule side (1 or 2 steps for a sideways push, by its side); side_only: "
+        "the same, but a push along the walk keeps walking",
     )
     ap.add_argument(
         "--with-adaptive",

@@ -91,7 +91,8 @@ def test_stop_rule_side_picks_the_foot_on_the_push_side():
     """With stop_rule "side" a sideways DCM error (lateral |e| >= half the largest)
     stops after 1 step when it points to the swing foot's side (lateral plant +x),
     after 2 when it points to the stance foot's, never more than stop_after_push;
-    an error along the walk (lateral below half) stops after stop_after_push."""
+    an error along the walk (lateral below half) stops after stop_after_push, and
+    with stop_rule "side_only" not at all."""
     n_plan, thr = 10, 0.05
     ref = np.zeros((4, 5))
     dcm = np.zeros((4, 5))
@@ -107,6 +108,11 @@ def test_stop_rule_side_picks_the_foot_on_the_push_side():
     np.testing.assert_array_equal(stop_phase_due(s, n_plan, 3, thr, dcm, ref), [8] * 5)
     # one plane only (sagittal walking): the fixed count
     assert stop_phase_due(_state(5.0), n_plan, 3, thr, dcm[:2, 3], ref[:2, 3], True) == 8
+    # side_only: the sideways lanes as "side", the lane along the walk not stopped (0)
+    np.testing.assert_array_equal(
+        stop_phase_due(s, n_plan, 3, thr, dcm, ref, by_side=True, along_walk=False),
+        [6, 7, 0, 6, 7],
+    )
 
 
 def test_stopped_dcm_plan_ends_at_rest_on_the_stop_foothold(plans):
@@ -183,22 +189,28 @@ def test_stopped_walk_lands_on_schedule_and_rests(default_params, plans, n, forc
 
 def test_fast_path_and_simulator_agree_on_stopped_walks(default_params, plans):
     """On pushes that stop the walk and then stand or fall (1 and 2 recovery steps,
-    lateral pushes either side of the limit, and the "side" rule's 1, 2 and 3
-    steps), the fast path and the Drake Simulator give the same class, steps and
+    lateral pushes either side of the limit, the "side" rule's 1, 2 and 3
+    steps, and "side_only", which does not stop a push along the walk), the fast
+    path and the Drake Simulator give the same class, steps and
     stop foothold, and the same last foothold to 1 mm."""
     side = plan_footsteps(
         default_params,
         WalkingParams(speed_forward=0.5, steps=10, stop_after_push=3, stop_rule="side"),
     )
+    side_only = plan_footsteps(
+        default_params,
+        WalkingParams(speed_forward=0.5, steps=10, stop_after_push=3, stop_rule="side_only"),
+    )
     cases = {
         1: [(400.0, 270.0), (505.0, 270.0), (515.0, 90.0)],
         2: [(515.0, 90.0), (505.0, 270.0)],
         "side": [(515.0, 90.0), (505.0, 270.0), (1200.0, 0.0)],
+        "side_only": [(505.0, 270.0), (1200.0, 0.0)],  # along the walk: no stop
     }
-    stops = {"side": [7, 6, 8]}
+    stops = {"side": [7, 6, 8], "side_only": [6, 0]}
     classes = set()
     for n, pushes in cases.items():
-        plan = side if n == "side" else plans[n]
+        plan = {"side": side, "side_only": side_only}.get(n) or plans[n]
         force, angle = np.array(pushes).T
         fast = fast_walking_push(
             default_params, plan, force=force, angle_deg=angle, step=5, max_workers=1
@@ -244,7 +256,7 @@ def test_stop_options_validated(default_params, changes, field):
     """Bad stop options raise a ParameterError naming the field and its range."""
     with pytest.raises(ParameterError, match=field) as e:
         dataclasses.replace(WalkingParams(), **changes).resolved(default_params)
-    assert "value" in str(e.value) or "one of ['fixed', 'side']" in str(e.value)
+    assert "value" in str(e.value) or "one of ['fixed', 'side', 'side_only']" in str(e.value)
 
 
 def test_stop_refused_with_adaptive_timing(default_params, plans):

@@ -117,6 +117,7 @@ class _WalkModel:
     stop_steps: int
     stop_error: float
     stop_by_side: bool
+    stop_along_walk: bool
 
     @classmethod
     def build(cls, params: RobotParams, plan: FootstepPlan, design: str | None = None):
@@ -160,7 +161,8 @@ class _WalkModel:
             coefficients,
             int(plan.walking.stop_after_push),
             float(plan.walking.stop_dcm_error),
-            plan.walking.stop_rule == "side",
+            plan.walking.stop_rule in ("side", "side_only"),
+            plan.walking.stop_rule != "side_only",
         )
 
     def reference(self, j: int, phase, stop, s):
@@ -386,7 +388,8 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             break
         if model.stop_steps > 0:  # a push beyond tracking ends the walk (pre-event values)
             s.stop = stop_phase_due(
-                s, num, model.stop_steps, model.stop_error, dcm, dcm_ref, model.stop_by_side
+                s, num, model.stop_steps, model.stop_error, dcm, dcm_ref, model.stop_by_side,
+                model.stop_along_walk,
             )
         # ----- the adjuster's tick (pre-event values) -----
         com = np.zeros((8, y.shape[1]))

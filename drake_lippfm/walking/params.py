@@ -61,7 +61,7 @@ __all__ = [
 #: many) or ``"side"`` (a sideways push: 1 towards the swing foot, 2 towards the
 #: stance foot, at most ``stop_after_push``;
 #: :func:`~drake_lippfm.walking.step_law.stop_phase_due`).
-STOP_RULES = ("fixed", "side")
+STOP_RULES = ("fixed", "side", "side_only")
 
 _NAN = math.nan
 
@@ -159,7 +159,8 @@ class WalkingParams:
             land on a sideways push's side (1 when the DCM error points to the
             swing foot's side, 2 to the stance foot's, at most
             ``stop_after_push``), and after ``stop_after_push`` steps for a push
-            along the walk.
+            along the walk; ``"side_only"`` as ``"side"``, but a push along the
+            walk does not stop it (it keeps walking the plan).
         timing: the step timing QP's settings.
     """
 

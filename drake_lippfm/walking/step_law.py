@@ -38,7 +38,8 @@ With ``walking.stop_rule: side`` a sideways push stops on the first foot that
 can step out on the push's side: the next one (n = 1) when the DCM error points
 to the swing foot's side, the one after (n = 2) when it points to the stance
 foot's (the swing foot cannot cross the stance leg); a push along the walk uses
-n = ``stop_after_push``.
+n = ``stop_after_push``, or with ``stop_rule: side_only`` does not stop the walk
+(the remaining steps keep catching it: backward, walking on survives more).
 """
 
 from __future__ import annotations
@@ -164,6 +165,7 @@ def stop_phase_due(
     dcm,
     dcm_ref,
     by_side: bool = False,
+    along_walk: bool = True,
 ):
     """The stop phase after this tick: ``state.stop`` unless no stop is decided
     yet, the walk is in a planned phase i < ``num_steps``, ``recovery_steps`` > 0
@@ -174,7 +176,9 @@ def stop_phase_due(
     sideways error (the lateral |e| at least half the largest):
     n = min(1, recovery_steps) if it points to the swing foot's side (the lateral
     plant's +x), min(2, recovery_steps) if to the stance foot's (the swing foot
-    cannot cross the stance leg, so the next foot catches the robot)."""
+    cannot cross the stance leg, so the next foot catches the robot); with
+    ``along_walk`` False (``stop_rule`` "side_only") an error that is not sideways
+    decides no stop."""
     d = np.asarray(dcm, dtype=float)
     r = np.asarray(dcm_ref, dtype=float)
     e = d[0::2] - r[0::2]
@@ -183,8 +187,11 @@ def stop_phase_due(
     if by_side and len(e) == 2:
         lat = e[1]
         side = np.where(lat > 0.0, 1, 2)
-        n = np.where(np.abs(lat) >= 0.5 * err, np.minimum(side, recovery_steps), n)
+        sideways = np.abs(lat) >= 0.5 * err
+        n = np.where(sideways, np.minimum(side, recovery_steps), n)
     due = (recovery_steps > 0) & (state.stop <= 0) & (state.phase < num_steps) & (err > threshold)
+    if by_side and len(e) == 2 and not along_walk:
+        due = due & sideways
     return np.where(due, np.minimum(state.phase + n, num_steps), state.stop)
 
 
