@@ -836,7 +836,7 @@ class _WalkingLp:
                                                ceiling=ceiling, floor=-math.inf)
                 if res.open == 0:
                     return _INFEASIBLE
-                value = min(ceiling, res.bound + 1e-5 * (1.0 + abs(res.bound)))
+                value = min(ceiling, res.bound + _pad(res.bound))
                 edges[2 * which + side] = direction * value
         return tuple(edges)
 
@@ -1071,14 +1071,14 @@ class _WalkingLp:
         prog.AddBoundingBoxConstraint(th_box_lo, th_box_hi, x[:, 0])
         prog.AddBoundingBoxConstraint(-hip_angle, hip_angle, x[:, 1])
         prog.AddBoundingBoxConstraint(lo, hi, land)
-        pen_vars = None
+        stop_vars = None  # (penetrations (n+1, 2), running impulse (n+1,)) or None
         if use["hip_stop"]:
             prog.AddBoundingBoxConstraint(-hip_rate, hip_rate, x[:, 3])
             if self.stop_impulse:
-                pen_vars = self._add_stop_impulse(prog, x, u, free, pen)
+                stop_vars = self._add_stop_impulse(prog, x, u, free, pen)
             if tiles is not None:
-                add_tile_constraints(prog, x, u, pen_vars, *tiles)
-                pen_vars = None if pen_vars is None else pen_vars[0]
+                add_tile_constraints(prog, x, u, stop_vars, *tiles)
+        pen_vars = None if stop_vars is None else stop_vars[0]
         if contact is not None and contact.side != 0:
             # side·theta_w(t_start) >= limit - margin (the hip reaches its stop in the window)
             bound = pp.hip.angle_limit - contact.margin
@@ -1090,11 +1090,8 @@ class _WalkingLp:
             prog.AddLinearConstraint(sign * f >= sign * f_min)
         if tighten is not None:
             rho, only, *target = tighten
-            hip_vars = None
-            if target:
-                hip_vars = (x, u, pen_vars[0] if isinstance(pen_vars, tuple) else pen_vars)
             return self._touchdown_extremes(prog, f, angles, sign * rho * force_bound, only,
-                                            target[0] if target else None, hip_vars)
+                                            target[0] if target else None, (x, u, pen_vars))
         prog.AddLinearCost(-sign * f)
         result = _solve(prog, fail_ok=fail_ok, solver=self.solver)
         if result is None or result is _INFEASIBLE:
@@ -1116,12 +1113,7 @@ class _WalkingLp:
         )
         if not detail:
             return out
-        hip = {
-            "theta_w": out.trajectory["x"][:, 1],
-            "tau_h": out.trajectory["u"][:, 1],
-            "pen": None if pen_vars is None else result.GetSolution(pen_vars),
-        }
-        return out, hip
+        return out, _hip_solution(result, x, u, pen_vars)
 
     def _add_stop_impulse(self, prog, x, u, free, pen):
         """The hip stop's impulse identity on windows of samples (module docstring):
@@ -1202,12 +1194,7 @@ class _WalkingLp:
             result = _solve(prog, fail_ok=True, solver=self.solver)
             if result is None or result is _INFEASIBLE:
                 return result
-            x, u, pen = hip_vars
-            return -result.get_optimal_cost(), {
-                "theta_w": result.GetSolution(x)[:, 1],
-                "tau_h": result.GetSolution(u)[:, 1],
-                "pen": None if pen is None else result.GetSolution(pen),
-            }
+            return -result.get_optimal_cost(), _hip_solution(result, *hip_vars)
         boxes = []
         for i in range(len(angles)):
             if i != only:
@@ -1224,7 +1211,7 @@ class _WalkingLp:
                         return _INFEASIBLE
                     # a numerical failure leaves that side at its a-priori bound (sound)
                     vals.append(None if result is None else direction * result.get_optimal_cost())
-                pad = [1e-5 * (1.0 + abs(v)) if v is not None else 0.0 for v in vals]
+                pad = [_pad(v) if v is not None else 0.0 for v in vals]
                 ext += [
                     -edge if vals[0] is None else max(-edge, vals[0] - pad[0]),
                     edge if vals[1] is None else min(edge, vals[1] + pad[1]),
@@ -1244,6 +1231,21 @@ class _WalkingLp:
 
 
 _INFEASIBLE = object()
+
+
+def _pad(value: float) -> float:
+    """The margin a box edge found by an LP gets outwards (the solver's tolerance)."""
+    return 1e-5 * (1.0 + abs(value))
+
+
+def _hip_solution(result, x, u, pen) -> dict:
+    """A solved LP's hip: {"theta_w" (n+1,), "tau_h" (n+1,), "pen" (n+1, 2) or None},
+    what the contact branch-and-bound reads (``pen`` the penetration variables or None)."""
+    return {
+        "theta_w": result.GetSolution(x[:, 1]),
+        "tau_h": result.GetSolution(u[:, 1]),
+        "pen": None if pen is None else result.GetSolution(pen),
+    }
 
 
 def _extreme_coefficients(size: int, i: int, which: int) -> np.ndarray:
