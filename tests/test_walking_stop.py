@@ -100,17 +100,17 @@ def test_stop_rule_side_picks_the_foot_on_the_push_side():
     dcm[2] = [0.06, -0.06, 0.029, 0.031, -0.031]  # lateral
     s = _state(np.full(5, 5.0))
     np.testing.assert_array_equal(
-        stop_phase_due(s, n_plan, 3, thr, dcm, ref, by_side=True), [6, 7, 8, 6, 7]
+        stop_phase_due(s, n_plan, 3, thr, dcm, ref, rule="side"), [6, 7, 8, 6, 7]
     )
     np.testing.assert_array_equal(
-        stop_phase_due(s, n_plan, 1, thr, dcm, ref, by_side=True), [6, 6, 6, 6, 6]
+        stop_phase_due(s, n_plan, 1, thr, dcm, ref, rule="side"), [6, 6, 6, 6, 6]
     )
     np.testing.assert_array_equal(stop_phase_due(s, n_plan, 3, thr, dcm, ref), [8] * 5)
     # one plane only (sagittal walking): the fixed count
-    assert stop_phase_due(_state(5.0), n_plan, 3, thr, dcm[:2, 3], ref[:2, 3], True) == 8
+    assert stop_phase_due(_state(5.0), n_plan, 3, thr, dcm[:2, 3], ref[:2, 3], "side") == 8
     # side_only: the sideways lanes as "side", the lane along the walk not stopped (0)
     np.testing.assert_array_equal(
-        stop_phase_due(s, n_plan, 3, thr, dcm, ref, by_side=True, along_walk=False),
+        stop_phase_due(s, n_plan, 3, thr, dcm, ref, rule="side_only"),
         [6, 7, 0, 6, 7],
     )
 

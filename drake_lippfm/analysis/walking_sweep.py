@@ -116,8 +116,7 @@ class _WalkModel:
     coefficients: tuple[np.ndarray, np.ndarray]
     stop_steps: int
     stop_error: float
-    stop_by_side: bool
-    stop_along_walk: bool
+    stop_rule: str
 
     @classmethod
     def build(cls, params: RobotParams, plan: FootstepPlan, design: str | None = None):
@@ -161,8 +160,7 @@ class _WalkModel:
             coefficients,
             int(plan.walking.stop_after_push),
             float(plan.walking.stop_dcm_error),
-            plan.walking.stop_rule in ("side", "side_only"),
-            plan.walking.stop_rule != "side_only",
+            plan.walking.stop_rule,
         )
 
     def reference(self, j: int, phase, stop, s):
@@ -388,8 +386,7 @@ def _simulate(model: _WalkModel, substeps: int, cases: np.ndarray, branch=None, 
             break
         if model.stop_steps > 0:  # a push beyond tracking ends the walk (pre-event values)
             s.stop = stop_phase_due(
-                s, num, model.stop_steps, model.stop_error, dcm, dcm_ref, model.stop_by_side,
-                model.stop_along_walk,
+                s, num, model.stop_steps, model.stop_error, dcm, dcm_ref, model.stop_rule
             )
         # ----- the adjuster's tick (pre-event values) -----
         com = np.zeros((8, y.shape[1]))

@@ -97,8 +97,7 @@ class WalkingFootstepAdjuster(LeafSystem):
         self._timing = timing
         self._stop_steps = int(plan.walking.stop_after_push)
         self._stop_error = float(plan.walking.stop_dcm_error)
-        self._stop_by_side = plan.walking.stop_rule in ("side", "side_only")
-        self._stop_along_walk = plan.walking.stop_rule != "side_only"
+        self._stop_rule = plan.walking.stop_rule
         if timing is not None and self._stop_steps > 0:
             raise ParameterError(
                 "walking.stop_after_push",
@@ -243,8 +242,7 @@ class WalkingFootstepAdjuster(LeafSystem):
             dcm, ref, _ = self.inputs(context)
             s.stop = float(
                 stop_phase_due(
-                    s, n, self._stop_steps, self._stop_error, dcm, ref, self._stop_by_side,
-                    self._stop_along_walk,
+                    s, n, self._stop_steps, self._stop_error, dcm, ref, self._stop_rule
                 )
             )
         s.touchdown_time = self._touchdown_time(context, s)

@@ -58,8 +58,9 @@ __all__ = [
 ]
 
 #: How ``walking.stop_after_push`` picks the recovery steps: ``"fixed"`` (that
-#: many) or ``"side"`` (a sideways push: 1 towards the swing foot, 2 towards the
-#: stance foot, at most ``stop_after_push``;
+#: many), ``"side"`` (a sideways push: 1 towards the swing foot, 2 towards the
+#: stance foot, at most ``stop_after_push``) or ``"side_only"`` (as ``"side"``, and
+#: a push along the walk does not stop it;
 #: :func:`~drake_lippfm.walking.step_law.stop_phase_due`).
 STOP_RULES = ("fixed", "side", "side_only")
 

@@ -164,34 +164,32 @@ def stop_phase_due(
     threshold,
     dcm,
     dcm_ref,
-    by_side: bool = False,
-    along_walk: bool = True,
+    rule: str = "fixed",
 ):
     """The stop phase after this tick: ``state.stop`` unless no stop is decided
     yet, the walk is in a planned phase i < ``num_steps``, ``recovery_steps`` > 0
     and the DCM error max over planes |zeta - zeta_ref| of ``dcm``, ``dcm_ref``
     ([zeta, zeta_dot] per plane stacked, (2k, ...), the lateral plane second)
     exceeds ``threshold`` [m]: then min(i + n, num_steps) with n =
-    ``recovery_steps``, or with ``by_side`` (``walking.stop_rule`` "side") and a
-    sideways error (the lateral |e| at least half the largest):
+    ``recovery_steps``, or with ``rule`` (``walking.stop_rule``) "side" or
+    "side_only" and a sideways error (the lateral |e| at least half the largest):
     n = min(1, recovery_steps) if it points to the swing foot's side (the lateral
     plant's +x), min(2, recovery_steps) if to the stance foot's (the swing foot
     cannot cross the stance leg, so the next foot catches the robot); with
-    ``along_walk`` False (``stop_rule`` "side_only") an error that is not sideways
-    decides no stop."""
+    "side_only" an error that is not sideways decides no stop."""
     d = np.asarray(dcm, dtype=float)
     r = np.asarray(dcm_ref, dtype=float)
     e = d[0::2] - r[0::2]
     err = np.max(np.abs(e), axis=0)
     n = np.full(np.shape(err), recovery_steps)
-    if by_side and len(e) == 2:
+    due = (recovery_steps > 0) & (state.stop <= 0) & (state.phase < num_steps) & (err > threshold)
+    if rule in ("side", "side_only") and len(e) == 2:
         lat = e[1]
         side = np.where(lat > 0.0, 1, 2)
         sideways = np.abs(lat) >= 0.5 * err
         n = np.where(sideways, np.minimum(side, recovery_steps), n)
-    due = (recovery_steps > 0) & (state.stop <= 0) & (state.phase < num_steps) & (err > threshold)
-    if by_side and len(e) == 2 and not along_walk:
-        due = due & sideways
+        if rule == "side_only":
+            due = due & sideways
     return np.where(due, np.minimum(state.phase + n, num_steps), state.stop)
 
 
