@@ -11,6 +11,7 @@ from drake_lippfm.model import dynamics
 from drake_lippfm.model.dcm import DcmOptions, estimate_dcm
 from drake_lippfm.model.dynamics import LippfmConstants
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.optional_input import optional_scalar
 
 __all__ = [
     "DcmEstimator",
@@ -120,7 +121,7 @@ def DcmEstimator_(T):
         def _calc_dcm(self, context, output):
             x = self._state.Eval(context)
             u = self._actuation.Eval(context)
-            zdd = self._zdd.Eval(context)[0] if self._zdd.HasValue(context) else 0.0
+            zdd = optional_scalar(self._zdd, context)
             c = self.GetConstants(context)
             zeta, zeta_dot = estimate_dcm(
                 c,

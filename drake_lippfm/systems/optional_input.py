@@ -9,7 +9,16 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 __all__ = [
     "OptionalInput",
     "OptionalInput_",
+    "optional_scalar",
 ]
+
+
+def optional_scalar(port, context, zero=0.0):
+    """The value of an optional 1-vector input ``port``, or ``zero`` when nothing
+    drives it (the LeafSystem convention, read inside a calc)."""
+    if port.HasValue(context):
+        return port.Eval(context)[0]
+    return zero
 
 
 @TemplateSystem.define("OptionalInput_")

@@ -10,18 +10,12 @@ from drake_lippfm.exceptions import ParameterError
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.dynamics import PARAMETER_NAMES, LippfmConstants
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.optional_input import optional_scalar
 
 __all__ = [
     "LippfmPlant",
     "LippfmPlant_",
 ]
-
-
-def _optional_scalar(port, context, zero):
-    """The value of an optional 1-vector input, or ``zero`` when unconnected."""
-    if port.HasValue(context):
-        return port.Eval(context)[0]
-    return zero
 
 
 @TemplateSystem.define("LippfmPlant_")
@@ -175,8 +169,8 @@ def LippfmPlant_(T):
         def _inputs(self, context):
             zero = T(0.0) if T is not float else 0.0
             u = self._actuation.Eval(context)
-            zdd = _optional_scalar(self._zdd, context, zero)
-            force = _optional_scalar(self._force, context, zero)
+            zdd = optional_scalar(self._zdd, context, zero)
+            force = optional_scalar(self._force, context, zero)
             return u, zdd, force
 
         def DoCalcTimeDerivatives(self, context, derivatives):

@@ -8,6 +8,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
+from drake_lippfm.systems.optional_input import optional_scalar
 
 __all__ = [
     "LippfmReadout",
@@ -83,7 +84,7 @@ def LippfmReadout_(T):
 
         def _calc_cop(self, context, output):
             u = self._actuation.Eval(context)
-            zdd = self._zdd.Eval(context)[0] if self._zdd.HasValue(context) else 0.0
+            zdd = optional_scalar(self._zdd, context)
             c = self._constants_of(context)
             output.SetFromVector(np.array([dynamics.center_of_pressure(c, u[0], zdd)]))
 

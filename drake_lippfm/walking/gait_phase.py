@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_lippfm.exceptions import DrakeLippfmError
+from drake_lippfm.systems.optional_input import optional_scalar
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 
@@ -68,7 +69,7 @@ class GaitPhase(LeafSystem):
             )
         i, t0 = self._clock.Eval(context)
         i = int(round(i))
-        stop = int(round(self._stop.Eval(context)[0])) if self._stop.HasValue(context) else 0
+        stop = int(round(optional_scalar(self._stop, context)))
         if (stop, i) not in self._memo:
             plans = [self._plan.stop_dcm_plan(p, stop) for p in self._planes]
             self._memo[stop, i] = np.array(

@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_lippfm.model import dynamics
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.ranges import check_choice
+from drake_lippfm.systems.optional_input import optional_scalar
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.walking.footsteps import FootstepPlan
 from drake_lippfm.walking.lippfm_reference import (
@@ -144,7 +145,7 @@ class GaitReference(LeafSystem):
 
     def stop_phase(self, context) -> int:
         """The ``stop_phase`` input (0 when unconnected: no stop)."""
-        return int(round(self._stop.Eval(context)[0])) if self._stop.HasValue(context) else 0
+        return int(round(optional_scalar(self._stop, context)))
 
     def plane_reference(self, context, plane: str):
         """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``."""

@@ -30,7 +30,7 @@ from drake_lippfm.model.step_geometry import capture_region
 from drake_lippfm.walking.diagram import MakeWalkingDiagram, WalkingDiagram
 from drake_lippfm.walking.footsteps import FootstepPlan, plan_footsteps
 from drake_lippfm.walking.params import WalkingParams
-from drake_lippfm.walking.step_law import WALK_CLASSES, classify_walk
+from drake_lippfm.walking.step_law import WALK_CLASSES, classify_walk, planned_steps
 
 __all__ = [
     "WalkingPush",
@@ -287,7 +287,7 @@ def simulate_walking(
     fh_err = plan.foothold_error(footholds)
     message = status.message() if fell else ""
     stop = int(adj.stop)
-    if not fell and len(tds) < (stop if 0 < stop < plan.num_steps else plan.num_steps):
+    if not fell and len(tds) < int(planned_steps(adj, plan.num_steps)):
         message = "not every step was taken"
     if not fell and not message:
         final = handles.diagram.GetOutputPort("dcm").Eval(ctx)

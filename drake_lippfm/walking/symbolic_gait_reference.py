@@ -10,6 +10,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVecto
 
 from drake_lippfm.model.params import RobotParams
 from drake_lippfm.model.ranges import check_choice
+from drake_lippfm.systems.optional_input import optional_scalar
 from drake_lippfm.systems.step_law_accessors import check_adjuster_planes
 from drake_lippfm.systems.symbolic_form import (
     AddOptionalInput,
@@ -181,8 +182,7 @@ class SymbolicGaitReference(Diagram):
 
     def stop_phase(self, context) -> int:
         """The ``stop_phase`` input (0 when unconnected: no stop)."""
-        port = self.GetInputPort("stop_phase")
-        return int(round(port.Eval(context)[0])) if port.HasValue(context) else 0
+        return int(round(optional_scalar(self.GetInputPort("stop_phase"), context)))
 
     def plane_reference(self, context, plane: str) -> PlaneReference:
         """The :class:`~drake_lippfm.walking.dcm_plan.PlaneReference` of ``plane``
