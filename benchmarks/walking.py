@@ -19,7 +19,7 @@ Prints, for the default robot walking at 0.5 m/s:
         [--lp-only | --bound-check | --ablation | --bound-only [--planes lateral]
          [--n-steps 1 2 3] [--signs 1 -1] [--push-ranges 0.94,4] [--tighten 0.97]
          [--contact-bb 0.02,8,100] [--box-contact-bb 0.02,1,16]
-         [--touchdown-floor F] [--walker F0,F45,...]
+         [--touchdown-floor F] [--bb-progress K] [--walker F0,F45,...]
          | --walks-only [--walker F0,F45,...] [--stop-after-push 1 2 3 side]]
 
 --ablation prints what each relaxation of the LP costs (each term replaced by the
@@ -41,6 +41,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -124,6 +126,13 @@ def _contact_bb(text):
     v = text.split(",")
     extra = {} if len(v) < 4 else {"max_seconds": float(v[3])}
     return ContactBBOptions(width=float(v[0]), span=int(v[1]), max_lps=int(v[2]), **extra)
+
+
+def _bb_report(lps, bound, *, every, label):
+    """``--bb-progress``: one line on stderr every ``every`` LPs of the final search."""
+    if lps % every == 0:
+        print(f"  [{time.strftime('%H:%M:%S')}] {label}: {lps} LPs, bound {bound:.1f} N",
+              file=sys.stderr, flush=True)
 
 
 def _walk(params, plan, timing, push=None):
@@ -217,11 +226,18 @@ def _bound_table(params, plan, args, kw, ex):
               if pl == name and sg in args.signs]
     cfg = dict(kw, touchdown_tightening=args.tighten, contact_windows=args.contact_windows,
                tightening_rounds=args.tightening_rounds, push_ranges=args.push_ranges,
-               contact_bb=args.contact_bb, box_contact_bb=args.box_contact_bb,
-               touchdown_floor=args.touchdown_floor)
+               box_contact_bb=args.box_contact_bb, touchdown_floor=args.touchdown_floor)
+
+    def final_search(pl, sg, n):
+        if args.contact_bb is None or not args.bb_progress:
+            return args.contact_bb
+        report = functools.partial(_bb_report, every=args.bb_progress,
+                                   label=f"{pl} {sg:+.0f} N={n} contact B&B")
+        return dataclasses.replace(args.contact_bb, progress=report)
+
     tasks = [
-        (params, plan, pl, sg, n, cfg) for n in sorted(args.n_steps, reverse=True)
-        for pl, sg in planes
+        (params, plan, pl, sg, n, dict(cfg, contact_bb=final_search(pl, sg, n)))
+        for n in sorted(args.n_steps, reverse=True) for pl, sg in planes
     ]  # the slowest (largest N) first
     t0 = time.perf_counter()
     found = {}
@@ -437,6 +453,9 @@ def main() -> None:
         "touchdown tightening's boxes (MAX_LPS per edge; --bound-only with --tighten; "
         "\"none\", the default: off)",
     )
+    ap.add_argument("--bb-progress", type=int, default=0, metavar="K",
+                    help="report the --contact-bb search's bound on stderr every K LPs "
+                    "(--bound-only; default 0: silent)")
     ap.add_argument("--touchdown-floor", type=float, default=None,
                     help="F_c [N] of every tightening round (--bound-only; default: "
                     "--tighten times the last bound)")

@@ -177,11 +177,10 @@ def test_rollouts_satisfy_their_leaf_constraints(default_params):
     assert {FREE, 1, -1} <= seen and touched > 0.5 * standing.sum()
 
 
-def test_a_numerically_failed_node_is_split_not_left_on_top():
-    """A node whose LP fails keeps its parent's value but has no optimum to read: the
-    search splits it on its first unknown tiles (a split partitions any node), so its
-    children's values set the bound, instead of the failed node ending the search at
-    the root's value (session 10: backward N = 2 stopped so after 120 of 500 LPs)."""
+def _failed_root_search(**options):
+    """A synthetic search: 12 samples in tiles of 3, a root whose LP fails numerically
+    and children whose optimum uses no stop (their value falls with the tiles decided).
+    Returns (result, the assignments solved)."""
     n, width = 12, 3
     data = HipStopData(
         rate=np.full(n + 1, 1.0), penetration=np.full(n + 1, 0.01), exit_rate=1.0,
@@ -195,14 +194,20 @@ def test_a_numerically_failed_node_is_split_not_left_on_top():
         calls.append(dict(assignment))
         if not assignment:
             return None, None  # the root's LP fails numerically
-        # children: a value that falls with the tiles decided, an optimum that uses
-        # no stop (so the first child popped closes the search)
         value = 90.0 - len(assignment) - 0.5 * sum(1 for v in assignment.values() if v == 1)
         return value, {"theta_w": np.zeros(n + 1), "tau_h": np.zeros(n + 1),
                        "pen": np.zeros((n + 1, 2))}
 
-    options = ContactBBOptions(width=width * data.dt, span=2, max_lps=20)
-    res = contact_branch_and_bound(solve_node, tiles, data, options, ceiling=100.0)
+    opts = ContactBBOptions(width=width * data.dt, span=2, max_lps=20, **options)
+    return contact_branch_and_bound(solve_node, tiles, data, opts, ceiling=100.0), calls
+
+
+def test_a_numerically_failed_node_is_split_not_left_on_top():
+    """A node whose LP fails keeps its parent's value but has no optimum to read: the
+    search splits it on its first unknown tiles (a split partitions any node), so its
+    children's values set the bound, instead of the failed node ending the search at
+    the root's value (session 10: backward N = 2 stopped so after 120 of 500 LPs)."""
+    res, calls = _failed_root_search()
     children = [c for c in calls if c]
     assert children, "the failed root was never split"
     # its children are the split of the first two tiles: 2·2 contact children + all free
@@ -215,6 +220,20 @@ def test_a_numerically_failed_node_is_split_not_left_on_top():
     # anytime: the bound after each LP never rises
     assert res.history and np.all(np.diff(res.history) <= 0.0)
     assert res.history[-1] == res.bound
+
+
+def test_progress_reports_every_lp_with_the_bound_so_far():
+    """``ContactBBOptions.progress`` is called once per LP solved, with the LP count
+    (1, 2, ...) and the search's bound after it: the same sequence as the result's
+    history, ending at its bound; the search itself is unchanged by it."""
+    reports = []
+    res, _ = _failed_root_search(progress=lambda lps, bound: reports.append((lps, bound)))
+    quiet, _ = _failed_root_search()
+    assert [k for k, _ in reports] == list(range(1, res.lps + 1))
+    assert [b for _, b in reports] == res.history == quiet.history
+    assert reports[-1][1] == res.bound == quiet.bound
+    with pytest.raises(ParameterError, match="contact_bb.progress"):
+        ContactBBOptions(progress=3.0)
 
 
 def test_contact_tiles_refuse_too_wide_windows(default_params):

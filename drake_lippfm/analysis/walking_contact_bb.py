@@ -89,6 +89,7 @@ import heapq
 import itertools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -119,7 +120,10 @@ class ContactBBOptions:
     ``angle_tol`` [rad] or the torque exceeds the motor's by ``torque_tol`` [N·m].
     With a floor (the touchdown boxes' F_c), the search stops once its bound is within
     ``floor_gap`` (relative) of it: the caller can go on with the wider boxes of a
-    lower floor (``walking_push_limit``)."""
+    lower floor (``walking_push_limit``). ``progress`` (None or a picklable function,
+    e.g. a module-level one or its ``functools.partial``, as the searches may run in
+    worker processes) is called after every LP with (LPs solved, the search's bound so
+    far) [-, N or the box edge's unit]: a search of thousands of LPs reports as it goes."""
 
     width: float = 0.02
     span: int = 1
@@ -128,6 +132,7 @@ class ContactBBOptions:
     angle_tol: float = 1e-4
     torque_tol: float = 1e-2
     floor_gap: float = 5e-3
+    progress: Callable[[int, float], None] | None = None
 
     def __post_init__(self):
         if not (0.0 < self.width < math.inf):
@@ -140,6 +145,9 @@ class ContactBBOptions:
             raise ParameterError("contact_bb.floor_gap", self.floor_gap, "0 <= value < 1")
         if not (self.max_seconds > 0.0):
             raise ParameterError("contact_bb.max_seconds", self.max_seconds, "a value > 0 [s]")
+        if self.progress is not None and not callable(self.progress):
+            raise ParameterError("contact_bb.progress", self.progress,
+                                 "None or a function (LPs solved, bound)")
 
 
 @dataclass(frozen=True)
@@ -333,6 +341,11 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
     def bound():
         return max(floor, -heap[0][0]) if heap else floor
 
+    def record():
+        history.append(bound())
+        if options.progress is not None:
+            options.progress(lps, history[-1])
+
     while heap:
         if lps >= options.max_lps or time.perf_counter() - t0 >= options.max_seconds:
             break
@@ -344,12 +357,12 @@ def contact_branch_and_bound(solve_node, tiles, data: HipStopData, options: Cont
             got, sol = solve_node(assignment)
             lps += 1
             if got == "infeasible":
-                history.append(bound())
+                record()
                 continue
             if got is None:  # a numerical failure: the parent's value stands, unsplittable
                 sol, got = {"failed": True}, value
             heapq.heappush(heap, (-min(got, value), next(tie), assignment, sol))
-            history.append(bound())
+            record()
             continue
         if value <= floor:
             heapq.heappush(heap, (neg, next(tie), assignment, solution))
