@@ -508,6 +508,8 @@ def main() -> None:
         "verdict at 1.0 x each (is either exceeded?)",
     )
     args = ap.parse_args()
+    if args.bb_progress < 0:
+        ap.error(f"--bb-progress: {args.bb_progress}; allowed: an integer K >= 0 (0: silent)")
     params = load_params(args.params)
     mg = params.vertical_force
 
